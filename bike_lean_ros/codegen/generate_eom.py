@@ -1,0 +1,308 @@
+"""Derive the equations of motion of the bicycle with a leaning rider and write them as code.
+
+This is the readable statement of the model (Peterson & Hubbard 2008, built on the Whipple
+benchmark bicycle of Meijaard et al. 2007), derived with sympy.physics.mechanics:
+
+* Frames: ground N (x forward, y right, z down), yaw frame A, lean frame L, rear frame C
+  (yaw, then lean, then pitch), steer-axis frame D (C tilted by the head angle lam), fork
+  frame E (D turned by the steer angle about the steer axis), the rider's upper body frame
+  BRf (C turned by the rider lean about the hinge axis c1, horizontal and in the frame plane
+  in the upright state), and the wheels' frames turned about their axles.
+* Bodies: rear wheel R, rear frame with the rider's legs BF, the rider's upper body BR,
+  fork and handlebar H, front wheel F.
+* Coordinates q = [x, y, yaw, lean, pitch, rear_wheel_angle, steer, front_wheel_angle,
+  rider_lean], with generalized speeds u = dq/dt.
+* Constraints: knife-edge wheels rolling without slip. The rear contact point P is at
+  (x, y) on the ground and the rear wheel centre above it at -rR * l3; the front contact
+  point lies on the ground (the holonomic constraint that fixes the pitch); the material
+  points of both wheels at their contacts have zero velocity (two rows for the rear wheel,
+  three for the front wheel: its vertical row is the time derivative of the holonomic
+  constraint), five velocity constraints A(q) u = 0 in all.
+* Loads: gravity on every body; tau_phi_r on BR about c1 with its reaction on BF;
+  tau_theta_r on R about c2 with its reaction on BF.
+
+Kane's method: for each body the generator emits the partial velocities of its mass centre
+and its partial angular velocities (the Jacobians Jv, Jw with respect to u), the parts of
+its accelerations that do not depend on du/dt, and its inertia matrix. The runtime
+(`bike_lean_ros.model.bicycle`) forms the generalized inertia and active forces
+Fr* + Fr = 0 from them and eliminates the dependent speeds of the constraints numerically
+(Kane's nonholonomic form, Fr~ = Fr + Ars^T Fs), which keeps the generated code small and
+the small linear solves exact rather than expanded symbolically.
+
+All vectors are expressed in the yaw frame A, so no generated expression depends on x, y or
+the wheel angles, and the yaw only through the contact velocity (dx/dt, dy/dt along N); and the wheels' inertias are written in
+the frames that do not spin with the wheels (they are symmetric about their axles).
+
+Run `python -m bike_lean_ros.codegen.generate_eom` to rewrite
+`bike_lean_ros/model/_generated_eom.py`; `--check` exits 1 if the committed file differs.
+The output depends on the sympy version pinned in requirements-dev.txt.
+"""
+
+import argparse
+import os
+import pathlib
+import subprocess
+import sys
+
+TARGET = pathlib.Path(__file__).resolve().parent.parent / 'model' / '_generated_eom.py'
+
+# Parameter names in the order the generated functions receive them (config/bicycle.yaml).
+PARAMETER_NAMES = (
+    'w', 'c', 'lam', 'g',
+    'rR', 'mR', 'IRxx', 'IRyy',
+    'mBF', 'xBF', 'zBF', 'IBFxx', 'IBFyy', 'IBFzz', 'IBFxz',
+    'mBR', 'xBR', 'zBR', 'IBRxx', 'IBRyy', 'IBRzz', 'IBRxz', 'hR',
+    'xH', 'zH', 'mH', 'IHxx', 'IHyy', 'IHzz', 'IHxz',
+    'rF', 'mF', 'IFxx', 'IFyy',
+)
+
+COORDINATES = ('x', 'y', 'yaw', 'lean', 'pitch', 'rear_wheel_angle', 'steer',
+               'front_wheel_angle', 'rider_lean')
+BODIES = ('R', 'BF', 'BR', 'H', 'F')
+
+
+def derive():
+    """Return the symbolic quantities of the model, keyed by the name of the function."""
+    import sympy as sm
+    import sympy.physics.mechanics as me
+
+    p = {name: sm.Symbol(name) for name in PARAMETER_NAMES}
+    q = me.dynamicsymbols(' '.join(COORDINATES))
+    t = me.dynamicsymbols._t
+    x, y, yaw, lean, pitch, theta_r, steer, theta_f, rider_lean = q
+    w, c, lam, rR, rF, hR = (p[k] for k in ('w', 'c', 'lam', 'rR', 'rF', 'hR'))
+
+    # Frames.
+    N = me.ReferenceFrame('N')
+    A = N.orientnew('A', 'Axis', [yaw, N.z])
+    L = A.orientnew('L', 'Axis', [lean, A.x])
+    C = L.orientnew('C', 'Axis', [pitch, L.y])
+    Rf = C.orientnew('Rf', 'Axis', [theta_r, C.y])
+    D = C.orientnew('D', 'Axis', [lam, C.y])
+    E = D.orientnew('E', 'Axis', [steer, D.z])
+    Ff = E.orientnew('Ff', 'Axis', [theta_f, E.y])
+    # The fork's inertia is given along the rear frame's axes with zero steer.
+    Hf = E.orientnew('Hf', 'Axis', [-lam, E.y])
+    BRf = C.orientnew('BRf', 'Axis', [rider_lean, C.x])
+
+    # Points. Positions in the upright state follow Meijaard 2007 (from the rear contact).
+    O = me.Point('O')
+    P = O.locatenew('P', x * N.x + y * N.y)          # rear contact point
+    Ro = P.locatenew('Ro', -rR * L.z)                 # rear wheel centre
+    # Steer axis: d1 from the rear wheel centre at right angles to it, d2 along it,
+    # d3 the fork offset (Moore 2012, from w, c, lam, rR, rF).
+    d1 = sm.cos(lam) * (c + w - rR * sm.tan(lam))
+    d3 = -sm.cos(lam) * (c - rF * sm.tan(lam))
+    d2 = (rR + d1 * sm.sin(lam) - rF + d3 * sm.sin(lam)) / sm.cos(lam)
+    Fo = Ro.locatenew('Fo', d1 * D.x + d2 * D.z + d3 * E.x)   # front wheel centre
+    # Front contact: from the centre, the unit vector in the wheel plane that points down.
+    down_in_wheel_plane = E.y.cross(A.z.cross(E.y))
+    down_in_wheel_plane = down_in_wheel_plane / sm.sqrt(
+        down_in_wheel_plane.dot(down_in_wheel_plane))
+    hinge = Ro.locatenew('hinge', (rR - hR) * C.z)   # a point on the rider lean axis
+    mass_centres = {
+        'R': Ro,
+        'BF': Ro.locatenew('BFo', p['xBF'] * C.x + (p['zBF'] + rR) * C.z),
+        'BR': hinge.locatenew('BRo', p['xBR'] * BRf.x + (p['zBR'] + hR) * BRf.z),
+        'H': Fo.locatenew('Ho', (p['xH'] - w) * Hf.x + (p['zH'] + rF) * Hf.z),
+        'F': Fo,
+    }
+    body_frames = {'R': Rf, 'BF': C, 'BR': BRf, 'H': Hf, 'F': Ff}
+    inertias = {
+        'R': me.inertia(C, p['IRxx'], p['IRyy'], p['IRxx']),
+        'BF': me.inertia(C, p['IBFxx'], p['IBFyy'], p['IBFzz'], 0, 0, p['IBFxz']),
+        'BR': me.inertia(BRf, p['IBRxx'], p['IBRyy'], p['IBRzz'], 0, 0, p['IBRxz']),
+        'H': me.inertia(Hf, p['IHxx'], p['IHyy'], p['IHzz'], 0, 0, p['IHxz']),
+        'F': me.inertia(E, p['IFxx'], p['IFyy'], p['IFxx']),
+    }
+
+    qd = [qi.diff(t) for qi in q]
+    qdd = [qi.diff(t, 2) for qi in q]
+    zero_qdd = {qddi: 0 for qddi in qdd}
+
+    def velocity(point):
+        return point.pos_from(O).dt(N)
+
+    def jacobian(vector):
+        return vector.to_matrix(A).jacobian(qd)
+
+    quantities = {}
+    for name in BODIES:
+        v = velocity(mass_centres[name])
+        omega = body_frames[name].ang_vel_in(N)
+        quantities[f'Jv_{name}'] = jacobian(v)
+        quantities[f'Jw_{name}'] = jacobian(omega)
+        # Accelerations with du/dt = 0: the velocity-product terms of Kane's Fr*.
+        quantities[f'av_{name}'] = v.dt(N).to_matrix(A).xreplace(zero_qdd)
+        quantities[f'aw_{name}'] = omega.dt(N).to_matrix(A).xreplace(zero_qdd)
+        inertia = inertias[name].to_matrix(A)
+        quantities[f'I_{name}'] = sm.Matrix([inertia[0, 0], inertia[1, 1], inertia[2, 2],
+                                             inertia[0, 1], inertia[1, 2], inertia[0, 2]])
+
+    # Velocity constraints: the wheels' material points at the contacts do not move.
+    rear_contact = velocity(Ro) + Rf.ang_vel_in(N).cross(rR * L.z)
+    front_contact = velocity(Fo) + Ff.ang_vel_in(N).cross(rF * down_in_wheel_plane)
+    constraint = sm.Matrix([rear_contact.dot(A.x), rear_contact.dot(A.y),
+                            front_contact.dot(A.x), front_contact.dot(A.y),
+                            front_contact.dot(A.z)])
+    constraint_matrix = constraint.jacobian(qd)
+    quantities['constraint_matrix'] = constraint_matrix
+    # d/dt (A(q) u) with du/dt = 0.
+    quantities['constraint_rate'] = (constraint_matrix * sm.Matrix(qd)).diff(t).xreplace(
+        zero_qdd)
+
+    # Holonomic constraint: the height of the front contact, zero on the ground.
+    front_contact_point = Fo.locatenew('Fc', rF * down_in_wheel_plane)
+    holonomic = front_contact_point.pos_from(O).dot(N.z)
+    # Heights of the mass centres above the ground (for the potential energy).
+    heights = sm.Matrix([-mass_centres[name].pos_from(O).dot(N.z) for name in BODIES])
+
+    # Generalized active forces of the two input torques, one column per input.
+    def torque_column(body_frame, axis):
+        return (body_frame.ang_vel_in(N) - C.ang_vel_in(N)).to_matrix(A).jacobian(
+            qd).T * axis.to_matrix(A)
+    input_forces = torque_column(BRf, C.x).row_join(torque_column(Rf, C.y))
+
+    plain = {qi: sm.Symbol(name) for qi, name in zip(q, COORDINATES)}
+    plain_rates = {qdi: sm.Symbol(name + '_d') for qdi, name in zip(qd, COORDINATES)}
+
+    def to_plain(expr):
+        return sm.Matrix(expr).xreplace(plain_rates).xreplace(plain)
+
+    dynamics = [to_plain(quantities[k]) for k in sorted(quantities)]
+    return {
+        'keys': sorted(quantities),
+        'dynamics': dynamics,
+        'holonomic': (to_plain(sm.Matrix([holonomic])),
+                      to_plain(sm.Matrix([holonomic.diff(pitch)]))),
+        'heights': to_plain(heights),
+        'input_forces': to_plain(sm.simplify(input_forces)),
+    }
+
+
+def _emit_function(name, args, doc, matrices, shapes_comment):
+    """Python source of a function that returns the entries of `matrices`, flattened."""
+    import sympy as sm
+    from sympy.printing.pycode import PythonCodePrinter
+
+    printer = PythonCodePrinter({'fully_qualified_modules': False, 'standard': 'python3'})
+    flat = [entry for m in matrices for entry in m]
+    replacements, reduced = sm.cse(flat, symbols=sm.numbered_symbols('t'), order='canonical')
+    lines = [f'    def {name}({", ".join(args)}):', f'        """{doc}"""',
+             f'        {", ".join(PARAMETER_NAMES)}, = p']
+    for symbol, expr in replacements:
+        lines.append(f'        {symbol} = {printer.doprint(expr)}')
+    lines.append(f'        # {shapes_comment}')
+    lines.append('        return (')
+    for expr in reduced:
+        lines.append(f'            {printer.doprint(expr)},')
+    lines.append('        )')
+    return '\n'.join(lines)
+
+
+def generate():
+    """Return the source text of the generated module."""
+    import sympy as sm
+
+    model = derive()
+    config = ('lean', 'pitch', 'steer', 'rider_lean')
+    rates = tuple(name + '_d' for name in COORDINATES)
+    # The yaw enters only through the contact velocity (dx/dt, dy/dt in N seen in A).
+    dyn_args = ('yaw',) + config + rates + ('p',)
+    used = set().union(*(m.free_symbols for m in model['dynamics']))
+    ignorable = {name for name in COORDINATES if sm.Symbol(name) in used} - set(dyn_args)
+    if ignorable:
+        raise RuntimeError(f'dynamics depend on ignorable coordinates {sorted(ignorable)}')
+    keys = model['keys']
+    # Body-major blocks, so the runtime reshapes each block to (body, rows, columns).
+    by_kind = {
+        # Terms that depend on the configuration only.
+        'configuration_terms': [f'{kind}_{b}' for kind in ('I', 'Jv', 'Jw') for b in BODIES]
+        + ['constraint_matrix'],
+        # Terms that depend on the speeds too.
+        'velocity_terms': [f'{kind}_{b}' for kind in ('av', 'aw') for b in BODIES]
+        + ['constraint_rate'],
+    }
+    matrices = dict(zip(keys, model['dynamics']))
+    layouts = {kind: tuple((k, matrices[k].shape) for k in names)
+               for kind, names in by_kind.items()}
+    functions = [
+        _emit_function(
+            'configuration_terms', ('yaw',) + config + ('p',),
+            'Inertias, partial (angular) velocities and the constraint matrix, flattened.',
+            [matrices[k] for k in by_kind['configuration_terms']],
+            'layout: CONFIGURATION_LAYOUT'),
+        _emit_function(
+            'velocity_terms', dyn_args,
+            'Accelerations at du/dt = 0 and d/dt(A) u, flattened.',
+            [matrices[k] for k in by_kind['velocity_terms']], 'layout: VELOCITY_LAYOUT'),
+        _emit_function(
+            'holonomic', ('lean', 'pitch', 'steer', 'p'),
+            'Height of the front contact point (zero on the ground) and its pitch derivative.',
+            model['holonomic'], 'height [m], d height / d pitch [m/rad]'),
+        _emit_function(
+            'heights', config + ('p',),
+            'Heights of the mass centres above the ground [m], in the order of BODIES.',
+            [model['heights']], 'one height per body'),
+        _emit_function(
+            'input_forces', config + ('p',),
+            'Generalized forces of the unit input torques, 9x2 row-major.',
+            [model['input_forces']], 'rows: coordinates; columns: inputs'),
+    ]
+    header = f'''# GENERATED FILE: DO NOT EDIT.
+# Written by `python -m bike_lean_ros.codegen.generate_eom` (sympy {sm.__version__}) from the
+# derivation in bike_lean_ros/codegen/generate_eom.py; run it again to regenerate, and
+# `python -m bike_lean_ros.codegen.generate_eom --check` to check this file is up to date.
+# flake8: noqa
+"""Generated equations of motion of the bicycle with a leaning rider (see generate_eom.py).
+
+`build(sin, cos, tan, sqrt)` returns the functions bound to the given elementary
+functions: math's for speed, cmath's for complex-step differentiation.
+"""
+
+PARAMETER_NAMES = {PARAMETER_NAMES!r}
+COORDINATES = {COORDINATES!r}
+BODIES = {BODIES!r}
+# Inertias are (xx, yy, zz, xy, yz, xz) in the yaw frame A; matrices are row-major.
+CONFIGURATION_LAYOUT = {layouts['configuration_terms']!r}
+VELOCITY_LAYOUT = {layouts['velocity_terms']!r}
+
+
+def build(sin, cos, tan, sqrt):
+    """Return the generated functions bound to these elementary functions."""
+'''
+    body = '\n\n'.join(functions)
+    footer = ('\n\n    return {\n' + ''.join(f"        '{n}': {n},\n" for n in (
+        'configuration_terms', 'velocity_terms', 'holonomic', 'heights', 'input_forces'))
+        + '    }\n')
+    return header + body + footer
+
+
+def main(argv=None):
+    """Regenerate the module, or with --check compare it with the committed one."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--check', action='store_true',
+                        help='exit 1 if the committed module differs from a fresh generation')
+    parser.add_argument('--output', type=pathlib.Path, default=TARGET)
+    args = parser.parse_args(argv)
+    if os.environ.get('PYTHONHASHSEED') != '0':
+        # sympy's printing order of equal-ranked terms may follow the hash seed: fix it.
+        env = dict(os.environ, PYTHONHASHSEED='0')
+        return subprocess.call([sys.executable, '-m', 'bike_lean_ros.codegen.generate_eom']
+                               + list(sys.argv[1:] if argv is None else argv), env=env)
+    text = generate()
+    if args.check:
+        current = args.output.read_text() if args.output.exists() else ''
+        if current != text:
+            print(f'{args.output} is out of date: run python -m '
+                  'bike_lean_ros.codegen.generate_eom', file=sys.stderr)
+            return 1
+        print(f'{args.output} is up to date')
+        return 0
+    args.output.write_text(text)
+    print(f'wrote {args.output}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
