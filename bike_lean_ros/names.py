@@ -1,4 +1,5 @@
-"""The one place that names the model's states, inputs and outputs, and their order.
+"""
+The one place that names the model's states, inputs and outputs, and their order.
 
 Every JSON key, CSV column, ROS parameter and array index in the project comes from
 here. Units are SI; angles follow the benchmark convention of Meijaard et al. 2007

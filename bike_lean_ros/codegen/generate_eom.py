@@ -1,4 +1,5 @@
-"""Derive the equations of motion of the bicycle with a leaning rider and write them as code.
+"""
+Derive the equations of motion of the bicycle with a leaning rider and write them as code.
 
 This is the readable statement of the model (Peterson & Hubbard 2008, built on the Whipple
 benchmark bicycle of Meijaard et al. 2007), derived with sympy.physics.mechanics:
@@ -254,7 +255,8 @@ def generate():
 # derivation in bike_lean_ros/codegen/generate_eom.py; run it again to regenerate, and
 # `python -m bike_lean_ros.codegen.generate_eom --check` to check this file is up to date.
 # flake8: noqa
-"""Generated equations of motion of the bicycle with a leaning rider (see generate_eom.py).
+"""
+Generated equations of motion of the bicycle with a leaning rider (see generate_eom.py).
 
 `build(sin, cos, tan, sqrt)` returns the functions bound to the given elementary
 functions: math's for speed, cmath's for complex-step differentiation.

@@ -3,7 +3,8 @@
 # derivation in bike_lean_ros/codegen/generate_eom.py; run it again to regenerate, and
 # `python -m bike_lean_ros.codegen.generate_eom --check` to check this file is up to date.
 # flake8: noqa
-"""Generated equations of motion of the bicycle with a leaning rider (see generate_eom.py).
+"""
+Generated equations of motion of the bicycle with a leaning rider (see generate_eom.py).
 
 `build(sin, cos, tan, sqrt)` returns the functions bound to the given elementary
 functions: math's for speed, cmath's for complex-step differentiation.

@@ -1,4 +1,5 @@
-"""The nonlinear bicycle with a leaning rider: state derivative, pitch, yaw rate, energy.
+"""
+The nonlinear bicycle with a leaning rider: state derivative, pitch, yaw rate, energy.
 
 The generated Kane terms (`_generated_eom`) give, per body, the partial velocities and the
 velocity-product accelerations; here they become the mass matrix M(q) and forcing f(q, u) of
@@ -16,10 +17,9 @@ z down, positive yaw turns right).
 import cmath
 import math
 
-import numpy as np
-
 from bike_lean_ros import names
 from bike_lean_ros.model import _generated_eom as eom
+import numpy as np
 
 _REAL = eom.build(math.sin, math.cos, math.tan, math.sqrt)
 _COMPLEX = eom.build(cmath.sin, cmath.cos, cmath.tan, cmath.sqrt)
@@ -66,7 +66,8 @@ class PitchError(RuntimeError):
 
 
 class Bicycle:
-    """The bicycle of Peterson & Hubbard 2008, or with `rigid_rider` the Whipple bicycle.
+    """
+    The bicycle of Peterson & Hubbard 2008, or with `rigid_rider` the Whipple bicycle.
 
     The state is `names.FULL_STATES`: the paper's seven states then x, y, yaw and the wheel
     angles. With a rigid rider the rider lean and its rate stay zero.
@@ -120,7 +121,8 @@ class Bicycle:
         return np.array(speeds)
 
     def solve(self, state, torques=(0.0, 0.0), generalized_forces=None):
-        """All coordinate rates and accelerations at a state.
+        """
+        All coordinate rates and accelerations at a state.
 
         Returns (configuration q, rates dq/dt, accelerations d2q/dt2, reduced mass matrix),
         indexed by `_generated_eom.COORDINATES`. `torques` are (rider lean, rear wheel) [N m];
@@ -220,7 +222,7 @@ class Bicycle:
         return self.solve(state)[1][COORDINATE_INDEX['yaw']]
 
     def upright_state(self, speed):
-        """The upright, straight-running state at `speed` [m/s] (rear wheel rate -v/rR)."""
+        """Return the upright, straight-running state at `speed` [m/s] (wheel rate -v/rR)."""
         state = np.zeros(len(names.FULL_STATES))
         state[names.FULL_STATE_INDEX['rear_wheel_rate']] = -speed / self.parameters['rR']
         return state

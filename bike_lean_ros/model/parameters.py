@@ -1,4 +1,5 @@
-"""Bicycle parameter sets: loading from YAML and validation.
+"""
+Bicycle parameter sets: loading from YAML and validation.
 
 Names follow Meijaard et al. 2007 for the wheels, the fork and the geometry; the rear frame
 with the rider's legs is BF and the rider's upper body BR (Peterson & Hubbard 2008, Table 2),
@@ -10,10 +11,9 @@ own mass centre in the benchmark axes, in kg m^2, as matrix entries (IBFxz is th
 import math
 import pathlib
 
+from bike_lean_ros.model._generated_eom import PARAMETER_NAMES
 import numpy as np
 import yaml
-
-from bike_lean_ros.model._generated_eom import PARAMETER_NAMES
 
 MASSES = ('mR', 'mBF', 'mBR', 'mH', 'mF')
 LENGTHS_POSITIVE = ('w', 'rR', 'rF', 'hR')
@@ -32,7 +32,8 @@ class ParameterError(ValueError):
 
 
 def ros_parameters(data, path):
-    """Return the parameter mapping of a YAML document, plain or in ROS params-file form.
+    """
+    Return the parameter mapping of a YAML document, plain or in ROS params-file form.
 
     A ROS 2 params file nests the parameters as ``<node or /**>: {ros__parameters: {...}}``;
     the same file then serves both the command line and ``--ros-args --params-file``.
@@ -88,12 +89,13 @@ class BicycleParameters:
         return self.values[name]
 
     def inertia_matrix(self, body):
-        """The 3x3 inertia matrix of a body ('R', 'BF', 'BR', 'H', 'F') about its mass centre."""
+        """Return the 3x3 inertia matrix of a body (R, BF, BR, H, F) about its mass centre."""
         xx, yy, zz, xz = (0.0 if n is None else self.values[n] for n in INERTIAS[body])
         return np.array([[xx, 0.0, xz], [0.0, yy, 0.0], [xz, 0.0, zz]])
 
     def combined_rear_body(self):
-        """Mass, mass centre (x, z) and inertia of BF and BR together, rider lean zero.
+        """
+        Mass, mass centre (x, z) and inertia of BF and BR together, rider lean zero.
 
         This is the benchmark's rigid rear body B when the split is consistent.
         """

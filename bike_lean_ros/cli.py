@@ -1,0 +1,169 @@
+"""
+`bike-lean`: the ROS-free command line (linearize, simulate, ...).
+
+Bad input (a parameter file, an option) exits with status 2 and one line naming what is
+wrong; no traceback. Signs and units are the benchmark's (x forward, y right, z down).
+"""
+
+import argparse
+import json
+import math
+import sys
+
+from bike_lean_ros import paths
+from bike_lean_ros.model.parameters import BicycleParameters, ParameterError
+import numpy as np
+
+EXIT_BAD_INPUT = 2
+EXIT_FELL = 3
+
+
+class UsageError(Exception):
+    """An option value that cannot be used; reported as 'bike-lean: error: ...', exit 2."""
+
+
+def load_model(args):
+    """Build the bicycle model of --params (and --rigid-rider)."""
+    from bike_lean_ros.model.bicycle import Bicycle
+    parameters = BicycleParameters.from_yaml(args.params)
+    return Bicycle(parameters, rigid_rider=getattr(args, 'rigid_rider', False))
+
+
+def _matrix(m):
+    return np.asarray(m, dtype=float).tolist()
+
+
+def cmd_linearize(args):
+    """Print A, B, G and the eigenvalues (and with --rigid-rider M, C1, K0, K2)."""
+    from bike_lean_ros.model import linear
+    model = load_model(args)
+    result = linear.linearize(model, args.speed).as_dict()
+    if model.rigid_rider:
+        result.update({k: _matrix(v) for k, v in linear.canonical_form(model).items()})
+    if args.json:
+        print(json.dumps(result, indent=1))
+        return 0
+    np.set_printoptions(precision=6, suppress=True, linewidth=120)
+    print(f'speed {args.speed} m/s, states {", ".join(result["states"])}')
+    for key in ('A', 'B', 'G', 'M', 'C1', 'K0', 'K2'):
+        if key in result:
+            print(f'{key} =\n{np.array(result[key])}')
+    print('eigenvalues [1/s]:')
+    for re, im in result['eigenvalues']:
+        print(f'  {re: .10f} {im:+.10f}j')
+    return 0
+
+
+def parse_initial(text, model):
+    """Parse the --initial JSON object, keyed by state names, into a state vector."""
+    from bike_lean_ros import sim
+    try:
+        values = json.loads(text) if text else {}
+    except json.JSONDecodeError as error:
+        raise UsageError(f'--initial: not valid JSON: {error}') from None
+    if not isinstance(values, dict):
+        raise UsageError('--initial: expected a JSON object keyed by state names')
+    for key, value in values.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(
+                value):
+            raise UsageError(f'--initial: {key}: expected a finite number, got {value!r}')
+    try:
+        return sim.initial_state(model, values)
+    except (KeyError, ValueError) as error:
+        raise UsageError(f'--initial: {error.args[0]}') from None
+
+
+def cmd_simulate(args):
+    """Simulate the nonlinear model; write a CSV and print a one-line JSON summary."""
+    from bike_lean_ros import sim
+    model = load_model(args)
+    state = parse_initial(args.initial, model)
+    if not args.duration > 0 or not args.dt > 0:
+        raise UsageError('--duration and --dt must be positive')
+    result = sim.run(model, state, args.duration, args.dt)
+    if args.output:
+        result.write_csv(args.output)
+    final = result.rows[-1]
+    summary = {'event': 'fallen' if result.fallen else 'completed',
+               'time': final[0], 'fall_time': result.fall_time,
+               'energy_drift': float(np.ptp(result.column('energy'))
+                                     / abs(result.column('energy')[0]))}
+    print(json.dumps(summary))
+    if result.fallen:
+        print(f'bike-lean: the bicycle fell at t = {result.fall_time:.4f} s '
+              f'(|lean| reached {math.degrees(sim.DEFAULT_LEAN_LIMIT):.0f} deg)',
+              file=sys.stderr)
+        if args.fail_on_fall:
+            return EXIT_FELL
+    return 0
+
+
+def cmd_demo(args):
+    """Print the paper's linear analysis (critical speeds, RHP zeros) without ROS."""
+    from bike_lean_ros.model import linear
+    from bike_lean_ros.model.bicycle import Bicycle
+    parameters = BicycleParameters.from_yaml(args.params)
+    rigid = Bicycle(parameters, rigid_rider=True)
+    free = Bicycle(parameters)
+    speeds_rigid = linear.critical_speeds(rigid)
+    speeds_free = linear.critical_speeds(free)
+    print(f'parameters: {args.params}')
+    print(f'rigid rider (Whipple): weave {speeds_rigid["weave"]:.10f} m/s, '
+          f'capsize {speeds_rigid["capsize"]:.10f} m/s')
+    print(f'leaning rider:         weave {speeds_free["weave"]:.4f} m/s, '
+          f'capsize {speeds_free["capsize"]:.4f} m/s (paper: 4.53, 6.4 as printed)')
+    tf = linear.lean_torque_to_yaw_rate(free, 7.0)
+    print('tau_phi_r -> yaw rate at 7 m/s: zeros '
+          + ', '.join(f'{z.real:.4f}' if abs(z.imag) < 1e-9 else f'{z:.4f}'
+                      for z in tf['zeros']))
+    return 0
+
+
+def build_parser():
+    """Return the argument parser of bike-lean."""
+    default_params = str(paths.config_file('bicycle.yaml'))
+    parser = argparse.ArgumentParser(prog='bike-lean', description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest='command', required=True)
+
+    def with_params(p):
+        p.add_argument('--params', default=default_params,
+                       help=f'bicycle parameter file (default {default_params})')
+        return p
+
+    p = with_params(sub.add_parser('linearize', help='linearize about the upright state'))
+    p.add_argument('--speed', type=float, required=True, help='forward speed [m/s]')
+    p.add_argument('--rigid-rider', action='store_true',
+                   help='lock the rider lean (the Whipple bicycle); adds M, C1, K0, K2')
+    p.add_argument('--json', action='store_true', help='print one JSON object')
+    p.set_defaults(func=cmd_linearize)
+
+    p = with_params(sub.add_parser('simulate', help='simulate the nonlinear model'))
+    p.add_argument('--duration', type=float, required=True, help='simulated time [s]')
+    p.add_argument('--dt', type=float, default=0.005,
+                   help='output step and control period [s] (default 0.005)')
+    p.add_argument('--initial', default='',
+                   help='JSON object of initial states by name (missing states are zero)')
+    p.add_argument('--output', help='CSV file to write (a header names columns and units)')
+    p.add_argument('--rigid-rider', action='store_true', help='lock the rider lean')
+    p.add_argument('--fail-on-fall', action='store_true',
+                   help=f'exit {EXIT_FELL} if the bicycle falls')
+    p.set_defaults(func=cmd_simulate)
+
+    p = with_params(sub.add_parser('demo', help='the ROS-free demonstration'))
+    p.set_defaults(func=cmd_demo)
+    return parser
+
+
+def main(argv=None):
+    """Entry point of bike-lean; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (ParameterError, UsageError) as error:
+        print(f'bike-lean: error: {error}', file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == '__main__':
+    sys.exit(main())

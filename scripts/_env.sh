@@ -1,0 +1,68 @@
+# shellcheck shell=bash
+# Sourced helper: set up (idempotently) and activate the project's .venv.
+#
+#   . scripts/_env.sh
+#
+# Creates .venv in the checkout root with the first Python 3.10-3.13 found,
+# installs requirements.txt only when it changed since the last install,
+# reinstalls this package (fast, so edits are picked up) and exports
+# AMENT_PREFIX_PATH, PATH and PYTHONNOUSERSITE.  Leaves the cwd unchanged.
+
+_bike_env() {
+    local root venv py cand stamp want
+    root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)" || return 1
+    venv="$root/.venv"
+    export PYTHONNOUSERSITE=1
+
+    if ! { [ -x "$venv/bin/python" ] && "$venv/bin/python" -c '' 2>/dev/null; }; then
+        py=""
+        for cand in python3.13 python3.12 python3.11 python3.10 python3; do
+            # Run it: a pyenv shim exists even when its version is not selected.
+            if command -v "$cand" >/dev/null 2>&1 && "$cand" -c \
+                'import sys; sys.exit(not (3, 10) <= sys.version_info[:2] <= (3, 13))' \
+                >/dev/null 2>&1; then
+                py="$cand"
+                break
+            fi
+        done
+        if [ -z "$py" ]; then
+            echo "scripts/_env.sh: error: no working Python 3.10-3.13 found" \
+                "(tried python3.13 python3.12 python3.11 python3.10 python3)" >&2
+            return 1
+        fi
+        echo "scripts/_env.sh: creating .venv with $py ($(command -v "$py"))" >&2
+        rm -rf "$venv"
+        "$py" -m venv "$venv" || return 1
+    fi
+
+    stamp="$venv/.requirements.sha256"
+    want="$(cd "$root" && sha256sum requirements.txt)" || return 1
+    if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
+        echo "scripts/_env.sh: installing requirements.txt into .venv" >&2
+        rm -f "$stamp"
+        "$venv/bin/python" -m pip install --quiet -r "$root/requirements.txt" || return 1
+        printf '%s\n' "$want" > "$stamp"
+    fi
+
+    # Stale files in build/ would otherwise end up in the wheel.
+    rm -rf "$root/build"
+    (cd "$root" && "$venv/bin/python" -m pip install --no-deps --no-build-isolation \
+        --force-reinstall --quiet .) || return 1
+
+    export AMENT_PREFIX_PATH="$venv"
+    export VIRTUAL_ENV="$venv"
+    case ":$PATH:" in
+        "$venv/bin:"*) ;;
+        *) export PATH="$venv/bin:$PATH" ;;
+    esac
+}
+
+_bike_env
+_bike_env_rc=$?
+unset -f _bike_env
+if [ "$_bike_env_rc" -ne 0 ]; then
+    unset _bike_env_rc
+    echo "scripts/_env.sh: environment setup failed" >&2
+    return 1 2>/dev/null || exit 1
+fi
+unset _bike_env_rc
