@@ -1,0 +1,40 @@
+"""Shared fixtures: the models, and the published reference data in ../shared/reference."""
+
+import json
+import pathlib
+
+from bike_lean_ros.model.bicycle import Bicycle
+from bike_lean_ros.model.parameters import BicycleParameters
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+REFERENCE = ROOT.parent / 'shared' / 'reference'
+BICYCLE_YAML = ROOT / 'config' / 'bicycle.yaml'
+
+
+def reference(name):
+    """Load one published reference file of ../shared/reference."""
+    path = REFERENCE / name
+    if not path.is_file():
+        pytest.fail(f'reference data {path} is missing: the tests compare with it')
+    return json.loads(path.read_text())
+
+
+@pytest.fixture(scope='session')
+def parameters():
+    return BicycleParameters.from_yaml(BICYCLE_YAML)
+
+
+@pytest.fixture(scope='session')
+def rigid(parameters):
+    return Bicycle(parameters, rigid_rider=True)
+
+
+@pytest.fixture(scope='session')
+def free(parameters):
+    return Bicycle(parameters)
+
+
+@pytest.fixture(scope='session')
+def whipple():
+    return reference('whipple_benchmark.json')

@@ -1,0 +1,218 @@
+"""The nonlinear model against published numbers (Meijaard 2007, Basu-Mandal 2007, the paper)."""
+
+import json
+
+from bike_lean_ros import names, sim
+from bike_lean_ros.model import linear
+from bike_lean_ros.model.bicycle import COORDINATE_INDEX
+from conftest import reference
+import numpy as np
+import pytest
+
+
+def test_split_rear_body_adds_up_to_the_benchmark_body_b(parameters, whipple):
+    b = whipple['parameters']
+    mass, centre, inertia = parameters.combined_rear_body()
+    # The exact split rule of Table 2: equal to machine precision (a few ulps of 11 kg m^2).
+    assert mass == b['mB']
+    np.testing.assert_allclose(centre, [b['xB'], b['zB']], rtol=0, atol=1e-15)
+    expected = [[b['IBxx'], 0, b['IBxz']], [0, b['IByy'], 0], [b['IBxz'], 0, b['IBzz']]]
+    np.testing.assert_allclose(inertia, expected, rtol=0, atol=1e-14)
+
+
+def test_table2_inertias_round_to_the_printed_values(parameters):
+    table2 = reference('peterson_hubbard_2008.json')['table2_extended_parameters']
+    for body, key in (('BF', 'frame_with_rider_legs_BF'), ('BR', 'rider_upper_body_BR')):
+        printed = np.array(table2[key]['I_about_own_com'])
+        np.testing.assert_array_equal(np.round(parameters.inertia_matrix(body), 3), printed)
+
+
+@pytest.mark.parametrize('matrix', ['M', 'C1', 'K0', 'K2'])
+def test_rigid_rider_canonical_matrices_match_meijaard_2007(rigid, whipple, matrix):
+    ours = linear.canonical_form(rigid)[matrix]
+    published = np.array(whipple[matrix])
+    # 1e-12 relative to the matrix's largest entry (C1 and K2 have exact zeros).
+    scale = np.abs(published).max()
+    assert np.abs(ours - published).max() <= 1e-12 * scale
+
+
+def test_rigid_rider_eigenvalues_match_meijaard_2007_table(rigid, whipple):
+    for row in whipple['eigenvalue_table']:
+        ours = list(linear.lateral_eigenvalues(rigid, row['v']))
+        assert len(ours) == len(row['eigenvalues'])
+        for re, im in row['eigenvalues']:
+            value = complex(re, im)
+            nearest = min(ours, key=lambda z: abs(z - value))
+            ours.remove(nearest)
+            # The table prints 14 significant digits; 1e-11 relative leaves room for them.
+            assert abs(nearest - value) <= 1e-11 * abs(value), (row['v'], value, nearest)
+
+
+def test_rigid_rider_weave_and_capsize_speeds_match_meijaard_2007(rigid, whipple):
+    speeds = linear.critical_speeds(rigid)
+    assert speeds['weave'] == pytest.approx(whipple['critical_speeds']['weave_v_w'],
+                                            abs=1e-9)
+    assert speeds['capsize'] == pytest.approx(whipple['critical_speeds']['capsize_v_c'],
+                                              abs=1e-9)
+
+
+def _published_digits_tolerance(value, significant):
+    """Half a unit in the last published digit of `value`."""
+    exponent = np.floor(np.log10(abs(value)))
+    return 0.5 * 10.0 ** (exponent - significant + 1)
+
+
+def test_rigid_rider_reproduces_basu_mandal_2007_table1(rigid):
+    table = reference('basu_mandal_2007_table1.json')
+    state_in = table['benchmark_coordinates']
+    figures = table['significant_figures']
+    inputs = {name: state_in[name] for name in
+              ('lean', 'steer', 'lean_rate', 'steer_rate', 'rear_wheel_rate')}
+    # Each published input is rounded; its half unit in the last digit, moved through the
+    # model's sensitivities, bounds how closely the outputs can agree with the table.
+    input_figures = {'lean': figures['psi'], 'steer': figures['psif'],
+                     'lean_rate': figures['psid'], 'steer_rate': figures['psifd'],
+                     'rear_wheel_rate': figures['betard']}
+
+    def evaluate(values):
+        q, rates, acc, _, _ = rigid.solve(sim.initial_state(rigid, values))
+        return np.concatenate([q, rates, acc])
+
+    base = evaluate(inputs)
+    spread = np.zeros_like(base)
+    for name, value in inputs.items():
+        half = _published_digits_tolerance(value, input_figures[name])
+        spread += np.abs(evaluate(dict(inputs, **{name: value + half})) - base)
+    c = COORDINATE_INDEX
+    checks = [
+        # (our index, published value, published significant figures)
+        (9 + c['yaw'], state_in['dependent_rates']['yaw_rate'], figures['thetad']),
+        (9 + c['pitch'], state_in['dependent_rates']['pitch_rate'], figures['phid']),
+        (9 + c['front_wheel_angle'], state_in['dependent_rates']['front_wheel_rate'],
+         figures['betafd']),
+    ] + [(18 + c[coordinate], state_in['accelerations'][key], figures[bm_key])
+         for coordinate, key, bm_key in (
+             ('yaw', 'yaw', 'thetadd'), ('lean', 'lean', 'psidd'), ('pitch', 'pitch', 'phidd'),
+             ('rear_wheel_angle', 'rear_wheel', 'betardd'), ('steer', 'steer', 'psifdd'),
+             ('front_wheel_angle', 'front_wheel', 'betafdd'))]
+    for index, published, significant in checks:
+        tolerance = _published_digits_tolerance(published, significant) + spread[index]
+        assert abs(base[index] - published) <= tolerance, (index, base[index], published)
+    # The pitch is solved from the constraint; Basu-Mandal print it (as pi - phi) to 14
+    # figures of phi, i.e. to 1e-13 rad, from lean and steer that are rounded themselves.
+    assert base[c['pitch']] == pytest.approx(state_in['pitch'], abs=1e-13 + spread[c['pitch']])
+
+
+def test_pitch_solves_the_holonomic_constraint_to_1e_12(free):
+    rng = np.random.default_rng(1)
+    assert free.pitch(0.0, 0.0, guess=0.1) == pytest.approx(0.0, abs=1e-15)
+    for lean, steer in rng.uniform([-1.0, -1.0], [1.0, 1.0], size=(50, 2)):
+        pitch = free.pitch(lean, steer, guess=0.0)
+        assert abs(free.contact_height(lean, steer, pitch)) < 1e-12
+
+
+def _conservation(model, initial, duration):
+    result = sim.run(model, sim.initial_state(model, initial), duration, 0.01)
+    energy = result.column('energy')
+    drift = np.ptp(energy) / abs(energy[0])
+    heights = [abs(model.contact_height(row[1 + names.FULL_STATE_INDEX['lean']],
+                                        row[1 + names.FULL_STATE_INDEX['steer']],
+                                        row[sim.CSV_COLUMNS.index('pitch')]))
+               for row in result.rows]
+    return result, drift, max(heights)
+
+
+def test_torque_free_rigid_rider_at_5_mps_conserves_energy_and_contact(rigid):
+    result, drift, height = _conservation(
+        rigid, {'rear_wheel_rate': -5.0 / 0.3, 'lean_rate': 0.5}, 10.0)
+    assert not result.fallen
+    assert drift < 1e-8
+    assert height < 1e-10
+    # 5 m/s is inside the benchmark's stable range (4.29..6.02 m/s): the weave decays.
+    lean = result.column('lean')
+    assert np.abs(lean[-100:]).max() < 0.1 * np.abs(lean).max()
+
+
+def test_torque_free_free_rider_is_unstable_and_conserves_energy(free):
+    result, drift, height = _conservation(
+        free, {'rear_wheel_rate': -5.0 / 0.3, 'rider_lean': 0.01}, 1.0)
+    assert drift < 1e-8
+    assert height < 1e-10
+    # The rider pair's unstable eigenvalue (about 3.1/s) grows the lean tenfold in 1 s.
+    assert abs(result.column('rider_lean')[-1]) > 10 * 0.01
+
+
+def test_simulation_stops_with_fallen_when_the_lean_limit_is_passed(rigid):
+    result = sim.run(rigid, sim.initial_state(rigid, {'lean': 0.3}), 5.0, 0.01)
+    assert result.fallen
+    assert 0.0 < result.fall_time < 5.0
+    assert abs(result.column('lean')[-1]) == pytest.approx(sim.DEFAULT_LEAN_LIMIT, abs=1e-6)
+
+
+def test_linearization_has_the_structure_of_the_papers_eqn_1_to_3(free):
+    lm = linear.linearize(free, 7.0)
+    s = names.STATE_INDEX
+    assert lm.A.shape == (7, 7) and lm.B.shape == (7, 2) and lm.G.shape == (2, 7)
+    # Upright, the rear wheel rate decouples: its row and column of A vanish, and only the
+    # wheel torque drives it.
+    wheel = s['rear_wheel_rate']
+    assert np.all(lm.A[wheel] == 0) and np.all(lm.A[:, wheel] == 0)
+    assert np.all(np.delete(lm.B[:, 1], wheel) == 0) and lm.B[wheel, 1] > 0
+    assert lm.B[wheel, 0] == 0
+    np.testing.assert_array_equal(lm.G[1], np.eye(7)[wheel])
+    # The yaw rate, linearized, depends on the steer and the steer rate only (Meijaard Eqn
+    # A 1): psi_dot = (v delta + c delta_dot) cos(lam) / w.
+    p = free.parameters
+    expected = np.zeros(7)
+    expected[s['steer']] = 7.0 * np.cos(p['lam']) / p['w']
+    expected[s['steer_rate']] = p['c'] * np.cos(p['lam']) / p['w']
+    np.testing.assert_allclose(lm.G[0], expected, rtol=1e-14, atol=1e-15)
+
+
+SPEEDS = np.round(np.arange(0.5, 10.01, 0.5), 2)
+
+
+@pytest.mark.parametrize('speed', SPEEDS)
+def test_lean_torque_to_yaw_rate_has_two_real_rhp_zeros_at_every_speed(free, speed):
+    zeros = linear.lean_torque_to_yaw_rate(free, speed)['zeros']
+    rhp = zeros[zeros.real > 0]
+    assert len(rhp) == 2
+    assert np.all(np.abs(rhp.imag) < 1e-9)
+
+
+def test_open_loop_has_two_real_rhp_poles_at_7_mps(free):
+    poles = linear.lean_torque_to_yaw_rate(free, 7.0)['poles']
+    rhp = poles[poles.real > 0]
+    assert len(rhp) == 2 and np.all(rhp.imag == 0)
+
+
+@pytest.mark.parametrize('speed', SPEEDS)
+def test_rider_pair_has_one_unstable_member_at_every_speed(free, speed):
+    a = linear.linearize(free, speed).A
+    keep = [i for i, n in enumerate(free.states) if n != 'rear_wheel_rate']
+    values, vectors = np.linalg.eig(a[np.ix_(keep, keep)])
+    angles = np.abs(vectors[:3])  # lean, steer, rider lean components
+    rider_share = angles[2] / angles.sum(axis=0)
+    real = np.flatnonzero(np.abs(values.imag) < 1e-9)
+    pair = real[np.argsort(rider_share[real])[-2:]]
+    assert np.all(rider_share[pair] > 0.6)
+    assert sorted(np.sign(values[pair].real)) == [-1.0, 1.0]
+
+
+def test_extended_model_critical_speeds_agree_with_the_papers_printed_figures(free):
+    speeds = linear.critical_speeds(free)
+    # Printed: weave 4.53 m/s; capsize '6.4', read as 6.04 (the extraction drops zeros).
+    assert round(speeds['weave'], 2) == 4.53
+    assert round(speeds['capsize'], 2) == 6.04
+
+
+def test_rigid_rider_ignores_the_rider_lean_torque(rigid):
+    lm = linear.linearize(rigid, 5.0)
+    assert lm.inputs == ('rear_wheel_torque',)
+    assert lm.B.shape == (5, 1)
+
+
+def test_linearize_json_is_complete(free):
+    data = json.loads(json.dumps(linear.linearize(free, 3.0).as_dict()))
+    assert data['states'] == list(names.STATES)
+    assert len(data['eigenvalues']) == 7
