@@ -149,3 +149,30 @@ def run(model, state, duration, dt, controller=None, reference=None):
         plant.step(torques, dt)
         plant.time = (k + 1) * dt  # no accumulated rounding in the clock
     return Run(rows, plant.fallen, plant.fall_time)
+
+
+def measured_outputs(model, state):
+    """Return the controlled outputs z = (yaw rate, rear wheel rate) [rad/s] of a state."""
+    return (model.yaw_rate(state), state[names.FULL_STATE_INDEX['rear_wheel_rate']])
+
+
+def paper_states(state):
+    """Return the paper's seven states (names.STATES) of a full state vector."""
+    return state[:len(names.STATES)]
+
+
+def closed_loop(model, controller, scenario, rate):
+    """
+    Run a scenario with a controller at `rate` [Hz], zero-order hold on the torques.
+
+    The controller sees the state and outputs at the start of each tick and the reference
+    in force then; this is what the ROS graph does in lockstep.
+    """
+    controller.reset()
+    dt = 1.0 / rate
+
+    def law(time, state):
+        return controller(paper_states(state), measured_outputs(model, state),
+                          scenario.reference(time))
+    return run(model, initial_state(model, scenario.initial), scenario.duration, dt,
+               controller=law, reference=scenario.reference)

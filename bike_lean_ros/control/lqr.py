@@ -1,0 +1,132 @@
+"""
+LQR design with output weighting and set-point feedforward (Peterson & Hubbard 2008, Eqn 4-15).
+
+    u = -K x + (K F + N) r,   [x_eq; u_eq] = [[A, B], [G, H]]^-1 [0; r],
+    F: top 7 rows, right 2 columns;  N: bottom 2 rows, right 2 columns,
+
+with K minimizing J = integral(z' Q z + u' R u) dt, z = G x (H = 0), i.e. control.lqr on
+Q_x = G' Q G. The reference r is (yaw rate, rear wheel rate) in rad/s, benchmark signs.
+"""
+
+from dataclasses import dataclass
+
+from bike_lean_ros import names
+import control
+import numpy as np
+
+
+class DesignError(ValueError):
+    """An LQR that cannot be designed; the message says why."""
+
+
+@dataclass
+class Gains:
+    """The controller of one design: u = -K x + (K F + N) r."""
+
+    speed: float
+    K: np.ndarray
+    N: np.ndarray
+    F: np.ndarray
+    Q: np.ndarray
+    R: np.ndarray
+    closed_loop_eigenvalues: np.ndarray
+
+    @property
+    def feedforward(self):
+        """K F + N (2x2), the gain of the reference."""
+        return self.K @ self.F + self.N
+
+    def as_dict(self):
+        """Return a JSON-ready description in the model's state and input order."""
+        ev = self.closed_loop_eigenvalues
+        return {
+            'speed': self.speed, 'states': list(names.STATES), 'inputs': list(names.INPUTS),
+            'outputs': list(names.OUTPUTS), 'K': self.K.tolist(), 'N': self.N.tolist(),
+            'F': self.F.tolist(), 'Q': self.Q.tolist(), 'R': self.R.tolist(),
+            'closed_loop_eigenvalues': [[float(v.real), float(v.imag)] for v in ev],
+        }
+
+
+def _check_weights(q, r, n_outputs, n_inputs):
+    q = np.atleast_2d(np.asarray(q, dtype=float))
+    r = np.atleast_2d(np.asarray(r, dtype=float))
+    if q.shape == (1, n_outputs):
+        q = np.diag(q[0])
+    if r.shape == (1, n_inputs):
+        r = np.diag(r[0])
+    if q.shape != (n_outputs, n_outputs) or r.shape != (n_inputs, n_inputs):
+        raise DesignError(f'weights must be {n_outputs}x{n_outputs} (Q) and '
+                          f'{n_inputs}x{n_inputs} (R), got {q.shape} and {r.shape}')
+    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(r))):
+        raise DesignError('weights must be finite')
+    if not np.allclose(q, q.T) or not np.allclose(r, r.T):
+        raise DesignError('weights must be symmetric')
+    if np.linalg.eigvalsh(q).min() < 0:
+        raise DesignError(f'Q must be positive semi-definite (eigenvalues '
+                          f'{np.linalg.eigvalsh(q)})')
+    if np.linalg.eigvalsh(r).min() <= 0:
+        raise DesignError(f'R must be positive definite (eigenvalues {np.linalg.eigvalsh(r)})')
+    return q, r
+
+
+def check_stabilizable(a, b, speed):
+    """Raise DesignError if a mode with Re >= 0 cannot be moved by the inputs (PBH test)."""
+    n = a.shape[0]
+    for value in np.linalg.eigvals(a):
+        if value.real >= -1e-9:
+            rank = np.linalg.matrix_rank(np.hstack([a - value * np.eye(n), b]), tol=1e-9)
+            if rank < n:
+                raise DesignError(
+                    f'not stabilizable at {speed} m/s: the mode with eigenvalue '
+                    f'{value.real:.6g}{value.imag:+.6g}j is not reachable from the torques')
+
+
+def feedforward_matrices(a, b, g):
+    """F (n x p) and N (m x p) of Eqn 6-7; DesignError if the steady state is not unique."""
+    n, m = b.shape
+    p = g.shape[0]
+    system = np.block([[a, b], [g, np.zeros((p, m))]])
+    if np.linalg.matrix_rank(system) < n + m:
+        raise DesignError('[[A, B], [G, 0]] is singular: no unique steady state for a '
+                          'reference (a transmission zero at s = 0)')
+    inverse = np.linalg.inv(system)
+    return inverse[:n, n:], inverse[n:, n:]
+
+
+def design_lqr(linear_model, output_weights, input_weights):
+    """Design the paper's controller on a `LinearModel`: returns Gains(K, N, F, ...)."""
+    a, b, g = linear_model.A, linear_model.B, linear_model.G
+    q, r = _check_weights(output_weights, input_weights, g.shape[0], b.shape[1])
+    check_stabilizable(a, b, linear_model.speed)
+    q_states = g.T @ q @ g
+    q_states = 0.5 * (q_states + q_states.T)  # exactly symmetric, as control.lqr checks
+    try:
+        k, _, closed_loop = control.lqr(a, b, q_states, r)
+    except (ValueError, np.linalg.LinAlgError, control.ControlArgument) as error:
+        raise DesignError(f'LQR design failed at {linear_model.speed} m/s: {error}') from None
+    f, n = feedforward_matrices(a, b, g)
+    return Gains(linear_model.speed, np.asarray(k), n, f, q, r, np.asarray(closed_loop))
+
+
+def design_lqi(linear_model, output_weights, input_weights, integral_weights):
+    """LQR on the model with integral states xi' = z - r: returns (Gains, K_integral)."""
+    a, b, g = linear_model.A, linear_model.B, linear_model.G
+    q, r = _check_weights(output_weights, input_weights, g.shape[0], b.shape[1])
+    qi, _ = _check_weights(integral_weights, np.eye(b.shape[1]), g.shape[0], b.shape[1])
+    n, m = b.shape
+    p = g.shape[0]
+    a_aug = np.block([[a, np.zeros((n, p))], [g, np.zeros((p, p))]])
+    b_aug = np.vstack([b, np.zeros((p, m))])
+    check_stabilizable(a_aug, b_aug, linear_model.speed)
+    q_aug = np.zeros((n + p, n + p))
+    q_aug[:n, :n] = g.T @ q @ g
+    q_aug[n:, n:] = qi
+    q_aug = 0.5 * (q_aug + q_aug.T)
+    try:
+        k_aug, _, closed_loop = control.lqr(a_aug, b_aug, q_aug, r)
+    except (ValueError, np.linalg.LinAlgError, control.ControlArgument) as error:
+        raise DesignError(f'LQI design failed at {linear_model.speed} m/s: {error}') from None
+    f, n_ff = feedforward_matrices(a, b, g)
+    gains = Gains(linear_model.speed, np.asarray(k_aug)[:, :n], n_ff, f, q, r,
+                  np.asarray(closed_loop))
+    return gains, np.asarray(k_aug)[:, n:]
