@@ -137,7 +137,7 @@ def design_schedule(model, settings):
 
 
 def build(model, settings, mode=None):
-    """The controller of `settings` (a validated controller config) for a free-rider model."""
+    """Build the controller of `settings` (a validated controller config) for a model."""
     mode = mode or settings['mode']
     period = 1.0 / settings['rate']
     actuator = (Actuator(settings['torque_limits'], settings['actuator_time_constant'],
