@@ -33,7 +33,7 @@ class Scenario:
     source: str = '<scenario>'
 
     def reference(self, time):
-        """Return the reference (yaw rate, rear wheel rate) [rad/s] in force at `time` [s]."""
+        """Return the yaw-rate and rear-wheel-rate reference [rad/s] in force at `time` [s]."""
         current = self.steps[0]
         for step in self.steps:
             # A step at t applies from the tick at t on, despite rounding of k * dt.
