@@ -109,6 +109,9 @@ def derive():
         'F': Fo,
     }
     body_frames = {'R': Rf, 'BF': C, 'BR': BRf, 'H': Hf, 'F': Ff}
+    # Frames in which each body's inertia is constant (the wheels' are symmetric about their
+    # axles, so the frames that do not spin with them serve): rotational terms go there.
+    inertia_frames = {'R': C, 'BF': C, 'BR': BRf, 'H': Hf, 'F': E}
     inertias = {
         'R': me.inertia(C, p['IRxx'], p['IRyy'], p['IRxx']),
         'BF': me.inertia(C, p['IBFxx'], p['IBFyy'], p['IBFzz'], 0, 0, p['IBFxz']),
@@ -127,18 +130,39 @@ def derive():
     def jacobian(vector):
         return vector.to_matrix(A).jacobian(qd)
 
-    quantities = {}
+    # Kane's equations, Fr + Fr* = 0, with the generalized speeds u = dq/dt: for each body
+    # the partial velocities Jv (of the mass centre) and Jw (angular), the accelerations
+    # a = Jv du/dt + av, alpha = Jw du/dt + aw, and
+    #   Fr + Fr* = sum_b Jv' m (g n3 - a) - Jw' (I alpha + w x I w) = f - M du/dt,
+    # so with J = [Jv_b...; Jw_b...] and K = [m Jv_b...; I Jw_b...] (30x9 each),
+    # translations in the yaw frame A and each body's rotation in a frame where its
+    # inertia is constant (Euler's equations hold in any basis),
+    #   M = J' K,  f = J' [m (g n3 - av)...; -(I aw + w x I w)...] + input forces.
+    n3 = sm.Matrix([0, 0, 1])
+    rates = sm.Matrix(qd)
+    jv_rows, jw_rows, k_v_rows, k_w_rows, f_v, f_w = [], [], [], [], [], []
     for name in BODIES:
         v = velocity(mass_centres[name])
-        omega = body_frames[name].ang_vel_in(N)
-        quantities[f'Jv_{name}'] = jacobian(v)
-        quantities[f'Jw_{name}'] = jacobian(omega)
-        # Accelerations with du/dt = 0: the velocity-product terms of Kane's Fr*.
-        quantities[f'av_{name}'] = v.dt(N).to_matrix(A).xreplace(zero_qdd)
-        quantities[f'aw_{name}'] = omega.dt(N).to_matrix(A).xreplace(zero_qdd)
-        inertia = inertias[name].to_matrix(A)
-        quantities[f'I_{name}'] = sm.Matrix([inertia[0, 0], inertia[1, 1], inertia[2, 2],
-                                             inertia[0, 1], inertia[1, 2], inertia[0, 2]])
+        omega_vector = body_frames[name].ang_vel_in(N)
+        frame = inertia_frames[name]
+        inertia = inertias[name].to_matrix(frame)
+        mass = p[f'm{name}']
+        jv = jacobian(v)
+        jw = omega_vector.to_matrix(frame).jacobian(qd)
+        av = v.dt(N).to_matrix(A).xreplace(zero_qdd)
+        aw = omega_vector.dt(N).to_matrix(frame).xreplace(zero_qdd)
+        omega = jw * rates
+        jv_rows.append(jv)
+        jw_rows.append(jw)
+        k_v_rows.append(mass * jv)
+        k_w_rows.append(inertia * jw)
+        f_v.append(mass * (p['g'] * n3 - av))
+        f_w.append(-(inertia * aw + omega.cross(inertia * omega)))
+    quantities = {
+        'J': sm.Matrix.vstack(*jv_rows, *jw_rows),
+        'K': sm.Matrix.vstack(*k_v_rows, *k_w_rows),
+        'force_terms': sm.Matrix.vstack(*f_v, *f_w),
+    }
 
     # Velocity constraints: the wheels' material points at the contacts do not move.
     rear_contact = velocity(Ro) + Rf.ang_vel_in(N).cross(rR * L.z)
@@ -181,13 +205,21 @@ def derive():
     }
 
 
-def _emit_function(name, args, doc, matrices, shapes_comment):
-    """Python source of a function that returns the entries of `matrices`, flattened."""
+def _emit_function(name, args, doc, matrices, shapes_comment, nonzero_name=None):
+    """
+    Python source of a function that returns the entries of `matrices`, flattened.
+
+    With `nonzero_name` only the entries that are not identically zero are returned, and
+    the module constant of that name lists their positions in the flat layout.
+    """
     import sympy as sm
     from sympy.printing.pycode import PythonCodePrinter
 
     printer = PythonCodePrinter({'fully_qualified_modules': False, 'standard': 'python3'})
     flat = [entry for m in matrices for entry in m]
+    positions = tuple(i for i, e in enumerate(flat) if e != 0) if nonzero_name else None
+    if positions is not None:
+        flat = [flat[i] for i in positions]
     replacements, reduced = sm.cse(flat, symbols=sm.numbered_symbols('t'), order='canonical')
     lines = [f'    def {name}({", ".join(args)}):', f'        """{doc}"""',
              f'        {", ".join(PARAMETER_NAMES)}, = p']
@@ -198,7 +230,7 @@ def _emit_function(name, args, doc, matrices, shapes_comment):
     for expr in reduced:
         lines.append(f'            {printer.doprint(expr)},')
     lines.append('        )')
-    return '\n'.join(lines)
+    return '\n'.join(lines), positions
 
 
 def generate():
@@ -214,29 +246,31 @@ def generate():
     ignorable = {name for name in COORDINATES if sm.Symbol(name) in used} - set(dyn_args)
     if ignorable:
         raise RuntimeError(f'dynamics depend on ignorable coordinates {sorted(ignorable)}')
-    keys = model['keys']
-    # Body-major blocks, so the runtime reshapes each block to (body, rows, columns).
     by_kind = {
         # Terms that depend on the configuration only.
-        'configuration_terms': [f'{kind}_{b}' for kind in ('I', 'Jv', 'Jw') for b in BODIES]
-        + ['constraint_matrix'],
+        'configuration_terms': ['J', 'K', 'constraint_matrix'],
         # Terms that depend on the speeds too.
-        'velocity_terms': [f'{kind}_{b}' for kind in ('av', 'aw') for b in BODIES]
-        + ['constraint_rate'],
+        'velocity_terms': ['force_terms', 'constraint_rate'],
     }
-    matrices = dict(zip(keys, model['dynamics']))
+    matrices = dict(zip(model['keys'], model['dynamics']))
+    input_forces = model['input_forces']
+    if input_forces.free_symbols:
+        raise RuntimeError('the input torques\' generalized forces depend on the state')
     layouts = {kind: tuple((k, matrices[k].shape) for k in names)
                for kind, names in by_kind.items()}
     functions = [
         _emit_function(
             'configuration_terms', ('yaw',) + config + ('p',),
-            'Inertias, partial (angular) velocities and the constraint matrix, flattened.',
+            'J and K (M = J^T K) and the constraint matrix A, flattened row-major.',
             [matrices[k] for k in by_kind['configuration_terms']],
-            'layout: CONFIGURATION_LAYOUT'),
+            'the entries of CONFIGURATION_LAYOUT at CONFIGURATION_NONZERO',
+            nonzero_name='CONFIGURATION_NONZERO'),
         _emit_function(
             'velocity_terms', dyn_args,
-            'Accelerations at du/dt = 0 and d/dt(A) u, flattened.',
-            [matrices[k] for k in by_kind['velocity_terms']], 'layout: VELOCITY_LAYOUT'),
+            'Body force terms b (f = J^T b) and d/dt(A) u at du/dt = 0, flattened.',
+            [matrices[k] for k in by_kind['velocity_terms']],
+            'the entries of VELOCITY_LAYOUT at VELOCITY_NONZERO',
+            nonzero_name='VELOCITY_NONZERO'),
         _emit_function(
             'holonomic', ('lean', 'pitch', 'steer', 'p'),
             'Height of the front contact point (zero on the ground) and its pitch derivative.',
@@ -245,10 +279,6 @@ def generate():
             'heights', config + ('p',),
             'Heights of the mass centres above the ground [m], in the order of BODIES.',
             [model['heights']], 'one height per body'),
-        _emit_function(
-            'input_forces', config + ('p',),
-            'Generalized forces of the unit input torques, 9x2 row-major.',
-            [model['input_forces']], 'rows: coordinates; columns: inputs'),
     ]
     header = f'''# GENERATED FILE: DO NOT EDIT.
 # Written by `python -m bike_lean_ros.codegen.generate_eom` (sympy {sm.__version__}) from the
@@ -265,17 +295,22 @@ functions: math's for speed, cmath's for complex-step differentiation.
 PARAMETER_NAMES = {PARAMETER_NAMES!r}
 COORDINATES = {COORDINATES!r}
 BODIES = {BODIES!r}
-# Inertias are (xx, yy, zz, xy, yz, xz) in the yaw frame A; matrices are row-major.
+# Blocks of the flat outputs, row-major; the functions return only the entries that are not
+# identically zero, at these positions of the flat layout.
 CONFIGURATION_LAYOUT = {layouts['configuration_terms']!r}
 VELOCITY_LAYOUT = {layouts['velocity_terms']!r}
+CONFIGURATION_NONZERO = {functions[0][1]!r}
+VELOCITY_NONZERO = {functions[1][1]!r}
+# Generalized forces of unit input torques: rows COORDINATES, columns the two inputs.
+INPUT_FORCES = {tuple(tuple(float(v) for v in input_forces.row(i)) for i in range(9))!r}
 
 
 def build(sin, cos, tan, sqrt):
     """Return the generated functions bound to these elementary functions."""
 '''
-    body = '\n\n'.join(functions)
+    body = '\n\n'.join(source for source, _ in functions)
     footer = ('\n\n    return {\n' + ''.join(f"        '{n}': {n},\n" for n in (
-        'configuration_terms', 'velocity_terms', 'holonomic', 'heights', 'input_forces'))
+        'configuration_terms', 'velocity_terms', 'holonomic', 'heights'))
         + '    }\n')
     return header + body + footer
 

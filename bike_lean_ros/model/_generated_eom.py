@@ -13,882 +13,815 @@ functions: math's for speed, cmath's for complex-step differentiation.
 PARAMETER_NAMES = ('w', 'c', 'lam', 'g', 'rR', 'mR', 'IRxx', 'IRyy', 'mBF', 'xBF', 'zBF', 'IBFxx', 'IBFyy', 'IBFzz', 'IBFxz', 'mBR', 'xBR', 'zBR', 'IBRxx', 'IBRyy', 'IBRzz', 'IBRxz', 'hR', 'xH', 'zH', 'mH', 'IHxx', 'IHyy', 'IHzz', 'IHxz', 'rF', 'mF', 'IFxx', 'IFyy')
 COORDINATES = ('x', 'y', 'yaw', 'lean', 'pitch', 'rear_wheel_angle', 'steer', 'front_wheel_angle', 'rider_lean')
 BODIES = ('R', 'BF', 'BR', 'H', 'F')
-# Inertias are (xx, yy, zz, xy, yz, xz) in the yaw frame A; matrices are row-major.
-CONFIGURATION_LAYOUT = (('I_R', (6, 1)), ('I_BF', (6, 1)), ('I_BR', (6, 1)), ('I_H', (6, 1)), ('I_F', (6, 1)), ('Jv_R', (3, 9)), ('Jv_BF', (3, 9)), ('Jv_BR', (3, 9)), ('Jv_H', (3, 9)), ('Jv_F', (3, 9)), ('Jw_R', (3, 9)), ('Jw_BF', (3, 9)), ('Jw_BR', (3, 9)), ('Jw_H', (3, 9)), ('Jw_F', (3, 9)), ('constraint_matrix', (5, 9)))
-VELOCITY_LAYOUT = (('av_R', (3, 1)), ('av_BF', (3, 1)), ('av_BR', (3, 1)), ('av_H', (3, 1)), ('av_F', (3, 1)), ('aw_R', (3, 1)), ('aw_BF', (3, 1)), ('aw_BR', (3, 1)), ('aw_H', (3, 1)), ('aw_F', (3, 1)), ('constraint_rate', (5, 1)))
+# Blocks of the flat outputs, row-major; the functions return only the entries that are not
+# identically zero, at these positions of the flat layout.
+CONFIGURATION_LAYOUT = (('J', (30, 9)), ('K', (30, 9)), ('constraint_matrix', (5, 9)))
+VELOCITY_LAYOUT = (('force_terms', (30, 1)), ('constraint_rate', (5, 1)))
+CONFIGURATION_NONZERO = (0, 1, 2, 9, 10, 12, 21, 27, 28, 29, 31, 36, 37, 38, 39, 40, 47, 48, 49, 54, 55, 56, 57, 58, 62, 63, 64, 65, 66, 67, 71, 74, 75, 76, 80, 81, 82, 83, 84, 85, 87, 90, 91, 92, 93, 94, 96, 101, 102, 103, 105, 108, 109, 110, 112, 114, 117, 118, 119, 120, 121, 123, 128, 129, 130, 132, 137, 138, 146, 148, 149, 155, 156, 164, 165, 173, 175, 182, 183, 191, 192, 197, 200, 201, 202, 209, 210, 211, 218, 219, 220, 222, 227, 228, 229, 236, 237, 238, 240, 245, 246, 247, 254, 255, 256, 259, 263, 264, 267, 270, 271, 272, 279, 280, 282, 291, 297, 298, 299, 301, 306, 307, 308, 309, 310, 317, 318, 319, 324, 325, 326, 327, 328, 332, 333, 334, 335, 336, 337, 341, 344, 345, 346, 350, 351, 352, 353, 354, 355, 357, 360, 361, 362, 363, 364, 366, 371, 372, 373, 375, 378, 379, 380, 382, 384, 387, 388, 389, 390, 391, 393, 398, 399, 400, 402, 407, 408, 416, 418, 419, 425, 426, 434, 435, 443, 445, 452, 453, 461, 462, 463, 467, 470, 471, 472, 479, 480, 481, 485, 488, 489, 490, 492, 497, 498, 499, 506, 507, 508, 510, 515, 516, 517, 524, 525, 526, 529, 533, 534, 537, 540, 541, 544, 545, 549, 550, 558, 559, 560, 561, 562, 564, 565, 567, 568, 569, 570, 571, 573, 574, 578, 579, 580, 582)
+VELOCITY_NONZERO = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32, 33, 34)
+# Generalized forces of unit input torques: rows COORDINATES, columns the two inputs.
+INPUT_FORCES = ((0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 1.0), (0.0, 0.0), (0.0, 0.0), (1.0, 0.0))
 
 
 def build(sin, cos, tan, sqrt):
     """Return the generated functions bound to these elementary functions."""
     def configuration_terms(yaw, lean, pitch, steer, rider_lean, p):
-        """Inertias, partial (angular) velocities and the constraint matrix, flattened."""
+        """J and K (M = J^T K) and the constraint matrix A, flattened row-major."""
         w, c, lam, g, rR, mR, IRxx, IRyy, mBF, xBF, zBF, IBFxx, IBFyy, IBFzz, IBFxz, mBR, xBR, zBR, IBRxx, IBRyy, IBRzz, IBRxz, hR, xH, zH, mH, IHxx, IHyy, IHzz, IHxz, rF, mF, IFxx, IFyy, = p
-        t0 = sin(pitch)
-        t1 = t0**2
-        t2 = IRxx*t1
-        t3 = cos(pitch)
-        t4 = IRxx*t3**2
-        t5 = cos(lean)
-        t6 = t5**2
-        t7 = sin(lean)
-        t8 = t7**2
-        t9 = t5*t7
-        t10 = IBFxz*t0
-        t11 = IBFxx*t3 + t10
-        t12 = IBFxz*t3
-        t13 = IBFzz*t0 + t12
-        t14 = t0*t7
-        t15 = IBFxx*t14 - t12*t7
-        t16 = t3*t7
-        t17 = -IBFzz*t16 + t10*t7
-        t18 = t3*t5
-        t19 = t0*t5
-        t20 = sin(rider_lean)
-        t21 = t20**2
-        t22 = cos(rider_lean)
-        t23 = t0*t22
-        t24 = IBRxx*t3 + IBRxz*t23
-        t25 = IBRxz*t3 + IBRzz*t23
-        t26 = t20*t7
-        t27 = t22*t5 - t26*t3
-        t28 = t20*t5
-        t29 = t22*t7
-        t30 = -t28 - t29*t3
-        t31 = IBRxx*t14 + IBRxz*t30
-        t32 = IBRxz*t14 + IBRzz*t30
-        t33 = t28*t3 + t29
-        t34 = t22*t3*t5 - t26
-        t35 = IBRyy*t27
-        t36 = t0*t20
-        t37 = sin(steer)
-        t38 = sin(lam)
-        t39 = t0*t38
-        t40 = cos(lam)
-        t41 = -t3*t37*t40 + t37*t39
-        t42 = t41**2
-        t43 = t38**2
-        t44 = cos(steer)
-        t45 = t40**2
-        t46 = t43 + t44*t45
-        t47 = t38*t40
-        t48 = t38*t40 - t44*t47
-        t49 = t0*t48
-        t50 = t3*t46 + t49
-        t51 = t43*t44 + t45
-        t52 = t3*t48
-        t53 = t0*t51 + t52
-        t54 = IHxx*t50 + IHxz*t53
-        t55 = IHxz*t50 + IHzz*t53
-        t56 = t3*t38
-        t57 = t0*t40
-        t58 = t37*t56 + t37*t57
-        t59 = t44*t5 - t58*t7
-        t60 = t59**2
-        t61 = -t0*t46 + t52
-        t62 = t37*t40*t5 - t61*t7
-        t63 = t37*t5
-        t64 = t3*t51 - t49
-        t65 = -t38*t63 - t64*t7
-        t66 = IHxx*t62 + IHxz*t65
-        t67 = IHxz*t62 + IHzz*t65
-        t68 = t44*t7
-        t69 = t5*t58 + t68
-        t70 = t69**2
-        t71 = t37*t7
-        t72 = t40*t71 + t5*t61
-        t73 = -t38*t71 + t5*t64
-        t74 = IHyy*t59
-        t75 = t41*t69
-        t76 = t56 + t57
-        t77 = t3*t40*t44 - t39*t44
-        t78 = t3*t40 - t39
-        t79 = t78**2
-        t80 = IFxx*t79
-        t81 = -t44*t56 - t44*t57
-        t82 = t37*t5 - t7*t81
-        t83 = t6*t79
-        t84 = t5*t81 + t71
-        t85 = t84**2
-        t86 = t7*t78
-        t87 = IFxx*t76
-        t88 = IFyy*t59
-        t89 = IFxx*t82
-        t90 = t5*t78
-        t91 = cos(yaw)
-        t92 = sin(yaw)
-        t93 = rR*t7
-        t94 = -t93
-        t95 = -t92
-        t96 = rR*t5
-        t97 = t0*xBF
-        t98 = rR + zBF
-        t99 = -t3*t98 + t97
-        t100 = t3*xBF
-        t101 = t0*t8
-        t102 = t18*xBF + t19*t98
-        t103 = t14*t98
-        t104 = hR + zBR
-        t105 = t104*t3
-        t106 = t104*t19
-        t107 = t34*xBR
-        t108 = t106 + t107
-        t109 = t23*xBR
-        t110 = -rR
-        t111 = -hR - t110
-        t112 = t111*t3
-        t113 = t112*t7 + t94
-        t114 = t20*xBR
-        t115 = -t105 + t109
-        t116 = t0*xBR
-        t117 = -t104
-        t118 = t30*xBR
-        t119 = t1*t104
-        t120 = rF + zH
-        t121 = t120*t72
-        t122 = -w + xH
-        t123 = -t121 + t122*t73
-        t124 = t122*t53
-        t125 = tan(lam)
-        t126 = c - rR*t125 + w
-        t127 = t126*t40
-        t128 = t127*t76
-        t129 = t128*t7
-        t130 = 1/t40
-        t131 = c - rF*t125
-        t132 = -rF - t110 + t126*t38*t40 - t131*t47
-        t133 = t131*t40
-        t134 = t133*t69
-        t135 = t133*t41
-        t136 = t135*t90
-        t137 = -t134*t76 + t136
-        t138 = t129 - t130*t132*t7*t78 + t137 + t93
-        t139 = t120*t50
-        t140 = t122*t53 - t139
-        t141 = -t120*t37*t40 - t122*t37*t38
-        t142 = t133*t76
-        t143 = t130*t132
-        t144 = -t128 + t143*t78
-        t145 = t142*t44 + t144
-        t146 = -t120*t38 + t122*t40
-        t147 = t122*t65
-        t148 = t133*t59
-        t149 = t148*t90
-        t150 = -t143*t76
-        t151 = t150*t8
-        t152 = t127*t90
-        t153 = t150*t5
-        t154 = t152 - t153
-        t155 = -t126*t40*t78*t8 + t134*t86 + t149 + t151 - t154*t5
-        t156 = -t144
-        t157 = t156*t5 + t96
-        t158 = -t135*t86 - t148*t76 + t157
-        t159 = t133*t78
-        t160 = -t126*t40*t7*t78 + t150*t7
-        t161 = t159*t68 + t160
-        t162 = t122*t73
-        t163 = -t127*t5*t86 + t150*t9 + t154*t7
-        t164 = t156*t7 + t93
-        t165 = t137 + t164
-        t166 = t44*t5
-        t167 = -t152 + t153
-        t168 = t159*t166 + t167
-        t169 = -t135
-        t170 = -t134
-        t171 = -t86
-        t172 = 1/sqrt(t83 + t85)
-        t173 = rF*t172
-        t174 = t173*t90
-        t175 = t174*t77
-        t176 = t173*t84
-        t177 = t176*t69
-        t178 = -t170 - t177
-        t179 = t176*t41
-        t180 = -t169 - t179
-        t181 = t176*t76
-        t182 = -t142 - t175 + t181
-        t183 = t131*t40*t44 - t176*t44
-        t184 = t173*t78
-        t185 = t184*t63
-        t186 = -t133 + t176
-        t187 = t174*t82
-        # layout: CONFIGURATION_LAYOUT
+        t0 = cos(yaw)
+        t1 = sin(yaw)
+        t2 = sin(lean)
+        t3 = rR*t2
+        t4 = -t3
+        t5 = -t1
+        t6 = cos(lean)
+        t7 = rR*t6
+        t8 = sin(pitch)
+        t9 = t8*xBF
+        t10 = cos(pitch)
+        t11 = rR + zBF
+        t12 = t10*t11*t2 - t2*t9 - t3
+        t13 = -t10*t11 + t9
+        t14 = -t13
+        t15 = t2**2
+        t16 = t10*xBF
+        t17 = t11*t8
+        t18 = t10*t6
+        t19 = t18*xBF
+        t20 = t6*t8
+        t21 = t11*t20
+        t22 = t19 + t21
+        t23 = t15*t16 + t15*t17 + t22*t6
+        t24 = t13*t6 + t7
+        t25 = t16*t2 + t17*t2
+        t26 = -t19*t2 - t2*t21 + t2*t22
+        t27 = t13*t2 + t3
+        t28 = -t22
+        t29 = cos(rider_lean)
+        t30 = t2*t29
+        t31 = sin(rider_lean)
+        t32 = t31*t6
+        t33 = t10*t32 + t30
+        t34 = hR + zBR
+        t35 = t10*t34
+        t36 = t20*t34
+        t37 = t2*t31
+        t38 = t10*t29*t6 - t37
+        t39 = t38*xBR
+        t40 = t36 + t39
+        t41 = t31*t8
+        t42 = t29*t8
+        t43 = t42*xBR
+        t44 = -rR
+        t45 = -hR - t44
+        t46 = t10*t45
+        t47 = t2*t46 + t4
+        t48 = t33*t35 - t33*t43 + t40*t41 + t47
+        t49 = t8**2
+        t50 = t31*xBR
+        t51 = -t35 + t43
+        t52 = -t29*t49*t50 + t35*t41 + t41*t51
+        t53 = t8*xBR
+        t54 = t10*t29*t34 + t10*t45 - t29**2*t53 - t31**2*t53
+        t55 = -t34
+        t56 = t41*t55
+        t57 = t45*t8
+        t58 = t6**2
+        t59 = t34*t8
+        t60 = xBR*(-t10*t30 - t32)
+        t61 = -t10*t37 + t29*t6
+        t62 = t15*t57 + t2*t33*t59 - t33*t60 + t40*t61 + t57*t58
+        t63 = t34*t49
+        t64 = t37*t63 - t41*t60 - t46*t6 + t51*t61 + t7
+        t65 = t2*t29*t34*t8 + t2*t45*t8 - t29*t60 - t50*t61
+        t66 = t55*t61
+        t67 = -t33*t36 - t33*t39 + t33*t40
+        t68 = -t32*t63 + t33*t51 - t39*t41 - t47
+        t69 = -t20*t45 - t29*t39 - t29*t59*t6 - t33*t50
+        t70 = t33*t55
+        t71 = sin(steer)
+        t72 = sin(lam)
+        t73 = t72*t8
+        t74 = cos(lam)
+        t75 = -t10*t71*t74 + t71*t73
+        t76 = rF + zH
+        t77 = t71*t74
+        t78 = t72**2
+        t79 = cos(steer)
+        t80 = t74**2
+        t81 = t78 + t79*t80
+        t82 = t72*t74
+        t83 = t72*t74 - t79*t82
+        t84 = t10*t83
+        t85 = -t8*t81 + t84
+        t86 = t2*t77 + t6*t85
+        t87 = t76*t86
+        t88 = -w + xH
+        t89 = t71*t72
+        t90 = t78*t79 + t80
+        t91 = t8*t83
+        t92 = t10*t90 - t91
+        t93 = -t2*t89 + t6*t92
+        t94 = -t87 + t88*t93
+        t95 = t2*t79
+        t96 = t10*t72
+        t97 = t74*t8
+        t98 = t71*t96 + t71*t97
+        t99 = t6*t98 + t95
+        t100 = t8*t90 + t84
+        t101 = t100*t88
+        t102 = t10*t81 + t91
+        t103 = t96 + t97
+        t104 = tan(lam)
+        t105 = c - rR*t104 + w
+        t106 = t105*t74
+        t107 = t103*t106
+        t108 = t107*t2
+        t109 = 1/t74
+        t110 = t10*t74 - t73
+        t111 = c - rF*t104
+        t112 = -rF + t105*t72*t74 - t111*t82 - t44
+        t113 = t111*t74
+        t114 = t113*t99
+        t115 = t110*t6
+        t116 = t113*t75
+        t117 = t115*t116
+        t118 = -t103*t114 + t117
+        t119 = t108 - t109*t110*t112*t2 + t118 + t3
+        t120 = -t101*t99 + t102*t76*t99 - t119 + t75*t94
+        t121 = t102*t76
+        t122 = t100*t88 - t121
+        t123 = -t101*t75 + t121*t75 + t122*t75
+        t124 = -t76*t77 - t88*t89
+        t125 = t103*t113
+        t126 = t109*t112
+        t127 = t110*t126
+        t128 = -t107 + t127
+        t129 = t125*t79 + t128
+        t130 = -t101*t79 + t121*t79 + t124*t75 + t129
+        t131 = -t72*t76 + t74*t88
+        t132 = -t116 + t131*t75
+        t133 = -t2*t98 + t6*t79
+        t134 = t88*(-t2*t92 - t6*t89)
+        t135 = -t2*t85 + t6*t71*t74
+        t136 = t110*t2
+        t137 = t113*t133
+        t138 = t115*t137
+        t139 = -t103*t126
+        t140 = t139*t15
+        t141 = t106*t115
+        t142 = t139*t6
+        t143 = t141 - t142
+        t144 = -t105*t110*t15*t74 + t114*t136 + t138 + t140 - t143*t6
+        t145 = t133*t94 - t134*t99 + t135*t76*t99 - t144
+        t146 = -t128
+        t147 = t146*t6 + t7
+        t148 = -t103*t137 - t116*t136 + t147
+        t149 = t122*t133 - t134*t75 + t135*t75*t76 + t148
+        t150 = t110*t113
+        t151 = -t105*t110*t2*t74 + t139*t2
+        t152 = t150*t95 + t151
+        t153 = t124*t133 - t134*t79 + t135*t76*t79 - t152
+        t154 = t131*t133 - t137
+        t155 = t88*t93
+        t156 = -t141*t2 + t142*t2 + t143*t2
+        t157 = -t155*t99 + t156 + t87*t99 + t94*t99
+        t158 = t146*t2 + t3
+        t159 = t118 + t158
+        t160 = t122*t99 - t155*t75 + t159 + t75*t87
+        t161 = t6*t79
+        t162 = -t141 + t142
+        t163 = t150*t161 + t162
+        t164 = t124*t99 - t155*t79 + t163 + t79*t87
+        t165 = -t114 + t131*t99
+        t166 = -t119
+        t167 = -t116
+        t168 = -t144
+        t169 = -t152
+        t170 = -t114
+        t171 = -t20
+        t172 = -t79*t96 - t79*t97
+        t173 = t172*t6 + t2*t71
+        t174 = t10*t74*t79 - t73*t79
+        t175 = mR*t0
+        t176 = mR*t1
+        t177 = mR*t3
+        t178 = mBF*t0
+        t179 = mBF*t1
+        t180 = mBR*t0
+        t181 = mBR*t1
+        t182 = mH*t0
+        t183 = mH*t1
+        t184 = mF*t0
+        t185 = mF*t1
+        t186 = 1/sqrt(t110**2*t58 + t173**2)
+        t187 = rF*t186
+        t188 = t115*t187
+        t189 = t174*t188
+        t190 = t173*t187
+        t191 = t190*t99
+        t192 = -t170 - t191
+        t193 = t190*t75
+        t194 = -t167 - t193
+        t195 = t103*t190
+        t196 = -t125 - t189 + t195
+        t197 = t111*t74*t79 - t190*t79
+        t198 = t110*t161
+        t199 = t188*t71
+        t200 = -t113 + t190
+        t201 = -t172*t2 + t6*t71
+        t202 = t188*t201
+        # the entries of CONFIGURATION_LAYOUT at CONFIGURATION_NONZERO
         return (
-            t2 + t4,
-            IRyy*t6 + t2*t8 + t4*t8,
-            IRyy*t8 + t2*t6 + t4*t6,
-            0,
-            IRyy*t5*t7 - t2*t9 - t4*t9,
-            0,
-            t0*t13 + t11*t3,
-            IBFyy*t6 + t14*t15 - t16*t17,
-            IBFyy*t8 + t18*(IBFzz*t3*t5 - t10*t5) - t19*(-IBFxx*t19 + IBFxz*t3*t5),
-            t11*t14 - t13*t16,
-            IBFyy*t9 - t15*t19 + t17*t18,
-            -t11*t19 + t13*t3*t5,
-            IBRyy*t1*t21 + t23*t25 + t24*t3,
-            IBRyy*t27**2 + t14*t31 + t30*t32,
-            IBRyy*t33**2 - t19*(-IBRxx*t19 + IBRxz*t34) + t34*(-IBRxz*t19 + IBRzz*t34),
-            t14*t24 + t25*t30 + t35*t36,
-            -t19*t31 + t32*t34 + t33*t35,
-            IBRyy*t33*t36 - t19*t24 + t25*t34,
-            IHyy*t42 + t50*t54 + t53*t55,
-            IHyy*t60 + t62*t66 + t65*t67,
-            IHyy*t70 + t72*(IHxx*t72 + IHxz*t73) + t73*(IHxz*t72 + IHzz*t73),
-            t41*t74 + t54*t62 + t55*t65,
-            t66*t72 + t67*t73 + t69*t74,
-            IHyy*t75 + t54*t72 + t55*t73,
-            IFxx*t76**2 + IFxx*t77**2 + IFyy*t42,
-            IFxx*t82**2 + IFyy*t60 + t8*t80,
-            IFxx*t83 + IFxx*t85 + IFyy*t70,
-            t41*t88 + t77*t89 - t86*t87,
-            t69*t88 - t80*t9 + t84*t89,
-            IFxx*t77*t84 + IFyy*t75 + t87*t90,
-            t91,
-            t92,
-            t94,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            t95,
-            t91,
-            0,
-            t96,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            t93,
-            0,
-            0,
-            0,
-            0,
-            0,
-            t91,
-            t92,
-            t3*t7*t98 - t7*t97 - t93,
-            0,
-            -t99,
-            0,
-            0,
-            0,
-            0,
-            t95,
-            t91,
-            t100*t8 + t101*t98 + t102*t5,
-            t5*t99 + t96,
-            t103 + t16*xBF,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            -t100*t9 + t102*t7 - t103*t5,
-            t7*t99 + t93,
-            -t102,
-            0,
-            0,
-            0,
-            0,
-            t91,
-            t92,
-            t105*t33 + t108*t36 - t109*t33 + t113,
-            -t1*t114*t22 + t105*t36 + t115*t36,
-            t104*t22*t3 + t111*t3 - t116*t21 - t116*t22**2,
-            0,
-            0,
-            0,
-            t117*t36,
-            t95,
-            t91,
-            t0*t111*t6 + t101*t111 + t104*t14*t33 + t108*t27 - t118*t33,
-            -t112*t5 + t115*t27 - t118*t36 + t119*t26 + t96,
-            t0*t104*t22*t7 + t0*t111*t7 - t114*t27 - t118*t22,
-            0,
-            0,
-            0,
-            t117*t27,
-            0,
-            0,
-            -t106*t33 - t107*t33 + t108*t33,
-            -t107*t36 - t113 + t115*t33 - t119*t28,
-            -t0*t104*t22*t5 - t107*t22 - t111*t19 - t114*t33,
-            0,
-            0,
-            0,
-            t117*t33,
-            t91,
-            t92,
-            t120*t50*t69 + t123*t41 - t124*t69 - t138,
-            -t124*t41 + t139*t41 + t140*t41,
-            -t124*t44 + t139*t44 + t141*t41 + t145,
-            0,
-            -t135 + t146*t41,
-            0,
-            0,
-            t95,
-            t91,
-            t120*t62*t69 + t123*t59 - t147*t69 - t155,
-            t120*t41*t62 + t140*t59 - t147*t41 + t158,
-            t120*t44*t62 + t141*t59 - t147*t44 - t161,
-            0,
-            t146*t59 - t148,
-            0,
-            0,
-            0,
-            0,
-            t121*t69 + t123*t69 - t162*t69 + t163,
-            t121*t41 + t140*t69 - t162*t41 + t165,
-            t121*t44 + t141*t69 - t162*t44 + t168,
-            0,
-            -t134 + t146*t69,
-            0,
-            0,
-            t91,
-            t92,
-            -t138,
-            0,
-            t145,
-            0,
-            t169,
-            0,
-            0,
-            t95,
-            t91,
-            -t155,
-            t158,
-            -t161,
-            0,
-            -t148,
-            0,
-            0,
-            0,
-            0,
-            t163,
-            t165,
-            t168,
-            0,
-            t170,
-            0,
-            0,
-            0,
-            0,
-            0,
-            1,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
+            t0,
+            t1,
+            t4,
             t5,
-            t5,
-            0,
-            0,
-            0,
-            0,
-            0,
-            1,
-            0,
+            t0,
             t7,
-            t7,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            1,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            t5,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            1,
-            0,
-            t7,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            1,
-            0,
-            0,
-            0,
-            0,
             t3,
-            0,
-            0,
-            0,
-            0,
-            t5,
-            0,
-            0,
-            0,
+            t0,
+            t1,
+            t12,
             t14,
-            0,
-            0,
-            1,
-            0,
-            t7,
-            0,
-            0,
-            0,
-            -t19,
-            0,
-            0,
-            0,
-            1,
-            0,
-            0,
-            t76,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
             t5,
-            0,
-            t171,
-            0,
-            0,
-            0,
-            0,
-            1,
-            0,
-            t7,
-            0,
-            t90,
-            0,
-            0,
-            0,
-            0,
-            0,
-            1,
-            0,
-            0,
-            t76,
-            t41,
-            0,
-            0,
-            0,
-            0,
-            0,
+            t0,
+            t23,
+            t24,
+            t25,
+            t26,
+            t27,
+            t28,
+            t0,
+            t1,
+            t48,
+            t52,
+            t54,
+            t56,
             t5,
-            0,
-            t171,
-            t59,
-            0,
-            0,
-            0,
-            1,
-            0,
-            t7,
-            0,
-            t90,
+            t0,
+            t62,
+            t64,
+            t65,
+            t66,
+            t67,
+            t68,
             t69,
-            0,
-            t91,
-            t92,
-            0,
-            0,
+            t70,
+            t0,
+            t1,
+            t120,
+            t123,
+            t130,
+            t132,
+            t5,
+            t0,
+            t145,
+            t149,
+            t153,
+            t154,
+            t157,
+            t160,
+            t164,
+            t165,
+            t0,
+            t1,
+            t166,
+            t129,
+            t167,
+            t5,
+            t0,
+            t168,
+            t148,
+            t169,
+            -t137,
+            t156,
+            t159,
+            t163,
+            t170,
+            t171,
+            t10,
+            t2,
+            1,
+            1,
+            t18,
+            t8,
+            t171,
+            t10,
+            t2,
+            1,
+            t18,
+            t8,
+            t171,
+            t10,
+            1,
+            t33,
+            t41,
+            t29,
+            t38,
+            t42,
+            -t31,
+            t86,
+            t102,
+            t77,
+            t72,
+            t99,
+            t75,
+            t79,
+            t93,
+            t100,
+            -t89,
+            t74,
+            t173,
+            t174,
+            t71,
+            t99,
+            t75,
+            t79,
+            1,
+            t115,
+            t103,
+            1,
+            t175,
+            t176,
+            -t177,
+            -t176,
+            t175,
+            mR*t7,
+            t177,
+            t178,
+            t179,
+            mBF*t12,
+            mBF*t14,
+            -t179,
+            t178,
+            mBF*t23,
+            mBF*t24,
+            mBF*t25,
+            mBF*t26,
+            mBF*t27,
+            mBF*t28,
+            t180,
+            t181,
+            mBR*t48,
+            mBR*t52,
+            mBR*t54,
+            mBR*t56,
+            -t181,
+            t180,
+            mBR*t62,
+            mBR*t64,
+            mBR*t65,
+            mBR*t66,
+            mBR*t67,
+            mBR*t68,
+            mBR*t69,
+            mBR*t70,
+            t182,
+            t183,
+            mH*t120,
+            mH*t123,
+            mH*t130,
+            mH*t132,
+            -t183,
+            t182,
+            mH*t145,
+            mH*t149,
+            mH*t153,
+            mH*t154,
+            mH*t157,
+            mH*t160,
+            mH*t164,
+            mH*t165,
+            t184,
+            t185,
+            mF*t166,
+            mF*t129,
+            -mF*t116,
+            -t185,
+            t184,
+            mF*t168,
+            mF*t148,
+            mF*t169,
+            -mF*t137,
+            mF*t156,
+            mF*t159,
+            mF*t163,
+            -mF*t114,
+            -IRxx*t20,
+            IRxx*t10,
+            IRyy*t2,
+            IRyy,
+            IRyy,
+            IRxx*t18,
+            IRxx*t8,
+            -IBFxx*t20 + IBFxz*t10*t6,
+            IBFxx*t10 + IBFxz*t8,
+            IBFyy*t2,
+            IBFyy,
+            -IBFxz*t20 + IBFzz*t10*t6,
+            IBFxz*t10 + IBFzz*t8,
+            -IBRxx*t20 + IBRxz*t38,
+            IBRxx*t10 + IBRxz*t42,
+            -IBRxz*t31,
+            IBRxx,
+            IBRyy*t33,
+            IBRyy*t41,
+            IBRyy*t29,
+            -IBRxz*t20 + IBRzz*t38,
+            IBRxz*t10 + IBRzz*t42,
+            -IBRzz*t31,
+            IBRxz,
+            IHxx*t86 + IHxz*t93,
+            IHxx*t102 + IHxz*t100,
+            IHxx*t77 - IHxz*t89,
+            IHxx*t72 + IHxz*t74,
+            IHyy*t99,
+            IHyy*t75,
+            IHyy*t79,
+            IHxz*t86 + IHzz*t93,
+            IHxz*t102 + IHzz*t100,
+            IHxz*t77 - IHzz*t89,
+            IHxz*t72 + IHzz*t74,
+            IFxx*t173,
+            IFxx*t174,
+            IFxx*t71,
+            IFyy*t99,
+            IFyy*t75,
+            IFyy*t79,
+            IFyy,
+            IFxx*t115,
+            IFxx*t103,
+            IFxx,
+            t0,
+            t1,
             rR,
             rR,
-            0,
-            0,
-            0,
-            t95,
-            t91,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            t91,
-            t92,
-            -t129 - t136 + t143*t86 + t175*t69 + t178*t76 + t94,
-            t175*t41 + t180*t76 + t182*t41,
-            t144 + t166*t184*t77 + t183*t76 - t185*t41,
-            0,
-            t186*t41,
-            t175 - t181,
-            0,
-            t95,
-            t91,
-            t127*t78*t8 - t149 - t151 + t154*t5 - t178*t86 + t187*t69,
-            t157 - t180*t86 + t182*t59 + t187*t41,
-            rF*t172*t44*t5*t78*t82 - t160 - t183*t86 - t185*t59,
-            0,
-            t186*t59,
-            t176*t86 + t187,
-            0,
-            0,
-            0,
-            -t134*t90 + t163 + t177*t90 + t178*t90,
-            t164 + t179*t90 + t180*t90 + t182*t69,
-            t166*t176*t78 + t167 + t183*t90 - t185*t69,
-            0,
-            t186*t69,
-            0,
-            0,
+            t5,
+            t0,
+            t0,
+            t1,
+            t103*t192 - t108 - t117 + t127*t2 + t189*t99 + t4,
+            t103*t194 + t189*t75 + t196*t75,
+            t103*t197 + t128 + t174*t187*t198 - t199*t75,
+            t200*t75,
+            t189 - t195,
+            t5,
+            t0,
+            t106*t110*t15 - t136*t192 - t138 - t140 + t143*t6 + t202*t99,
+            t133*t196 - t136*t194 + t147 + t202*t75,
+            rF*t110*t186*t201*t6*t79 - t133*t199 - t136*t197 - t151,
+            t133*t200,
+            t136*t190 + t202,
+            -t114*t115 + t115*t191 + t115*t192 + t156,
+            t115*t193 + t115*t194 + t158 + t196*t99,
+            t115*t197 + t162 + t190*t198 - t199*t99,
+            t200*t99,
         )
 
     def velocity_terms(yaw, lean, pitch, steer, rider_lean, x_d, y_d, yaw_d, lean_d, pitch_d, rear_wheel_angle_d, steer_d, front_wheel_angle_d, rider_lean_d, p):
-        """Accelerations at du/dt = 0 and d/dt(A) u, flattened."""
+        """Body force terms b (f = J^T b) and d/dt(A) u at du/dt = 0, flattened."""
         w, c, lam, g, rR, mR, IRxx, IRyy, mBF, xBF, zBF, IBFxx, IBFyy, IBFzz, IBFxz, mBR, xBR, zBR, IBRxx, IBRyy, IBRzz, IBRxz, hR, xH, zH, mH, IHxx, IHyy, IHzz, IHxz, rF, mF, IFxx, IFyy, = p
         t0 = cos(lean)
-        t1 = lean_d*yaw_d
-        t2 = t0*t1
-        t3 = -2*rR*t2
-        t4 = sin(lean)
-        t5 = t0**2
-        t6 = rR*yaw_d**2
-        t7 = t4*t5*t6
-        t8 = t4**2
-        t9 = t6*t8
-        t10 = lean_d**2*rR + t9
-        t11 = t10*t4
-        t12 = t11 + t7
-        t13 = t0*t9
+        t1 = t0*yaw_d
+        t2 = lean_d*rR
+        t3 = sin(lean)
+        t4 = t0**2
+        t5 = yaw_d**2
+        t6 = rR*t5
+        t7 = t3**2
+        t8 = t6*t7
+        t9 = lean_d**2*rR + t8
+        t10 = t3*t4*t6 + t3*t9
+        t11 = t0*t9
+        t12 = g + t0*t8 - t11
+        t13 = -2*lean_d*rR*t0*yaw_d
         t14 = cos(pitch)
         t15 = rR + zBF
-        t16 = t4*yaw_d
+        t16 = t3*yaw_d
         t17 = pitch_d + t16
         t18 = t17**2
         t19 = sin(pitch)
         t20 = lean_d*t19
-        t21 = t0*yaw_d
-        t22 = t14*t21
-        t23 = t20 + t22
-        t24 = lean_d*t14
-        t25 = t19*t21
-        t26 = t24 - t25
-        t27 = -t15*t26 + t23*xBF
-        t28 = lean_d*t0*t15*yaw_d - t18*xBF - t23*t27
-        t29 = -t15*t18 - t2*xBF + t26*t27
-        t30 = t17*t23
-        t31 = lean_d*t19*t4*yaw_d - pitch_d*t20 - pitch_d*t22
-        t32 = t15*t30 - t15*t31 + t17*t26*xBF + xBF*(lean_d*pitch_d*t14 - pitch_d*t25 - t16*t24)
-        t33 = t14*t29
-        t34 = t0*t10 - t13
-        t35 = -rR
-        t36 = -hR - t35
-        t37 = -t18*t36 - t26**2*t36
-        t38 = t2*t36 + t23*t26*t36
-        t39 = cos(rider_lean)
-        t40 = hR + zBR
-        t41 = pitch_d*t39
-        t42 = sin(rider_lean)
-        t43 = t20*t42
-        t44 = t39*t4
-        t45 = t0*t42
-        t46 = t14*t45
-        t47 = t44 + t46
-        t48 = t41 + t43 + t47*yaw_d
-        t49 = t48**2
-        t50 = rider_lean_d + t26
-        t51 = pitch_d*t42
-        t52 = t20*t39
-        t53 = t4*t42
-        t54 = t0*t14*t39 - t53
-        t55 = -t51 + t52 + t54*yaw_d
-        t56 = -t40*t50 + t55*xBR
-        t57 = t0*t19
-        t58 = -rider_lean_d*t51 + rider_lean_d*t52 + t24*t51 + yaw_d*(lean_d*t0*t39 + rider_lean_d*t0*t14*t39 - rider_lean_d*t53 - t24*t53 - t51*t57)
-        t59 = -t40*t49 + t50*t56 - t58*xBR
-        t60 = t40*t58 - t49*xBR - t55*t56
-        t61 = -t31*t40 + t40*t48*t55 + t48*t50*xBR + xBR*(-rider_lean_d*t41 - rider_lean_d*t43 + t24*t41 + yaw_d*(-lean_d*t45 - rider_lean_d*t44 - rider_lean_d*t46 - t24*t44 - t41*t57))
-        t62 = t30*t36 - t31*t36
-        t63 = t19*t4
-        t64 = t14*t37
-        t65 = -t11 - t7
-        t66 = cos(lam)
-        t67 = t66**2
-        t68 = cos(steer)
-        t69 = sin(lam)
-        t70 = t69**2
-        t71 = t67 + t68*t70
-        t72 = t19*t71
-        t73 = t66*t69
-        t74 = t66*t69 - t68*t73
-        t75 = t14*t74
-        t76 = t72 + t75
-        t77 = rF + zH
-        t78 = pitch_d*t68
-        t79 = sin(steer)
-        t80 = t19*t69
-        t81 = t14*t66
-        t82 = t79*t80 - t79*t81
-        t83 = lean_d*t82
-        t84 = t4*t68
-        t85 = t14*t69
-        t86 = t19*t66
-        t87 = t79*t85 + t79*t86
-        t88 = t0*t87
-        t89 = t84 + t88
-        t90 = t78 + t83 + t89*yaw_d
-        t91 = t90**2
-        t92 = -w + xH
-        t93 = pitch_d*t79
-        t94 = steer_d*t69
-        t95 = t19*t68
-        t96 = steer_d*t66
-        t97 = t14*t68
-        t98 = t85*t93 + t86*t93 + t94*t95 - t96*t97
-        t99 = t4*t79
-        t100 = t4*t87
-        t101 = -t80*t93 + t81*t93 + t94*t97 + t95*t96
-        t102 = lean_d*t0*t68 - lean_d*t100 - steer_d*t99 + t0*t101
-        t103 = lean_d*t98 - steer_d*t93 + t102*yaw_d
-        t104 = t67*t68 + t70
-        t105 = t104*t14
-        t106 = t19*t74
-        t107 = t105 + t106
-        t108 = t104*t19
-        t109 = -t108 + t75
-        t110 = t0*t109 + t66*t99
-        t111 = lean_d*t107 + t110*yaw_d + t66*t93 + t94
-        t112 = t14*t71
-        t113 = -t106 + t112
-        t114 = t0*t113 - t69*t99
-        t115 = lean_d*t76 + t114*yaw_d - t69*t93 + t96
-        t116 = -t111*t77 + t115*t92
-        t117 = -t103*t92 + t111*t116 - t77*t91
-        t118 = t103*t77 - t115*t116 - t91*t92
-        t119 = steer_d*t79
-        t120 = t119*t73
-        t121 = pitch_d*t75 + t120*t19
-        t122 = t0*t79
-        t123 = t109*t4
-        t124 = pitch_d*t106
-        t125 = t119*t70
-        t126 = t122*t69
-        t127 = t113*t4
-        t128 = t111*t90*t92 + t115*t77*t90 - t77*(lean_d*(-pitch_d*t108 - t119*t14*t67 + t121) + t78*t96 + yaw_d*(lean_d*t122*t66 - lean_d*t123 + t0*(-pitch_d*t105 + steer_d*t14*t66*t69*t79 + steer_d*t19*t67*t79 - t124) + t84*t96)) + t92*(lean_d*(pitch_d*t112 + t120*t14 - t124 - t125*t19) - t78*t94 + yaw_d*(-lean_d*t126 - lean_d*t127 + t0*(-pitch_d*t72 - t121 - t125*t14) - t84*t94))
-        t129 = t14*t66*t68 - t68*t80
-        t130 = t85 + t86
-        t131 = lean_d*t130
-        t132 = t14*t66 - t80
-        t133 = t131 + t132*t21
-        t134 = steer_d + t133
-        t135 = tan(lam)
-        t136 = c - rF*t135
-        t137 = t136*t66
-        t138 = t134**2*t137 + t137*t91
-        t139 = -pitch_d*t14*t66 + pitch_d*t80
-        t140 = -t139
-        t141 = lean_d*t132
-        t142 = pitch_d*t85
-        t143 = pitch_d*t86
-        t144 = -t142 - t143
-        t145 = lean_d*t140 - t141*t16 + t144*t21
-        t146 = -t68*t85 - t68*t86
-        t147 = t0*t146
-        t148 = t147 + t99
-        t149 = lean_d*t129 + t148*yaw_d + t93
-        t150 = t137*t149
-        t151 = -t137*t145 - t150*t90
-        t152 = c - rR*t135 + w
-        t153 = t152*t66
-        t154 = 1/t66
-        t155 = -rF - t136*t73 + t152*t66*t69 - t35
-        t156 = -t130
-        t157 = t141 + t156*t21
-        t158 = t154*t155
-        t159 = t133*t152*t66 - t157*t158
-        t160 = lean_d*t0*t154*t155*yaw_d - t133*t159 - t153*t18
-        t161 = -t153*t2 + t157*t159 - t158*t18
-        t162 = t103*t136*t66 - t134*t150
-        t163 = t129*t138 + t130*t161 + t130*t162 + t132*t160 + t151*t82 + t3
-        t164 = t0*t68 - t100
-        t165 = t146*t4
-        t166 = t0*t79 - t165
-        t167 = lean_d*t156
-        t168 = t133*t158*t17 + t145*t153 + t153*t157*t17 - t158*(lean_d*t144 + t139*t21 - t16*t167)
-        t169 = t132*t4
-        t170 = t162*t169
-        t171 = t161*t169
-        t172 = t156*t160
-        t173 = t172*t4
-        t174 = t0*t132
-        t175 = t0*t172 + t138*t148 + t151*t89 + t161*t174 + t162*t174 + t168*t4 + t34
-        t176 = pitch_d*t21
-        t177 = rear_wheel_angle_d*t23
-        t178 = rear_wheel_angle_d*t14*t26
-        t179 = lean_d*pitch_d
-        t180 = t179*t4
-        t181 = -lean_d*yaw_d + t180
-        t182 = t0*t179
-        t183 = -t176
-        t184 = rider_lean_d*t17
-        t185 = t14*t184
-        t186 = rider_lean_d*t23
-        t187 = steer_d*t157
-        t188 = steer_d*t17
-        t189 = t156*t188
-        t190 = t0*t187 + t181 + t189*t4
-        t191 = t0*t189 + t182 - t187*t4
-        t192 = front_wheel_angle_d*t134
-        t193 = front_wheel_angle_d*t149
-        t194 = yaw_d*sin(yaw)
-        t195 = t194*x_d
-        t196 = cos(yaw)
-        t197 = t196*yaw_d
-        t198 = t197*x_d
-        t199 = t194*y_d
-        t200 = t132**2
-        t201 = t148**2 + t200*t5
-        t202 = 1/sqrt(t201)
-        t203 = rF*t202
-        t204 = t148*t203
-        t205 = steer_d*(-t137 + t204)
-        t206 = lean_d*t122
-        t207 = steer_d*t84
-        t208 = lean_d*t165
-        t209 = t14*t79
-        t210 = t19*t79*t96 + t209*t94 + t78*t80 - t78*t81
-        t211 = t0*t210
-        t212 = t206 + t207 - t208 + t211
-        t213 = t203*t212
-        t214 = t201**(-3/2)
-        t215 = lean_d*t0*t200*t4 - 1/2*t132*t5*(-2*t142 - 2*t143) - 1/2*t148*(2*t206 + 2*t207 - 2*t208 + 2*t211)
-        t216 = rF*t214*t215
-        t217 = t148*t216
-        t218 = steer_d*(t213 + t217)
-        t219 = t141*t4
-        t220 = t129*t203
-        t221 = t219*t220
-        t222 = t0*t144
-        t223 = t203*t222
-        t224 = t129*t223
-        t225 = steer_d*t19*t69*t79 - t209*t96 - t78*t85 - t78*t86
-        t226 = t174*t203
-        t227 = t225*t226
-        t228 = t174*t216
-        t229 = t129*t228
-        t230 = t130*t213 + t130*t217 + t140*t204 + t221 - t224 - t227 - t229
-        t231 = t140*t153
-        t232 = t144*t158
-        t233 = t132*t203
-        t234 = t141*t84
-        t235 = t0*t68
-        t236 = steer_d*t233*t235
-        t237 = steer_d*t122
-        t238 = t132*t237
-        t239 = t122*t82
-        t240 = t144*t203
-        t241 = t122*t233
-        t242 = t136*t66*t68 - t204*t68
-        t243 = t132*t216
-        t244 = rF*steer_d*t148*t202*t79 - t136*t79*t96 - t213*t68 - t217*t68
-        t245 = lean_d*rR
-        t246 = t0*t245
-        t247 = t169*t83
-        t248 = t0*t141
-        t249 = t204*t89
-        t250 = t136*t66*t89 - t249
-        t251 = t129*t226
-        t252 = t213*t89
-        t253 = t102*t204
-        t254 = t217*t89
-        t255 = t102*t136*t66 - t252 - t253 - t254
-        t256 = t204*t82
-        t257 = t136*t66*t82 - t256
-        t258 = rF*t130*t148*t202 - t130*t137 - t251
-        t259 = t204*t98
-        t260 = t213*t82
-        t261 = t217*t82
-        t262 = t136*t66*t98 - t259 - t260 - t261
-        t263 = -t137*t140 + t230
-        t264 = -lean_d*t84 - lean_d*t88 - t101*t4 - t237
-        t265 = t144*t4
-        t266 = t166*t203
-        t267 = t219*t266
-        t268 = t166*t223
-        t269 = -lean_d*t147 - lean_d*t99 + steer_d*t0*t68 - t210*t4
-        t270 = t226*t269
-        t271 = t166*t228
-        t272 = t139*t158
-        t273 = t272*t4
-        t274 = lean_d*t0
-        t275 = t156*t158
-        t276 = t122*t240
-        t277 = t122*t243
-        t278 = lean_d*t4
-        t279 = -t0*t275 + t153*t174
-        t280 = t153*t219
-        t281 = t153*t222
-        t282 = t0*t272
-        t283 = t275*t278
-        t284 = -t280 + t281 - t282 + t283
-        t285 = t130*t152*t66 - t132*t158
-        t286 = t231 - t232
-        t287 = t137*t89
-        t288 = t158*t167
-        # layout: VELOCITY_LAYOUT
+        t21 = t1*t14
+        t22 = t20 + t21
+        t23 = lean_d*t14
+        t24 = t1*t19
+        t25 = t23 - t24
+        t26 = -t15*t25 + t22*xBF
+        t27 = lean_d*t0*t15*yaw_d - t18*xBF - t22*t26
+        t28 = lean_d*t1
+        t29 = -t15*t18 + t25*t26 - t28*xBF
+        t30 = t17*t25
+        t31 = t17*t22
+        t32 = t16*t23
+        t33 = pitch_d*t24
+        t34 = lean_d*pitch_d*t14 - t32 - t33
+        t35 = -lean_d*t19*t3*yaw_d + pitch_d*t20 + pitch_d*t21
+        t36 = -t35
+        t37 = t15*t31 - t15*t36 + t30*xBF + t34*xBF
+        t38 = t14*t29
+        t39 = t19*t27
+        t40 = -rR
+        t41 = -hR - t40
+        t42 = -t18*t41 - t25**2*t41
+        t43 = t22*t25*t41 + t28*t41
+        t44 = cos(rider_lean)
+        t45 = hR + zBR
+        t46 = pitch_d*t44
+        t47 = sin(rider_lean)
+        t48 = t20*t47
+        t49 = t3*t44
+        t50 = t0*t47
+        t51 = t14*t50
+        t52 = t49 + t51
+        t53 = t46 + t48 + t52*yaw_d
+        t54 = t53**2
+        t55 = rider_lean_d + t25
+        t56 = pitch_d*t47
+        t57 = t20*t44
+        t58 = t3*t47
+        t59 = t0*t14*t44 - t58
+        t60 = -t56 + t57 + t59*yaw_d
+        t61 = -t45*t55 + t60*xBR
+        t62 = t23*t56
+        t63 = t0*t19
+        t64 = -rider_lean_d*t56 + rider_lean_d*t57 + t62 + yaw_d*(lean_d*t0*t44 + rider_lean_d*t0*t14*t44 - rider_lean_d*t58 - t23*t58 - t56*t63)
+        t65 = -t45*t54 + t55*t61 - t64*xBR
+        t66 = t45*t64 - t54*xBR - t60*t61
+        t67 = t53*t55
+        t68 = -t36*t45 + t45*t53*t60 + t67*xBR + xBR*(-rider_lean_d*t46 - rider_lean_d*t48 + t23*t46 + yaw_d*(-lean_d*t50 - rider_lean_d*t49 - rider_lean_d*t51 - t23*t49 - t46*t63))
+        t69 = t0*t44 - t14*t58
+        t70 = t31*t41 - t36*t41
+        t71 = -t14*t49 - t50
+        t72 = t19*t3
+        t73 = -rR*t3*t4*t5 - t3*t9
+        t74 = -g - rR*t0*t5*t7 + t11
+        t75 = cos(lam)
+        t76 = t75**2
+        t77 = cos(steer)
+        t78 = sin(lam)
+        t79 = t78**2
+        t80 = t76 + t77*t79
+        t81 = t19*t80
+        t82 = t75*t78
+        t83 = t75*t78 - t77*t82
+        t84 = t14*t83
+        t85 = t81 + t84
+        t86 = rF + zH
+        t87 = pitch_d*t77
+        t88 = sin(steer)
+        t89 = t19*t78
+        t90 = t14*t75
+        t91 = t88*t89 - t88*t90
+        t92 = lean_d*t91
+        t93 = t3*t77
+        t94 = t14*t78
+        t95 = t19*t75
+        t96 = t88*t94 + t88*t95
+        t97 = t0*t96
+        t98 = t93 + t97
+        t99 = t87 + t92 + t98*yaw_d
+        t100 = t99**2
+        t101 = -w + xH
+        t102 = pitch_d*t88
+        t103 = steer_d*t78
+        t104 = t19*t77
+        t105 = steer_d*t75
+        t106 = t14*t77
+        t107 = t102*t94 + t102*t95 + t103*t104 - t105*t106
+        t108 = t3*t88
+        t109 = t3*t96
+        t110 = -t102*t89 + t102*t90 + t103*t106 + t104*t105
+        t111 = lean_d*t0*t77 - lean_d*t109 - steer_d*t108 + t0*t110
+        t112 = lean_d*t107 - steer_d*t102 + t111*yaw_d
+        t113 = t76*t77 + t79
+        t114 = t113*t14
+        t115 = t19*t83
+        t116 = t114 + t115
+        t117 = t113*t19
+        t118 = -t117 + t84
+        t119 = t0*t118 + t108*t75
+        t120 = lean_d*t116 + t102*t75 + t103 + t119*yaw_d
+        t121 = t14*t80
+        t122 = -t115 + t121
+        t123 = t0*t122 - t108*t78
+        t124 = lean_d*t85 - t102*t78 + t105 + t123*yaw_d
+        t125 = t101*t124 - t120*t86
+        t126 = -t100*t86 - t101*t112 + t120*t125
+        t127 = -t100*t101 + t112*t86 - t124*t125
+        t128 = t120*t99
+        t129 = steer_d*t88
+        t130 = t129*t82
+        t131 = pitch_d*t84 + t130*t19
+        t132 = t0*t88
+        t133 = t118*t3
+        t134 = pitch_d*t115
+        t135 = t129*t79
+        t136 = t132*t78
+        t137 = t122*t3
+        t138 = t101*t128 + t101*(lean_d*(pitch_d*t121 + t130*t14 - t134 - t135*t19) - t103*t87 + yaw_d*(-lean_d*t136 - lean_d*t137 + t0*(-pitch_d*t81 - t131 - t135*t14) - t103*t93)) + t124*t86*t99 - t86*(lean_d*(-pitch_d*t117 - t129*t14*t76 + t131) + t105*t87 + yaw_d*(lean_d*t132*t75 - lean_d*t133 + t0*(-pitch_d*t114 + steer_d*t14*t75*t78*t88 + steer_d*t19*t76*t88 - t134) + t105*t93))
+        t139 = t14*t75*t77 - t77*t89
+        t140 = t94 + t95
+        t141 = lean_d*t140
+        t142 = t14*t75 - t89
+        t143 = t1*t142 + t141
+        t144 = steer_d + t143
+        t145 = tan(lam)
+        t146 = c - rF*t145
+        t147 = t146*t75
+        t148 = t100*t147 + t144**2*t147
+        t149 = -pitch_d*t14*t75 + pitch_d*t89
+        t150 = -t149
+        t151 = lean_d*t142
+        t152 = -t151*t16
+        t153 = pitch_d*t94
+        t154 = pitch_d*t95
+        t155 = -t153 - t154
+        t156 = lean_d*t150 + t1*t155 + t152
+        t157 = -t77*t94 - t77*t95
+        t158 = t0*t157
+        t159 = t108 + t158
+        t160 = lean_d*t139 + t102 + t159*yaw_d
+        t161 = t147*t160
+        t162 = -t147*t156 - t161*t99
+        t163 = c - rR*t145 + w
+        t164 = t163*t75
+        t165 = 1/t75
+        t166 = -rF - t146*t82 + t163*t75*t78 - t40
+        t167 = -t140
+        t168 = t1*t167 + t151
+        t169 = t165*t166
+        t170 = t143*t163*t75 - t168*t169
+        t171 = lean_d*t0*t165*t166*yaw_d - t143*t170 - t164*t18
+        t172 = -t164*t28 + t168*t170 - t169*t18
+        t173 = t112*t146*t75 - t144*t161
+        t174 = t13 + t139*t148 + t140*t172 + t140*t173 + t142*t171 + t162*t91
+        t175 = t0*t77 - t109
+        t176 = t162*t175
+        t177 = t157*t3
+        t178 = t0*t88 - t177
+        t179 = t148*t178
+        t180 = -t136 - t137
+        t181 = t0*t75*t88 - t133
+        t182 = lean_d*t167
+        t183 = t143*t169*t17 + t156*t164 + t164*t168*t17 - t169*(lean_d*t155 + t1*t149 - t16*t182)
+        t184 = t0*t183
+        t185 = t0*t142
+        t186 = t167*t171
+        t187 = t0*t186 + t148*t159 + t162*t98 + t172*t185 + t173*t185 + t183*t3 + t74
+        t188 = t142*t3
+        t189 = rear_wheel_angle_d + t17
+        t190 = IBFxz*t25 + IBFzz*t22
+        t191 = IBFxx*t25 + IBFxz*t22
+        t192 = rider_lean_d*t44
+        t193 = rider_lean_d*t47
+        t194 = lean_d*pitch_d*t14*t44 + lean_d*t71*yaw_d - t17*t192 - t193*t22 - t24*t46
+        t195 = IBRxz*t55 + IBRzz*t60
+        t196 = lean_d*yaw_d
+        t197 = IBRxx*t55 + IBRxz*t60
+        t198 = t17*t77
+        t199 = lean_d*pitch_d
+        t200 = pitch_d*t1
+        t201 = t168*t88
+        t202 = t105*t198 - t105*t201 - t116*t200 + t118*t199 + t181*t196
+        t203 = -t103*t198 + t103*t201 + t122*t199 + t180*t196 - t200*t85
+        t204 = IHxz*t120 + IHzz*t124
+        t205 = steer_d*t168
+        t206 = lean_d*pitch_d*t96 + lean_d*t175*yaw_d - steer_d*t17*t88 - t200*t91 - t205*t77
+        t207 = IHxx*t120 + IHxz*t124
+        t208 = front_wheel_angle_d + t99
+        t209 = yaw_d*sin(yaw)
+        t210 = t209*x_d
+        t211 = cos(yaw)
+        t212 = t211*yaw_d
+        t213 = t212*x_d
+        t214 = t209*y_d
+        t215 = t142**2
+        t216 = t159**2 + t215*t4
+        t217 = 1/sqrt(t216)
+        t218 = rF*t217
+        t219 = t159*t218
+        t220 = steer_d*(-t147 + t219)
+        t221 = lean_d*t132
+        t222 = steer_d*t93
+        t223 = lean_d*t177
+        t224 = t14*t88
+        t225 = t103*t224 + t105*t19*t88 + t87*t89 - t87*t90
+        t226 = t0*t225
+        t227 = t221 + t222 - t223 + t226
+        t228 = t218*t227
+        t229 = t216**(-3/2)
+        t230 = lean_d*t0*t215*t3 - 1/2*t142*t4*(-2*t153 - 2*t154) - 1/2*t159*(2*t221 + 2*t222 - 2*t223 + 2*t226)
+        t231 = rF*t229*t230
+        t232 = t159*t231
+        t233 = steer_d*(t228 + t232)
+        t234 = t151*t3
+        t235 = t139*t218
+        t236 = t234*t235
+        t237 = t0*t155
+        t238 = t218*t237
+        t239 = t139*t238
+        t240 = steer_d*t19*t78*t88 - t105*t224 - t87*t94 - t87*t95
+        t241 = t185*t218
+        t242 = t240*t241
+        t243 = t185*t231
+        t244 = t139*t243
+        t245 = t140*t228 + t140*t232 + t150*t219 + t236 - t239 - t242 - t244
+        t246 = t150*t164
+        t247 = t155*t169
+        t248 = t142*t218
+        t249 = t151*t93
+        t250 = t0*t77
+        t251 = steer_d*t248*t250
+        t252 = steer_d*t132
+        t253 = t142*t252
+        t254 = t132*t91
+        t255 = t155*t218
+        t256 = t132*t248
+        t257 = t146*t75*t77 - t219*t77
+        t258 = t142*t231
+        t259 = rF*steer_d*t159*t217*t88 - t105*t146*t88 - t228*t77 - t232*t77
+        t260 = t0*t2
+        t261 = t188*t92
+        t262 = t0*t151
+        t263 = t219*t98
+        t264 = t146*t75*t98 - t263
+        t265 = t139*t241
+        t266 = t228*t98
+        t267 = t111*t219
+        t268 = t232*t98
+        t269 = t111*t146*t75 - t266 - t267 - t268
+        t270 = t219*t91
+        t271 = t146*t75*t91 - t270
+        t272 = rF*t140*t159*t217 - t140*t147 - t265
+        t273 = t107*t219
+        t274 = t228*t91
+        t275 = t232*t91
+        t276 = t107*t146*t75 - t273 - t274 - t275
+        t277 = -t147*t150 + t245
+        t278 = -lean_d*t93 - lean_d*t97 - t110*t3 - t252
+        t279 = t155*t3
+        t280 = t178*t218
+        t281 = t234*t280
+        t282 = t178*t238
+        t283 = -lean_d*t108 - lean_d*t158 + steer_d*t0*t77 - t225*t3
+        t284 = t241*t283
+        t285 = t178*t243
+        t286 = t149*t169
+        t287 = t286*t3
+        t288 = lean_d*t0
+        t289 = t167*t169
+        t290 = t132*t255
+        t291 = t132*t258
+        t292 = lean_d*t3
+        t293 = -t0*t289 + t164*t185
+        t294 = t164*t234
+        t295 = t164*t237
+        t296 = t0*t286
+        t297 = t289*t292
+        t298 = -t294 + t295 - t296 + t297
+        t299 = t140*t163*t75 - t142*t169
+        t300 = t246 - t247
+        t301 = t147*t98
+        t302 = t169*t182
+        # the entries of VELOCITY_LAYOUT at VELOCITY_NONZERO
         return (
-            t3,
-            -t12,
-            t0*t10 - t13,
-            t14*t28 + t19*t29 + t3,
-            t0*t32 - t12 + t19*t28*t4 - t33*t4,
-            -t0*t19*t28 + t0*t33 + t32*t4 + t34,
-            t14*t38 + t14*t60 + t19*t37 + t19*t39*t59 + t19*t42*t61 + t3,
-            t0*t62 + t38*t63 - t4*t64 + t59*(-t14*t44 - t45) + t60*t63 + t61*(t0*t39 - t14*t53) + t65,
-            t0*t64 + t34 - t38*t57 + t4*t62 + t47*t61 + t54*t59 - t57*t60,
-            t107*t118 + t117*t76 + t128*t82 + t163,
-            t0*t168 + t117*(-t126 - t127) + t118*(t0*t66*t79 - t123) + t128*t164 + t138*t166 + t151*t164 - t170 - t171 - t173 + t65,
-            t110*t118 + t114*t117 + t128*t89 + t175,
-            t163,
-            t0*t168 - t12 + t138*t166 + t151*t164 - t170 - t171 - t173,
-            t175,
-            rear_wheel_angle_d*t19*t26 - t14*t177 - t176,
-            -t177*t63 - t178*t4 - t181,
-            t0*t178 + t177*t57 + t182,
-            t183,
-            -t181,
-            t182,
-            -t176 - t184*t19,
-            t0*t186 + t1 - t180 + t185*t4,
-            -t0*t185 + t182 + t186*t4,
-            steer_d*t132*t17 - t176,
-            -t190,
-            t191,
-            -t129*t192 + t130*t193 + t132*t188 + t183,
-            -t166*t192 - t169*t193 - t190,
-            -t148*t192 + t174*t193 + t191,
-            -t195 + t196*y_d*yaw_d,
-            -t198 - t199,
-            -front_wheel_angle_d*t230 + lean_d*(t130*t262 + t140*t257 - t220*t247 + t224*t82 + t227*t82 + t229*t82 + t251*t98 + t258*t98 + t263*t82) + pitch_d*(t129*t132*t216*t235 + t130*t244 + t140*t242 + t144*t220*t235 - t220*t234 - t220*t238 + t225*t233*t235 - t231 + t232 + t233*t83*t99 - t236*t82 - t239*t240 - t239*t243 - t241*t98) - t195 + t197*y_d + t205*t98 + t218*t82 + yaw_d*(-t0*t131*t153 + t102*t251 + t130*t255 - t137*t174*t98 - t137*t222*t82 + t137*t247 + t140*t250 + t158*t248 - t221*t89 + t224*t89 + t227*t89 + t229*t89 - t231*t4 + t232*t4 - t246),
-            front_wheel_angle_d*(t169*t213 + t169*t217 + t204*t248 + t204*t265 - t267 + t268 + t270 + t271) + lean_d*(t0*t286 + t164*t263 + t166*t226*t98 - t169*t262 - t245*t4 - t247*t266 - t248*t257 - t257*t265 + t258*t264 + t268*t82 + t270*t82 + t271*t82 - t278*t285) + pitch_d*(lean_d*rF*t132*t164*t202*t4*t79 + lean_d*t0*t132*t152*t66 + rF*t0*t132*t166*t214*t215*t68 + rF*t0*t132*t202*t269*t68 + rF*t0*t144*t166*t202*t68 + t144*t152*t4*t66 - t164*t236 - t164*t276 - t164*t277 - t166*t233*t237 - t169*t244 - t234*t266 - t241*t264 - t242*t248 - t242*t265 - t273 - t274*t275) + t164*t218 - t198 - t199 + t205*t264 + yaw_d*(2*lean_d*t0*t132*t152*t4*t66 + lean_d*t132*t136*t164*t4*t66 + rF*t0*t102*t132*t166*t202 + rF*t0*t132*t166*t214*t215*t89 + rF*t0*t132*t202*t269*t89 + rF*t0*t144*t166*t202*t89 - 2*t0*t275*t278 + t0*t284 - t137*t164*t222 - t137*t174*t264 + t144*t152*t66*t8 - t169*t255 - t248*t250 - t250*t265 - t267*t89 - t272*t8 - t278*t279),
-            lean_d*(t102*t258 + t174*t259 + t174*t260 + t174*t261 + t174*t262 - t204*t247 - t219*t257 + t222*t256 + t222*t257 + t246 + t263*t89 + t274*t285 + t286*t4) + pitch_d*(lean_d*rF*t132*t202*t4*t79*t89 + rF*t0*t132*t148*t214*t215*t68 + rF*t0*t132*t202*t212*t68 + rF*t0*t144*t148*t202*t68 + t0*t132*t244 + t0*t144*t242 - t102*t241 - t204*t234 - t204*t238 - t219*t242 - t236*t89 - t276*t89 - t277*t89 + t280 - t281 + t282 - t283) + t102*t205 + t218*t89 + yaw_d*(-t0*t153*t265 + t0*t273 - t102*t137*t174 - t141*t153*t5 + t141*t153*t8 + t174*t252 + t174*t253 + t174*t254 + t174*t255 - t219*t249 - t219*t250 + t219*t287 + t222*t249 + t222*t250 - t222*t287 + t274*t279 + t284*t4 + t288*t5 - t288*t8),
+            2*mR*t1*t2,
+            mR*t10,
+            mR*t12,
+            mBF*(-t13 - t14*t27 - t19*t29),
+            mBF*(-t0*t37 + t10 + t3*t38 - t3*t39),
+            mBF*(-t0*t38 + t0*t39 + t12 - t3*t37),
+            mBR*(-t13 - t14*t43 - t14*t66 - t19*t42 - t19*t44*t65 - t19*t47*t68),
+            mBR*(-t0*t70 + t14*t3*t42 - t43*t72 - t65*t71 - t66*t72 - t68*t69 - t73),
+            mBR*(-t0*t14*t42 + t0*t19*t43 + t0*t19*t66 - t3*t70 - t52*t68 - t59*t65 - t74),
+            mH*(-t116*t127 - t126*t85 - t138*t91 - t174),
+            mH*(-t126*t180 - t127*t181 - t138*t175 + t142*t172*t3 + t142*t173*t3 + t167*t171*t3 - t176 - t179 - t184 - t73),
+            mH*(-t119*t127 - t123*t126 - t138*t98 - t187),
+            -mF*t174,
+            mF*(t10 + t172*t188 + t173*t188 - t176 - t179 - t184 + t186*t3),
+            -mF*t187,
+            -IRxx*t189*t22 - IRxx*(-rear_wheel_angle_d*t22 - t35) + IRyy*t189*t22,
+            -IRyy*t28,
+            IRxx*t189*t25 - IRxx*(pitch_d*t23 + rear_wheel_angle_d*t25 - t32 - t33) - IRyy*t189*t25,
+            -IBFxx*t36 - IBFxz*t34 + IBFyy*t17*t22 - t17*t190,
+            -IBFyy*t28 + t190*t25 - t191*t22,
+            -IBFxz*t36 - IBFyy*t30 - IBFzz*t34 + t17*t191,
+            -IBRxx*t36 - IBRxz*t194 + IBRyy*t53*t60 - t195*t53,
+            -IBRyy*(-t17*t193 + t192*t22 + t196*t69 - t24*t56 + t62) + t195*t55 - t197*t60,
+            -IBRxz*t36 - IBRyy*t67 - IBRzz*t194 + t197*t53,
+            -IHxx*t202 - IHxz*t203 + IHyy*t124*t99 - t204*t99,
+            -IHyy*t206 + t120*t204 - t124*t207,
+            -IHxz*t202 - IHyy*t128 - IHzz*t203 + t207*t99,
+            -IFxx*t144*t208 - IFxx*(-front_wheel_angle_d*t144 + lean_d*pitch_d*t157 + lean_d*t178*yaw_d + steer_d*t17*t77 - t139*t200 - t205*t88) + IFyy*t144*t208,
+            -IFyy*t206,
+            IFxx*t160*t208 - IFxx*(front_wheel_angle_d*t160 + pitch_d*t151 - t140*t200 + t152) - IFyy*t160*t208,
+            -t210 + t211*y_d*yaw_d,
+            -t213 - t214,
+            -front_wheel_angle_d*t245 + lean_d*(t107*t265 + t107*t272 + t140*t276 + t150*t271 - t235*t261 + t239*t91 + t242*t91 + t244*t91 + t277*t91) + pitch_d*(-t107*t256 + t108*t248*t92 + t139*t142*t231*t250 + t140*t259 + t150*t257 + t155*t235*t250 - t235*t249 - t235*t253 + t240*t248*t250 - t246 + t247 - t251*t91 - t254*t255 - t254*t258) + t107*t220 - t210 + t212*y_d + t233*t91 + yaw_d*(-t0*t141*t164 - t107*t147*t185 + t111*t265 + t140*t269 - t147*t237*t91 + t147*t261 + t150*t264 + t169*t262 - t236*t98 + t239*t98 + t242*t98 + t244*t98 - t246*t3 + t247*t3 - t260),
+            front_wheel_angle_d*(t188*t228 + t188*t232 + t219*t262 + t219*t279 - t281 + t282 + t284 + t285) + lean_d*(t0*t300 + t107*t178*t241 + t175*t277 - t188*t276 - t2*t3 - t261*t280 - t262*t271 - t271*t279 + t272*t278 + t282*t91 + t284*t91 + t285*t91 - t292*t299) + pitch_d*(lean_d*rF*t142*t175*t217*t3*t88 + lean_d*t0*t142*t163*t75 + rF*t0*t142*t178*t229*t230*t77 + rF*t0*t142*t217*t283*t77 + rF*t0*t155*t178*t217*t77 + t155*t163*t3*t75 - t175*t251 - t175*t290 - t175*t291 - t178*t248*t252 - t188*t259 - t249*t280 - t256*t278 - t257*t262 - t257*t279 - t287 - t288*t289) + t175*t233 - t213 - t214 + t220*t278 + yaw_d*(2*lean_d*t0*t142*t163*t3*t75 + lean_d*t142*t146*t175*t3*t75 + rF*t0*t111*t142*t178*t217 + rF*t0*t142*t178*t229*t230*t98 + rF*t0*t142*t217*t283*t98 + rF*t0*t155*t178*t217*t98 - 2*t0*t289*t292 + t0*t298 - t147*t175*t237 - t147*t185*t278 + t155*t163*t7*t75 - t188*t269 - t262*t264 - t264*t279 - t281*t98 - t286*t7 - t292*t293),
+            lean_d*(t111*t272 + t185*t273 + t185*t274 + t185*t275 + t185*t276 - t219*t261 - t234*t271 + t237*t270 + t237*t271 + t260 + t277*t98 + t288*t299 + t3*t300) + pitch_d*(lean_d*rF*t142*t217*t3*t88*t98 + rF*t0*t142*t159*t229*t230*t77 + rF*t0*t142*t217*t227*t77 + rF*t0*t155*t159*t217*t77 + t0*t142*t259 + t0*t155*t257 - t111*t256 - t219*t249 - t219*t253 - t234*t257 - t251*t98 - t290*t98 - t291*t98 + t294 - t295 + t296 - t297) + t111*t220 + t233*t98 + yaw_d*(-t0*t164*t279 + t0*t287 - t111*t147*t185 - t151*t164*t4 + t151*t164*t7 + t185*t266 + t185*t267 + t185*t268 + t185*t269 - t234*t263 - t234*t264 + t234*t301 + t237*t263 + t237*t264 - t237*t301 + t288*t293 + t298*t3 + t302*t4 - t302*t7),
         )
 
     def holonomic(lean, pitch, steer, p):
@@ -962,35 +895,9 @@ def build(sin, cos, tan, sqrt):
             t1 - t14 + t15*t18*t8 - t23,
         )
 
-    def input_forces(lean, pitch, steer, rider_lean, p):
-        """Generalized forces of the unit input torques, 9x2 row-major."""
-        w, c, lam, g, rR, mR, IRxx, IRyy, mBF, xBF, zBF, IBFxx, IBFyy, IBFzz, IBFxz, mBR, xBR, zBR, IBRxx, IBRyy, IBRzz, IBRxz, hR, xH, zH, mH, IHxx, IHyy, IHzz, IHxz, rF, mF, IFxx, IFyy, = p
-        # rows: coordinates; columns: inputs
-        return (
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
-            1,
-            0,
-            0,
-            0,
-            0,
-            1,
-            0,
-        )
-
     return {
         'configuration_terms': configuration_terms,
         'velocity_terms': velocity_terms,
         'holonomic': holonomic,
         'heights': heights,
-        'input_forces': input_forces,
     }

@@ -20,6 +20,7 @@ import math
 from bike_lean_ros import names
 from bike_lean_ros.model import _generated_eom as eom
 import numpy as np
+from scipy import linalg
 
 _REAL = eom.build(math.sin, math.cos, math.tan, math.sqrt)
 _COMPLEX = eom.build(cmath.sin, cmath.cos, cmath.tan, cmath.sqrt)
@@ -31,34 +32,50 @@ DEPENDENT = tuple(COORDINATE_INDEX[n] for n in ('x', 'y', 'yaw', 'pitch', 'front
 INDEPENDENT = tuple(COORDINATE_INDEX[n] for n in ('lean', 'rear_wheel_angle', 'steer',
                                                   'rider_lean'))
 _DEPENDENT_LIST = list(DEPENDENT)
+# Coordinates taken from the state as they are, and those of the configuration tuple
+# (yaw, lean, pitch, steer, rider lean) that the generated functions receive.
+_KINEMATIC_STATE_NAMES = ('x', 'y', 'rear_wheel_angle', 'front_wheel_angle')
+_KINEMATIC_COORDINATES = [COORDINATE_INDEX[n] for n in _KINEMATIC_STATE_NAMES]
+# d(state)/dt: coordinates' rates for the angle-like states, accelerations for the rates.
+_ANGLE_STATES, _ANGLE_COORDINATES = (list(v) for v in zip(*(
+    (names.FULL_STATE_INDEX[n], COORDINATE_INDEX[n]) for n in (
+        'lean', 'steer', 'rider_lean', 'x', 'y', 'yaw', 'rear_wheel_angle',
+        'front_wheel_angle'))))
+_RATE_STATES, _RATE_COORDINATES = (list(v) for v in zip(*(
+    (names.FULL_STATE_INDEX[n + '_rate'], COORDINATE_INDEX[c]) for n, c in (
+        ('lean', 'lean'), ('steer', 'steer'), ('rider_lean', 'rider_lean'),
+        ('rear_wheel', 'rear_wheel_angle')))))
+_CONFIG_COORDINATES = [COORDINATE_INDEX[n] for n in ('yaw', 'lean', 'pitch', 'steer',
+                                                     'rider_lean')]
 RIGID_RIDER_STATES = tuple(n for n in names.STATES if not n.startswith('rider_lean'))
 
 
-def _blocks(layout, kinds):
-    """Slices of the flat generated output: one block per kind, all bodies stacked."""
-    offsets, start = {}, 0
-    for kind in kinds:
-        keys = [k for k, _ in layout if k == kind or k.startswith(kind + '_')]
-        shapes = {shape for k, shape in layout if k in keys}
-        assert len(shapes) == 1, kind
-        (rows, columns), = shapes
-        size = rows * columns * len(keys)
-        shape = (len(keys), rows, columns) if len(keys) > 1 else (rows, columns)
-        offsets[kind] = (slice(start, start + size), shape)
-        start += size
-    assert start == sum(r * c for _, (r, c) in layout)
-    return offsets
+def _slices(layout):
+    """Slice and shape of each named block of a flat generated output."""
+    out, start = {}, 0
+    for key, (rows, columns) in layout:
+        out[key] = (slice(start, start + rows * columns), (rows, columns))
+        start += rows * columns
+    return out
 
 
-_CONFIGURATION = _blocks(eom.CONFIGURATION_LAYOUT, ('I', 'Jv', 'Jw', 'constraint_matrix'))
-_VELOCITY = _blocks(eom.VELOCITY_LAYOUT, ('av', 'aw', 'constraint_rate'))
-# Entries (xx, yy, zz, xy, yz, xz) of the generated inertias, placed in a 3x3 matrix.
-_INERTIA_ENTRIES = (0, 3, 5, 3, 1, 4, 5, 4, 2)
+_CONFIGURATION = _slices(eom.CONFIGURATION_LAYOUT)
+_VELOCITY = _slices(eom.VELOCITY_LAYOUT)
+_INPUT_FORCES = np.array(eom.INPUT_FORCES)
+_CONFIGURATION_NONZERO = np.array(eom.CONFIGURATION_NONZERO)
+_VELOCITY_NONZERO = np.array(eom.VELOCITY_NONZERO)
+_CONFIGURATION_SIZE = sum(r * c for _, (r, c) in eom.CONFIGURATION_LAYOUT)
+_VELOCITY_SIZE = sum(r * c for _, (r, c) in eom.VELOCITY_LAYOUT)
 
 
 def _block(flat, blocks, kind):
     where, shape = blocks[kind]
     return flat[where].reshape(shape)
+
+
+# LAPACK's LU directly: numpy.linalg's checks cost more than these 5x5 solves themselves.
+_LU = {dtype: linalg.get_lapack_funcs(('getrf', 'getrs', 'gesv'), dtype=dtype)
+       for dtype in (np.float64, np.complex128)}
 
 
 class PitchError(RuntimeError):
@@ -81,8 +98,6 @@ class Bicycle:
         self.independent = INDEPENDENT[:3] if rigid_rider else INDEPENDENT
         self.states = RIGID_RIDER_STATES if rigid_rider else names.STATES
         self._independent_list = list(self.independent)
-        self._gravity = np.zeros((len(self._masses), 3))
-        self._gravity[:, 2] = self._masses * parameters['g']
         self._pitch_guess = 0.0
 
     # -- configuration ---------------------------------------------------------------------
@@ -120,86 +135,82 @@ class Bicycle:
             speeds.append(state[s['rider_lean_rate']])
         return np.array(speeds)
 
+    def _kinematics(self, state):
+        """Evaluate the configuration terms and all nine rates at a state (no accelerations)."""
+        complex_step = np.iscomplexobj(state)
+        gen = _COMPLEX if complex_step else _REAL
+        # Python floats: the generated arithmetic is several times slower on numpy scalars.
+        state = np.asarray(state).tolist()
+        config = self._configuration(state)
+        dtype = np.complex128 if complex_step else np.float64
+        flat = np.zeros(_CONFIGURATION_SIZE, dtype=dtype)
+        flat[_CONFIGURATION_NONZERO] = gen['configuration_terms'](*config, self._p)
+        getrf, getrs, _ = _LU[dtype]
+        constraint = _block(flat, _CONFIGURATION, 'constraint_matrix')
+        ind, dep = self._independent_list, _DEPENDENT_LIST
+        lu, pivots, _ = getrf(constraint[:, dep])
+        # T maps the independent speeds to all nine; rows of locked coordinates stay zero.
+        t_matrix = np.zeros((9, len(ind)), dtype=dtype)
+        t_matrix[ind, range(len(ind))] = 1.0
+        t_matrix[dep] = -getrs(lu, pivots, constraint[:, ind])[0]
+        rates = t_matrix @ self._speeds(state)
+        q = np.zeros(9, dtype=dtype)
+        s = names.FULL_STATE_INDEX
+        q[_KINEMATIC_COORDINATES] = [state[s[n]] for n in _KINEMATIC_STATE_NAMES]
+        q[_CONFIG_COORDINATES] = config
+        return gen, flat, (lu, pivots), t_matrix, q, rates
+
+    def rates(self, state):
+        """Return the configuration q and the rates dq/dt of all nine coordinates."""
+        _, _, _, _, q, rates = self._kinematics(state)
+        return q, rates
+
     def solve(self, state, torques=(0.0, 0.0), generalized_forces=None):
         """
         All coordinate rates and accelerations at a state.
 
-        Returns (configuration q, rates dq/dt, accelerations d2q/dt2, reduced mass matrix),
-        indexed by `_generated_eom.COORDINATES`. `torques` are (rider lean, rear wheel) [N m];
-        `generalized_forces` (9,) adds forces on the coordinates (e.g. the benchmark's lean
-        and steer torques).
+        Returns (configuration q, rates dq/dt, accelerations d2q/dt2, reduced mass matrix,
+        mass matrix), indexed by `_generated_eom.COORDINATES`. `torques` are (rider lean,
+        rear wheel) [N m]; `generalized_forces` (9,) adds forces on the coordinates (e.g.
+        the benchmark's lean and steer torques).
         """
-        complex_step = any(isinstance(v, complex) for v in state)
-        gen = _COMPLEX if complex_step else _REAL
-        config = self._configuration(state)
-        flat = np.array(gen['configuration_terms'](*config, self._p))
-        inertia = _block(flat, _CONFIGURATION, 'I')[:, _INERTIA_ENTRIES, 0].reshape(-1, 3, 3)
-        jv = _block(flat, _CONFIGURATION, 'Jv')
-        jw = _block(flat, _CONFIGURATION, 'Jw')
-        constraint = _block(flat, _CONFIGURATION, 'constraint_matrix')
+        torques = np.asarray(torques)
+        if np.iscomplexobj(torques) and not np.iscomplexobj(state):
+            state = np.asarray(state, dtype=complex)
+        gen, flat, (lu, pivots), t_matrix, q, rates = self._kinematics(state)
+        dtype = flat.dtype.type
+        _, getrs, gesv = _LU[dtype]
+        vflat = np.zeros(_VELOCITY_SIZE, dtype=dtype)
+        vflat[_VELOCITY_NONZERO] = gen['velocity_terms'](*q[_CONFIG_COORDINATES].tolist(),
+                                                         *rates.tolist(), self._p)
+        w_terms = np.zeros(9, dtype=dtype)
+        w_terms[_DEPENDENT_LIST] = -getrs(lu, pivots, _block(
+            vflat, _VELOCITY, 'constraint_rate'))[0][:, 0]
 
-        ind, dep = self._independent_list, _DEPENDENT_LIST
-        a_dep = constraint[:, dep]
-        a_dep_inverse = np.linalg.inv(a_dep)
-        # T maps the independent speeds to all nine; rows of locked coordinates stay zero.
-        t_matrix = np.zeros((9, len(ind)), dtype=flat.dtype)
-        t_matrix[ind, range(len(ind))] = 1.0
-        t_matrix[dep] = -a_dep_inverse @ constraint[:, ind]
-        rates = t_matrix @ self._speeds(state)
-
-        vflat = np.array(gen['velocity_terms'](*config, *rates, self._p))
-        av = _block(vflat, _VELOCITY, 'av')[:, :, 0]
-        aw = _block(vflat, _VELOCITY, 'aw')[:, :, 0]
-        w_terms = np.zeros(9, dtype=vflat.dtype)
-        w_terms[dep] = -a_dep_inverse @ _block(vflat, _VELOCITY, 'constraint_rate')[:, 0]
-
-        m = self._masses
-        mass_matrix = (np.einsum('b,bki,bkj->ij', m, jv, jv)
-                       + np.einsum('bki,bkl,blj->ij', jw, inertia, jw))
-        omega = jw @ rates
-        i_omega = np.einsum('bkl,bl->bk', inertia, omega)
-        gyroscopic = np.einsum('bkl,bl->bk', inertia, aw) + np.cross(omega, i_omega)
-        forcing = (np.einsum('bki,bk->i', jv, self._gravity - m[:, None] * av)
-                   - np.einsum('bki,bk->i', jw, gyroscopic))
-        forcing = forcing + np.array(gen['input_forces'](*config[1:], self._p)).reshape(
-            9, 2) @ np.asarray(torques)
+        jacobian = _block(flat, _CONFIGURATION, 'J')
+        mass_matrix = jacobian.T @ _block(flat, _CONFIGURATION, 'K')
+        forcing = jacobian.T @ vflat[_VELOCITY['force_terms'][0]] + _INPUT_FORCES @ torques
         if generalized_forces is not None:
             forcing = forcing + np.asarray(generalized_forces)
 
         reduced_mass = t_matrix.T @ mass_matrix @ t_matrix
         reduced_forcing = t_matrix.T @ (forcing - mass_matrix @ w_terms)
-        accelerations = t_matrix @ np.linalg.solve(reduced_mass, reduced_forcing) + w_terms
-        q = np.zeros(9, dtype=flat.dtype)
-        s = names.FULL_STATE_INDEX
-        for name, value in (('x', state[s['x']]), ('y', state[s['y']]),
-                            ('yaw', config[0]), ('lean', config[1]), ('pitch', config[2]),
-                            ('steer', config[3]), ('rider_lean', config[4]),
-                            ('rear_wheel_angle', state[s['rear_wheel_angle']]),
-                            ('front_wheel_angle', state[s['front_wheel_angle']])):
-            q[COORDINATE_INDEX[name]] = value
+        accelerations = t_matrix @ gesv(reduced_mass, reduced_forcing)[2] + w_terms
         return q, rates, accelerations, reduced_mass, mass_matrix
 
     def state_derivative(self, state, torques=(0.0, 0.0), generalized_forces=None):
         """d(state)/dt for `names.FULL_STATES` under the input torques [N m]."""
         _, rates, acc, _, _ = self.solve(state, torques, generalized_forces)
-        c = COORDINATE_INDEX
         derivative = np.empty(len(names.FULL_STATES), dtype=acc.dtype)
-        for state_name, coordinate in (('lean', 'lean'), ('steer', 'steer'),
-                                       ('rider_lean', 'rider_lean'),
-                                       ('x', 'x'), ('y', 'y'), ('yaw', 'yaw'),
-                                       ('rear_wheel_angle', 'rear_wheel_angle'),
-                                       ('front_wheel_angle', 'front_wheel_angle')):
-            derivative[names.FULL_STATE_INDEX[state_name]] = rates[c[coordinate]]
-        for state_name, coordinate in (('lean_rate', 'lean'), ('steer_rate', 'steer'),
-                                       ('rider_lean_rate', 'rider_lean'),
-                                       ('rear_wheel_rate', 'rear_wheel_angle')):
-            derivative[names.FULL_STATE_INDEX[state_name]] = acc[c[coordinate]]
+        derivative[_ANGLE_STATES] = rates[_ANGLE_COORDINATES]
+        derivative[_RATE_STATES] = acc[_RATE_COORDINATES]
         return derivative
 
     # -- outputs ---------------------------------------------------------------------------
     def outputs(self, state):
         """Quantities derived from a state: pitch, dependent rates and energy (a dict)."""
-        q, rates, _, _, mass_matrix = self.solve(state)
+        _, flat, _, _, q, rates = self._kinematics(state)
+        mass_matrix = _block(flat, _CONFIGURATION, 'J').T @ _block(flat, _CONFIGURATION, 'K')
         c = COORDINATE_INDEX
         heights = np.array(_REAL['heights'](q[c['lean']], q[c['pitch']], q[c['steer']],
                                             q[c['rider_lean']], self._p))
@@ -219,7 +230,7 @@ class Bicycle:
 
     def yaw_rate(self, state):
         """Yaw rate [rad/s] (positive turns right) from the nonholonomic constraints."""
-        return self.solve(state)[1][COORDINATE_INDEX['yaw']]
+        return self.rates(state)[1][COORDINATE_INDEX['yaw']]
 
     def upright_state(self, speed):
         """Return the upright, straight-running state at `speed` [m/s] (wheel rate -v/rR)."""

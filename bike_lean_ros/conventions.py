@@ -1,0 +1,119 @@
+"""
+The one place for the sign and axis conversions between the model and ROS topics.
+
+The model keeps the benchmark convention of Meijaard 2007 and the paper: x forward, y right,
+z down; a positive yaw rate turns right. ROS topics follow REP 103 / REP 105: x forward,
+y left, z up; a positive yaw rate turns left. The two frames differ by a half turn about x,
+P = diag(1, -1, -1), so:
+
+=====================  =========  ==========================================
+quantity               ROS = s *  why
+=====================  =========  ==========================================
+x, speed, lean/roll    +1         the x axis is shared
+y, yaw, yaw rate       -1         y and z flip
+pitch                  -1         rotation about y, which flips
+steer                  -1         the steer axis points down in the model
+rider_lean             +1         rotation about the frame's x axis
+rear/front wheel       -1         rotation about the axle, y: positive rolls forward in ROS
+=====================  =========  ==========================================
+
+The rear frame's orientation is yaw, then lean (roll) about the new x, then pitch about the
+new y: R = Rz(yaw) Rx(lean) Ry(pitch) in the model, Rz(-yaw) Rx(lean) Ry(-pitch) in ROS.
+"""
+
+import math
+
+import numpy as np
+
+# Joint names on joint_states and the sign that takes the model's angle to the ROS joint.
+JOINT_SIGNS = {'steer': -1.0, 'rider_lean': 1.0, 'rear_wheel': -1.0, 'front_wheel': -1.0}
+JOINTS = tuple(JOINT_SIGNS)
+# The two torque inputs as joints of torque_cmd, in names.INPUTS order.
+TORQUE_JOINTS = ('rider_lean', 'rear_wheel')
+YAW_SIGN = -1.0
+
+
+def _axis_quaternion(axis, angle):
+    half = 0.5 * angle
+    q = [0.0, 0.0, 0.0, math.cos(half)]
+    q[axis] = math.sin(half)
+    return np.array(q)
+
+
+def _multiply(a, b):
+    """Hamilton product of quaternions given as (x, y, z, w)."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return np.array([aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw,
+                     aw * bw - ax * bx - ay * by - az * bz])
+
+
+def quaternion_from_model(yaw, lean, pitch):
+    """ROS orientation (x, y, z, w) of the rear frame from the model's yaw, lean, pitch [rad]."""
+    return _multiply(_multiply(_axis_quaternion(2, YAW_SIGN * yaw), _axis_quaternion(0, lean)),
+                     _axis_quaternion(1, -pitch))
+
+
+def rotation_from_quaternion(q):
+    """Rotation matrix of a unit quaternion (x, y, z, w)."""
+    x, y, z, w = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def model_angles_from_quaternion(q):
+    """Return the model's (yaw, lean, pitch) [rad] of a ROS orientation (x, y, z, w)."""
+    r = rotation_from_quaternion(np.asarray(q, dtype=float) / np.linalg.norm(q))
+    # R = Rz(a) Rx(b) Ry(c): r[2,1] = sin b, r[0,1] = -sin a cos b, r[1,1] = cos a cos b,
+    # r[2,0] = -cos b sin c, r[2,2] = cos b cos c.
+    lean = math.asin(max(-1.0, min(1.0, r[2, 1])))
+    yaw_ros = math.atan2(-r[0, 1], r[1, 1])
+    pitch_ros = math.atan2(-r[2, 0], r[2, 2])
+    return YAW_SIGN * yaw_ros, lean, -pitch_ros
+
+
+def _rate_matrix(lean, pitch):
+    """
+    Map (yaw rate, lean rate, pitch rate) to the rear frame's body angular velocity.
+
+    In the model's body axes: w = Ry(pitch)^T [(lean_rate, 0, 0) + Rx(lean)^T (0, 0,
+    yaw_rate)] + (0, pitch_rate, 0).
+    """
+    cl, sl, cp, sp = math.cos(lean), math.sin(lean), math.cos(pitch), math.sin(pitch)
+    # Columns: yaw rate, lean rate, pitch rate; rows: body x, y, z (model axes).
+    return np.array([[-cl * sp, cp, 0.0],
+                     [sl, 0.0, 1.0],
+                     [cl * cp, sp, 0.0]])
+
+
+_P = np.diag([1.0, -1.0, -1.0])
+
+
+def body_angular_velocity(lean, pitch, yaw_rate, lean_rate, pitch_rate):
+    """Angular velocity of the rear frame in base_link (ROS axes) [rad/s]."""
+    return _P @ _rate_matrix(lean, pitch) @ np.array([yaw_rate, lean_rate, pitch_rate])
+
+
+def model_rates_from_body_angular_velocity(lean, pitch, omega):
+    """Invert body_angular_velocity: (yaw rate, lean rate, pitch rate) in the model's signs."""
+    return np.linalg.solve(_rate_matrix(lean, pitch), _P @ np.asarray(omega, dtype=float))
+
+
+def body_linear_velocity(yaw, lean, pitch, x_rate, y_rate):
+    """Velocity of the rear contact point in base_link (ROS axes) [m/s]."""
+    rotation = rotation_from_quaternion(quaternion_from_model(yaw, lean, pitch))
+    return rotation.T @ np.array([x_rate, -y_rate, 0.0])
+
+
+def speed_to_rear_wheel_rate(speed, rear_wheel_radius):
+    """Model rear wheel rate [rad/s] of a forward speed [m/s] (the paper: -v / rR)."""
+    return -speed / rear_wheel_radius
+
+
+def rear_wheel_rate_to_speed(rate, rear_wheel_radius):
+    """Forward speed [m/s] of a model rear wheel rate [rad/s]."""
+    return -rate * rear_wheel_radius
