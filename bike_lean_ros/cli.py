@@ -10,7 +10,7 @@ import json
 import math
 import sys
 
-from bike_lean_ros import paths
+from bike_lean_ros import names, paths
 from bike_lean_ros.model.parameters import BicycleParameters, ParameterError
 import numpy as np
 
@@ -54,6 +54,45 @@ def cmd_linearize(args):
     return 0
 
 
+def load_controller_settings(args):
+    """Load --controller-config, with --controller overriding its mode."""
+    from bike_lean_ros.control import config
+    settings = config.load(args.controller_config)
+    if getattr(args, 'controller', None):
+        settings['mode'] = args.controller
+    if getattr(args, 'rate', None) is not None:
+        settings = config.validate(dict(settings, rate=args.rate), source='--rate')
+    return settings
+
+
+def cmd_design(args):
+    """Print K, N, F, the weights and the closed-loop eigenvalues of the LQR design."""
+    from bike_lean_ros.control.lqr import design_lqr, DesignError
+    from bike_lean_ros.model import linear
+    model = load_model(args)
+    settings = load_controller_settings(args)
+    speed = settings['design_speed'] if args.speed is None else args.speed
+    if not speed > 0:
+        raise UsageError(f'--speed: must be positive, got {speed!r}')
+    try:
+        gains = design_lqr(linear.linearize(model, speed), settings['output_weights'],
+                           settings['input_weights'])
+    except DesignError as error:
+        raise UsageError(str(error)) from None
+    result = gains.as_dict()
+    if args.json:
+        print(json.dumps(result, indent=1))
+        return 0
+    np.set_printoptions(precision=4, suppress=True, linewidth=120)
+    print(f'LQR at {speed} m/s; states {", ".join(result["states"])}')
+    for key in ('Q', 'R', 'K', 'N', 'F'):
+        print(f'{key} =\n{np.array(result[key])}')
+    print('closed-loop eigenvalues [1/s]:')
+    for re, im in result['closed_loop_eigenvalues']:
+        print(f'  {re: .6f} {im:+.6f}j')
+    return 0
+
+
 def parse_initial(text, model):
     """Parse the --initial JSON object, keyed by state names, into a state vector."""
     from bike_lean_ros import sim
@@ -76,18 +115,55 @@ def parse_initial(text, model):
 def cmd_simulate(args):
     """Simulate the nonlinear model; write a CSV and print a one-line JSON summary."""
     from bike_lean_ros import sim
+    from bike_lean_ros.control import modes, scenario
+    from bike_lean_ros.control.lqr import DesignError
     model = load_model(args)
-    state = parse_initial(args.initial, model)
-    if not args.duration > 0 or not args.dt > 0:
-        raise UsageError('--duration and --dt must be positive')
-    result = sim.run(model, state, args.duration, args.dt)
+    if args.scenario or args.controller:
+        if model.rigid_rider:
+            raise UsageError('--controller needs the leaning rider (drop --rigid-rider)')
+        settings = load_controller_settings(args)
+        play = scenario.load(args.scenario or paths.config_file('scenarios/paper.yaml'),
+                             model.parameters['rR'])
+        if args.duration is not None:
+            play.duration = args.duration
+        if args.initial:
+            play.initial = {name: value for name, value in zip(
+                names.FULL_STATES, parse_initial(args.initial, model)) if value != 0.0}
+        try:
+            controller = modes.build(model, settings)
+        except DesignError as error:
+            raise UsageError(str(error)) from None
+        try:
+            result = sim.closed_loop(model, controller, play, settings['rate'])
+        except ValueError as error:
+            raise UsageError(str(error)) from None
+    else:
+        if args.duration is None:
+            raise UsageError('--duration is required without --scenario')
+        state = parse_initial(args.initial, model)
+        if not args.duration > 0 or not args.dt > 0:
+            raise UsageError('--duration and --dt must be positive')
+        try:
+            result = sim.run(model, state, args.duration, args.dt)
+        except ValueError as error:
+            raise UsageError(str(error)) from None
     if args.output:
         result.write_csv(args.output)
     final = result.rows[-1]
+    energy = result.column('energy')
     summary = {'event': 'fallen' if result.fallen else 'completed',
-               'time': final[0], 'fall_time': result.fall_time,
-               'energy_drift': float(np.ptp(result.column('energy'))
-                                     / abs(result.column('energy')[0]))}
+               'time': final[0], 'fall_time': result.fall_time}
+    if not (args.scenario or args.controller):
+        # Torque-free, the energy is conserved: its drift measures the integration.
+        summary['energy_drift'] = float(np.ptp(energy) / abs(energy[0]))
+    else:
+        summary.update({
+            'controller': settings['mode'], 'rate': settings['rate'],
+            'final_yaw_rate_error': float(result.column('yaw_rate')[-1]
+                                          - result.column('yaw_rate_ref')[-1]),
+            'final_rear_wheel_rate_error': float(result.column('rear_wheel_rate')[-1]
+                                                 - result.column('rear_wheel_rate_ref')[-1]),
+            'peak_torques': [float(np.abs(result.column(n)).max()) for n in names.INPUTS]})
     print(json.dumps(summary))
     if result.fallen:
         print(f'bike-lean: the bicycle fell at t = {result.fall_time:.4f} s '
@@ -137,14 +213,36 @@ def build_parser():
     p.add_argument('--json', action='store_true', help='print one JSON object')
     p.set_defaults(func=cmd_linearize)
 
-    p = with_params(sub.add_parser('simulate', help='simulate the nonlinear model'))
-    p.add_argument('--duration', type=float, required=True, help='simulated time [s]')
+    default_controller = str(paths.config_file('controller.yaml'))
+
+    def with_controller(p):
+        p.add_argument('--controller-config', default=default_controller,
+                       help=f'controller settings (default {default_controller})')
+        return p
+
+    p = with_controller(with_params(sub.add_parser(
+        'design', help='design the LQR and print K, N, F')))
+    p.add_argument('--speed', type=float, default=None,
+                   help='linearization speed [m/s] (default: design_speed of the settings)')
+    p.add_argument('--json', action='store_true', help='print one JSON object')
+    p.set_defaults(func=cmd_design)
+
+    p = with_controller(with_params(sub.add_parser(
+        'simulate', help='simulate the nonlinear model, free or under a controller')))
+    p.add_argument('--duration', type=float, default=None,
+                   help='simulated time [s] (default: the scenario\'s)')
     p.add_argument('--dt', type=float, default=0.005,
-                   help='output step and control period [s] (default 0.005)')
+                   help='output step without a controller [s] (default 0.005)')
     p.add_argument('--initial', default='',
                    help='JSON object of initial states by name (missing states are zero)')
     p.add_argument('--output', help='CSV file to write (a header names columns and units)')
     p.add_argument('--rigid-rider', action='store_true', help='lock the rider lean')
+    p.add_argument('--controller', choices=('lqr', 'lqi', 'scheduled'),
+                   help='close the loop with this controller mode')
+    p.add_argument('--scenario', help='scenario file of reference steps '
+                   '(default with --controller: config/scenarios/paper.yaml)')
+    p.add_argument('--rate', type=float, default=None,
+                   help='control rate [Hz] (default: rate of the settings, 200)')
     p.add_argument('--fail-on-fall', action='store_true',
                    help=f'exit {EXIT_FELL} if the bicycle falls')
     p.set_defaults(func=cmd_simulate)

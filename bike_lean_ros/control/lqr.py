@@ -93,6 +93,68 @@ def feedforward_matrices(a, b, g):
     return inverse[:n, n:], inverse[n:, n:]
 
 
+def decoupled_blocks(a, b, q, r):
+    """
+    Split states and inputs into groups that no entry of A, B, Q or R couples.
+
+    Returns a list of (state indices, input indices). Upright, the paper's model falls into
+    the lateral block and the rear wheel block (the decoupling its Eqn 13-15 point out).
+    """
+    n, m = b.shape
+    parent = list(range(n + m))
+
+    def find(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    def join(i, j):
+        parent[find(i)] = find(j)
+
+    for i, j in zip(*np.nonzero(a)):
+        join(i, j)
+    for i, j in zip(*np.nonzero(q)):
+        join(i, j)
+    for i, k in zip(*np.nonzero(b)):
+        join(i, n + k)
+    for k, j in zip(*np.nonzero(r)):
+        join(n + k, n + j)
+    groups = {}
+    for i in range(n + m):
+        groups.setdefault(find(i), []).append(i)
+    blocks = []
+    for members in groups.values():
+        states = [i for i in members if i < n]
+        inputs = [i - n for i in members if i >= n]
+        blocks.append((states, inputs))
+    return blocks
+
+
+def lqr_by_blocks(a, b, q, r):
+    """
+    control.lqr on each decoupled block; the gain is exactly zero between blocks.
+
+    A block with states but no input must already be stable (it cannot be moved); one with
+    inputs but no state gets zero gain.
+    """
+    n, m = b.shape
+    k = np.zeros((m, n))
+    eigenvalues = []
+    for states, inputs in decoupled_blocks(a, b, q, r):
+        ix = np.ix_(states, states)
+        if not inputs:
+            eigenvalues.extend(np.linalg.eigvals(a[ix]))
+            continue
+        if not states:
+            continue
+        kb, _, eb = control.lqr(a[ix], b[np.ix_(states, inputs)], q[ix],
+                                r[np.ix_(inputs, inputs)])
+        k[np.ix_(inputs, states)] = kb
+        eigenvalues.extend(eb)
+    return k, np.array(eigenvalues)
+
+
 def design_lqr(linear_model, output_weights, input_weights):
     """Design the paper's controller on a `LinearModel`: returns Gains(K, N, F, ...)."""
     a, b, g = linear_model.A, linear_model.B, linear_model.G
@@ -101,7 +163,7 @@ def design_lqr(linear_model, output_weights, input_weights):
     q_states = g.T @ q @ g
     q_states = 0.5 * (q_states + q_states.T)  # exactly symmetric, as control.lqr checks
     try:
-        k, _, closed_loop = control.lqr(a, b, q_states, r)
+        k, closed_loop = lqr_by_blocks(a, b, q_states, r)
     except (ValueError, np.linalg.LinAlgError, control.ControlArgument) as error:
         raise DesignError(f'LQR design failed at {linear_model.speed} m/s: {error}') from None
     f, n = feedforward_matrices(a, b, g)
@@ -123,7 +185,7 @@ def design_lqi(linear_model, output_weights, input_weights, integral_weights):
     q_aug[n:, n:] = qi
     q_aug = 0.5 * (q_aug + q_aug.T)
     try:
-        k_aug, _, closed_loop = control.lqr(a_aug, b_aug, q_aug, r)
+        k_aug, closed_loop = lqr_by_blocks(a_aug, b_aug, q_aug, r)
     except (ValueError, np.linalg.LinAlgError, control.ControlArgument) as error:
         raise DesignError(f'LQI design failed at {linear_model.speed} m/s: {error}') from None
     f, n_ff = feedforward_matrices(a, b, g)
