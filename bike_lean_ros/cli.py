@@ -230,7 +230,7 @@ def build_parser():
     p = with_controller(with_params(sub.add_parser(
         'simulate', help='simulate the nonlinear model, free or under a controller')))
     p.add_argument('--duration', type=float, default=None,
-                   help='simulated time [s] (default: the scenario\'s)')
+                   help="simulated time [s] (default: the scenario's)")
     p.add_argument('--dt', type=float, default=0.005,
                    help='output step without a controller [s] (default 0.005)')
     p.add_argument('--initial', default='',
