@@ -249,6 +249,9 @@ def build_parser():
 
     p = with_params(sub.add_parser('demo', help='the ROS-free demonstration'))
     p.set_defaults(func=cmd_demo)
+
+    from bike_lean_ros import figures
+    figures.add_parser(sub)
     return parser
 
 

@@ -1,0 +1,210 @@
+"""
+The controller node: the LQR (or lqi, scheduled) law of `control.modes` on ROS topics.
+
+Inputs: joint_states and odom (a state is complete when both carry the same stamp),
+references from yaw_rate_ref and speed_ref (std_msgs/Float64, rad/s REP 103 and m/s),
+cmd_vel (geometry_msgs/Twist: linear.x speed, angular.z yaw rate) and, in lockstep, the
+reference node's stamped `reference` (geometry_msgs/TwistStamped). Output: torque_cmd
+(sensor_msgs/JointState, names rider_lean and rear_wheel, efforts in N m) stamped with the
+state it answers. Realtime: ticks on a simulation-time timer at `rate`. Lockstep: answers
+every new state at once, after the stamped reference of that tick has arrived.
+"""
+
+import math
+
+from bike_lean_ros import conventions, names
+from bike_lean_ros.control import config, modes
+from bike_lean_ros.control.lqr import DesignError
+from bike_lean_ros.model.bicycle import Bicycle
+from bike_lean_ros.model.parameters import ParameterError
+from bike_lean_ros.nodes import common
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Twist, TwistStamped
+import numpy as np
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+WHEEL = names.STATE_INDEX['rear_wheel_rate']
+
+
+class ControllerNode(Node):
+    """ROS shell around a controller of `control.modes`."""
+
+    def __init__(self):
+        # The plant owns time: this node always runs on its clock.
+        super().__init__('controller', parameter_overrides=[
+            Parameter('use_sim_time', Parameter.Type.BOOL, True)])
+        parameters = common.declare_bicycle_parameters(self)
+        self.time_mode = common.declare_time_mode(self)
+        values = {s.name: common.declare(self, s.name, s.default, s.description)
+                  for s in config.SETTINGS}
+        self.settings = config.validate(values, f'ROS parameters of '
+                                                f'{self.get_fully_qualified_name()}')
+        self.model = Bicycle(parameters)
+        try:
+            self.law = modes.build(self.model, self.settings)
+        except DesignError as error:
+            raise ParameterError(f'{self.get_fully_qualified_name()}: {error}') from None
+        self.radius = parameters['rR']
+        self.joint_state = None
+        self.odometry = None
+        self.reference = None           # (yaw rate, wheel rate), model signs
+        self.stamped_references = {}    # lockstep: stamp ns -> reference
+        self.last_stamp = None
+        self.last_command = None
+        self.pending = None
+        self.resets_seen = None
+
+        self.torque_pub = self.create_publisher(JointState, 'torque_cmd', 10)
+        self.create_subscription(JointState, 'joint_states', self.on_joint_state, 10)
+        self.create_subscription(common.Odometry, 'odom', self.on_odometry, 10)
+        self.create_subscription(Float64, 'yaw_rate_ref', self.on_yaw_rate_ref, 10)
+        self.create_subscription(Float64, 'speed_ref', self.on_speed_ref, 10)
+        self.create_subscription(Twist, 'cmd_vel', self.on_cmd_vel, 10)
+        self.create_subscription(TwistStamped, 'reference', self.on_stamped_reference, 100)
+        self.create_subscription(DiagnosticArray, 'diagnostics', self.on_diagnostics, 10)
+        if self.time_mode == 'realtime':
+            self.create_timer(1.0 / self.settings['rate'], self.on_timer)
+        self.get_logger().info(f'{self.law.mode} controller at {self.settings["rate"]} Hz, '
+                               f'{self.time_mode}')
+
+    # -- references ------------------------------------------------------------------------
+    def _checked(self, what, value, low, high, unit):
+        """Return value clamped to [low, high], or None if it is not finite (with warnings)."""
+        if not math.isfinite(value):
+            self.get_logger().warning(f'{what} {value} rejected: not finite; keeping the last '
+                                      'good reference', throttle_duration_sec=1.0)
+            return None
+        if not low <= value <= high:
+            clamped = min(max(value, low), high)
+            self.get_logger().warning(f'{what} {value} {unit} clamped to {clamped} {unit}: '
+                                      f'outside [{low}, {high}]', throttle_duration_sec=1.0)
+            return clamped
+        return value
+
+    def _set_reference(self, yaw_rate=None, speed=None):
+        """Apply a REP 103 yaw rate [rad/s] and/or speed [m/s]; returns the model reference."""
+        limit = self.settings['yaw_rate_limit']
+        low, high = self.settings['speed_range']
+        current = self.reference or (0.0, self._measured_wheel_rate())
+        yaw = current[0]
+        wheel = current[1]
+        if yaw_rate is not None:
+            checked = self._checked('yaw rate reference', yaw_rate, -limit, limit, 'rad/s')
+            if checked is not None:
+                yaw = conventions.YAW_SIGN * checked
+        if speed is not None:
+            checked = self._checked('speed reference', speed, low, high, 'm/s')
+            if checked is not None:
+                wheel = conventions.speed_to_rear_wheel_rate(checked, self.radius)
+        return yaw, wheel
+
+    def on_yaw_rate_ref(self, msg):
+        self.reference = self._set_reference(yaw_rate=msg.data)
+
+    def on_speed_ref(self, msg):
+        self.reference = self._set_reference(speed=msg.data)
+
+    def on_cmd_vel(self, msg):
+        self.reference = self._set_reference(yaw_rate=msg.angular.z, speed=msg.linear.x)
+
+    def on_stamped_reference(self, msg):
+        stamp = common.nanoseconds_of(msg.header.stamp)
+        self.stamped_references[stamp] = self._set_reference(yaw_rate=msg.twist.angular.z,
+                                                             speed=msg.twist.linear.x)
+        while len(self.stamped_references) > 50:
+            self.stamped_references.pop(min(self.stamped_references))
+        if self.pending is not None and self.pending[0] in self.stamped_references:
+            self._answer(*self.pending)
+
+    def _measured_wheel_rate(self):
+        if self.joint_state is None:
+            return 0.0
+        try:
+            i = list(self.joint_state.name).index('rear_wheel')
+            return conventions.JOINT_SIGNS['rear_wheel'] * self.joint_state.velocity[i]
+        except (ValueError, IndexError):
+            return 0.0
+
+    # -- state -----------------------------------------------------------------------------
+    def on_joint_state(self, msg):
+        self.joint_state = msg
+        self._state_arrived()
+
+    def on_odometry(self, msg):
+        self.odometry = msg
+        self._state_arrived()
+
+    def on_diagnostics(self, msg):
+        """Reset the law's own state (integrators, actuator) when the plant was reset."""
+        for status in msg.status:
+            for value in status.values:
+                if value.key == 'resets':
+                    if self.resets_seen is not None and value.value != self.resets_seen:
+                        self.law.reset()
+                        self.get_logger().info('plant reset: controller state reset')
+                    self.resets_seen = value.value
+
+    def _complete_state(self):
+        """Return (stamp ns, x, z) when joint_states and odom carry one stamp, else None."""
+        if self.joint_state is None or self.odometry is None:
+            return None
+        stamp = common.nanoseconds_of(self.joint_state.header.stamp)
+        if stamp != common.nanoseconds_of(self.odometry.header.stamp):
+            return None
+        try:
+            x, z = common.model_state_from_messages(self.joint_state, self.odometry)
+        except ValueError as error:
+            self.get_logger().warning(f'state ignored: {error}', throttle_duration_sec=1.0)
+            return None
+        return stamp, x, z
+
+    def _state_arrived(self):
+        if self.time_mode != 'lockstep':
+            return
+        complete = self._complete_state()
+        if complete is None:
+            return
+        stamp = complete[0]
+        if self.last_stamp is not None and stamp == self.last_stamp:
+            self.torque_pub.publish(self.last_command)   # a re-sent state: same answer
+            return
+        if stamp in self.stamped_references:
+            self._answer(*complete)
+        else:
+            self.pending = complete
+
+    def on_timer(self):
+        """Realtime tick: answer the newest complete state once."""
+        complete = self._complete_state()
+        if complete is not None and complete[0] != self.last_stamp:
+            self._answer(*complete)
+
+    def _answer(self, stamp, x, z):
+        """Evaluate the law once for the state of `stamp` and publish torque_cmd."""
+        if self.last_stamp is not None and stamp < self.last_stamp:
+            self.law.reset()     # the plant restarted: time went back
+            self.get_logger().info('simulation time went back: controller state reset')
+        if self.time_mode == 'lockstep':
+            reference = self.stamped_references[stamp]
+        else:
+            if self.reference is None:
+                self.reference = (0.0, float(x[WHEEL]))   # hold the speed we have
+            reference = self.reference
+        torques = self.law(x, z, np.asarray(reference))
+        self.last_stamp = stamp
+        self.pending = None
+        self.last_command = common.torque_message(common.stamp_from_nanoseconds(stamp),
+                                                  torques)
+        self.torque_pub.publish(self.last_command)
+
+
+def main(args=None):
+    """Run the controller node."""
+    return common.run(ControllerNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

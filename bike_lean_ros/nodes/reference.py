@@ -1,0 +1,71 @@
+"""
+The reference node: plays a scenario file on yaw_rate_ref and speed_ref in simulation time.
+
+On every clock tick it looks up the scenario's reference at that time (`Scenario.reference`,
+the same lookup the ROS-free loop makes) and publishes yaw_rate_ref [rad/s, REP 103:
+positive turns left] and speed_ref [m/s] when they change, and once a simulated second. In
+lockstep it also publishes the stamped `reference` (geometry_msgs/TwistStamped) of every
+tick, which the controller waits for, so that runs are deterministic.
+"""
+
+from bike_lean_ros import conventions
+from bike_lean_ros.control import scenario
+from bike_lean_ros.nodes import common
+from geometry_msgs.msg import TwistStamped
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64
+
+
+class ReferenceNode(Node):
+    """Publishes the references of a scenario at the simulation time of /clock."""
+
+    def __init__(self):
+        super().__init__('reference', parameter_overrides=[
+            Parameter('use_sim_time', Parameter.Type.BOOL, True)])
+        parameters = common.declare_bicycle_parameters(self)
+        self.time_mode = common.declare_time_mode(self)
+        path = common.declare(self, 'scenario', '',
+                              'scenario file (empty: config/scenarios/paper.yaml)')
+        self.radius = parameters['rR']
+        self.scenario = scenario.load(path or common.paths.config_file('scenarios/paper.yaml'),
+                                      self.radius)
+        self.yaw_pub = self.create_publisher(Float64, 'yaw_rate_ref', 10)
+        self.speed_pub = self.create_publisher(Float64, 'speed_ref', 10)
+        self.stamped_pub = self.create_publisher(TwistStamped, 'reference', 100)
+        self.create_subscription(Clock, 'clock', self.on_clock, 100)
+        self.last = None
+        self.last_heartbeat = None
+        self.get_logger().info(f'playing {self.scenario.source} '
+                               f'({self.scenario.duration} s, {self.time_mode})')
+
+    def ros_reference(self, time):
+        """Return (yaw rate REP 103 [rad/s], speed [m/s]) of the scenario at `time` [s]."""
+        yaw_rate, wheel = self.scenario.reference(time)
+        return (conventions.YAW_SIGN * yaw_rate,
+                conventions.rear_wheel_rate_to_speed(wheel, self.radius))
+
+    def on_clock(self, msg):
+        nanoseconds = common.nanoseconds_of(msg.clock)
+        yaw_rate, speed = self.ros_reference(nanoseconds * 1e-9)
+        heartbeat = nanoseconds // 1_000_000_000
+        if (yaw_rate, speed) != self.last or heartbeat != self.last_heartbeat:
+            self.yaw_pub.publish(Float64(data=yaw_rate))
+            self.speed_pub.publish(Float64(data=speed))
+            self.last, self.last_heartbeat = (yaw_rate, speed), heartbeat
+        if self.time_mode == 'lockstep':
+            stamped = TwistStamped()
+            stamped.header.stamp = msg.clock
+            stamped.twist.linear.x = speed
+            stamped.twist.angular.z = yaw_rate
+            self.stamped_pub.publish(stamped)
+
+
+def main(args=None):
+    """Run the reference node."""
+    return common.run(ReferenceNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
