@@ -6,7 +6,9 @@ Start the whole graph (plant, controller, reference), each in its own process.
 --params-file <params>/controller.yaml --params-file <params>/<node>.yaml ...`, under the
 namespace given, in realtime or lockstep. A small monitor node here follows /clock, odom and
 torque_cmd for the progress line and the summary. SIGINT or SIGTERM stops every child and
-exits 0; a child that dies stops the rest and exits 1 naming it.
+exits 0; a child that dies stops the rest and exits 1 naming it. `--record PATH` also runs
+the recorder node (a rosbag2 bag at PATH, stopped last so that it keeps all the others
+sent); `--no-reference` leaves the references to another publisher (`bike-lean replay`).
 """
 
 import argparse
@@ -22,8 +24,12 @@ from bike_lean_ros import conventions, paths
 from bike_lean_ros.model.parameters import BicycleParameters, ParameterError
 
 NODES = ('plant', 'controller', 'reference')
+# Lockstep: the recorder subscribes the states (which the plant's start waits for) only
+# once it sees these publishers, so that it misses nothing of the first tick.
+RECORDER_WAITS_FOR = 'clock,diagnostics,torque_cmd,reference'
 EXIT_CHILD_DIED = 1
 EXIT_BAD_INPUT = 2
+LOCKSTEP_LINGER = 0.3   # [s wall] after the last tick is complete, before the nodes stop
 
 
 class Stop(Exception):
@@ -49,8 +55,9 @@ class Monitor:
     """A node of bringup's own that follows the run for the progress line and summary."""
 
     def __init__(self, namespace, radius):
-        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
         from nav_msgs.msg import Odometry
+        import rclpy
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64
@@ -65,12 +72,15 @@ class Monitor:
         self.yaw_rate = math.nan
         self.yaw_rate_ref = math.nan
         self.peak = [0.0, 0.0]
+        self.answered = -math.inf   # [s] stamp of the latest torque_cmd
+        self.diagnosed = -math.inf  # [s] stamp of the latest diagnostics
         self.yaw_errors = []
         self.node.create_subscription(Clock, 'clock', self.on_clock, 10)
         self.node.create_subscription(Odometry, 'odom', self.on_odom, 10)
         self.node.create_subscription(JointState, 'torque_cmd', self.on_torque, 10)
         self.node.create_subscription(JointState, 'joint_states', self.on_joint_state, 10)
         self.node.create_subscription(Float64, 'yaw_rate_ref', self.on_yaw_ref, 10)
+        self.node.create_subscription(DiagnosticArray, 'diagnostics', self.on_diagnostics, 10)
 
     def on_clock(self, msg):
         self.sim_time = msg.clock.sec + msg.clock.nanosec * 1e-9
@@ -92,10 +102,14 @@ class Monitor:
             self.wheel_speed = abs(rate) * self.radius
 
     def on_torque(self, msg):
+        self.answered = max(self.answered, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
         for i, name in enumerate(conventions.TORQUE_JOINTS):
             if name in msg.name and len(msg.effort) == len(msg.name):
                 value = abs(msg.effort[list(msg.name).index(name)])
                 self.peak[i] = max(self.peak[i], value)
+
+    def on_diagnostics(self, msg):
+        self.diagnosed = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
     def on_yaw_ref(self, msg):
         self.yaw_rate_ref = msg.data
@@ -158,6 +172,11 @@ def build_parser():
     parser.add_argument('--params', default=str(paths.config_dir()),
                         help='directory of bicycle.yaml, controller.yaml, plant.yaml, '
                         'reference.yaml (default: the package config)')
+    parser.add_argument('--record', metavar='PATH', default='',
+                        help='also record every topic into a rosbag2 bag (MCAP) at PATH, '
+                        'which must not exist')
+    parser.add_argument('--no-reference', action='store_true',
+                        help='do not start the reference node (e.g. for bike-lean replay)')
     parser.add_argument('--quiet', action='store_true', help='no progress line')
     return parser
 
@@ -176,6 +195,11 @@ def main(argv=None):
             args.scenario = str(pathlib.Path(args.scenario).resolve())
         if args.duration is not None and not args.duration > 0:
             raise ParameterError(f'--duration: must be positive, got {args.duration}')
+        if args.record:
+            if pathlib.Path(args.record).exists():
+                raise ParameterError(f'--record: {args.record} exists already; not '
+                                     'overwriting it')
+            args.record = str(pathlib.Path(args.record).resolve())
         if args.namespace and not args.namespace.startswith('/'):
             args.namespace = '/' + args.namespace
     except ParameterError as error:
@@ -193,13 +217,19 @@ def main(argv=None):
     start = time.monotonic()
     tty = sys.stderr.isatty() and not args.quiet
     try:
-        for node in NODES:
+        nodes = (('recorder',) if args.record else ()) + tuple(
+            n for n in NODES if not (n == 'reference' and args.no_reference))
+        for node in nodes:
             extra = []
             if node == 'plant':
-                # The controller and this monitor listen to the states.
-                extra = ['-p', 'lockstep_subscribers:=2']
+                # The controller, this monitor and the recorder listen to the states.
+                extra = ['-p', f'lockstep_subscribers:={2 + bool(args.record)}']
                 if args.duration is not None:
                     extra += ['-p', f'end_time:={float(args.duration)}']
+            elif node == 'recorder':
+                extra = ['-p', f'path:={args.record}']
+                if args.mode == 'lockstep':
+                    extra += ['-p', f'wait_for:={RECORDER_WAITS_FOR}']
             command = node_command(node, params_dir, args.mode, args.namespace, args.scenario,
                                    extra)
             # Own process group: a terminal's Ctrl-C reaches bringup, which stops them.
@@ -217,7 +247,17 @@ def main(argv=None):
                 status = EXIT_CHILD_DIED
                 break
             if args.duration is not None and monitor.sim_time >= args.duration - 1e-9:
-                break
+                if args.mode != 'lockstep':
+                    break
+                # Lockstep: wait until the last tick is complete (its diagnostics and the
+                # answer to it seen), and a little more, so that what every node sent of
+                # it reaches every subscriber (the recorder) before the nodes stop.
+                end = args.duration - 1e-9
+                if monitor.answered >= end and monitor.diagnosed >= end:
+                    linger = time.monotonic() + LOCKSTEP_LINGER
+                    while time.monotonic() < linger:
+                        monitor.spin_once(0.05)
+                    break
             now = time.monotonic()
             if tty and now - last_print > 0.5:
                 wall = now - start
@@ -230,6 +270,8 @@ def main(argv=None):
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        # The recorder last: it keeps recording what the others send until they are gone.
+        stop_children({n: p for n, p in children.items() if n != 'recorder'})
         stop_children(children)
         if tty:
             print(file=sys.stderr)

@@ -166,9 +166,9 @@ def cmd_simulate(args):
             'peak_torques': [float(np.abs(result.column(n)).max()) for n in names.INPUTS]})
     print(json.dumps(summary))
     if result.fallen:
+        limit = math.degrees(sim.DEFAULT_LEAN_LIMIT)
         print(f'bike-lean: the bicycle fell at t = {result.fall_time:.4f} s '
-              f'(|lean| reached {math.degrees(sim.DEFAULT_LEAN_LIMIT):.0f} deg)',
-              file=sys.stderr)
+              f'(|lean| or |rider lean| reached {limit:.0f} deg)', file=sys.stderr)
         if args.fail_on_fall:
             return EXIT_FELL
     return 0
@@ -250,8 +250,10 @@ def build_parser():
     p = with_params(sub.add_parser('demo', help='the ROS-free demonstration'))
     p.set_defaults(func=cmd_demo)
 
-    from bike_lean_ros import figures
+    from bike_lean_ros import bagplot, figures, replay
     figures.add_parser(sub)
+    replay.add_parser(sub)
+    bagplot.add_parser(sub)
     return parser
 
 

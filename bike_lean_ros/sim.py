@@ -18,6 +18,8 @@ from scipy.integrate import solve_ivp
 RTOL = 1e-11
 ATOL = 1e-11
 DEFAULT_LEAN_LIMIT = math.radians(60.0)
+# The hinge has no stop in the model: past this the rider has fallen off the bicycle.
+DEFAULT_RIDER_LEAN_LIMIT = math.radians(60.0)
 
 
 @dataclass
@@ -28,6 +30,7 @@ class Plant:
     state: np.ndarray
     time: float = 0.0
     lean_limit: float = DEFAULT_LEAN_LIMIT
+    rider_lean_limit: float = DEFAULT_RIDER_LEAN_LIMIT
     fallen: bool = False
     fall_time: float = None
     initial: np.ndarray = field(init=False)
@@ -54,10 +57,12 @@ class Plant:
             return self.state
         torques = (float(torques[0]), float(torques[1]))
         lean = names.FULL_STATE_INDEX['lean']
-        limit = self.lean_limit
+        rider = names.FULL_STATE_INDEX['rider_lean']
+        limit, rider_limit = self.lean_limit, self.rider_lean_limit
 
         def fall(t, y):
-            return limit - abs(y[lean])
+            # The frame on the ground, or the rider's upper body past what a body can do.
+            return min(limit - abs(y[lean]), rider_limit - abs(y[rider]))
         fall.terminal = True
 
         solution = solve_ivp(lambda t, y: self.model.state_derivative(y, torques),

@@ -17,3 +17,4 @@
     actuator_time_constant: 0.02       # first-order actuator lag [s]
     speed_range: [1.0, 12.0]           # accepted speed references [m/s]
     yaw_rate_limit: 0.7                # accepted |yaw rate reference| [rad/s]
+    max_lateral_acceleration: 3.0      # and |speed * yaw rate| [m/s^2] (about 17 deg of lean)

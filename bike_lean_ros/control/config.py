@@ -56,6 +56,9 @@ SETTINGS = (
     Setting('yaw_rate_limit', 0.7,
             'largest accepted |yaw rate reference| [rad/s]; others are clamped',
             positive=True),
+    Setting('max_lateral_acceleration', 3.0,
+            'yaw rate references are clamped to this lateral acceleration, speed * yaw rate '
+            '[m/s^2] (3 m/s^2: about 17 deg of lean)', positive=True),
 )
 BY_NAME = {s.name: s for s in SETTINGS}
 

@@ -7,6 +7,7 @@ changes go through `bike_lean_ros.conventions`.
 
 import math
 import sys
+import time
 
 from bike_lean_ros import conventions, names, paths
 from bike_lean_ros.model.parameters import BicycleParameters, ParameterError, \
@@ -17,6 +18,7 @@ from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
+from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.executors import ExternalShutdownException
 from sensor_msgs.msg import JointState
 
@@ -27,7 +29,11 @@ CHILD_FRAME_ID = 'base_link'
 
 def declare(node, name, default, description):
     """Declare a parameter with its description and return its value."""
-    node.declare_parameter(name, default, ParameterDescriptor(description=description))
+    try:
+        node.declare_parameter(name, default, ParameterDescriptor(description=description))
+    except InvalidParameterTypeException as error:
+        raise ParameterError(f'ROS parameters of {node.get_fully_qualified_name()}: {name}: '
+                             f'expected the type of {default!r} ({error})') from None
     return node.get_parameter(name).value
 
 
@@ -49,6 +55,39 @@ def declare_time_mode(node):
         raise ParameterError(f'ROS parameters of {node.get_fully_qualified_name()}: '
                              f'time_mode: expected realtime or lockstep, got {mode!r}')
     return mode
+
+
+class BadMessage(ValueError):
+    """A message that cannot be used; `kind` groups it for throttled warnings."""
+
+    def __init__(self, kind, message):
+        super().__init__(message)
+        self.kind = kind
+
+
+class Warnings:
+    """
+    Warnings throttled per kind: each kind at most once per `period` wall seconds.
+
+    rclpy's throttling is per call site, which would hide a second kind of bad input behind
+    the first; here each kind (e.g. 'speed clamped') has its own clock, and the count of
+    the warnings held back is told with the next one.
+    """
+
+    def __init__(self, logger, period=1.0):
+        self.logger = logger
+        self.period = period
+        self.last = {}
+        self.held = {}
+
+    def __call__(self, kind, message):
+        now = time.monotonic()
+        if now - self.last.get(kind, -math.inf) >= self.period:
+            held = self.held.pop(kind, 0)
+            self.logger.warning(message + (f' ({held} more like it held back)' if held else ''))
+            self.last[kind] = now
+        else:
+            self.held[kind] = self.held.get(kind, 0) + 1
 
 
 def stamp_from_nanoseconds(nanoseconds):
@@ -155,15 +194,15 @@ def torque_message(stamp, torques):
 
 
 def torques_from_message(msg):
-    """Return the model torques of a torque_cmd; ValueError says what is wrong with it."""
+    """Return the model torques of a torque_cmd; BadMessage says what is wrong with it."""
     if len(msg.effort) != len(msg.name):
-        raise ValueError(f'{len(msg.name)} names but {len(msg.effort)} efforts')
+        raise BadMessage('length', f'{len(msg.name)} names but {len(msg.effort)} efforts')
     if sorted(msg.name) != sorted(conventions.TORQUE_JOINTS):
-        raise ValueError(f'joint names {list(msg.name)}, expected exactly '
+        raise BadMessage('names', f'joint names {list(msg.name)}, expected exactly '
                          f'{list(conventions.TORQUE_JOINTS)}')
     efforts = dict(zip(msg.name, msg.effort))
     if not all(math.isfinite(v) for v in efforts.values()):
-        raise ValueError(f'non-finite effort {list(msg.effort)}')
+        raise BadMessage('non-finite', f'non-finite effort {list(msg.effort)}')
     return np.array([conventions.JOINT_SIGNS[j] * efforts[j]
                      for j in conventions.TORQUE_JOINTS])
 
@@ -174,6 +213,11 @@ def run(node_class, args=None):
 
     Returns 0, or 2 when the node's parameters are invalid (one line on stderr).
     """
+    args = list(sys.argv if args is None else args)
+    if not any(a.startswith('/clock:=') for a in args):
+        # rclpy's time source listens on /clock; the plant publishes the relative `clock`,
+        # so under a namespace each graph keeps its own time.
+        args += ['--ros-args', '-r', '/clock:=clock']
     rclpy.init(args=args)
     node = None
     try:

@@ -48,9 +48,11 @@ class ControllerNode(Node):
         except DesignError as error:
             raise ParameterError(f'{self.get_fully_qualified_name()}: {error}') from None
         self.radius = parameters['rR']
+        self.warn = common.Warnings(self.get_logger())
         self.joint_state = None
         self.odometry = None
         self.reference = None           # (yaw rate, wheel rate), model signs
+        self.requested = None           # [yaw rate REP 103, speed] as last asked for
         self.stamped_references = {}    # lockstep: stamp ns -> reference
         self.last_stamp = None
         self.last_command = None
@@ -71,35 +73,57 @@ class ControllerNode(Node):
                                f'{self.time_mode}')
 
     # -- references ------------------------------------------------------------------------
-    def _checked(self, what, value, low, high, unit):
-        """Return value clamped to [low, high], or None if it is not finite (with warnings)."""
+    def _finite(self, what, value, positive=False):
+        """Return value if it can be a reference, else None (with a throttled warning)."""
         if not math.isfinite(value):
-            self.get_logger().warning(f'{what} {value} rejected: not finite; keeping the last '
-                                      'good reference', throttle_duration_sec=1.0)
+            self.warn(f'{what} not finite', f'{what} {value} rejected: not finite; keeping '
+                      'the last good reference')
             return None
-        if not low <= value <= high:
-            clamped = min(max(value, low), high)
-            self.get_logger().warning(f'{what} {value} {unit} clamped to {clamped} {unit}: '
-                                      f'outside [{low}, {high}]', throttle_duration_sec=1.0)
-            return clamped
+        if positive and value <= 0:
+            # Not a bicycle's speed (going backwards, say): a sign error more likely than a
+            # wish, so it is rejected rather than clamped to the lowest speed.
+            self.warn(f'{what} not positive', f'{what} {value} m/s rejected: not positive; '
+                      'keeping the last good reference')
+            return None
         return value
 
+    def _clamped(self, what, value, low, high, unit):
+        if low <= value <= high:
+            return value
+        clamped = min(max(value, low), high)
+        self.warn(f'{what} clamped', f'{what} {value} {unit} clamped to {clamped:.6g} {unit}: '
+                  f'outside [{low:.6g}, {high:.6g}]')
+        return clamped
+
     def _set_reference(self, yaw_rate=None, speed=None):
-        """Apply a REP 103 yaw rate [rad/s] and/or speed [m/s]; returns the model reference."""
-        limit = self.settings['yaw_rate_limit']
-        low, high = self.settings['speed_range']
-        current = self.reference or (0.0, self._measured_wheel_rate())
-        yaw = current[0]
-        wheel = current[1]
+        """
+        Take a REP 103 yaw rate [rad/s] and/or speed [m/s]; return the model reference.
+
+        Non-finite values (and speeds that are not positive) are rejected and the last good
+        value stays; the speed is clamped to speed_range, and the yaw rate to what the
+        bicycle can hold at that speed: |yaw rate| <= min(yaw_rate_limit,
+        max_lateral_acceleration / speed). The clamp is applied again whenever the speed
+        changes, to the yaw rate asked for.
+        """
+        if self.requested is None:
+            measured = conventions.rear_wheel_rate_to_speed(self._measured_wheel_rate(),
+                                                            self.radius)
+            self.requested = [0.0, measured if measured > 0 else 1.0]
         if yaw_rate is not None:
-            checked = self._checked('yaw rate reference', yaw_rate, -limit, limit, 'rad/s')
-            if checked is not None:
-                yaw = conventions.YAW_SIGN * checked
+            yaw_rate = self._finite('yaw rate reference', yaw_rate)
+            if yaw_rate is not None:
+                self.requested[0] = yaw_rate
         if speed is not None:
-            checked = self._checked('speed reference', speed, low, high, 'm/s')
-            if checked is not None:
-                wheel = conventions.speed_to_rear_wheel_rate(checked, self.radius)
-        return yaw, wheel
+            speed = self._finite('speed reference', speed, positive=True)
+            if speed is not None:
+                self.requested[1] = speed
+        low, high = self.settings['speed_range']
+        speed = self._clamped('speed reference', self.requested[1], low, high, 'm/s')
+        limit = min(self.settings['yaw_rate_limit'],
+                    self.settings['max_lateral_acceleration'] / speed)
+        yaw = self._clamped('yaw rate reference', self.requested[0], -limit, limit, 'rad/s')
+        return (conventions.YAW_SIGN * yaw,
+                conventions.speed_to_rear_wheel_rate(speed, self.radius))
 
     def on_yaw_rate_ref(self, msg):
         self.reference = self._set_reference(yaw_rate=msg.data)
@@ -157,7 +181,7 @@ class ControllerNode(Node):
         try:
             x, z = common.model_state_from_messages(self.joint_state, self.odometry)
         except ValueError as error:
-            self.get_logger().warning(f'state ignored: {error}', throttle_duration_sec=1.0)
+            self.warn('state', f'state ignored: {error}')
             return None
         return stamp, x, z
 

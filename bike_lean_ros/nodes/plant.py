@@ -36,8 +36,11 @@ class PlantNode(Node):
                               'control rate = plant step rate [Hz] (from controller.yaml)')
         self.real_time_factor = common.declare(
             self, 'real_time_factor', 1.0, 'realtime: simulated seconds per wall second')
-        lean_limit = common.declare(self, 'lean_limit', math.radians(60.0),
+        lean_limit = common.declare(self, 'lean_limit', sim.DEFAULT_LEAN_LIMIT,
                                     '|lean| [rad] at which the bicycle has fallen')
+        rider_lean_limit = common.declare(
+            self, 'rider_lean_limit', sim.DEFAULT_RIDER_LEAN_LIMIT,
+            '|rider lean| [rad] relative to the frame at which the rider has fallen')
         self.watchdog_ticks = common.declare(
             self, 'watchdog_ticks', 3, 'realtime: ticks without a fresh command before the '
             'plant applies zero torque')
@@ -56,6 +59,7 @@ class PlantNode(Node):
         where = f'ROS parameters of {self.get_fully_qualified_name()}'
         for name, value in (('rate', rate), ('real_time_factor', self.real_time_factor),
                             ('lean_limit', lean_limit),
+                            ('rider_lean_limit', rider_lean_limit),
                             ('lockstep_resend_period', self.resend_period)):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ParameterError(f'{where}: {name}: must be a positive number, '
@@ -69,10 +73,11 @@ class PlantNode(Node):
             raise ParameterError(f'{where}: end_time: must be a number >= 0')
 
         self.model = Bicycle(parameters)
+        self.warn = common.Warnings(self.get_logger())
         path = scenario_file or common.paths.config_file('scenarios/paper.yaml')
         play = scenario.load(path, parameters['rR'])
         self.plant = sim.Plant(self.model, sim.initial_state(self.model, play.initial),
-                               lean_limit=lean_limit)
+                               lean_limit=lean_limit, rider_lean_limit=rider_lean_limit)
         self.dt = 1.0 / rate
         self.dt_ns = round(1e9 / rate)
         self.tick = 0
@@ -127,10 +132,9 @@ class PlantNode(Node):
         """Check a torque_cmd; in lockstep, the command for this tick advances time."""
         try:
             torques = common.torques_from_message(msg)
-        except ValueError as error:
+        except common.BadMessage as error:
             self.rejected += 1
-            self.get_logger().warning(f'torque_cmd ignored: {error}',
-                                      throttle_duration_sec=1.0)
+            self.warn(error.kind, f'torque_cmd ignored: {error}')
             return
         stamp = common.nanoseconds_of(msg.header.stamp)
         self.command = (stamp, torques)
@@ -192,8 +196,10 @@ class PlantNode(Node):
         else:
             status.level, status.message = DiagnosticStatus.OK, 'OK'
         lean = self.plant.state[common.S['lean']]
+        rider = self.plant.state[common.S['rider_lean']]
         status.values = [KeyValue(key=k, value=v) for k, v in (
             ('time_mode', self.time_mode), ('lean [rad]', f'{lean:.6f}'),
+            ('rider_lean [rad]', f'{rider:.6f}'),
             ('fall_time [s]', '' if self.plant.fall_time is None
              else f'{self.plant.fall_time:.6f}'),
             ('resets', str(self.resets)), ('rejected commands', str(self.rejected)))]

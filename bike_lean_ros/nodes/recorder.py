@@ -1,0 +1,300 @@
+"""
+The recorder node: writes every topic of the graph into a rosbag2 bag with `rosbags`.
+
+The bag is version 9, MCAP storage (`storage` sqlite3 on request), with the message types
+of ROS 2 Jazzy; each message is stamped with its receive time in nanoseconds of simulation
+time (the node runs on /clock; messages that arrive before the first /clock are written
+with the time of that first /clock). Each connection carries the QoS profiles its
+publishers offered, read from the graph when the topic's first message arrives.
+
+rclpy's raw bytes are not always what rosbags accepts: rosbags requires plain CDR
+(encapsulation 00 00 or 00 01) and at most 3 bytes after the last field, while rclpy's own
+serializer (`serialize_message`, and anything published from it) leaves up to 8 bytes of
+uninitialized memory after the message and in the alignment padding. So every message is
+parsed with the Jazzy typestore and written re-serialized by rosbags: byte for byte
+what rosbags would write, padding zeroed, and the same values.
+
+Messages are written as they arrive. SIGINT or SIGTERM first drains what is still queued
+(until nothing has arrived for QUIET seconds, at most DRAIN seconds; a second signal stops
+at once), then closes the bag (metadata.yaml) with everything received, and logs the counts
+per topic. A `path` that exists
+already is refused (exit 2), never overwritten.
+"""
+
+import pathlib
+import signal
+import sys
+import time
+
+from bike_lean_ros.model.parameters import ParameterError
+from bike_lean_ros.nodes import common
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Twist, TwistStamped
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock as SteadyClock, ClockType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, \
+    QosReliability, QosTime
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import get_typestore, Stores
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+# Every topic of the graph (relative names), its rclpy type and its Jazzy type name.
+TOPICS = (
+    ('clock', Clock, 'rosgraph_msgs/msg/Clock'),
+    ('joint_states', JointState, 'sensor_msgs/msg/JointState'),
+    ('odom', Odometry, 'nav_msgs/msg/Odometry'),
+    ('diagnostics', DiagnosticArray, 'diagnostic_msgs/msg/DiagnosticArray'),
+    ('torque_cmd', JointState, 'sensor_msgs/msg/JointState'),
+    ('yaw_rate_ref', Float64, 'std_msgs/msg/Float64'),
+    ('speed_ref', Float64, 'std_msgs/msg/Float64'),
+    ('cmd_vel', Twist, 'geometry_msgs/msg/Twist'),
+    ('reference', TwistStamped, 'geometry_msgs/msg/TwistStamped'),
+)
+# The topics the plant's lockstep start counts subscribers of: subscribed last (see wait_for).
+GATED = ('joint_states', 'odom')
+STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
+BAG_VERSION = 9
+# Deep queues: the recorder must not drop what it falls behind on.
+QUEUE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                   reliability=ReliabilityPolicy.RELIABLE,
+                   durability=DurabilityPolicy.VOLATILE)
+SETTLE = 0.5   # [s wall] after every awaited publisher is seen, before subscribing GATED
+QUIET = 0.3    # [s wall] without a message after SIGINT / SIGTERM: everything is in
+DRAIN = 2.0    # [s wall] at most between SIGINT / SIGTERM and closing the bag
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+
+# Bags still open, closed by main()'s finally whatever happened to the node.
+_OPEN = []
+
+
+def canonical_cdr(raw, msgtype, typestore=TYPESTORE):
+    """
+    Return `raw` CDR bytes of `msgtype` as rosbags serializes them; ValueError if unreadable.
+
+    rosbags' deserialize_cdr accepts only encapsulation 00 00 / 00 01 and at most 3 bytes
+    after the message; the generated parser itself reads what it needs and ignores the
+    rest, so parse with it, then serialize again (same byte order, zeroed padding).
+    """
+    raw = bytes(raw)
+    if len(raw) < 4 or raw[:2] not in (b'\x00\x00', b'\x00\x01'):
+        raise ValueError(f'not plain CDR (encapsulation {raw[:4].hex()})')
+    msgdef = typestore.get_msgdef(msgtype)
+    little = raw[1] == 1
+    parse = msgdef.deserialize_cdr_le if little else msgdef.deserialize_cdr_be
+    try:
+        message, _ = parse(raw[4:], 0, msgdef.cls, typestore)
+    except Exception as error:   # struct.error, UnicodeDecodeError, SerdeError, ...
+        raise ValueError(f'cannot parse {msgtype}: {error}') from None
+    return bytes(typestore.serialize_cdr(message, msgtype, little_endian=little))
+
+
+def _time(duration):
+    seconds, nanoseconds = divmod(int(duration.nanoseconds), 1_000_000_000)
+    return QosTime(seconds, nanoseconds)
+
+
+def rosbags_qos(profile):
+    """Return the rosbags Qos of an rclpy QoSProfile (as get_publishers_info_by_topic gives)."""
+    def policy(enum, value):
+        return enum.__members__.get(value.name, enum.UNKNOWN)
+    return Qos(policy(QosHistory, profile.history), int(profile.depth),
+               policy(QosReliability, profile.reliability),
+               policy(QosDurability, profile.durability),
+               _time(profile.deadline), _time(profile.lifespan),
+               policy(QosLiveliness, profile.liveliness),
+               _time(profile.liveliness_lease_duration),
+               bool(profile.avoid_ros_namespace_conventions))
+
+
+class Bag:
+    """A rosbags Writer with one connection per topic, created at the topic's first message."""
+
+    def __init__(self, path, storage):
+        self.path = pathlib.Path(path)
+        self.writer = Writer(self.path, version=BAG_VERSION, storage_plugin=STORAGES[storage])
+        self.writer.open()
+        self.connections = {}
+        self.counts = {}
+        _OPEN.append(self)
+
+    def connection(self, topic, msgtype, qos):
+        """Return the connection of `topic`, adding it with the offered `qos` profiles."""
+        if topic not in self.connections:
+            self.connections[topic] = self.writer.add_connection(
+                topic, msgtype, typestore=TYPESTORE, offered_qos_profiles=qos)
+            self.counts[topic] = 0
+        return self.connections[topic]
+
+    def write(self, connection, timestamp, data):
+        self.writer.write(connection, int(timestamp), data)
+        self.counts[connection.topic] += 1
+
+    def close(self):
+        """Close the bag (writes metadata.yaml); return the counts line, or None if closed."""
+        if self not in _OPEN:
+            return None
+        _OPEN.remove(self)
+        self.writer.close()
+        counts = ', '.join(f'{topic} {count}' for topic, count in self.counts.items())
+        return f'closed {self.path}: {sum(self.counts.values())} messages ({counts})'
+
+
+class RecorderNode(Node):
+    """Subscribes to every topic of the graph, raw, and writes the bytes into a bag."""
+
+    def __init__(self):
+        super().__init__('recorder', parameter_overrides=[
+            Parameter('use_sim_time', Parameter.Type.BOOL, True)])
+        path = common.declare(self, 'path', '', 'bag directory to create (must not exist)')
+        storage = common.declare(self, 'storage', 'mcap', 'storage plugin: mcap or sqlite3')
+        wait_for = common.declare(
+            self, 'wait_for', '', 'comma-separated topics whose publishers must be seen '
+            'before joint_states and odom are subscribed (the lockstep start of the plant waits '
+            'for those subscribers; empty: subscribe at once)')
+        where = f'ROS parameters of {self.get_fully_qualified_name()}'
+        if not path:
+            raise ParameterError(f'{where}: path: the bag directory is required')
+        if pathlib.Path(path).exists():
+            raise ParameterError(f'{where}: path: {path} exists already; not overwriting it')
+        if storage not in STORAGES:
+            raise ParameterError(f'{where}: storage: expected mcap or sqlite3, got {storage!r}')
+        self.wait_for = [t.strip() for t in wait_for.split(',') if t.strip()]
+        unknown = sorted(set(self.wait_for) - {t for t, _, _ in TOPICS})
+        if unknown:
+            raise ParameterError(f'{where}: wait_for: unknown topics {", ".join(unknown)}')
+        self.bag = Bag(path, storage)
+        self.types = {topic: msgtype for topic, _, msgtype in TOPICS}
+        self.topic_names = {}          # relative name -> resolved name
+        self.first_clock = None        # [ns] of the first /clock, once it came
+        self.early = []                # (topic, data) received before the first /clock
+        self.rejected = 0
+        self.all_seen = None
+        self.last_message = time.monotonic()
+        self.stop_requested = None
+        for topic, cls, _ in TOPICS:
+            if topic not in GATED or not self.wait_for:
+                self._subscribe(topic, cls)
+        steady = SteadyClock(clock_type=ClockType.STEADY_TIME)
+        if self.wait_for:
+            self.gate_timer = self.create_timer(0.05, self.open_gate, clock=steady)
+        # Our own handlers instead of rclpy's, which would end the spin at once and lose
+        # what is still queued; the wall timer wakes the executor so that they run.
+        signal.signal(signal.SIGINT, self.on_signal)
+        signal.signal(signal.SIGTERM, self.on_signal)
+        self.create_timer(0.1, self.stop_when_drained, clock=steady)
+        self.get_logger().info(f'recording {len(TOPICS)} topics into {path} ({storage})')
+
+    def _subscribe(self, topic, cls):
+        subscription = self.create_subscription(
+            cls, topic, lambda data, t=topic: self.on_message(t, data), QUEUE, raw=True)
+        self.topic_names[topic] = subscription.topic_name
+
+    def open_gate(self):
+        """Subscribe joint_states and odom once a publisher of every wait_for topic is seen."""
+        if any(self.count_publishers(t) == 0 for t in self.wait_for):
+            return
+        now = time.monotonic()
+        if self.all_seen is None:
+            self.all_seen = now
+        if now - self.all_seen < SETTLE:
+            return
+        self.gate_timer.cancel()
+        self.destroy_timer(self.gate_timer)
+        for topic, cls, _ in TOPICS:
+            if topic in GATED:
+                self._subscribe(topic, cls)
+
+    def on_signal(self, signum, frame):
+        """First SIGINT / SIGTERM: drain and stop; a second one: stop now."""
+        if self.stop_requested is not None:
+            raise KeyboardInterrupt
+        self.stop_requested = time.monotonic()
+
+    def stop_when_drained(self):
+        """After a stop request, end the spin once nothing more arrives (or DRAIN passed)."""
+        if self.stop_requested is None:
+            return
+        now = time.monotonic()
+        if now - self.last_message >= QUIET or now - self.stop_requested >= DRAIN:
+            self.context.try_shutdown()
+
+    def offered_qos(self, topic, quiet=False):
+        """Return the QoS profiles the publishers of `topic` offer (empty if none is known)."""
+        try:
+            infos = self.get_publishers_info_by_topic(self.topic_names[topic])
+        except Exception as error:   # graph query failures must not lose the message
+            if not quiet:
+                self.get_logger().warning(f'QoS of {topic} unknown: {error}')
+            return []
+        return [rosbags_qos(info.qos_profile) for info in infos]
+
+    def on_message(self, topic, raw):
+        """Write one received message (raw CDR) with its receive time."""
+        self.last_message = time.monotonic()
+        msgtype = self.types[topic]
+        try:
+            data = canonical_cdr(raw, msgtype)
+        except ValueError as error:
+            self.rejected += 1
+            self.get_logger().warning(f'{topic}: message not recorded: {error}',
+                                      throttle_duration_sec=1.0)
+            return
+        now = self.get_clock().now().nanoseconds
+        if topic == 'clock':
+            message = TYPESTORE.deserialize_cdr(data, msgtype)
+            now = message.clock.sec * 1_000_000_000 + message.clock.nanosec
+            if self.first_clock is None:
+                self.first_clock = now
+                for early_topic, early_data in self.early:
+                    self._write(early_topic, now, early_data)
+                self.early = []
+        elif self.first_clock is None:
+            self.early.append((topic, data))
+            return
+        elif now < self.first_clock:
+            now = self.first_clock   # the node's clock has not taken the first /clock yet
+        self._write(topic, now, data)
+
+    def _write(self, topic, timestamp, data):
+        connection = self.bag.connection(self.topic_names[topic], self.types[topic],
+                                         self.offered_qos(topic))
+        self.bag.write(connection, timestamp, data)
+
+    def close(self):
+        """Write what is still held, add the silent topics' connections and close the bag."""
+        for topic, data in self.early:
+            self._write(topic, 0, data)
+        self.early = []
+        for topic, _, msgtype in TOPICS:
+            if topic in self.topic_names and self.topic_names[topic] not in self.bag.connections:
+                self.bag.connection(self.topic_names[topic], msgtype,
+                                    self.offered_qos(topic, quiet=True))
+        line = self.bag.close()
+        if line:
+            if self.rejected:
+                line += f'; {self.rejected} unreadable messages not recorded'
+            self.get_logger().info(line)
+
+    def destroy_node(self):
+        self.close()
+        super().destroy_node()
+
+
+def main(args=None):
+    """Run the recorder node; the bag is closed whatever ends the run."""
+    try:
+        return common.run(RecorderNode, args)
+    finally:
+        for bag in list(_OPEN):
+            line = bag.close()
+            if line:
+                print(f'recorder: {line}', file=sys.stderr)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

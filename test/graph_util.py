@@ -1,0 +1,105 @@
+"""
+Start graph processes for tests and talk to them from a probe node, as a user would.
+
+Every process gets its own ROS_DOMAIN_ID (one per test), discovery on localhost only, its
+own process group, and is stopped by its process id when the test ends.
+"""
+
+import itertools
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+# Graph tests use domains 10..49, one per test, so that no two tests ever hear each other.
+_DOMAINS = itertools.count(10 + (os.getpid() % 4) * 10)
+
+
+def next_domain():
+    """Return a ROS_DOMAIN_ID not used by an earlier test of this session."""
+    return next(_DOMAINS) % 40 + 10
+
+
+class Graph:
+    """Processes of one test, all in one ROS domain, and a probe node in that domain."""
+
+    def __init__(self, tmp_path):
+        self.domain = next_domain()
+        self.env = dict(os.environ, ROS_DOMAIN_ID=str(self.domain),
+                        ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1',
+                        RCUTILS_LOGGING_BUFFERED_STREAM='0')
+        self.tmp_path = tmp_path
+        self.processes = {}
+        self.logs = {}
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=self.domain)
+        self.node = rclpy.create_node('test_probe', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def start(self, name, module, *ros_args, namespace='', args=()):
+        """Start `python -m <module> [args] --ros-args <ros_args>` as process `name`."""
+        command = [sys.executable, '-m', module, *args]
+        if ros_args or namespace:
+            command.append('--ros-args')
+            command += list(ros_args)
+            if namespace:
+                command += ['-r', f'__ns:={namespace}']
+        log = open(self.tmp_path / f'{name}.log', 'a')   # a restarted node adds to it
+        self.logs[name] = self.tmp_path / f'{name}.log'
+        self.processes[name] = subprocess.Popen(command, cwd=ROOT, env=self.env,
+                                                stdout=log, stderr=subprocess.STDOUT,
+                                                start_new_session=True)
+        log.close()
+        return self.processes[name]
+
+    def start_node(self, node, *ros_args, namespace=''):
+        """Start one of the package's nodes with the package's parameter files."""
+        params = []
+        for name in dict.fromkeys(('bicycle.yaml', 'controller.yaml', f'{node}.yaml')):
+            path = ROOT / 'config' / name
+            if path.is_file():
+                params += ['--params-file', str(path)]
+        return self.start(f'{node}{namespace.replace("/", "_")}', f'bike_lean_ros.nodes.{node}',
+                          *params, *ros_args, namespace=namespace)
+
+    def log(self, name):
+        """Return what process `name` printed so far."""
+        return self.logs[name].read_text()
+
+    def spin(self, seconds, until=None):
+        """Spin the probe for up to `seconds`, or until `until()` is true; return until()."""
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.02)
+            if until is not None and until():
+                return True
+        return until() if until is not None else None
+
+    def kill(self, name, sig=signal.SIGKILL):
+        """Send a signal to process `name` and wait for it."""
+        process = self.processes[name]
+        process.send_signal(sig)
+        process.wait(10)
+
+    def stop(self):
+        """Stop every process by its id (SIGINT, then SIGKILL) and the probe."""
+        for process in self.processes.values():
+            if process.poll() is None:
+                process.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + 10
+        for process in self.processes.values():
+            try:
+                process.wait(max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                os.killpg(process.pid, signal.SIGKILL)
+                process.wait(5)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
