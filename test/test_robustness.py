@@ -1,0 +1,209 @@
+"""
+The robustness suite, short versions (the full lengths run in `bike-lean bench --soak`).
+
+Each test counts what it tried and what broke, and prints a line `robustness: ...` that the
+README quotes.
+"""
+
+import itertools
+import math
+import random
+import signal
+import time
+
+from bike_lean_ros import cli
+from conftest import BICYCLE_YAML, ROOT
+from geometry_msgs.msg import Twist
+from graph_util import Graph
+import pytest
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
+from test_graph import Recorder
+import yaml
+
+pytestmark = pytest.mark.graph
+
+
+@pytest.fixture
+def graph(tmp_path):
+    g = Graph(tmp_path)
+    yield g
+    g.stop()
+
+
+def rss_kb(pid):
+    """Return the resident memory of a process [kB]."""
+    for line in open(f'/proc/{pid}/status'):
+        if line.startswith('VmRSS:'):
+            return int(line.split()[1])
+    raise RuntimeError(f'no VmRSS for {pid}')
+
+
+def test_realtime_graph_under_random_references_for_30_s(graph):
+    recorder = Recorder(graph)
+    graph.start_node('plant')
+    graph.start_node('controller')
+    publisher = graph.node.create_publisher(Twist, 'cmd_vel', 10)
+    rng = random.Random(6)
+    assert graph.spin(30, until=lambda: len(recorder.torques) > 100)
+    memory_start = {n: rss_kb(p.pid) for n, p in graph.processes.items()}
+    reset = graph.node.create_client(Trigger, 'plant/reset')
+    changes = falls = 0
+    start = time.monotonic()
+    while time.monotonic() - start < 30.0:
+        msg = Twist()
+        msg.linear.x = rng.uniform(5.0, 8.0)
+        msg.angular.z = rng.uniform(-0.3, 0.3)
+        publisher.publish(msg)
+        changes += 1
+        graph.spin(rng.uniform(2.0, 4.0))
+        if recorder.status() == 'fallen':
+            # Counted, then started over (a loaded machine can starve the realtime loop).
+            falls += 1
+            future = reset.call_async(Trigger.Request())
+            graph.spin(5.0, until=future.done)
+    died = [n for n, p in graph.processes.items() if p.poll() is not None]
+    growth = {n: rss_kb(graph.processes[n].pid) / memory_start[n] - 1 for n in memory_start
+              if n not in died}
+    errors = [n for n in graph.processes if 'Traceback' in graph.log(n)]
+    print(f'robustness: 30 s realtime, {changes} random cmd_vel changes, nodes died: '
+          f'{len(died)}, tracebacks: {len(errors)}, falls: {falls}, memory growth: '
+          + ', '.join(f'{n} {g:+.1%}' for n, g in growth.items()))
+    assert not died and not errors
+    assert all(g < 0.10 for g in growth.values()), growth
+
+
+def test_fuzzed_references_and_commands_are_rejected_and_nothing_dies(graph):
+    recorder = Recorder(graph)
+    graph.start_node('plant', '-p', 'real_time_factor:=0.5')
+    graph.start_node('controller')
+    yaw = graph.node.create_publisher(Float64, 'yaw_rate_ref', 10)
+    speed = graph.node.create_publisher(Float64, 'speed_ref', 10)
+    cmd = graph.node.create_publisher(Twist, 'cmd_vel', 1000)
+    torque = graph.node.create_publisher(JointState, 'torque_cmd', 10)
+    assert graph.spin(30, until=lambda: len(recorder.torques) > 100)
+    values = [math.nan, math.inf, -math.inf, 1e300, -1e300, -5.0, 0.0, 1e-300]
+    tried = 0
+    for value in values:
+        yaw.publish(Float64(data=value))
+        speed.publish(Float64(data=value))
+        tried += 2
+        graph.spin(0.05)
+    bad_commands = [(['rider_lean'], [1.0]), (['rider_lean', 'rear_wheel'], [1.0]),
+                    (['steer', 'rear_wheel'], [1.0, 2.0]), ([], []),
+                    (['rider_lean', 'rear_wheel'], [math.nan, 1.0]),
+                    (['rider_lean', 'rear_wheel'], [1.0, math.inf]),
+                    (['rider_lean', 'rider_lean'], [1.0, 2.0])]
+    for names_, efforts in bad_commands:
+        torque.publish(JointState(name=names_, effort=efforts))
+        tried += 1
+        graph.spin(0.05)
+    # A burst of 10 000 cmd_vel messages in about a second, half of them garbage.
+    rng = random.Random(7)
+    burst_start = time.monotonic()
+    for i in range(10000):
+        msg = Twist()
+        msg.linear.x = rng.choice([6.5, math.nan, 1e9, -3.0])
+        msg.angular.z = rng.choice([0.1, -0.1, math.inf, 40.0])
+        cmd.publish(msg)
+        tried += 1
+        if i % 200 == 0:
+            graph.spin(0.001)
+    burst = time.monotonic() - burst_start
+    steady = Twist()
+    steady.linear.x = 6.5
+    cmd.publish(steady)
+    graph.spin(3.0)
+    died = [n for n, p in graph.processes.items() if p.poll() is not None]
+    rejected = int(recorder.value('rejected commands'))
+    log = graph.log('controller')
+    print(f'robustness: fuzz, {tried} bad or odd inputs ({10000} cmd_vel in {burst:.2f} s), '
+          f'torque_cmd rejected by the plant: {rejected}/{len(bad_commands)}, nodes died: '
+          f'{len(died)}')
+    assert not died
+    assert rejected == len(bad_commands)
+    for words in ('rejected: not finite', 'rejected: not positive', 'clamped to 12 m/s',
+                  'more like it held back'):
+        assert words in log, words
+    assert 'Traceback' not in log and 'Traceback' not in graph.log('plant')
+    assert recorder.status() != 'fallen'
+
+
+def test_each_node_killed_and_restarted_during_a_run_recovers(graph):
+    recorder = Recorder(graph)
+    graph.start_node('plant')
+    graph.start_node('controller')
+    graph.start_node('reference')
+    assert graph.spin(30, until=lambda: len(recorder.torques) > 100)
+    events = []
+    for name in ('controller', 'reference', 'plant'):
+        graph.kill(name, signal.SIGKILL)
+        events.append(f'{name} killed')
+        graph.start_node(name)
+        count = len(recorder.torques)
+        if name == 'plant':
+            graph.spin(2.0)     # the bicycle may have fallen meanwhile; start it over
+        assert graph.spin(30, until=lambda: len(recorder.torques) > count + 100), name
+        events.append(f'{name} back')
+    print('robustness: restarts: ' + ', '.join(events))
+    assert all(p.poll() is None for p in graph.processes.values())
+
+
+def _bicycle_values():
+    return dict(yaml.safe_load(BICYCLE_YAML.read_text())['/**']['ros__parameters'])
+
+
+def bad_files():
+    """Yield (kind, description, text) for a generated set of invalid files."""
+    values = _bicycle_values()
+    for key in ('w', 'mR', 'IBRxz', 'hR'):
+        v = dict(values)
+        v.pop(key)
+        yield 'bicycle', f'{key} missing', yaml.safe_dump(v)
+    for key, bad in itertools.product(('rR', 'mBF', 'IHzz'), ('x', None, [1.0], True)):
+        yield 'bicycle', f'{key}={bad!r}', yaml.safe_dump(dict(values, **{key: bad}))
+    for key, bad in (('mF', -3.0), ('rF', 0.0), ('g', -9.81), ('IFyy', 1.0),
+                     ('IBFxz', 10.0), ('hR', 2.0), ('lam', 3.0), ('extra', 1.0)):
+        yield 'bicycle', f'{key}={bad!r}', yaml.safe_dump(dict(values, **{key: bad}))
+    yield 'bicycle', 'not YAML', 'w: [1, 2\n'
+    yield 'bicycle', 'a list', '- 1\n'
+    for text in ('mode: pid\n', 'rate: 0\n', 'rate: .inf\n', 'design_speed: -7\n',
+                 'output_weights: [1]\n', 'output_weights: [-1, 1]\n', 'input_weights: 1\n',
+                 'torque_limits: [0, 20]\n', 'schedule_speeds: [1, 10, 1.5]\n',
+                 'speed_range: [5, 2]\n', 'actuator_enabled: yes please\n', 'kp: 1\n'):
+        yield 'controller', text.strip(), text
+    for text in ('steps: []\n', 'duration: 0\nsteps: [{time: 0}]\n',
+                 'duration: 5\nsteps: [{time: -1}]\n', 'duration: 5\nsteps: {time: 0}\n',
+                 'duration: 5\nsteps: [{time: 0, speed: .nan}]\n',
+                 'duration: 5\ninitial: {lean: x}\nsteps: [{time: 0}]\n'):
+        yield 'scenario', text.strip().replace('\n', ' / '), text
+
+
+def test_every_kind_of_bad_file_gives_a_clear_error_and_exit_2(tmp_path, capsys):
+    cases = list(bad_files())
+    assert len(cases) >= 30
+    failures = []
+    for i, (kind, description, text) in enumerate(cases):
+        path = tmp_path / f'{kind}{i}.yaml'
+        path.write_text(text)
+        args = {'bicycle': ['linearize', '--params', str(path), '--speed', '5'],
+                'controller': ['design', '--controller-config', str(path)],
+                'scenario': ['simulate', '--scenario', str(path), '--duration', '0.1']}[kind]
+        try:
+            status = cli.main(args)
+        except SystemExit as exit_:
+            status = exit_.code
+        err = capsys.readouterr().err
+        if status != 2 or str(path) not in err or 'Traceback' in err:
+            failures.append((kind, description, status, err))
+    print(f'robustness: {len(cases)} bad files, {len(cases) - len(failures)} rejected with '
+          'exit 2 naming the file')
+    assert not failures, failures
+
+
+def test_the_valid_files_pass_the_same_checks(capsys):
+    assert cli.main(['linearize', '--params', str(BICYCLE_YAML), '--speed', '5']) == 0
+    assert cli.main(['design', '--controller-config',
+                     str(ROOT / 'config' / 'controller.yaml')]) == 0
+    assert capsys.readouterr().err == ''
