@@ -3,7 +3,8 @@ The reference node: plays a scenario file on yaw_rate_ref and speed_ref in simul
 
 On every clock tick it looks up the scenario's reference at that time (`Scenario.reference`,
 the same lookup the ROS-free loop makes) and publishes yaw_rate_ref [rad/s, REP 103:
-positive turns left] and speed_ref [m/s] when they change, and once a simulated second. In
+positive turns left] and speed_ref [m/s] when they change, and once a simulated second
+while the scenario lasts (after it, references published by others hold). In
 lockstep it also publishes the stamped `reference` (geometry_msgs/TwistStamped) of every
 tick, which the controller waits for, so that runs are deterministic.
 """
@@ -50,7 +51,10 @@ class ReferenceNode(Node):
         nanoseconds = common.nanoseconds_of(msg.clock)
         yaw_rate, speed = self.ros_reference(nanoseconds * 1e-9)
         heartbeat = nanoseconds // 1_000_000_000
-        if (yaw_rate, speed) != self.last or heartbeat != self.last_heartbeat:
+        # Once a simulated second while the scenario lasts, for nodes that join late; after
+        # it, only changes (none), so that references from others hold.
+        playing = nanoseconds <= round(self.scenario.duration * 1e9)
+        if (yaw_rate, speed) != self.last or (playing and heartbeat != self.last_heartbeat):
             self.yaw_pub.publish(Float64(data=yaw_rate))
             self.speed_pub.publish(Float64(data=speed))
             self.last, self.last_heartbeat = (yaw_rate, speed), heartbeat
