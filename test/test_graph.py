@@ -1,6 +1,8 @@
 """The ROS graph, driven from outside as a user would with ros2 topic pub and echo."""
 
 import math
+import os
+import pathlib
 import signal
 import subprocess
 import sys
@@ -325,3 +327,19 @@ def test_bad_parameters_stop_a_node_with_exit_2_naming_the_key(tmp_path):
                              str(bad)], cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
     assert 'missing parameter' in result.stderr and 'Traceback' not in result.stderr
+
+
+@pytest.mark.parametrize('node', ['plant', 'controller', 'reference'])
+def test_ros2_run_lookup_finds_each_node_and_starts_it(tmp_path, node):
+    # ros2 run: get_package_prefix, then the executable <prefix>/lib/<package>/<name>. The
+    # test suite runs in the .venv that scripts/test installs the package into.
+    from ament_index_python.packages import get_package_prefix
+    executable = pathlib.Path(get_package_prefix('bike_lean_ros')) / 'lib' / 'bike_lean_ros' \
+        / node
+    assert os.access(executable, os.X_OK), executable
+    g = Graph(tmp_path)
+    g.stop()
+    result = subprocess.run([str(executable), '--ros-args', '-p', 'mR:=-2.0'], env=g.env,
+                            capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    assert result.returncode == 2, result.stderr    # the node ran and checked its parameters
+    assert 'mR: must be positive' in result.stderr
