@@ -6,8 +6,9 @@ references from yaw_rate_ref and speed_ref (std_msgs/Float64, rad/s REP 103 and 
 cmd_vel (geometry_msgs/Twist: linear.x speed, angular.z yaw rate) and, in lockstep, the
 reference node's stamped `reference` (geometry_msgs/TwistStamped). Output: torque_cmd
 (sensor_msgs/JointState, names rider_lean and rear_wheel, efforts in N m) stamped with the
-state it answers. Realtime: ticks on a simulation-time timer at `rate`. Lockstep: answers
-every new state at once, after the stamped reference of that tick has arrived.
+state it answers. It answers every new state at once (the plant publishes one per control
+period); in lockstep only after the stamped reference of that tick has arrived, in realtime
+with the latest reference.
 """
 
 import math
@@ -67,8 +68,6 @@ class ControllerNode(Node):
         self.create_subscription(Twist, 'cmd_vel', self.on_cmd_vel, 10)
         self.create_subscription(TwistStamped, 'reference', self.on_stamped_reference, 100)
         self.create_subscription(DiagnosticArray, 'diagnostics', self.on_diagnostics, 10)
-        if self.time_mode == 'realtime':
-            self.create_timer(1.0 / self.settings['rate'], self.on_timer)
         self.get_logger().info(f'{self.law.mode} controller at {self.settings["rate"]} Hz, '
                                f'{self.time_mode}')
 
@@ -186,25 +185,25 @@ class ControllerNode(Node):
         return stamp, x, z
 
     def _state_arrived(self):
-        if self.time_mode != 'lockstep':
-            return
+        """
+        Answer each new complete state once, as soon as it is complete.
+
+        The plant publishes one state per control period, so this is the controller's tick
+        at `rate`, without the up-to-one-period delay a separate timer would add. In lockstep
+        the answer also waits for the stamped reference of that tick.
+        """
         complete = self._complete_state()
         if complete is None:
             return
         stamp = complete[0]
         if self.last_stamp is not None and stamp == self.last_stamp:
-            self.torque_pub.publish(self.last_command)   # a re-sent state: same answer
+            if self.time_mode == 'lockstep':
+                self.torque_pub.publish(self.last_command)   # a re-sent state: same answer
             return
-        if stamp in self.stamped_references:
+        if self.time_mode != 'lockstep' or stamp in self.stamped_references:
             self._answer(*complete)
         else:
             self.pending = complete
-
-    def on_timer(self):
-        """Realtime tick: answer the newest complete state once."""
-        complete = self._complete_state()
-        if complete is not None and complete[0] != self.last_stamp:
-            self._answer(*complete)
 
     def _answer(self, stamp, x, z):
         """Evaluate the law once for the state of `stamp` and publish torque_cmd."""

@@ -38,6 +38,7 @@ class ReferenceNode(Node):
         self.create_subscription(Clock, 'clock', self.on_clock, 100)
         self.last = None
         self.last_heartbeat = None
+        self.first_clock = None
         self.get_logger().info(f'playing {self.scenario.source} '
                                f'({self.scenario.duration} s, {self.time_mode})')
 
@@ -51,9 +52,13 @@ class ReferenceNode(Node):
         nanoseconds = common.nanoseconds_of(msg.clock)
         yaw_rate, speed = self.ros_reference(nanoseconds * 1e-9)
         heartbeat = nanoseconds // 1_000_000_000
-        # Once a simulated second while the scenario lasts, for nodes that join late; after
-        # it, only changes (none), so that references from others hold.
-        playing = nanoseconds <= round(self.scenario.duration * 1e9)
+        if self.first_clock is None:
+            self.first_clock = nanoseconds
+        # Once a simulated second while the scenario lasts (and in the first seconds after
+        # this node starts), for nodes that join late; after it only changes, so that
+        # references from others hold.
+        playing = (nanoseconds <= round(self.scenario.duration * 1e9)
+                   or nanoseconds - self.first_clock < 3_000_000_000)
         if (yaw_rate, speed) != self.last or (playing and heartbeat != self.last_heartbeat):
             self.yaw_pub.publish(Float64(data=yaw_rate))
             self.speed_pub.publish(Float64(data=speed))
