@@ -217,8 +217,8 @@ def main(argv=None):
     start = time.monotonic()
     tty = sys.stderr.isatty() and not args.quiet
     try:
-        nodes = (('recorder',) if args.record else ()) + tuple(
-            n for n in NODES if not (n == 'reference' and args.no_reference))
+        nodes = tuple(n for n in NODES if not (n == 'reference' and args.no_reference)) + (
+            ('recorder',) if args.record else ())
         for node in nodes:
             extra = []
             if node == 'plant':
@@ -235,7 +235,15 @@ def main(argv=None):
             # Own process group: a terminal's Ctrl-C reaches bringup, which stops them.
             children[node] = subprocess.Popen(command, start_new_session=True,
                                               env=dict(os.environ))
-        monitor = Monitor(args.namespace, bicycle['rR'])
+            if node == 'plant' and args.record:
+                # Recording: the plant starts alone, so that the state it sends as it starts
+                # reaches no node; every node (and the bag) then sees the same re-sent states.
+                monitor = Monitor(args.namespace, bicycle['rR'])
+                while (monitor.node.count_publishers('clock') == 0
+                       and children[node].poll() is None):
+                    monitor.spin_once(0.05)
+        if monitor is None:
+            monitor = Monitor(args.namespace, bicycle['rR'])
         last_print = 0.0
         while True:
             monitor.spin_once(0.05)

@@ -252,6 +252,8 @@ def build_parser():
 
     from bike_lean_ros import bagplot, figures, replay
     figures.add_parser(sub)
+    from bike_lean_ros import bench
+    bench.add_parser(sub)
     replay.add_parser(sub)
     bagplot.add_parser(sub)
     return parser

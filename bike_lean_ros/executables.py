@@ -14,6 +14,7 @@ EXECUTABLES = {
     'plant': 'bike_lean_ros.nodes.plant:main',
     'controller': 'bike_lean_ros.nodes.controller:main',
     'reference': 'bike_lean_ros.nodes.reference:main',
+    'recorder': 'bike_lean_ros.nodes.recorder:main',
     'bringup': 'bike_lean_ros.bringup:main',
 }
 

@@ -1,0 +1,173 @@
+"""
+Read the rosbag2 bags of the recorder (rosbags, Jazzy typestore) into model-sign curves.
+
+`read(path)` opens a bag with `rosbags.highlevel.AnyReader` and deserializes every message;
+anything that is not a readable bag (a missing or corrupt metadata.yaml, a truncated
+storage file, a message that does not parse) raises BagError with one line saying so.
+`curves(recording, radius)` turns the graph's topics back into the paper's quantities with
+`conventions`: benchmark signs (x forward, y right, z down; a positive yaw rate turns
+right), except the ground path x, y, which stays in the REP 105 odom frame (y left). Works
+without ROS.
+"""
+
+from dataclasses import dataclass
+import math
+import pathlib
+
+from bike_lean_ros import conventions
+import numpy as np
+
+REFERENCE_TOPICS = ('yaw_rate_ref', 'speed_ref', 'cmd_vel', 'reference')
+
+
+class BagError(ValueError):
+    """A path that is not a readable bag; the message says why."""
+
+
+@dataclass
+class Recording:
+    """The messages of a bag: topic base name -> list of (receive time [ns], message)."""
+
+    path: pathlib.Path
+    topics: dict      # base name -> full topic name
+    types: dict       # base name -> message type
+    messages: dict    # base name -> [(timestamp ns, message)]
+    qos: dict         # base name -> [rosbags Qos]
+
+    def count(self, name):
+        """Return the number of messages of a topic (0 if absent)."""
+        return len(self.messages.get(name, ()))
+
+
+def base_name(topic):
+    """Return the last part of a topic name: '/ns/odom' -> 'odom'."""
+    return topic.rstrip('/').rsplit('/', 1)[-1]
+
+
+def read(path):
+    """Read every message of the bag at `path`; BagError if it is not a readable bag."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import get_typestore, Stores
+    path = pathlib.Path(path)
+    if not path.exists():
+        raise BagError(f'{path}: no such bag')
+    if not (path / 'metadata.yaml').is_file():
+        raise BagError(f'{path}: not a rosbag2 bag (no metadata.yaml)')
+    try:
+        with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+            topics, types, qos, messages = {}, {}, {}, {}
+            for connection in reader.connections:
+                name = base_name(connection.topic)
+                topics[name], types[name] = connection.topic, connection.msgtype
+                qos[name] = list(getattr(connection.ext, 'offered_qos_profiles', []))
+                messages.setdefault(name, [])
+            for connection, timestamp, data in reader.messages():
+                messages[base_name(connection.topic)].append(
+                    (timestamp, reader.deserialize(data, connection.msgtype)))
+    except Exception as error:   # rosbags, mcap, sqlite3, yaml, struct: all mean unreadable
+        text = str(error).strip().splitlines()[0] if str(error).strip() else ''
+        raise BagError(f'{path}: not a readable bag ({type(error).__name__}'
+                       f'{": " + text if text else ""})') from None
+    return Recording(path, topics, types, messages, qos)
+
+
+def nanoseconds(stamp):
+    """Return the nanoseconds of a builtin_interfaces/Time."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def _by_stamp(messages):
+    """Return {header stamp ns: message}, the last of each stamp (re-sends are copies)."""
+    return {nanoseconds(m.header.stamp): m for _, m in messages}
+
+
+def _joint(msg, name, field):
+    names = list(msg.name)
+    values = getattr(msg, field)
+    if name not in names or len(values) != len(names):
+        return math.nan
+    return conventions.JOINT_SIGNS[name] * float(values[names.index(name)])
+
+
+def _hold(times, events):
+    """Zero-order hold of events [(time ns, value)] sampled at `times` [ns] (nan before)."""
+    out = np.full(len(times), math.nan)
+    if not events:
+        return out
+    events = sorted(events, key=lambda e: e[0])
+    stamps = np.array([e[0] for e in events])
+    values = np.array([e[1] for e in events], dtype=float)
+    index = np.searchsorted(stamps, np.asarray(times), side='right') - 1
+    valid = index >= 0
+    out[valid] = values[index[valid]]
+    return out
+
+
+def curves(recording, radius):
+    """
+    Return the run of a recording as arrays, model (benchmark) signs, SI units.
+
+    Keys: time [s] of the states (joint_states and odom of one stamp); lean, steer,
+    rider_lean [rad]; lean_rate, steer_rate, rider_lean_rate, rear_wheel_rate, yaw_rate
+    [rad/s]; x, y [m] (REP 105 odom frame); yaw_rate_ref, rear_wheel_rate_ref [rad/s] held
+    at each state's stamp (from `reference`, else yaw_rate_ref / speed_ref / cmd_vel at
+    their receive times); effort_<joint> [N m] and velocity_<joint> [rad/s] of joint_states
+    (the torque applied over the step before); torque_time [s] and rider_lean_torque,
+    rear_wheel_torque [N m] of torque_cmd; fell (bool) and fall_time [s] from diagnostics.
+    """
+    joints = _by_stamp(recording.messages.get('joint_states', ()))
+    odometry = _by_stamp(recording.messages.get('odom', ()))
+    stamps = sorted(set(joints) & set(odometry))
+    out = {'time': np.array(stamps, dtype=float) * 1e-9}
+    rows = []
+    for stamp in stamps:
+        js, od = joints[stamp], odometry[stamp]
+        o = od.pose.pose.orientation
+        _, lean, pitch = conventions.model_angles_from_quaternion((o.x, o.y, o.z, o.w))
+        w = od.twist.twist.angular
+        yaw_rate, lean_rate, _ = conventions.model_rates_from_body_angular_velocity(
+            lean, pitch, (w.x, w.y, w.z))
+        rows.append([lean, _joint(js, 'steer', 'position'), _joint(js, 'rider_lean', 'position'),
+                     lean_rate, _joint(js, 'rear_wheel', 'velocity'),
+                     _joint(js, 'steer', 'velocity'), _joint(js, 'rider_lean', 'velocity'),
+                     yaw_rate, od.pose.pose.position.x, od.pose.pose.position.y]
+                    + [_joint(js, j, 'effort') for j in conventions.JOINTS]
+                    + [_joint(js, j, 'velocity') for j in conventions.JOINTS])
+    keys = (['lean', 'steer', 'rider_lean', 'lean_rate', 'rear_wheel_rate', 'steer_rate',
+             'rider_lean_rate', 'yaw_rate', 'x', 'y']
+            + [f'effort_{j}' for j in conventions.JOINTS]
+            + [f'velocity_{j}' for j in conventions.JOINTS])
+    table = np.array(rows, dtype=float).reshape(len(stamps), len(keys))
+    for i, key in enumerate(keys):
+        out[key] = table[:, i]
+
+    # References, model signs.
+    if recording.count('reference'):
+        refs = _by_stamp(recording.messages['reference'])
+        yaw_events = [(s, conventions.YAW_SIGN * m.twist.angular.z) for s, m in refs.items()]
+        wheel_events = [(s, conventions.speed_to_rear_wheel_rate(m.twist.linear.x, radius))
+                        for s, m in refs.items()]
+    else:
+        yaw_events = [(t, conventions.YAW_SIGN * m.data)
+                      for t, m in recording.messages.get('yaw_rate_ref', ())]
+        wheel_events = [(t, conventions.speed_to_rear_wheel_rate(m.data, radius))
+                        for t, m in recording.messages.get('speed_ref', ())]
+        for t, m in recording.messages.get('cmd_vel', ()):
+            yaw_events.append((t, conventions.YAW_SIGN * m.angular.z))
+            wheel_events.append((t, conventions.speed_to_rear_wheel_rate(m.linear.x, radius)))
+    out['yaw_rate_ref'] = _hold(stamps, yaw_events)
+    out['rear_wheel_rate_ref'] = _hold(stamps, wheel_events)
+
+    torques = _by_stamp(recording.messages.get('torque_cmd', ()))
+    torque_stamps = sorted(torques)
+    out['torque_time'] = np.array(torque_stamps, dtype=float) * 1e-9
+    for name, joint in zip(('rider_lean_torque', 'rear_wheel_torque'),
+                           conventions.TORQUE_JOINTS):
+        out[name] = np.array([_joint(torques[s], joint, 'effort') for s in torque_stamps])
+
+    fall_times = [nanoseconds(m.header.stamp) * 1e-9
+                  for _, m in recording.messages.get('diagnostics', ())
+                  if any(status.message == 'fallen' for status in m.status)]
+    out['fell'] = bool(fall_times)
+    out['fall_time'] = min(fall_times) if fall_times else math.nan
+    return out

@@ -1,0 +1,1052 @@
+"""
+`bike-lean bench`: one table of how fast and how steady the simulator is on this machine.
+
+Every figure is measured in the same run, each timing beside a reference measured alongside
+it (or, where the reference is a definition such as real time, that definition), and the
+ratio of the two:
+
+1. the state derivative against a `sympy.lambdify(..., cse=True)` evaluation of the same
+   equations of motion, freshly derived with `codegen.generate_eom.derive()` (nothing is
+   cached across runs), both through the same numeric elimination;
+2. the 8 s paper scenario without ROS (lqr at 200 Hz), one LQR design, the 91-point
+   gain schedule;
+3. the 10 s torque-free simulation of the rigid-rider bicycle at 5 m/s;
+4. the lockstep graph's wall time per control tick against the bare rclpy round trip of
+   one JointState between two processes;
+5. the realtime graph at 200 Hz: late ticks, jitter, CPU of each node, against a bare
+   rclpy 200 Hz wall timer in its own process;
+6. resident memory of each node, against that bare rclpy process;
+7. how cost grows with control rate and duration (and a log-log PNG with --out).
+
+`--soak` adds the 10-minute realtime soak of issue 6 (random seeded cmd_vel references,
+memory sampled every 10 s). ROS processes run with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+(unless set) in the ROS_DOMAIN_ID of the environment (default 0), and are always stopped
+by their process ids. The references of items 4-6 are bare rclpy processes (HELPER: rclpy
+and the message packages only, none of this package).
+"""
+
+import contextlib
+from dataclasses import dataclass
+import json
+import math
+import os
+import pathlib
+import platform
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+from bike_lean_ros import paths, sim
+from bike_lean_ros.control import config, modes
+from bike_lean_ros.control import scenario as scenarios
+from bike_lean_ros.control.lqr import design_lqr
+from bike_lean_ros.model import _generated_eom as eom
+from bike_lean_ros.model import bicycle, linear
+from bike_lean_ros.model.bicycle import Bicycle
+from bike_lean_ros.model.parameters import BicycleParameters
+import control
+import numpy as np
+
+PAPER_DURATION = 8.0        # [s] the paper scenario
+FREE_DURATION = 10.0        # [s] torque-free run of issue 2
+FREE_SPEED = 5.0            # [m/s]
+FREE_DT = 0.01              # [s]
+DESIGN_SPEED = 7.0          # [m/s]
+PING_COUNT = 2000
+LATE = 1.5                  # an inter-arrival above LATE periods is a late tick
+SOAK_DURATION = 600.0       # [s]
+SOAK_SAMPLE = 10.0          # [s wall] between memory samples
+SOAK_SEED = 6
+SOAK_INTERVAL = (2.0, 5.0)  # [s wall] between cmd_vel changes
+SOAK_SPEEDS = (4.0, 8.0)    # [m/s]
+SOAK_YAW_RATES = (-0.2, 0.2)  # [rad/s] REP 103
+JOINT_NAMES = ('steer', 'rider_lean', 'rear_wheel', 'front_wheel')
+GRAPH_NODES = ('plant', 'controller', 'reference')
+
+# Item 7: the full grid, rates at the paper's 8 s and durations at 100 Hz (800 s at 1000 Hz
+# alone would be 800 000 ticks), and the --quick grid.
+GROWTH_GRID = {
+    'full': {'rates': (100.0, 200.0, 500.0, 1000.0), 'rate_duration': 8.0,
+             'durations': (8.0, 80.0, 800.0), 'duration_rate': 100.0},
+    'quick': {'rates': (100.0, 200.0), 'rate_duration': 8.0,
+              'durations': (8.0,), 'duration_rate': 100.0},
+}
+SIZES = {
+    'full': {'calls': 2000, 'repeats': 7, 'lockstep': 8.0, 'realtime': 60.0, 'ticker': 20.0,
+             'pings': PING_COUNT, 'schedule': True},
+    'quick': {'calls': 300, 'repeats': 3, 'lockstep': 2.0, 'realtime': 10.0, 'ticker': 5.0,
+              'pings': 300, 'schedule': True},
+}
+
+
+class BenchError(RuntimeError):
+    """A benchmark step that could not be measured (a process failed); the message says why."""
+
+
+@dataclass
+class Row:
+    """One line of the table: a measured value beside its reference and their ratio."""
+
+    item: str
+    label: str
+    value: float
+    unit: str
+    reference: str = ''
+    reference_value: float = math.nan
+    ratio: float = math.nan
+    note: str = ''
+
+    def as_dict(self):
+        """Return the row as a JSON-ready dict (NaN as None)."""
+        out = dict(self.__dict__)
+        for key in ('value', 'reference_value', 'ratio'):
+            out[key] = None if not math.isfinite(out[key]) else float(out[key])
+        return out
+
+
+def row(item, label, value, unit, reference='', reference_value=math.nan, note=''):
+    """Build a Row whose ratio is value / reference_value."""
+    ratio = value / reference_value if reference_value and math.isfinite(
+        reference_value) else math.nan
+    return Row(item, label, float(value), unit, reference, float(reference_value), ratio, note)
+
+
+def log(message):
+    """Progress on stderr (the table goes to stdout)."""
+    print(f'bench: {message}', file=sys.stderr, flush=True)
+
+
+# -- the machine ---------------------------------------------------------------------------
+def machine():
+    """Return CPU model, core counts, load and the versions that the figures depend on."""
+    import scipy
+    cpu = platform.processor() or 'unknown'
+    try:
+        for line in pathlib.Path('/proc/cpuinfo').read_text().splitlines():
+            if line.startswith('model name'):
+                cpu = line.split(':', 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        usable = len(os.sched_getaffinity(0))
+    except AttributeError:
+        usable = os.cpu_count()
+    return {
+        'cpu': cpu, 'cores': os.cpu_count(), 'usable_cores': usable,
+        'load_average': list(os.getloadavg()),
+        'python': platform.python_version(), 'numpy': np.__version__,
+        'scipy': scipy.__version__, 'platform': platform.platform(),
+    }
+
+
+def machine_lines(info):
+    """Return the lines printed above the table."""
+    load = ', '.join(f'{v:.2f}' for v in info['load_average'])
+    return [f'- CPU: {info["cpu"]}',
+            f'- cores: {info["cores"]} ({info["usable_cores"]} usable by this process); '
+            f'load average at start {load}',
+            f'- Python {info["python"]}, numpy {info["numpy"]}, scipy {info["scipy"]}; '
+            f'{info["platform"]}']
+
+
+# -- setup ---------------------------------------------------------------------------------
+def setup():
+    """Return the paper's model (leaning rider), the default controller settings, params."""
+    parameters = BicycleParameters.from_yaml(paths.config_file('bicycle.yaml'))
+    settings = config.load(paths.config_file('controller.yaml'))
+    return Bicycle(parameters), dict(settings, mode='lqr'), parameters
+
+
+def paper_scenario(parameters, duration=PAPER_DURATION):
+    """Return the paper scenario, run for `duration` [s]."""
+    play = scenarios.load(paths.config_file('scenarios/paper.yaml'), parameters['rR'])
+    play.duration = duration
+    return play
+
+
+def _best_per_call(functions, number, repeats):
+    """Seconds per call of each function: best of `repeats` runs of `number`, interleaved."""
+    best = [math.inf] * len(functions)
+    for _ in range(repeats):
+        for i, function in enumerate(functions):
+            start = time.perf_counter()
+            for _ in range(number):
+                function()
+            best[i] = min(best[i], (time.perf_counter() - start) / number)
+    return best
+
+
+def _timed(function):
+    start = time.perf_counter()
+    result = function()
+    return time.perf_counter() - start, result
+
+
+# -- 1. the state derivative ---------------------------------------------------------------
+def lambdified_terms():
+    """
+    Lambdify the generated terms from a fresh derivation, with common subexpressions.
+
+    Returns the same functions, signatures and outputs (the non-zero entries, in the same
+    order) as `_generated_eom.build(math...)`, but made by `sympy.lambdify(..., cse=True)`
+    from `codegen.generate_eom.derive()`, and the seconds that derivation and lambdify took.
+    """
+    import sympy as sm
+    from bike_lean_ros.codegen import generate_eom as gen
+
+    start = time.perf_counter()
+    model = gen.derive()
+    derived = time.perf_counter()
+    matrices = dict(zip(model['keys'], model['dynamics']))
+    p = [sm.Symbol(n) for n in gen.PARAMETER_NAMES]
+    yaw, lean, pitch, steer, rider = (sm.Symbol(n) for n in (
+        'yaw', 'lean', 'pitch', 'steer', 'rider_lean'))
+    configuration = [yaw, lean, pitch, steer, rider]
+    rates = [sm.Symbol(n + '_d') for n in gen.COORDINATES]
+
+    def entries(keys, nonzero):
+        flat = [e for k in keys for e in matrices[k]]
+        return [flat[i] for i in nonzero]
+
+    def make(args, expressions):
+        return sm.lambdify(args, expressions, modules='math', cse=True)
+
+    height, slope = model['holonomic']
+    terms = {
+        'configuration_terms': make(configuration + [p], entries(
+            ('J', 'K', 'constraint_matrix'), eom.CONFIGURATION_NONZERO)),
+        'velocity_terms': make(configuration + rates + [p], entries(
+            ('force_terms', 'constraint_rate'), eom.VELOCITY_NONZERO)),
+        'holonomic': make([lean, pitch, steer, p], [height[0], slope[0]]),
+        'heights': make([lean, pitch, steer, rider, p], list(model['heights'])),
+    }
+    return terms, derived - start, time.perf_counter() - derived
+
+
+@contextlib.contextmanager
+def terms_of(terms):
+    """Run the model (real arithmetic) on other generated terms for the duration."""
+    saved = bicycle._REAL
+    bicycle._REAL = terms
+    try:
+        yield
+    finally:
+        bicycle._REAL = saved
+
+
+def sample_state(model, speed=DESIGN_SPEED):
+    """Return a state with every paper state non-zero (a turn at `speed`)."""
+    state = model.upright_state(speed)
+    for name, value in (('lean', 0.05), ('steer', 0.02), ('rider_lean', -0.03),
+                        ('lean_rate', 0.1), ('steer_rate', -0.2), ('rider_lean_rate', 0.05),
+                        ('yaw', 0.3)):
+        state[sim.names.FULL_STATE_INDEX[name]] = value
+    return state
+
+
+def bench_state_derivative(model, number=2000, repeats=7):
+    """Item 1: rows for the state derivative and the generated terms alone."""
+    log('1. state derivative against sympy.lambdify(cse=True) of a fresh derivation')
+    reference, derive_s, lambdify_s = lambdified_terms()
+    state = sample_state(model)
+    torques = (1.0, 0.5)
+    ours = model.state_derivative(state, torques)
+    with terms_of(reference):
+        theirs = model.state_derivative(state, torques)
+
+    def call_ours():
+        model.state_derivative(state, torques)
+
+    def call_reference():
+        with terms_of(reference):
+            model.state_derivative(state, torques)
+    # The swap itself costs two attribute stores: time it too and take it off.
+
+    def swap_only():
+        with terms_of(reference):
+            pass
+    t_ours, t_ref, t_swap = _best_per_call((call_ours, call_reference, swap_only), number,
+                                           repeats)
+    t_ref = max(t_ref - t_swap, 1e-12)
+    agreement = float(np.max(np.abs(ours - theirs)) / np.max(np.abs(ours)))
+    agreement = ('bitwise identical results' if agreement == 0.0 else
+                 f'results agree to {agreement:.1e} (relative)')
+
+    # The generated terms alone, at the same configuration and rates.
+    q, rates = model.rates(state)
+    c = bicycle._CONFIG_COORDINATES
+    config_args = q[c].tolist()
+    rate_args = rates.tolist()
+    p = model._p
+    gen = bicycle._REAL
+
+    def terms(table):
+        def evaluate():
+            table['configuration_terms'](*config_args, p)
+            table['velocity_terms'](*config_args, *rate_args, p)
+        return evaluate
+    g_ours, g_ref = _best_per_call((terms(gen), terms(reference)), number, repeats)
+    best = f'best of {repeats} x {number} calls, interleaved'
+    return [
+        row('1', 'state derivative, one call (`Bicycle.state_derivative`)', t_ours * 1e6, 'us',
+            'same call with the terms from `sympy.lambdify(cse=True)` of `derive()`, same '
+            'numeric elimination', t_ref * 1e6,
+            note=f'{best}; {agreement}; issue 2 target '
+            f'< 50 us'),
+        row('1', 'generated terms only (configuration + velocity terms)', g_ours * 1e6, 'us',
+            'the same terms from `sympy.lambdify(cse=True)`', g_ref * 1e6,
+            note=f'{best}; derive() took {derive_s:.1f} s, lambdify {lambdify_s:.1f} s'),
+    ]
+
+
+# -- 2. and 3. ROS-free simulation ---------------------------------------------------------
+def bench_paper_scenario(model, settings, parameters, duration=PAPER_DURATION,
+                         schedule=True):
+    """Item 2: the paper scenario without ROS, one LQR design, the gain schedule."""
+    log(f'2. the {duration:g} s paper scenario without ROS (lqr, '
+        f'{settings["rate"]:g} Hz), LQR design, gain schedule')
+    rate = settings['rate']
+    controller = modes.build(model, settings)
+    wall, result = _timed(lambda: sim.closed_loop(model, controller, paper_scenario(
+        parameters, duration), rate))
+    ticks = len(result.rows) - 1
+    rows = [
+        row('2', f'paper scenario without ROS ({duration:g} s, lqr at {rate:g} Hz), wall time',
+            wall, 's', 'real time (simulated time)', duration,
+            note=f'{ticks} ticks, {wall / ticks * 1e3:.3f} ms per tick; '
+            f'{"FELL" if result.fallen else "upright"}'),
+        row('2', 'paper scenario without ROS, multiple of real time', duration / wall,
+            'x real time', 'target of issue 3 (not measured)', 100.0),
+    ]
+    repeats = 5
+    design, bare = [], []
+    for _ in range(repeats):
+        seconds, lm = _timed(lambda: linear.linearize(model, DESIGN_SPEED))
+        seconds_design, _ = _timed(lambda: design_lqr(lm, settings['output_weights'],
+                                                      settings['input_weights']))
+        design.append(seconds + seconds_design)
+        q = np.diag(settings['output_weights'])
+        qx = lm.G.T @ q @ lm.G
+        bare.append(_timed(lambda: control.lqr(lm.A, lm.B, qx, np.diag(
+            settings['input_weights'])))[0])
+    one = min(design)
+    rows.append(row('2', f'one LQR design at {DESIGN_SPEED:g} m/s (linearize + design_lqr)',
+                    one * 1e3, 'ms', "`control.lqr` alone on the same A, B, G'QG, R",
+                    min(bare) * 1e3, note=f'best of {repeats}'))
+    if schedule:
+        points = int(settings['schedule_speeds'][2])
+        wall_schedule, gains = _timed(lambda: modes.design_schedule(model, settings))
+        rows.append(row('2', f'gain schedule, {points} points (`modes.design_schedule`)',
+                        wall_schedule, 's', f'{points} x one LQR design (above)',
+                        points * one, note=f'{len(gains)} designs'))
+    return rows, {'paper_wall': wall, 'paper_ticks': ticks}
+
+
+def bench_torque_free(parameters, duration=FREE_DURATION, dt=FREE_DT):
+    """Item 3: the torque-free rigid-rider run of issue 2."""
+    log(f'3. {duration:g} s torque-free simulation (rigid rider, {FREE_SPEED:g} m/s, '
+        f'dt {dt:g} s)')
+    model = Bicycle(parameters, rigid_rider=True)
+    state = model.upright_state(FREE_SPEED)
+    state[sim.names.FULL_STATE_INDEX['lean_rate']] = 0.1
+    wall, result = _timed(lambda: sim.run(model, state, duration, dt))
+    energy = result.column('energy')
+    drift = float(np.ptp(energy) / abs(energy[0]))
+    return [row('3', f'torque-free simulation ({duration:g} s, rigid rider at {FREE_SPEED:g} '
+                f'm/s, dt {dt:g} s), wall time', wall, 's', 'real time (simulated time)',
+                duration, note=f'from lean rate 0.1 rad/s; energy drift {drift:.1e}; '
+                f'{duration / wall:.1f}x real time')]
+
+
+# -- 7. how cost grows ---------------------------------------------------------------------
+def growth_points(grid):
+    """Return the (rate [Hz], duration [s], sweep) points of a growth grid, no duplicates."""
+    points = [(r, grid['rate_duration'], 'rate') for r in grid['rates']]
+    points += [(grid['duration_rate'], d, 'duration') for d in grid['durations']
+               if (grid['duration_rate'], d) not in {(r, dd) for r, dd, _ in points}]
+    return points
+
+
+def bench_growth(model, settings, parameters, grid):
+    """Item 7: the ROS-free paper scenario over control rates and durations."""
+    points = growth_points(grid)
+    log(f'7. how cost grows: {len(points)} runs of the ROS-free paper scenario '
+        f'({sum(r * d for r, d, _ in points):.0f} ticks in all)')
+    measured = []
+    for rate, duration, sweep in points:
+        controller = modes.build(model, dict(settings, rate=rate))
+        log(f'   {rate:g} Hz, {duration:g} s')
+        wall, result = _timed(lambda: sim.closed_loop(model, controller, paper_scenario(
+            parameters, duration), rate))
+        measured.append({'rate': rate, 'duration': duration, 'sweep': sweep,
+                         'ticks': len(result.rows) - 1, 'wall': wall,
+                         'fallen': bool(result.fallen)})
+    base = min(measured, key=lambda m: (m['ticks'], m['rate']))
+    per_tick = base['wall'] / base['ticks']
+    rows = []
+    for m in measured:
+        note = (f'{m["ticks"]} ticks, {m["wall"] / m["ticks"] * 1e3:.3f} ms per tick, '
+                f'{m["duration"] / m["wall"]:.1f}x real time'
+                + ('; FELL' if m['fallen'] else ''))
+        rows.append(row('7', f'growth: {m["rate"]:g} Hz, {m["duration"]:g} s simulated',
+                        m['wall'], 's', f'{base["rate"]:g} Hz, {base["duration"]:g} s run '
+                        'scaled by ticks', per_tick * m['ticks'], note=note))
+    grid_note = (f'grid: rates {", ".join(f"{r:g}" for r in grid["rates"])} Hz at '
+                 f'{grid["rate_duration"]:g} s; durations '
+                 f'{", ".join(f"{d:g}" for d in grid["durations"])} s at '
+                 f'{grid["duration_rate"]:g} Hz (not the full 4 x 3 product: 800 s at '
+                 '1000 Hz alone would be 800 000 ticks)')
+    return rows, measured, grid_note
+
+
+def _plain(value, _=None):
+    return f'{value:g}'
+
+
+def _plain_minor(value, _=None):
+    # Label the 2 and 5 of each decade only, so that labels never crowd.
+    leading = round(value / 10 ** math.floor(math.log10(value))) if value > 0 else 0
+    return f'{value:g}' if leading in (2, 5) else ''
+
+
+def plot_growth(measured, path, title=''):
+    """Write the log-log PNG of wall time against simulated ticks."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    from matplotlib import ticker
+
+    fig, ax = plt.subplots(figsize=(7.5, 5.2), dpi=120)
+    base = min(measured, key=lambda m: (m['ticks'], m['rate']))
+    ticks = np.array([m['ticks'] for m in measured], dtype=float)
+    span = np.array([ticks.min() / 1.5, ticks.max() * 1.5])
+    ax.plot(span, span * base['wall'] / base['ticks'], color='0.6', linestyle='--',
+            label=f'proportional to ticks (through {base["rate"]:g} Hz, '
+            f'{base["duration"]:g} s)')
+    rate_durations = sorted({m['duration'] for m in measured if m['sweep'] == 'rate'})
+    duration_rates = sorted({m['rate'] for m in measured if m['sweep'] == 'duration'})
+    styles = {
+        'rate': ('o', 'C0', 'control rate sweep at '
+                 + ', '.join(f'{d:g} s' for d in rate_durations) + ' simulated'),
+        'duration': ('s', 'C1', 'duration sweep at '
+                     + ', '.join(f'{r:g} Hz' for r in duration_rates))}
+    for sweep, (marker, colour, label) in styles.items():
+        chosen = [m for m in measured if m['sweep'] == sweep
+                  or (sweep == 'duration' and m is base and any(
+                      n['sweep'] == 'duration' for n in measured))]
+        chosen = sorted(chosen, key=lambda m: m['ticks'])
+        if not chosen:
+            continue
+        ax.plot([m['ticks'] for m in chosen], [m['wall'] for m in chosen], marker=marker,
+                color=colour, label=label, markersize=7)
+    for m in measured:
+        text = (f'{m["rate"]:g} Hz' if m['sweep'] == 'rate' else f'{m["duration"]:g} s')
+        if m['sweep'] == 'rate' and m['rate'] == base['rate']:
+            text = f'{m["rate"]:g} Hz, {m["duration"]:g} s'
+        ax.annotate(text, (m['ticks'], m['wall']), textcoords='offset points',
+                    xytext=(6, -12 if m['sweep'] == 'rate' else 6), fontsize=8)
+    ax.set_xscale('log')
+    ax.set_yscale('log')
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_formatter(ticker.FuncFormatter(_plain))
+        axis.set_minor_formatter(ticker.FuncFormatter(_plain_minor))
+    ax.set_xlabel('simulated control ticks (rate [Hz] x duration [s])')
+    ax.set_ylabel('wall time [s]')
+    ax.set_title('ROS-free paper scenario (lqr): cost against simulated ticks'
+                 + (f'\n{title}' if title else ''), fontsize=10)
+    ax.grid(True, which='both', alpha=0.3)
+    ax.legend(fontsize=8, loc='upper left')
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+# -- processes -----------------------------------------------------------------------------
+def ros_env():
+    """Return the environment of every ROS process of the benchmark (and set ours)."""
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    os.environ.setdefault('ROS_DOMAIN_ID', '0')
+    return dict(os.environ, PYTHONUNBUFFERED='1', RCUTILS_LOGGING_BUFFERED_STREAM='0')
+
+
+def start(command, log_path):
+    """Start a process in its own session, output to a log file."""
+    with open(log_path, 'ab') as out:
+        return subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT, env=ros_env(),
+                                start_new_session=True)
+
+
+def stop(process, pids=(), timeout=20.0):
+    """Stop a process by its id (SIGINT, then SIGTERM, SIGKILL), then any `pids` left."""
+    for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
+        if process.poll() is not None:
+            break
+        with contextlib.suppress(ProcessLookupError):
+            process.send_signal(sig)
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            process.wait(wait)
+    for pid in pids:
+        for sig in (signal.SIGINT, signal.SIGKILL):
+            if not alive(pid):
+                break
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, sig)
+            deadline = time.monotonic() + 5.0
+            while alive(pid) and time.monotonic() < deadline:
+                time.sleep(0.05)
+
+
+def alive(pid):
+    """Whether a process exists and is not a zombie."""
+    try:
+        fields = pathlib.Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    except OSError:
+        return False
+    return fields[0] != 'Z'
+
+
+def cpu_seconds(pid):
+    """User + system CPU time [s] of a process from /proc/<pid>/stat."""
+    fields = pathlib.Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def rss_mb(pid):
+    """Resident memory [MB] of a process from /proc/<pid>/status (VmRSS)."""
+    for line in pathlib.Path(f'/proc/{pid}/status').read_text().splitlines():
+        if line.startswith('VmRSS:'):
+            return int(line.split()[1]) / 1024.0
+    raise BenchError(f'process {pid} has no VmRSS')
+
+
+def node_pids(bringup, timeout=60.0):
+    """Node name -> pid of the node processes that bringup started (its children)."""
+    deadline = time.monotonic() + timeout
+    found = {}
+    while time.monotonic() < deadline and bringup.poll() is None:
+        out = subprocess.run(['ps', '-o', 'pid=,args=', '--ppid', str(bringup.pid)],
+                             capture_output=True, text=True).stdout
+        for line in out.splitlines():
+            pid, _, args = line.strip().partition(' ')
+            for name in GRAPH_NODES:
+                if f'bike_lean_ros.nodes.{name} ' in args + ' ':
+                    found[name] = int(pid)
+        if all(n in found for n in GRAPH_NODES if n != 'reference' or '--no-reference'
+               not in bringup.args):
+            return found
+        time.sleep(0.1)
+    raise BenchError(f'bringup did not start its nodes (found {sorted(found)})')
+
+
+def tail(path, lines=15):
+    """Return the last lines of a log file."""
+    try:
+        return '\n'.join(pathlib.Path(path).read_text(errors='replace').splitlines()[-lines:])
+    except OSError:
+        return ''
+
+
+class Probe:
+    """A node in this process, in the benchmark's domain, that records arrival times."""
+
+    def __init__(self, name='bench_probe'):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        ros_env()
+        self.rclpy = rclpy
+        self.context = rclpy.Context()
+        rclpy.init(args=['bench'], context=self.context,
+                   domain_id=int(os.environ['ROS_DOMAIN_ID']))
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.arrivals = []   # (perf_counter [s], stamp [ns]) of each new stamp
+
+    def follow_clock(self, topic='clock'):
+        """Record the arrival of every /clock message with a new stamp."""
+        from rosgraph_msgs.msg import Clock
+
+        def on_clock(msg):
+            now = time.perf_counter()
+            stamp = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+            if not self.arrivals or stamp > self.arrivals[-1][1]:
+                self.arrivals.append((now, stamp))
+        self.node.create_subscription(Clock, topic, on_clock, 100)
+
+    def spin(self, timeout):
+        """Handle what arrived, waiting up to `timeout` [s]."""
+        self.executor.spin_once(timeout_sec=timeout)
+
+    def close(self):
+        """Destroy the node and shut its context down."""
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.rclpy.try_shutdown(context=self.context)
+
+
+# The bare rclpy process of the references: `echo` sends every JointState of `ping` back on
+# `pong`; `ticker RATE` publishes a Clock on `tick` from a wall timer at RATE [Hz].
+HELPER = """
+import sys
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+kind, rate = sys.argv[1], float(sys.argv[2])
+rclpy.init()
+node = rclpy.create_node('bench_' + kind)
+count = [0]
+if kind == 'echo':
+    pub = node.create_publisher(JointState, 'pong', 10)
+    node.create_subscription(JointState, 'ping', pub.publish, 10)
+else:
+    pub = node.create_publisher(Clock, 'tick', 10)
+    period_ns = round(1e9 / rate)
+
+    def tick():
+        count[0] += 1
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = divmod(count[0] * period_ns, 1000000000)
+        pub.publish(msg)
+    node.create_timer(1.0 / rate, tick)
+try:
+    rclpy.spin(node)
+except (KeyboardInterrupt, ExternalShutdownException):
+    pass
+finally:
+    node.destroy_node()
+    rclpy.try_shutdown()
+"""
+
+
+def helper_command(kind, rate=200.0):
+    """Command line of a bare rclpy helper process (`echo` or `ticker`)."""
+    return [sys.executable, '-c', HELPER, kind, f'{rate:g}']
+
+
+def bringup_command(mode, duration, extra=()):
+    """Command line of bringup."""
+    return [sys.executable, '-m', 'bike_lean_ros.bringup', '--mode', mode, '--duration',
+            f'{duration:g}', '--quiet', *extra]
+
+
+# -- 4. lockstep ---------------------------------------------------------------------------
+def joint_state(index):
+    """Return a JointState like the plant's, carrying `index` in its first position."""
+    from sensor_msgs.msg import JointState
+    n = len(JOINT_NAMES)
+    return JointState(name=list(JOINT_NAMES), position=[float(index)] + [0.1] * (n - 1),
+                      velocity=[0.2] * n, effort=[0.3] * n)
+
+
+def bench_round_trip(tmp, count=PING_COUNT):
+    """Median [s] of `count` JointState round trips to an echo process (and all of them)."""
+    from sensor_msgs.msg import JointState
+    log(f'4. the floor: {count} JointState round trips to an echo process')
+    echo = start(helper_command('echo'), tmp / 'echo.log')
+    probe = Probe('bench_ping')
+    got = []
+    try:
+        pub = probe.node.create_publisher(JointState, 'ping', 10)
+        probe.node.create_subscription(
+            JointState, 'pong', lambda m: got.append((time.perf_counter(), m.position[0])), 10)
+        deadline = time.monotonic() + 60.0
+        while not (pub.get_subscription_count() and probe.node.count_publishers('pong')):
+            if time.monotonic() > deadline or echo.poll() is not None:
+                raise BenchError(f'the echo process did not come up:\n{tail(tmp / "echo.log")}')
+            probe.spin(0.05)
+
+        def trip(index, timeout):
+            del got[:]
+            start_time = time.perf_counter()
+            pub.publish(joint_state(index))
+            limit = start_time + timeout
+            while time.perf_counter() < limit:
+                probe.spin(timeout)
+                for arrival, value in got:
+                    if value == index:
+                        return arrival - start_time
+            return None
+        warm = 0
+        for i in range(-1000, 0):   # until the first round trips succeed
+            if trip(i, 0.5) is not None:
+                warm += 1
+                if warm >= 50:
+                    break
+            if time.monotonic() > deadline:
+                raise BenchError('no JointState came back from the echo process')
+        trips = []
+        for i in range(count):
+            seconds = trip(i, 2.0)
+            if seconds is None:
+                raise BenchError(f'round trip {i} lost')
+            trips.append(seconds)
+    finally:
+        probe.close()
+        stop(echo)
+    return float(np.median(trips)), trips
+
+
+def bench_lockstep(tmp, duration, rate):
+    """Wall time per control tick [s] of a lockstep bringup run, from /clock at a probe."""
+    log(f'4. lockstep graph: bringup --mode lockstep --duration {duration:g}')
+    probe = Probe()
+    probe.follow_clock()
+    process = start(bringup_command('lockstep', duration), tmp / 'lockstep.log')
+    pids = []
+    try:
+        # The children appear at once, long before the first tick (they import rclpy).
+        pids = list(node_pids(process).values())
+        deadline = time.monotonic() + 60.0 + 100.0 * duration
+        while process.poll() is None:
+            if time.monotonic() > deadline:
+                raise BenchError('the lockstep run did not finish')
+            probe.spin(0.05)
+    finally:
+        stop(process, pids)
+        probe.close()
+    if process.returncode != 0:
+        raise BenchError(f'lockstep bringup exited {process.returncode}:\n'
+                         f'{tail(tmp / "lockstep.log")}')
+    period_ns = round(1e9 / rate)
+    stepping = [(t, s) for t, s in probe.arrivals if s > 0]   # the first step answered
+    if len(stepping) < 2:
+        raise BenchError('the probe saw fewer than two clock ticks of the lockstep run')
+    (t0, s0), (t1, s1) = stepping[0], stepping[-1]
+    ticks = (s1 - s0) / period_ns
+    return (t1 - t0) / ticks, {'ticks': ticks, 'seen': len(stepping),
+                               'end_time_s': s1 * 1e-9}
+
+
+# -- 5. and 6. realtime ----------------------------------------------------------------------
+def arrival_statistics(arrivals, period):
+    """Late share [%], jitter p50 and p99 [s] of arrivals (perf_counter, stamp ns)."""
+    times = np.array([t for t, _ in arrivals])
+    stamps = np.array([s for _, s in arrivals], dtype=np.int64)
+    gaps = np.diff(times)
+    jitter = np.abs(gaps - period)
+    lost = int(np.sum(np.diff(stamps) > round(period * 1.5e9)))
+    return {'late_percent': float(100.0 * np.mean(gaps > LATE * period)),
+            'jitter_p50': float(np.percentile(jitter, 50)),
+            'jitter_p99': float(np.percentile(jitter, 99)),
+            'intervals': int(gaps.size), 'stamp_gaps': lost,
+            'max_gap': float(gaps.max())}
+
+
+def _follow_window(probe, process, pids, duration, period):
+    """Spin until `duration` [s] of clock after the first tick; CPU and RSS over it."""
+    deadline = time.monotonic() + 120.0 + 3.0 * duration
+    while not probe.arrivals:
+        if process.poll() is not None or time.monotonic() > deadline:
+            raise BenchError('no /clock seen')
+        probe.spin(0.05)
+    first_stamp = probe.arrivals[0][1]
+    wall0 = time.perf_counter()
+    cpu0 = {name: cpu_seconds(pid) for name, pid in pids.items()}
+    end_stamp = first_stamp + round(duration * 1e9) - round(period * 0.5e9)
+    while probe.arrivals[-1][1] < end_stamp:
+        if process.poll() is not None or time.monotonic() > deadline:
+            raise BenchError(f'the run ended before {duration:g} s of /clock')
+        probe.spin(0.05)
+    wall = time.perf_counter() - wall0
+    cpu = {name: 100.0 * (cpu_seconds(pid) - cpu0[name]) / wall for name, pid in pids.items()}
+    rss = {name: rss_mb(pid) for name, pid in pids.items()}
+    window = [a for a in probe.arrivals if a[1] <= end_stamp]
+    return window, cpu, rss
+
+
+def bench_ticker(tmp, duration, rate):
+    """Measure item 5's reference: a bare rclpy wall timer at `rate` in its own process."""
+    log(f'5. reference: bare rclpy {rate:g} Hz timer process for {duration:g} s')
+    probe = Probe()
+    probe.follow_clock('tick')
+    process = start(helper_command('ticker', rate), tmp / 'ticker.log')
+    try:
+        window, cpu, rss = _follow_window(probe, process, {'ticker': process.pid}, duration,
+                                          1.0 / rate)
+    finally:
+        probe.close()
+        stop(process)
+    stats = arrival_statistics(window, 1.0 / rate)
+    return dict(stats, cpu=cpu['ticker'], rss=rss['ticker'])
+
+
+def bench_realtime(tmp, duration, rate):
+    """Item 5 and 6: a realtime bringup run, measured over `duration` [s] of /clock."""
+    log(f'5. realtime graph at {rate:g} Hz for {duration:g} s')
+    probe = Probe()
+    probe.follow_clock()
+    # A little longer than the window, so that every node is alive when it closes.
+    process = start(bringup_command('realtime', duration + 3.0), tmp / 'realtime.log')
+    pids = {}
+    try:
+        pids = node_pids(process)
+        pids['bringup'] = process.pid
+        window, cpu, rss = _follow_window(probe, process, pids, duration, 1.0 / rate)
+        while process.poll() is None:
+            probe.spin(0.05)
+    finally:
+        stop(process, [p for n, p in pids.items() if n != 'bringup'])
+        probe.close()
+    if process.returncode != 0:
+        raise BenchError(f'realtime bringup exited {process.returncode}:\n'
+                         f'{tail(tmp / "realtime.log")}')
+    return dict(arrival_statistics(window, 1.0 / rate), cpu=cpu, rss=rss)
+
+
+def ros_rows(tmp, sizes, model, settings, parameters):
+    """Items 4-6: rows of the lockstep and realtime graphs and their references."""
+    rate = settings['rate']
+    floor, trips = bench_round_trip(tmp, sizes['pings'])
+    # The same ticks without ROS, right before the lockstep run (the load is the same).
+    duration = sizes['lockstep']
+    controller = modes.build(model, settings)
+    wall, result = _timed(lambda: sim.closed_loop(model, controller, paper_scenario(
+        parameters, duration), rate))
+    ros_free_tick = wall / (len(result.rows) - 1)
+    per_tick, lockstep = bench_lockstep(tmp, duration, rate)
+    rows = [
+        row('4', 'bare rclpy round trip of one JointState between two processes (the floor)',
+            floor * 1e3, 'ms', '(the reference of the next two rows)',
+            note=f'median of {len(trips)}; p10 {np.percentile(trips, 10) * 1e3:.3f} ms, '
+            f'p90 {np.percentile(trips, 90) * 1e3:.3f} ms'),
+        row('4', f'lockstep graph, wall time per control tick ({sizes["lockstep"]:g} s at '
+            f'{rate:g} Hz)', per_tick * 1e3, 'ms', 'the floor (round trip above)', floor * 1e3,
+            note=f'{lockstep["ticks"]:.0f} ticks between the first and last /clock seen; issue '
+            '4 target <= 1.5x the floor'),
+        row('4', 'lockstep overhead per tick over the same ticks without ROS',
+            (per_tick - ros_free_tick) * 1e3, 'ms', 'the floor (round trip above)',
+            floor * 1e3, note=f'ROS-free tick {ros_free_tick * 1e3:.3f} ms (integration, '
+            f'control law, outputs; the same {duration:g} s measured just before); '
+            'negative: the load changed between the two'),
+    ]
+    ticker = bench_ticker(tmp, sizes['ticker'], rate)
+    realtime = bench_realtime(tmp, sizes['realtime'], rate)
+    ref = f'bare rclpy {rate:g} Hz timer process ({sizes["ticker"]:g} s)'
+    rows += [
+        row('5', f'realtime graph ({sizes["realtime"]:g} s at {rate:g} Hz): late ticks '
+            f'(/clock inter-arrival > {LATE:g} periods)', realtime['late_percent'], '%', ref,
+            ticker['late_percent'], note=f'{realtime["intervals"]} intervals, longest '
+            f'{realtime["max_gap"] * 1e3:.1f} ms, {realtime["stamp_gaps"]} stamps missed at '
+            'the probe; issue 4 target < 1 %'),
+        row('5', 'realtime graph: jitter p50 (|inter-arrival - 5 ms|)',
+            realtime['jitter_p50'] * 1e3, 'ms', ref, ticker['jitter_p50'] * 1e3),
+        row('5', 'realtime graph: jitter p99', realtime['jitter_p99'] * 1e3, 'ms', ref,
+            ticker['jitter_p99'] * 1e3, note='issue 4 target < 1 ms'),
+    ]
+    for name, value in realtime['cpu'].items():
+        label = 'bringup (its monitor node)' if name == 'bringup' else f'{name} node'
+        rows.append(row('5', f'realtime graph: mean CPU of the {label}', value, '% of a core',
+                        ref, ticker['cpu'], note='utime + stime over the measured window'))
+    for name, value in realtime['rss'].items():
+        label = 'bringup (its monitor node)' if name == 'bringup' else f'{name} node'
+        rows.append(row('6', f'resident memory (VmRSS) of the {label} at the end of the '
+                        'realtime run', value, 'MB', 'bare rclpy timer process',
+                        ticker['rss']))
+    return rows, {'round_trips_s': trips, 'lockstep': lockstep, 'realtime': realtime,
+                  'ticker': ticker, 'floor_s': floor, 'lockstep_tick_s': per_tick}
+
+
+# -- soak ------------------------------------------------------------------------------------
+def soak(tmp, duration=SOAK_DURATION, sample=SOAK_SAMPLE, seed=SOAK_SEED):
+    """Run the realtime soak: random seeded cmd_vel changes, RSS sampled, deaths counted."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import Twist
+    log(f'soak: realtime graph for {duration:g} s, cmd_vel changed every '
+        f'{SOAK_INTERVAL[0]:g}-{SOAK_INTERVAL[1]:g} s (seed {seed})')
+    generator = random.Random(seed)
+    probe = Probe('bench_soak')
+    probe.follow_clock()
+    pub = probe.node.create_publisher(Twist, 'cmd_vel', 10)
+    fallen = []
+
+    def on_diagnostics(msg):
+        if any(status.message == 'fallen' for status in msg.status) and not fallen:
+            fallen.append(probe.arrivals[-1][1] * 1e-9 if probe.arrivals else 0.0)
+    probe.node.create_subscription(DiagnosticArray, 'diagnostics', on_diagnostics, 10)
+    # No reference node: its once-a-second heartbeat would override cmd_vel.
+    process = start(bringup_command('realtime', duration, ['--no-reference']),
+                    tmp / 'soak.log')
+    pids, samples, died, commands = {}, [], set(), 0
+    try:
+        pids = node_pids(process)
+        while not probe.arrivals:
+            if process.poll() is not None:
+                raise BenchError(f'soak bringup exited:\n{tail(tmp / "soak.log")}')
+            probe.spin(0.05)
+        start_time = time.monotonic()
+        next_sample, next_command = start_time + sample, start_time
+        while process.poll() is None:
+            probe.spin(0.05)
+            now = time.monotonic()
+            sim_time = probe.arrivals[-1][1] * 1e-9
+            ending = sim_time >= duration - 1.0
+            if now >= next_command and not ending:
+                msg = Twist()
+                msg.linear.x = generator.uniform(*SOAK_SPEEDS)
+                msg.angular.z = generator.uniform(*SOAK_YAW_RATES)
+                pub.publish(msg)
+                commands += 1
+                next_command = now + generator.uniform(*SOAK_INTERVAL)
+            if now >= next_sample and not ending:
+                samples.append({n: (rss_mb(p) if alive(p) else math.nan)
+                                for n, p in pids.items()})
+                died |= {n for n, p in pids.items() if not alive(p)}
+                next_sample += sample
+    finally:
+        stop(process, list(pids.values()))
+        probe.close()
+    text = pathlib.Path(tmp / 'soak.log').read_text(errors='replace')
+    errors = sum(1 for line in text.splitlines() if any(
+        mark in line for mark in ('Traceback', '[ERROR]', 'error:')))
+    growth = {}
+    if len(samples) >= 2:
+        for name in pids:
+            first, last = samples[0][name], samples[-1][name]
+            growth[name] = 100.0 * (last - first) / first
+    return {'died': sorted(died), 'status': process.returncode, 'commands': commands,
+            'samples': samples, 'growth_percent': growth, 'error_lines': errors,
+            'fell_at': fallen[0] if fallen else None,
+            'simulated': probe.arrivals[-1][1] * 1e-9 if probe.arrivals else 0.0}
+
+
+def soak_rows(result, duration):
+    """Rows of the soak."""
+    growth = result['growth_percent']
+    worst = max(growth.values()) if growth else math.nan
+    per_node = ', '.join(f'{n} {g:+.1f} %' for n, g in growth.items())
+    return [
+        row('soak', f'soak ({duration:g} s realtime, {result["commands"]} random cmd_vel): '
+            'nodes that died', len(result['died']), 'nodes', 'nodes started',
+            len(GRAPH_NODES) - 1, note=f'{", ".join(result["died"]) or "none"}; bringup exit '
+            f'{result["status"]}; {result["error_lines"]} error lines in the log; '
+            f'{result["simulated"]:.1f} s simulated; '
+            + ('upright throughout' if result['fell_at'] is None else
+               f'FELL at {result["fell_at"]:.1f} s')),
+        row('soak', 'soak: memory growth (worst node, first to last sample)', worst, '%',
+            'limit of issue 6', 10.0, note=per_node),
+    ]
+
+
+# -- the table -------------------------------------------------------------------------------
+def fmt(value):
+    """Format a number for the table (3 significant digits, no exponent above 1e-3)."""
+    if value is None or not math.isfinite(value):
+        return '-'
+    magnitude = abs(value)
+    if magnitude == 0:
+        return '0'
+    if magnitude >= 100:
+        return f'{value:.0f}'
+    if magnitude >= 0.001:
+        return f'{value:.3g}'
+    return f'{value:.2e}'
+
+
+def table(rows):
+    """Return the Markdown table of the rows."""
+    lines = ['| # | measured | value | unit | reference (measured in this run unless noted) | '
+             'reference | ratio | notes |', '|---|---|---:|---|---|---:|---:|---|']
+    for r in rows:
+        lines.append(f'| {r.item} | {r.label} | {fmt(r.value)} | {r.unit} | {r.reference} | '
+                     f'{fmt(r.reference_value)} | {fmt(r.ratio)} | {r.note} |')
+    return '\n'.join(lines)
+
+
+def ros_free_rows(model, settings, parameters, sizes, grid):
+    """Items 1, 2, 3 and 7 (no ROS): rows and raw data."""
+    rows = bench_state_derivative(model, sizes['calls'], sizes['repeats'])
+    paper_rows, ros_free = bench_paper_scenario(
+        model, settings, parameters, sizes.get('paper_duration', PAPER_DURATION),
+        sizes['schedule'])
+    rows += paper_rows
+    rows += bench_torque_free(parameters, sizes.get('free_duration', FREE_DURATION))
+    growth, measured, grid_note = bench_growth(model, settings, parameters, grid)
+    rows += growth
+    return rows, dict(ros_free, growth=measured, grid_note=grid_note)
+
+
+def run_bench(quick=False, out=None, soak_run=False, ros=True):
+    """Run the benchmark; return (Markdown text, JSON-ready results)."""
+    size = 'quick' if quick else 'full'
+    sizes, grid = SIZES[size], GROWTH_GRID[size]
+    info = machine()
+    model, settings, parameters = setup()
+    started = time.monotonic()
+    rows, raw = ros_free_rows(model, settings, parameters, sizes, grid)
+    with tempfile.TemporaryDirectory(prefix='bike_bench_') as tmp:
+        tmp = pathlib.Path(tmp)
+        if ros:
+            ros_part, raw['ros'] = ros_rows(tmp, sizes, model, settings, parameters)
+            rows = rows[:-len(raw['growth'])] + ros_part + rows[-len(raw['growth']):]
+        if soak_run:
+            raw['soak'] = soak(tmp)
+            rows += soak_rows(raw['soak'], SOAK_DURATION)
+    info['load_average_end'] = list(os.getloadavg())
+    info['bench_wall_s'] = time.monotonic() - started
+    heading = ('bike_lean_ros benchmark' + (' (--quick: short versions)' if quick else '')
+               + (' with the soak' if soak_run else ''))
+    notes = [f'- item 7 {raw["grid_note"]}.',
+             '- timings are wall clock (time.perf_counter); ratio = value / reference.']
+    if ros:
+        notes.append(f'- ROS: ROS_DOMAIN_ID {os.environ.get("ROS_DOMAIN_ID")}, '
+                     f'ROS_AUTOMATIC_DISCOVERY_RANGE '
+                     f'{os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")}; realtime figures '
+                     'from /clock arrival times at a probe node in the benchmark process.')
+    text = '\n'.join([f'## {heading}', ''] + machine_lines(info)
+                     + [f'- benchmark wall time {info["bench_wall_s"]:.0f} s', '', table(rows),
+                        ''] + notes) + '\n'
+    results = {'machine': info, 'quick': quick, 'rows': [r.as_dict() for r in rows],
+               'raw': raw}
+    if out is not None:
+        out = pathlib.Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        png = out / 'bench_growth.png'
+        plot_growth(raw['growth'], png, title=f'{info["cpu"]}, {info["cores"]} cores')
+        (out / 'bench.md').write_text(text + f'\n![cost against simulated ticks]({png.name})\n')
+        (out / 'bench.json').write_text(json.dumps(_json_ready(results), indent=1,
+                                                   default=float) + '\n')
+    return text, results
+
+
+def _json_ready(value):
+    if isinstance(value, dict):
+        return {k: _json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_ready(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def cmd_bench(args):
+    """Run `bike-lean bench`; print the table."""
+    try:
+        text, _ = run_bench(quick=args.quick, out=args.out, soak_run=args.soak)
+    except BenchError as error:
+        print(f'bike-lean: error: bench: {error}', file=sys.stderr)
+        return 1
+    print(text, end='')
+    if args.out:
+        log(f'wrote {pathlib.Path(args.out) / "bench.md"}, bench.json, bench_growth.png')
+    return 0
+
+
+def add_parser(subparsers):
+    """Register the `bench` subcommand on an argparse subparsers object; return it."""
+    p = subparsers.add_parser(
+        'bench', help='measure speed, timing and memory; print one Markdown table')
+    p.add_argument('--quick', action='store_true',
+                   help='short versions of every measurement (a smoke test, a few minutes)')
+    p.add_argument('--out', metavar='DIR',
+                   help='also write DIR/bench.md, bench.json and bench_growth.png')
+    p.add_argument('--soak', action='store_true',
+                   help=f'also run the {SOAK_DURATION / 60:g}-minute realtime soak (random '
+                   'cmd_vel, memory growth, nodes that died)')
+    p.set_defaults(func=cmd_bench)
+    return p

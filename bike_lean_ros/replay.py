@@ -1,0 +1,116 @@
+"""
+`bike-lean replay BAG`: publish the reference topics of a recorded bag into a live graph.
+
+The topics yaw_rate_ref, speed_ref, cmd_vel and (if recorded) the stamped `reference` are
+played with their recorded timing in simulation time: the node follows /clock and publishes
+each message once the clock reaches its recorded time (the header stamp of `reference`, the
+receive time of the others). Against a lockstep graph without its reference node
+(`bringup --mode lockstep --no-reference`) this reruns the recorded run tick for tick: the
+controller waits for the stamped reference of each tick; like the reference node, the
+replay sends the stamped reference of a tick again whenever that tick's /clock comes again
+(the plant re-sends a state nobody answered, e.g. while the graph starts), so that a
+controller that joined late still gets it. The bytes published are the bag's, as rosbags
+serializes them. Exits when everything is published, or on Ctrl-C.
+"""
+
+import sys
+import time
+
+from bike_lean_ros import bags
+
+EXIT_BAD_INPUT = 2
+LINGER = 1.0     # [s wall] after the last message, so that it is delivered before exiting
+QUEUE = 1000
+
+
+def schedule(recording):
+    """Return [(time ns, topic, msgtype, message)] of the reference topics, in playing order."""
+    events = []
+    for topic in bags.REFERENCE_TOPICS:
+        for order, (timestamp, message) in enumerate(recording.messages.get(topic, ())):
+            when = (bags.nanoseconds(message.header.stamp) if hasattr(message, 'header')
+                    else timestamp)
+            events.append((when, bags.REFERENCE_TOPICS.index(topic), order, topic,
+                           recording.types[topic], message))
+    events.sort(key=lambda e: e[:3])
+    return [(e[0], e[3], e[4], e[5]) for e in events]
+
+
+def message_class(msgtype):
+    """Return the rclpy class of a Jazzy type name such as 'std_msgs/msg/Float64'."""
+    import importlib
+    package, _, name = msgtype.split('/')
+    return getattr(importlib.import_module(f'{package}.msg'), name)
+
+
+def play(events, namespace=''):
+    """Publish `events` on /clock time in a ROS graph; return the number published."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rosbags.typesys import get_typestore, Stores
+    from rosgraph_msgs.msg import Clock
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    rclpy.init(args=['--ros-args'] + (['-r', f'__ns:={namespace}'] if namespace else []))
+    node = rclpy.create_node('replay')
+    publishers = {}
+    for _, topic, msgtype, _ in events:
+        if topic not in publishers:
+            publishers[topic] = node.create_publisher(message_class(msgtype), topic, QUEUE)
+    state = {'next': 0, 'done': None, 'clock': None}
+    stamped = {}    # stamp ns -> serialized `reference` of that tick, once published
+
+    def on_clock(msg):
+        now = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+        if now == state['clock'] and now in stamped:
+            publishers['reference'].publish(stamped[now])   # a re-sent tick
+        state['clock'] = now
+        while state['next'] < len(events) and events[state['next']][0] <= now:
+            when, topic, msgtype, message = events[state['next']]
+            data = bytes(typestore.serialize_cdr(message, msgtype))
+            publishers[topic].publish(data)
+            if topic == 'reference':
+                stamped[when] = data
+            state['next'] += 1
+        if state['next'] == len(events) and state['done'] is None:
+            state['done'] = time.monotonic()
+    node.create_subscription(Clock, 'clock', on_clock, QUEUE)
+    node.get_logger().info(f'replaying {len(events)} messages on /clock time')
+    try:
+        while state['done'] is None or time.monotonic() - state['done'] < LINGER:
+            rclpy.spin_once(node, timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return state['next']
+
+
+def cmd_replay(args):
+    """Replay the reference topics of a bag; exit 2 if it is not a readable bag."""
+    try:
+        recording = bags.read(args.bag)
+    except bags.BagError as error:
+        print(f'bike-lean: error: {error}', file=sys.stderr)
+        return EXIT_BAD_INPUT
+    events = schedule(recording)
+    if not events:
+        print(f'bike-lean: error: {args.bag}: no reference topics '
+              f'({", ".join(bags.REFERENCE_TOPICS)}) to replay', file=sys.stderr)
+        return EXIT_BAD_INPUT
+    namespace = args.namespace
+    if namespace and not namespace.startswith('/'):
+        namespace = '/' + namespace
+    sent = play(events, namespace)
+    print(f'replayed {sent} of {len(events)} messages of {args.bag}')
+    return 0
+
+
+def add_parser(subparsers):
+    """Register the `replay` subcommand on an argparse subparsers object; return it."""
+    p = subparsers.add_parser(
+        'replay', help='publish the reference topics of a bag into a live graph, on /clock')
+    p.add_argument('bag', help='rosbag2 bag directory (as bringup --record writes)')
+    p.add_argument('--namespace', default='', help='ROS namespace of the graph')
+    p.set_defaults(func=cmd_replay)
+    return p

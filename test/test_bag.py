@@ -1,0 +1,432 @@
+"""
+Recording (recorder node, bringup --record), replay, plot and compare of rosbag2 bags.
+
+Graph processes run with their own ROS_DOMAIN_ID (60-89) on localhost and are stopped by
+process id in a finally. Exact counts: the paper bag is recorded with a copy of the
+package config whose lockstep_resend_period is RESEND_PERIOD, longer than the graph takes
+to start, so the plant sends each tick once: its first state goes out while its publishers
+are microseconds old (no reader matched yet) and the re-send of it RESEND_PERIOD later is
+the first anyone receives; after the last tick bringup stops the graph before another
+re-send. Every per-tick topic then has exactly one message per tick, 1601 for 8 s at 200
+Hz, and the references as many as the reference node's rule gives (computed below).
+"""
+
+import itertools
+import math
+import os
+import pathlib
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+from bike_lean_ros import bags, conventions, names, paths, sim
+from bike_lean_ros.control import config, modes, scenario
+from bike_lean_ros.model.bicycle import Bicycle
+from bike_lean_ros.model.parameters import BicycleParameters
+import numpy as np
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+DURATION = 8.0
+RATE = 200.0
+TICKS = round(DURATION * RATE) + 1
+RESEND_PERIOD = 6.0      # [s wall], see the module docstring
+TOLERANCE = 1e-9
+RUN_TIMEOUT = 300.0      # [s wall] for one lockstep run of the paper scenario
+_DOMAINS = itertools.count(os.getpid() % 30)
+
+JAZZY_TYPES = {
+    'clock': 'rosgraph_msgs/msg/Clock',
+    'joint_states': 'sensor_msgs/msg/JointState',
+    'odom': 'nav_msgs/msg/Odometry',
+    'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+    'torque_cmd': 'sensor_msgs/msg/JointState',
+    'yaw_rate_ref': 'std_msgs/msg/Float64',
+    'speed_ref': 'std_msgs/msg/Float64',
+    'cmd_vel': 'geometry_msgs/msg/Twist',
+    'reference': 'geometry_msgs/msg/TwistStamped',
+}
+PER_TICK = ('clock', 'joint_states', 'odom', 'diagnostics', 'torque_cmd', 'reference')
+
+
+def graph_env():
+    """Return an environment for one graph: a fresh ROS_DOMAIN_ID, localhost only."""
+    domain = 60 + next(_DOMAINS) % 30
+    return dict(os.environ, ROS_DOMAIN_ID=str(domain),
+                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+                AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH', sys.prefix))
+
+
+def children_of(pid):
+    """Return the process ids whose parent is `pid`."""
+    out = subprocess.run(['ps', '-o', 'pid=', '--ppid', str(pid)], capture_output=True,
+                         text=True).stdout
+    return [int(p) for p in out.split()]
+
+
+class Processes:
+    """Processes started for one test; stop() ends them (and their children) by pid."""
+
+    def __init__(self):
+        self.started = []
+
+    def start(self, command, env, **kwargs):
+        process = subprocess.Popen(command, env=env, cwd=str(ROOT), stdout=subprocess.PIPE,
+                                   stderr=subprocess.PIPE, text=True, **kwargs)
+        self.started.append(process)
+        return process
+
+    def stop(self):
+        for process in reversed(self.started):
+            if process.poll() is None:
+                children = children_of(process.pid)
+                process.send_signal(signal.SIGINT)
+                try:
+                    process.communicate(timeout=20)
+                except subprocess.TimeoutExpired:
+                    process.kill()
+                    process.communicate()
+                for child in children:
+                    try:
+                        os.kill(child, signal.SIGKILL)
+                    except ProcessLookupError:
+                        pass
+
+
+@pytest.fixture
+def processes():
+    started = Processes()
+    try:
+        yield started
+    finally:
+        started.stop()
+
+
+def bringup(*args):
+    return [sys.executable, '-m', 'bike_lean_ros.bringup', '--quiet', *args]
+
+
+def bike_lean(*args):
+    return [sys.executable, '-m', 'bike_lean_ros', *args]
+
+
+def resend_params(directory):
+    """Copy the package config into `directory` with lockstep_resend_period RESEND_PERIOD."""
+    shutil.copytree(ROOT / 'config', directory)
+    plant = directory / 'plant.yaml'
+    text, count = re.subn(r'lockstep_resend_period: *[0-9.]+',
+                          f'lockstep_resend_period: {RESEND_PERIOD}', plant.read_text())
+    assert count == 1
+    plant.write_text(text)
+    return directory
+
+
+def run_to_end(process, timeout=RUN_TIMEOUT):
+    out, err = process.communicate(timeout=timeout)
+    assert process.returncode == 0, f'exit {process.returncode}\n{out}\n{err}'
+    return out, err
+
+
+@pytest.fixture(scope='module')
+def paper_bag(tmp_path_factory):
+    """Record the paper scenario with `bringup --mode lockstep --duration 8 --record`."""
+    base = tmp_path_factory.mktemp('paper')
+    path = base / 'paper_bag'
+    started = Processes()
+    try:
+        command = bringup('--mode', 'lockstep', '--duration', str(DURATION), '--record',
+                          str(path), '--params', str(resend_params(base / 'params')))
+        process = started.start(command, graph_env())
+        run_to_end(process)
+    finally:
+        started.stop()
+    return path
+
+
+@pytest.fixture(scope='module')
+def recording(paper_bag):
+    return bags.read(paper_bag)
+
+
+@pytest.fixture(scope='module')
+def ros_free_run():
+    parameters = BicycleParameters.from_yaml(paths.config_file('bicycle.yaml'))
+    model = Bicycle(parameters)
+    settings = config.load(paths.config_file('controller.yaml'))
+    assert settings['rate'] == RATE
+    play = scenario.load(paths.config_file('scenarios/paper.yaml'), parameters['rR'])
+    return sim.closed_loop(model, modes.build(model, settings), play, RATE), parameters['rR']
+
+
+def expected_reference_count():
+    """Count the yaw_rate_ref (= speed_ref) the reference node publishes over the ticks."""
+    radius = BicycleParameters.from_yaml(paths.config_file('bicycle.yaml'))['rR']
+    play = scenario.load(paths.config_file('scenarios/paper.yaml'), radius)
+    last, last_heartbeat, count = None, None, 0
+    for tick in range(TICKS):
+        nanoseconds = tick * round(1e9 / RATE)
+        value = play.reference(nanoseconds * 1e-9)
+        # Heartbeats while the scenario lasts, and in the node's first 3 s (reference.py).
+        playing = nanoseconds <= round(play.duration * 1e9) or nanoseconds < 3_000_000_000
+        if value != last or (playing and nanoseconds // 1_000_000_000 != last_heartbeat):
+            count += 1
+            last, last_heartbeat = value, nanoseconds // 1_000_000_000
+    return count
+
+
+# --- the bag of a lockstep run --------------------------------------------------------------
+
+@pytest.mark.graph
+def test_lockstep_bag_is_rosbag2_version_9_mcap_with_every_topic_and_its_jazzy_type(
+        paper_bag, recording):
+    import yaml
+    info = yaml.safe_load((paper_bag / 'metadata.yaml').read_text())
+    info = info['rosbag2_bagfile_information']
+    assert info['version'] == 9
+    assert info['storage_identifier'] == 'mcap'
+    assert recording.types == JAZZY_TYPES
+    assert all(topic == '/' + name for name, topic in recording.topics.items())
+
+
+@pytest.mark.graph
+def test_each_connection_carries_the_qos_its_publisher_offered(recording):
+    from rosbags.interfaces import QosDurability, QosReliability
+    for name in JAZZY_TYPES:
+        if name == 'cmd_vel':
+            assert recording.qos[name] == []     # nobody published it
+            continue
+        assert len(recording.qos[name]) == 1, name
+        qos = recording.qos[name][0]
+        assert qos.reliability == QosReliability.RELIABLE
+        assert qos.durability == QosDurability.VOLATILE
+
+
+@pytest.mark.graph
+def test_every_recorded_message_deserializes_with_anyreader_and_the_jazzy_typestore(
+        paper_bag):
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import get_typestore, Stores
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    seen = set()
+    with AnyReader([paper_bag], default_typestore=typestore) as reader:
+        for connection, _, data in reader.messages():
+            reader.deserialize(data, connection.msgtype)
+            typestore.deserialize_cdr(data, connection.msgtype)   # the strict check
+            seen.add(connection.msgtype)
+    assert seen == set(JAZZY_TYPES.values()) - {'geometry_msgs/msg/Twist'}
+
+
+@pytest.mark.graph
+def test_count_of_each_topic_equals_the_count_published(recording):
+    counts = {name: recording.count(name) for name in JAZZY_TYPES}
+    expected = dict.fromkeys(PER_TICK, TICKS)
+    expected.update(yaw_rate_ref=expected_reference_count(),
+                    speed_ref=expected_reference_count(), cmd_vel=0)
+    assert expected['yaw_rate_ref'] == 9     # t = 0, 1 (the step), 2, ..., 8 s
+    assert counts == expected
+    for name in PER_TICK:
+        if name == 'clock':
+            stamps = [bags.nanoseconds(m.clock) for _, m in recording.messages[name]]
+        else:
+            stamps = [bags.nanoseconds(m.header.stamp) for _, m in recording.messages[name]]
+        assert sorted(stamps) == [k * 5_000_000 for k in range(TICKS)], name
+
+
+@pytest.mark.graph
+def test_receive_timestamps_are_simulation_time_in_nanoseconds(recording):
+    clock = recording.messages['clock']
+    assert [t for t, _ in clock] == [bags.nanoseconds(m.clock) for _, m in clock]
+    end = round(DURATION * 1e9)
+    for name in PER_TICK[1:]:
+        for timestamp, message in recording.messages[name]:
+            stamp = bags.nanoseconds(message.header.stamp)
+            # Sent after the /clock of its stamp; received then or later, or one tick
+            # earlier when it is taken before that /clock (another subscription).
+            assert stamp - 5_000_000 <= timestamp <= end, name
+    times = [t for t, _ in recording.messages['yaw_rate_ref']]
+    assert times[0] == 0 and 1_000_000_000 - 5_000_000 <= times[1] < 2_000_000_000
+
+
+@pytest.mark.graph
+def test_bag_curves_equal_the_ros_free_closed_loop_within_1e9(recording, ros_free_run):
+    run, radius = ros_free_run
+    curves = bags.curves(recording, radius)
+    assert np.max(np.abs(curves['time'] - run.column('time'))) < 1e-12
+    for name in ('lean', 'steer', 'rider_lean', 'lean_rate', 'rear_wheel_rate', 'steer_rate',
+                 'rider_lean_rate', 'yaw_rate', 'yaw_rate_ref', 'rear_wheel_rate_ref', 'x'):
+        assert np.max(np.abs(curves[name] - run.column(name))) < TOLERANCE, name
+    assert np.max(np.abs(curves['y'] - conventions.YAW_SIGN * run.column('y'))) < TOLERANCE
+    assert np.max(np.abs(curves['torque_time'] - run.column('time'))) < 1e-12
+    for name in names.INPUTS:
+        assert np.max(np.abs(curves[name] - run.column(name))) < TOLERANCE, name
+    assert not curves['fell']
+
+
+# --- what rosbags accepts of rclpy's bytes --------------------------------------------------
+
+def test_rosbags_rejects_rclpy_serialized_bytes_that_the_recorder_makes_canonical():
+    from bike_lean_ros.nodes import recorder
+    from rclpy.serialization import serialize_message
+    from rosbags.serde import SerdeError
+    from sensor_msgs.msg import JointState
+    typestore = recorder.TYPESTORE
+    msgtype = 'sensor_msgs/msg/JointState'
+    raw = serialize_message(JointState())   # 8 bytes of junk after the last field
+    with pytest.raises(SerdeError, match='size mismatch'):
+        typestore.deserialize_cdr(raw, msgtype)
+    data = recorder.canonical_cdr(raw, msgtype)
+    assert len(data) == len(raw) - 8
+    assert list(typestore.deserialize_cdr(data, msgtype).name) == []
+    raw = serialize_message(JointState(name=['rider_lean', 'rear_wheel'], effort=[1.5, -2.0]))
+    message = typestore.deserialize_cdr(recorder.canonical_cdr(raw, msgtype), msgtype)
+    assert list(message.name) == ['rider_lean', 'rear_wheel']
+    assert list(message.effort) == [1.5, -2.0]
+    with pytest.raises(ValueError, match='not plain CDR'):
+        recorder.canonical_cdr(b'\x00\x07\x00\x00' + raw[4:], msgtype)
+
+
+# --- refusing, stopping ---------------------------------------------------------------------
+
+@pytest.mark.graph
+def test_existing_path_is_refused_with_exit_2_and_left_untouched(tmp_path, processes):
+    existing = tmp_path / 'bag'
+    existing.mkdir()
+    (existing / 'keep.txt').write_text('mine')
+    result = subprocess.run(bringup('--mode', 'lockstep', '--record', str(existing)),
+                            capture_output=True, text=True, env=graph_env(), timeout=60)
+    assert result.returncode == 2
+    assert result.stderr.startswith('bringup: error: --record:')
+    assert 'exists already' in result.stderr
+    node = processes.start([sys.executable, '-m', 'bike_lean_ros.nodes.recorder', '--ros-args',
+                            '-p', f'path:={existing}'], graph_env())
+    _, err = node.communicate(timeout=60)
+    assert node.returncode == 2
+    assert 'exists already' in err and 'Traceback' not in err
+    assert sorted(p.name for p in existing.iterdir()) == ['keep.txt']
+
+
+@pytest.mark.graph
+def test_sigint_to_bringup_during_a_realtime_run_leaves_a_readable_bag(tmp_path, processes):
+    path = tmp_path / 'realtime_bag'
+    process = processes.start(bringup('--mode', 'realtime', '--record', str(path)),
+                              graph_env())
+    deadline = time.monotonic() + 60
+    while not list(path.glob('*.mcap')) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    time.sleep(6.0)     # a few simulated seconds
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=30)
+    assert process.returncode == 0, err
+    recording = bags.read(path)     # every message deserializes
+    for name in ('clock', 'joint_states', 'odom', 'torque_cmd', 'yaw_rate_ref'):
+        assert recording.count(name) > 0, name
+    assert 'closed' in err and 'messages' in err   # the recorder logged its counts
+
+
+# --- bad bags -------------------------------------------------------------------------------
+
+def _damaged(kind, paper_bag, directory):
+    path = directory / kind
+    if kind == 'not_a_bag':
+        path.mkdir()
+        (path / 'notes.txt').write_text('hello')
+    elif kind == 'plain_file':
+        path.write_text('hello')
+    elif kind == 'truncated':
+        shutil.copytree(paper_bag, path)
+        storage = next(path.glob('*.mcap'))
+        storage.write_bytes(storage.read_bytes()[:storage.stat().st_size // 2])
+    elif kind == 'corrupt_metadata':
+        shutil.copytree(paper_bag, path)
+        (path / 'metadata.yaml').write_text('rosbag2_bagfile_information: [1, 2\n')
+    elif kind == 'corrupt_storage':
+        shutil.copytree(paper_bag, path)
+        storage = next(path.glob('*.mcap'))
+        data = bytearray(storage.read_bytes())
+        middle = len(data) // 2
+        data[middle:middle + 4000] = b'\xff' * 4000
+        storage.write_bytes(bytes(data))
+    return path
+
+
+@pytest.mark.graph
+@pytest.mark.parametrize('kind', ['not_a_bag', 'plain_file', 'truncated', 'corrupt_metadata',
+                                  'corrupt_storage'])
+@pytest.mark.parametrize('command', ['plot', 'compare', 'replay'])
+def test_bad_bag_gives_one_line_error_and_exit_2(command, kind, paper_bag, tmp_path):
+    path = _damaged(kind, paper_bag, tmp_path)
+    args = {'plot': ['plot', str(path), '--out', str(tmp_path / 'out')],
+            'compare': ['compare', str(paper_bag), str(path)],
+            'replay': ['replay', str(path)]}[command]
+    env = dict(os.environ, ROS_DOMAIN_ID='89', ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    result = subprocess.run(bike_lean(*args), capture_output=True, text=True, timeout=60,
+                            env=env)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('bike-lean: error: '), result.stderr
+    assert str(path) in lines[0]
+
+
+# --- plot, compare --------------------------------------------------------------------------
+
+@pytest.mark.graph
+def test_plot_writes_figures_3_and_4_and_the_path(paper_bag, tmp_path):
+    result = subprocess.run(bike_lean('plot', str(paper_bag), '--out', str(tmp_path)),
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    for name in ('fig3_yaw_rate_and_wheel_rate.png', 'fig4_torques_and_angles.png',
+                 'path.png'):
+        assert (tmp_path / name).read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+
+
+@pytest.mark.graph
+def test_compare_prints_one_markdown_row_per_bag_with_the_numbers_of_the_run(
+        paper_bag, tmp_path, ros_free_run):
+    other = tmp_path / 'other'
+    shutil.copytree(paper_bag, other)
+    result = subprocess.run(bike_lean('compare', str(paper_bag), str(other), '--out',
+                                      str(tmp_path / 'overlays')),
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.strip().splitlines()
+    assert len(lines) == 4 and lines[0].startswith('| bag | yaw-rate RMS error')
+    cells = [c.strip() for c in lines[2].strip('|').split('|')]
+    run, _ = ros_free_run
+    t, yaw, ref = run.column('time'), run.column('yaw_rate'), run.column('yaw_rate_ref')
+    assert float(cells[1]) == pytest.approx(math.sqrt(np.mean((yaw - ref) ** 2)), abs=1e-4)
+    last = t >= t[-1] - 1.0
+    assert float(cells[2]) == pytest.approx(np.mean(yaw[last] - ref[last]), abs=1e-4)
+    assert float(cells[4]) == pytest.approx(np.abs(run.column('rider_lean_torque')).max(),
+                                            abs=1e-3)
+    assert float(cells[5]) == pytest.approx(np.abs(run.column('rear_wheel_torque')).max(),
+                                            abs=1e-3)
+    assert float(cells[6]) > 0 and cells[7] == 'no'
+    assert lines[3].replace(str(other), 'X').split('|')[2:] == \
+        lines[2].replace(str(paper_bag), 'X').split('|')[2:]
+    for name in ('compare_yaw_rate.png', 'compare_torques.png', 'compare_path.png'):
+        assert (tmp_path / 'overlays' / name).is_file()
+
+
+# --- replay ---------------------------------------------------------------------------------
+
+@pytest.mark.graph
+def test_replay_in_lockstep_reproduces_the_recorded_states(paper_bag, recording, tmp_path,
+                                                           processes):
+    duration = 3.0
+    path = tmp_path / 'replayed'
+    env = graph_env()
+    graph = processes.start(bringup('--mode', 'lockstep', '--no-reference', '--duration',
+                                    str(duration), '--record', str(path)), env)
+    processes.start(bike_lean('replay', str(paper_bag)), env)
+    run_to_end(graph)
+    replayed = bags.read(path)
+    radius = BicycleParameters.from_yaml(paths.config_file('bicycle.yaml'))['rR']
+    original, again = bags.curves(recording, radius), bags.curves(replayed, radius)
+    ticks = round(duration * RATE) + 1
+    assert np.array_equal(again['time'], original['time'][:ticks])
+    for name in ('lean', 'steer', 'rider_lean', 'rear_wheel_rate', 'yaw_rate', 'x', 'y',
+                 'yaw_rate_ref', 'rider_lean_torque', 'rear_wheel_torque'):
+        assert np.max(np.abs(again[name] - original[name][:ticks])) < TOLERANCE, name

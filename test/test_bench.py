@@ -1,0 +1,75 @@
+"""
+Smoke test of bike-lean bench: the ROS-free items at tiny sizes, no timing thresholds.
+
+Items 1-3 and 7 run through the functions of bench.py; the table must have every row, and
+every figure must be positive and finite (ratios too, where a reference exists).
+"""
+
+import math
+
+from bike_lean_ros import bench, cli
+
+PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
+SIZES = {'calls': 20, 'repeats': 1, 'schedule': True, 'paper_duration': 0.2,
+         'free_duration': 0.2}
+GRID = {'rates': (100.0, 200.0), 'rate_duration': 0.1, 'durations': (0.1, 0.2),
+        'duration_rate': 100.0}
+
+
+def test_ros_free_items_give_every_row_with_positive_finite_figures(tmp_path):
+    model, settings, parameters = bench.setup()
+    rows, raw = bench.ros_free_rows(model, settings, parameters, SIZES, GRID)
+
+    items = [r.item for r in rows]
+    points = bench.growth_points(GRID)
+    assert len(points) == 3   # (100 Hz, 0.1 s) is in both sweeps, measured once
+    assert items == ['1'] * 2 + ['2'] * 4 + ['3'] + ['7'] * len(points)
+    text = bench.table(rows)
+    lines = text.splitlines()
+    assert len(lines) == 2 + len(rows)
+    for r, line in zip(rows, lines[2:]):
+        assert line.startswith(f'| {r.item} | {r.label} | {bench.fmt(r.value)} |')
+        assert math.isfinite(r.value) and r.value > 0, r
+        assert math.isfinite(r.reference_value) and r.reference_value > 0, r
+        assert math.isfinite(r.ratio) and r.ratio > 0, r
+    for (rate, duration, _), measured in zip(points, raw['growth']):
+        assert (measured['rate'], measured['duration']) == (rate, duration)
+        assert measured['ticks'] == round(rate * duration)
+        assert not measured['fallen']
+
+    png = tmp_path / 'growth.png'
+    bench.plot_growth(raw['growth'], png, title='smoke test')
+    assert png.read_bytes().startswith(PNG_MAGIC)
+
+
+def test_lambdified_reference_evaluates_the_same_terms():
+    model, _, _ = bench.setup()
+    reference, derive_seconds, lambdify_seconds = bench.lambdified_terms()
+    state = bench.sample_state(model)
+    ours = model.state_derivative(state, (1.0, 0.5))
+    with bench.terms_of(reference):
+        theirs = model.state_derivative(state, (1.0, 0.5))
+    assert max(abs(ours - theirs)) <= 1e-12 * max(abs(ours))
+    assert derive_seconds > 0 and lambdify_seconds > 0
+    # The swap is undone: our generated terms are back.
+    assert model.state_derivative(state, (1.0, 0.5)).tolist() == ours.tolist()
+
+
+def test_bench_subcommand_takes_its_options():
+    args = cli.build_parser().parse_args(['bench', '--quick', '--out', 'x', '--soak'])
+    assert args.func is bench.cmd_bench
+    assert (args.quick, args.out, args.soak) == (True, 'x', True)
+    args = cli.build_parser().parse_args(['bench'])
+    assert (args.quick, args.out, args.soak) == (False, None, False)
+
+
+def test_arrival_statistics_count_late_ticks_and_jitter():
+    period = 0.005
+    stamps = [i * 5_000_000 for i in range(5)]
+    times = [0.0, 0.005, 0.0101, 0.0185, 0.0235]   # one gap of 8.4 ms: late
+    stats = bench.arrival_statistics(list(zip(times, stamps)), period)
+    assert stats['intervals'] == 4
+    assert stats['late_percent'] == 25.0
+    assert stats['stamp_gaps'] == 0
+    assert math.isclose(stats['max_gap'], 0.0084)
+    assert 0 < stats['jitter_p50'] < stats['jitter_p99'] <= 0.0034 + 1e-12
