@@ -154,11 +154,12 @@ class ControllerNode(Node):
     # -- state -----------------------------------------------------------------------------
     def on_joint_state(self, msg):
         self.joint_state = msg
-        self._state_arrived()
+        self._state_arrived(resend_answer=False)
 
     def on_odometry(self, msg):
         self.odometry = msg
-        self._state_arrived()
+        # The plant publishes odom after joint_states: a re-sent state is answered here.
+        self._state_arrived(resend_answer=True)
 
     def on_diagnostics(self, msg):
         """Reset the law's own state (integrators, actuator) when the plant was reset."""
@@ -184,7 +185,7 @@ class ControllerNode(Node):
             return None
         return stamp, x, z
 
-    def _state_arrived(self):
+    def _state_arrived(self, resend_answer):
         """
         Answer each new complete state once, as soon as it is complete.
 
@@ -197,7 +198,7 @@ class ControllerNode(Node):
             return
         stamp = complete[0]
         if self.last_stamp is not None and stamp == self.last_stamp:
-            if self.time_mode == 'lockstep':
+            if self.time_mode == 'lockstep' and resend_answer:
                 self.torque_pub.publish(self.last_command)   # a re-sent state: same answer
             return
         if self.time_mode != 'lockstep' or stamp in self.stamped_references:

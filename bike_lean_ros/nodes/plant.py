@@ -100,7 +100,10 @@ class PlantNode(Node):
         else:
             self.create_timer(self.resend_period / 2, self.resend_if_idle)
         self.last_publish = 0.0
-        self.publish()
+        # Lockstep publishes the first state only once every expected subscriber listens, so
+        # that nobody misses tick 0; realtime starts at once.
+        self.started = self.time_mode == 'realtime'
+        self.try_start()
 
     # -- time ------------------------------------------------------------------------------
     @property
@@ -110,7 +113,7 @@ class PlantNode(Node):
 
     def advance(self, torques):
         """Advance one control period with `torques` (model signs) held."""
-        if self.end_time and self.now_ns >= round(self.end_time * 1e9):
+        if self.at_end():
             return
         self.applied = np.asarray(torques, dtype=float)
         self.plant.step(self.applied, self.dt)
@@ -138,16 +141,28 @@ class PlantNode(Node):
             return
         stamp = common.nanoseconds_of(msg.header.stamp)
         self.command = (stamp, torques)
-        if self.time_mode == 'lockstep' and stamp == self.now_ns and not self.paused:
-            if self.tick == 0 and min(self.count_subscribers('joint_states'),
-                                      self.count_subscribers('odom')) < self.subscribers:
-                return   # the first step waits until every expected subscriber listens
+        if (self.time_mode == 'lockstep' and self.started and stamp == self.now_ns
+                and not self.paused):
             self.advance(torques)
+
+    def try_start(self):
+        """Publish the first state, in lockstep once the expected subscribers listen."""
+        if self.started or min(self.count_subscribers('joint_states'),
+                               self.count_subscribers('odom')) >= self.subscribers:
+            self.started = True
+            self.publish()
 
     def resend_if_idle(self):
         """Lockstep: publish the current state again if no command answered it for a while."""
-        if time.monotonic() - self.last_publish >= self.resend_period:
+        if not self.started:
+            self.try_start()
+        elif (time.monotonic() - self.last_publish >= self.resend_period
+              and not self.at_end()):
             self.publish()
+
+    def at_end(self):
+        """Return whether simulation time has reached end_time (never if it is 0)."""
+        return bool(self.end_time) and self.now_ns >= round(self.end_time * 1e9)
 
     # -- services --------------------------------------------------------------------------
     def on_reset(self, request, response):
