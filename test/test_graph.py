@@ -174,7 +174,8 @@ def test_bad_references_are_rejected_or_clamped_and_the_controller_lives_on(grap
 def test_bad_torque_commands_are_ignored_and_stale_commands_give_zero_torque(graph):
     recorder = Recorder(graph)
     graph.start_node('plant')
-    assert graph.spin(20, until=lambda: recorder.status() == 'stale command')
+    assert graph.spin(20, until=lambda: recorder.status() == 'stale command'
+                      and recorder.odometry)
     publisher = graph.node.create_publisher(JointState, 'torque_cmd', 10)
 
     def command(names_, efforts):
@@ -235,7 +236,7 @@ def test_killed_nodes_rejoin_the_running_graph(graph):
     graph.node.create_subscription(Float64, 'speed_ref', refs.append, 10)
     graph.start_node('reference')
     assert graph.spin(30, until=lambda: len(recorder.torques) > 100 and refs
-                      and max(recorder.odometry) > 3e9)
+                      and recorder.odometry and max(recorder.odometry) > 3e9)
     for name in ('controller', 'reference'):
         graph.kill(name)
         graph.start_node(name)
