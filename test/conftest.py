@@ -38,3 +38,12 @@ def free(parameters):
 @pytest.fixture(scope='session')
 def whipple():
     return reference('whipple_benchmark.json')
+
+
+@pytest.fixture
+def graph(tmp_path):
+    """Give a graph test its own ROS domain; stop its processes by pid at the end."""
+    from graph_util import Graph
+    g = Graph(tmp_path)
+    yield g
+    g.stop()

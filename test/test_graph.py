@@ -1,5 +1,6 @@
 """The ROS graph, driven from outside as a user would with ros2 topic pub and echo."""
 
+import contextlib
 import math
 import os
 import pathlib
@@ -23,13 +24,6 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 pytestmark = pytest.mark.graph
-
-
-@pytest.fixture
-def graph(tmp_path):
-    g = Graph(tmp_path)
-    yield g
-    g.stop()
 
 
 class Recorder:
@@ -273,41 +267,43 @@ def _alive(pid):
     return subprocess.run(['ps', '-p', str(pid)], capture_output=True).returncode == 0
 
 
-@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
-def test_bringup_stops_every_child_on_a_signal_and_exits_0(tmp_path, sig):
+@contextlib.contextmanager
+def _running_bringup(tmp_path):
+    """Start bringup, wait for its three nodes; at the end stop whatever is left by pid."""
     process, log = _bringup(tmp_path)
+    children = []
     try:
         deadline = time.monotonic() + 30
         while len(_children(process.pid)) < 3 and time.monotonic() < deadline:
             time.sleep(0.2)
         children = _children(process.pid)
-        assert len(children) == 3
+        assert len(children) == 3, log.read_text()
+        yield process, log, children
+    finally:
+        for pid in [process.pid] + children:
+            if _alive(pid):
+                subprocess.run(['kill', '-KILL', str(pid)])
+        process.wait(10)
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_bringup_stops_every_child_on_a_signal_and_exits_0(tmp_path, sig):
+    with _running_bringup(tmp_path) as (process, log, children):
         time.sleep(3.0)
         process.send_signal(sig)
         assert process.wait(30) == 0, log.read_text()
         assert not [c for c in children if _alive(c)]
         assert 'bike_lean_ros run summary' in log.read_text()
-    finally:
-        if process.poll() is None:
-            process.kill()
 
 
 def test_bringup_exits_nonzero_naming_a_child_that_died(tmp_path):
-    process, log = _bringup(tmp_path)
-    try:
-        deadline = time.monotonic() + 30
-        while len(_children(process.pid)) < 3 and time.monotonic() < deadline:
-            time.sleep(0.2)
-        children = _children(process.pid)
+    with _running_bringup(tmp_path) as (process, log, children):
         plant = [c for c in children if 'nodes.plant' in open(f'/proc/{c}/cmdline').read()]
         time.sleep(2.0)
         subprocess.run(['kill', '-KILL', str(plant[0])])
         assert process.wait(30) == 1
         assert 'node plant exited with status -9' in log.read_text()
         assert not [c for c in children if _alive(c)]
-    finally:
-        if process.poll() is None:
-            process.kill()
 
 
 def test_bad_parameters_stop_a_node_with_exit_2_naming_the_key(tmp_path):

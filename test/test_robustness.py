@@ -14,7 +14,6 @@ import time
 from bike_lean_ros import cli
 from conftest import BICYCLE_YAML, ROOT
 from geometry_msgs.msg import Twist
-from graph_util import Graph
 import pytest
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -23,13 +22,6 @@ from test_graph import Recorder
 import yaml
 
 pytestmark = pytest.mark.graph
-
-
-@pytest.fixture
-def graph(tmp_path):
-    g = Graph(tmp_path)
-    yield g
-    g.stop()
 
 
 def rss_kb(pid):
