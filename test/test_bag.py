@@ -161,20 +161,25 @@ def ros_free_run():
     return sim.closed_loop(model, modes.build(model, settings), play, RATE), parameters['rR']
 
 
-def expected_reference_count():
-    """Count the yaw_rate_ref (= speed_ref) the reference node publishes over the ticks."""
+def expected_reference_times():
+    """Return the simulation times [ns] at which the reference node publishes yaw_rate_ref."""
     radius = BicycleParameters.from_yaml(paths.config_file('bicycle.yaml'))['rR']
     play = scenario.load(paths.config_file('scenarios/paper.yaml'), radius)
-    last, last_heartbeat, count = None, None, 0
+    last, last_heartbeat, times = None, None, []
     for tick in range(TICKS):
         nanoseconds = tick * round(1e9 / RATE)
         value = play.reference(nanoseconds * 1e-9)
         # Heartbeats while the scenario lasts, and in the node's first 3 s (reference.py).
         playing = nanoseconds <= round(play.duration * 1e9) or nanoseconds < 3_000_000_000
         if value != last or (playing and nanoseconds // 1_000_000_000 != last_heartbeat):
-            count += 1
+            times.append(nanoseconds)
             last, last_heartbeat = value, nanoseconds // 1_000_000_000
-    return count
+    return times
+
+
+def expected_reference_count():
+    """Count the yaw_rate_ref (= speed_ref) the reference node publishes over the ticks."""
+    return len(expected_reference_times())
 
 
 # --- the bag of a lockstep run --------------------------------------------------------------
@@ -246,8 +251,14 @@ def test_receive_timestamps_are_simulation_time_in_nanoseconds(recording):
             # Sent after the /clock of its stamp; received then or later, or one tick
             # earlier when it is taken before that /clock (another subscription).
             assert stamp - 5_000_000 <= timestamp <= end, name
-    times = [t for t, _ in recording.messages['yaw_rate_ref']]
-    assert times[0] == 0 and 1_000_000_000 - 5_000_000 <= times[1] < 2_000_000_000
+    # yaw_rate_ref has no stamp: each is received at or after the /clock it was sent on (or
+    # one tick before it, as above) and before the next one is sent. How many ticks later
+    # depends on when the recorder's executor takes it (in CI once the next /clock first).
+    sent = expected_reference_times()
+    received = [t for t, _ in recording.messages['yaw_rate_ref']]
+    assert len(received) == len(sent)
+    for this, following, timestamp in zip(sent, sent[1:] + [end + 1], received):
+        assert this - 5_000_000 <= timestamp < following, (this, timestamp)
 
 
 @pytest.mark.graph
