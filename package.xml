@@ -17,6 +17,7 @@
   <depend>diagnostic_msgs</depend>
   <depend>python3-numpy</depend>
   <depend>python3-scipy</depend>
+  <depend>python3-numba</depend>
   <depend>python3-yaml</depend>
 
   <test_depend>ament_flake8</test_depend>

@@ -252,25 +252,31 @@ def bench_state_derivative(model, number=2000, repeats=7):
     """Item 1: rows for the state derivative and the generated terms alone."""
     log('1. state derivative against sympy.lambdify(cse=True) of a fresh derivation')
     reference, derive_s, lambdify_s = lambdified_terms()
+    # The reference evaluates lambdify's terms in the Python elimination (complex-step
+    # capable, the model's reference path); ours is the call users make: compiled.
+    python_model = Bicycle(model.parameters, rigid_rider=model.rigid_rider, compiled=False)
     state = sample_state(model)
     torques = (1.0, 0.5)
     ours = model.state_derivative(state, torques)
     with terms_of(reference):
-        theirs = model.state_derivative(state, torques)
+        theirs = python_model.state_derivative(state, torques)
 
     def call_ours():
         model.state_derivative(state, torques)
 
+    def call_python():
+        python_model.state_derivative(state, torques)
+
     def call_reference():
         with terms_of(reference):
-            model.state_derivative(state, torques)
+            python_model.state_derivative(state, torques)
     # The swap itself costs two attribute stores: time it too and take it off.
 
     def swap_only():
         with terms_of(reference):
             pass
-    t_ours, t_ref, t_swap = _best_per_call((call_ours, call_reference, swap_only), number,
-                                           repeats)
+    t_ours, t_python, t_ref, t_swap = _best_per_call(
+        (call_ours, call_python, call_reference, swap_only), number, repeats)
     t_ref = max(t_ref - t_swap, 1e-12)
     agreement = float(np.max(np.abs(ours - theirs)) / np.max(np.abs(ours)))
     agreement = ('bitwise identical results' if agreement == 0.0 else
@@ -293,10 +299,10 @@ def bench_state_derivative(model, number=2000, repeats=7):
     best = f'best of {repeats} x {number} calls, interleaved'
     return [
         row('1', 'state derivative, one call (`Bicycle.state_derivative`)', t_ours * 1e6, 'us',
-            'same call with the terms from `sympy.lambdify(cse=True)` of `derive()`, same '
-            'numeric elimination', t_ref * 1e6,
-            note=f'{best}; {agreement}; issue 2 target '
-            f'< 50 us'),
+            'the terms from `sympy.lambdify(cse=True)` of `derive()` in the same numeric '
+            'elimination, in Python', t_ref * 1e6,
+            note=f'{best}; compiled with numba; {agreement}; the Python path with our '
+            f'terms (complex step) {t_python * 1e6:.1f} us; issue 2 target < 50 us'),
         row('1', 'generated terms only (configuration + velocity terms)', g_ours * 1e6, 'us',
             'the same terms from `sympy.lambdify(cse=True)`', g_ref * 1e6,
             note=f'{best}; derive() took {derive_s:.1f} s, lambdify {lambdify_s:.1f} s'),

@@ -153,6 +153,8 @@ def cmd_simulate(args):
     energy = result.column('energy')
     summary = {'event': 'fallen' if result.fallen else 'completed',
                'time': final[0], 'fall_time': result.fall_time}
+    if result.failure:
+        summary['failure'] = result.failure
     if not (args.scenario or args.controller):
         # Torque-free, the energy is conserved: its drift measures the integration.
         summary['energy_drift'] = float(np.ptp(energy) / abs(energy[0]))
@@ -167,8 +169,9 @@ def cmd_simulate(args):
     print(json.dumps(summary))
     if result.fallen:
         limit = math.degrees(sim.DEFAULT_LEAN_LIMIT)
-        print(f'bike-lean: the bicycle fell at t = {result.fall_time:.4f} s '
-              f'(|lean| or |rider lean| reached {limit:.0f} deg)', file=sys.stderr)
+        reason = result.failure or f'|lean| or |rider lean| reached {limit:.0f} deg'
+        print(f'bike-lean: the bicycle fell at t = {result.fall_time:.4f} s ({reason})',
+              file=sys.stderr)
         if args.fail_on_fall:
             return EXIT_FELL
     return 0

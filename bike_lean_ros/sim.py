@@ -2,14 +2,17 @@
 The ROS-free simulation: the plant's step, and the closed loop that the ROS graph reproduces.
 
 The plant integrates the nonlinear model over one control period with the torques held
-(zero-order hold), with scipy's DOP853. `Plant.step` is the one step function: the ROS
-plant node calls it every tick, and `run` calls it here, so the two agree step for step.
+(zero-order hold) with DOP853: compiled (`Bicycle.integrate`, carrying its step
+size from tick to tick), or scipy's `solve_ivp` for a model built with `compiled=False`.
+`Plant.step` is the one step function: the ROS plant node calls it every tick, and `run`
+calls it here, so the two agree step for step.
 """
 
 from dataclasses import dataclass, field
 import math
 
 from bike_lean_ros import names
+from bike_lean_ros.model.bicycle import PitchError
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -33,7 +36,11 @@ class Plant:
     rider_lean_limit: float = DEFAULT_RIDER_LEAN_LIMIT
     fallen: bool = False
     fall_time: float = None
+    failure: str = None        # why the integration failed, if it did (then also fallen)
     initial: np.ndarray = field(init=False)
+    step_size: float = field(init=False, default=None)   # [s] the integrator's next try
+    # (state, slope, input matrix, torques) at the end of the last step, while valid.
+    _end: tuple = field(init=False, default=None, repr=False)
 
     def __post_init__(self):
         self.state = np.array(self.state, dtype=float)
@@ -41,21 +48,32 @@ class Plant:
 
     def reset(self):
         """Back to the initial state at time zero, upright again."""
-        self.state = self.initial.copy()
+        self.restore_initial_state()
         self.time = 0.0
+
+    def restore_initial_state(self):
+        """Back to the initial state, upright again; the time runs on."""
+        self.state = self.initial.copy()
         self.fallen = False
         self.fall_time = None
+        self.failure = None
+        self.step_size = None
+        self._end = None
 
     def step(self, torques, dt):
         """
         Integrate for `dt` [s] with `torques` [N m] held; stop where the lean limit is hit.
 
         Returns the new state. Once fallen the state stays frozen (time still advances).
+        An integration that fails (a configuration where no pitch grounds the front wheel,
+        or a step size that vanishes) also freezes it as fallen, with `failure` saying why.
         """
         if self.fallen:
             self.time += dt
             return self.state
         torques = (float(torques[0]), float(torques[1]))
+        if self.model.compiled:
+            return self._compiled_step(torques, dt)
         lean = names.FULL_STATE_INDEX['lean']
         rider = names.FULL_STATE_INDEX['rider_lean']
         limit, rider_limit = self.lean_limit, self.rider_lean_limit
@@ -65,16 +83,51 @@ class Plant:
             return min(limit - abs(y[lean]), rider_limit - abs(y[rider]))
         fall.terminal = True
 
-        solution = solve_ivp(lambda t, y: self.model.state_derivative(y, torques),
-                             (0.0, dt), self.state, method='DOP853', rtol=RTOL, atol=ATOL,
-                             events=fall)
+        try:
+            solution = solve_ivp(lambda t, y: self.model.state_derivative(y, torques),
+                                 (0.0, dt), self.state, method='DOP853', rtol=RTOL,
+                                 atol=ATOL, events=fall)
+        except PitchError as error:
+            return self._failed(f'integration failed at t = {self.time:.6f} s: {error}',
+                                0.0, dt)
         if solution.status < 0:
-            raise RuntimeError(f'integration failed at t = {self.time:.6f} s: '
-                               f'{solution.message}')
+            return self._failed(f'integration failed at t = {self.time:.6f} s: '
+                                f'{solution.message}', 0.0, dt)
         self.state = solution.y[:, -1].copy()
         if solution.status == 1:
             self.fallen = True
             self.fall_time = self.time + float(solution.t_events[0][0])
+        self.time += dt
+        return self.state
+
+    def _compiled_step(self, torques, dt):
+        # The derivative is affine in the torques: the last step's end slope and input
+        # matrix give the slope under the new torques without another evaluation. They
+        # hold while self.state is the array that step returned (reset clears them).
+        torques = np.array(torques)
+        known = self._end[1:] if self._end and self._end[0] is self.state else None
+        state, self.step_size, status, offset, _, end_slope, end_input = self.model.integrate(
+            self.state, torques, dt, self.step_size or dt, RTOL, ATOL, self.lean_limit,
+            self.rider_lean_limit, known)
+        if status == 'step too small':
+            return self._failed(f'integration failed at t = {self.time + offset:.6f} s: '
+                                'the step size fell below 1e-12 of the control period '
+                                '(no pitch grounds the front wheel, or a singular '
+                                'configuration)', offset, dt)
+        self.state = state
+        self._end = (state, end_slope, end_input, torques) if status == 'ok' else None
+        if status == 'fell':
+            self.fallen = True
+            self.fall_time = self.time + offset
+        self.time += dt
+        return self.state
+
+    def _failed(self, message, offset, dt):
+        """Freeze the state as fallen at `offset` [s] into the step; keep the message."""
+        self.fallen = True
+        self.fall_time = self.time + offset
+        self.failure = message
+        self._end = None
         self.time += dt
         return self.state
 
@@ -97,9 +150,9 @@ CSV_COLUMNS = (('time',) + names.FULL_STATES + ('pitch', 'yaw_rate', 'pitch_rate
                + ('yaw_rate_ref', 'rear_wheel_rate_ref', 'speed', 'energy'))
 
 
-def record(model, time, state, torques, reference):
-    """One row of the simulation output, in the order of CSV_COLUMNS."""
-    out = model.outputs(state)
+def record(model, time, state, torques, reference, out=None):
+    """One row of the simulation output, in the order of CSV_COLUMNS (`out`: outputs)."""
+    out = model.outputs(state) if out is None else out
     speed = -state[names.FULL_STATE_INDEX['rear_wheel_rate']] * model.parameters['rR']
     return ([time] + list(state) + [out['pitch'], out['yaw_rate'], out['pitch_rate'],
             out['front_wheel_rate']] + list(torques) + list(reference)
@@ -113,6 +166,7 @@ class Run:
     rows: list
     fallen: bool
     fall_time: float
+    failure: str = None     # why the integration failed, if it did
 
     @property
     def table(self):
@@ -134,8 +188,9 @@ def run(model, state, duration, dt, controller=None, reference=None):
     """
     Simulate `duration` [s] in control periods of `dt` [s].
 
-    `controller(time, state) -> torques` is evaluated at the start of every period and held
-    (zero-order hold); without one the torques are zero. `reference(time) -> (yaw rate,
+    `controller(time, state, outputs) -> torques` (outputs: `model.outputs(state)`) is
+    evaluated at the start of every period and held (zero-order hold); without one the
+    torques are zero. `reference(time) -> (yaw rate,
     rear wheel rate)` is only recorded here (the controller reads its own). Stops early if
     the bicycle falls.
     """
@@ -146,19 +201,20 @@ def run(model, state, duration, dt, controller=None, reference=None):
     rows = []
     for k in range(steps + 1):
         time = k * dt
-        torques = (0.0, 0.0) if controller is None else controller(time, plant.state)
+        out = model.outputs(plant.state)
+        torques = (0.0, 0.0) if controller is None else controller(time, plant.state, out)
         ref = (math.nan, math.nan) if reference is None else reference(time)
-        rows.append(record(model, time, plant.state, torques, ref))
+        rows.append(record(model, time, plant.state, torques, ref, out))
         if k == steps or plant.fallen:
             break
         plant.step(torques, dt)
         plant.time = (k + 1) * dt  # no accumulated rounding in the clock
-    return Run(rows, plant.fallen, plant.fall_time)
+    return Run(rows, plant.fallen, plant.fall_time, plant.failure)
 
 
-def measured_outputs(model, state):
+def measured_outputs(state, outputs):
     """Return the controlled outputs z = (yaw rate, rear wheel rate) [rad/s] of a state."""
-    return (model.yaw_rate(state), state[names.FULL_STATE_INDEX['rear_wheel_rate']])
+    return (outputs['yaw_rate'], state[names.FULL_STATE_INDEX['rear_wheel_rate']])
 
 
 def paper_states(state):
@@ -176,8 +232,8 @@ def closed_loop(model, controller, scenario, rate):
     controller.reset()
     dt = 1.0 / rate
 
-    def law(time, state):
-        return controller(paper_states(state), measured_outputs(model, state),
+    def law(time, state, outputs):
+        return controller(paper_states(state), measured_outputs(state, outputs),
                           scenario.reference(time))
     return run(model, initial_state(model, scenario.initial), scenario.duration, dt,
                controller=law, reference=scenario.reference)

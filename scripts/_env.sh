@@ -5,7 +5,8 @@
 #
 # Creates .venv in the checkout root with the first Python 3.10-3.13 found,
 # installs requirements.txt only when it changed since the last install,
-# reinstalls this package (fast, so edits are picked up) and exports
+# reinstalls this package when its files changed (then compiles the numba
+# kernels into the installed copy's cache) and exports
 # AMENT_PREFIX_PATH, PATH and PYTHONNOUSERSITE.  Leaves the cwd unchanged.
 
 _bike_env() {
@@ -44,10 +45,24 @@ _bike_env() {
         printf '%s\n' "$want" > "$stamp"
     fi
 
-    # Stale files in build/ would otherwise end up in the wheel.
-    rm -rf "$root/build"
-    (cd "$root" && "$venv/bin/python" -m pip install --no-deps --no-build-isolation \
-        --force-reinstall --quiet .) || return 1
+    # Reinstall this package only when its files changed (or it is missing): a reinstall
+    # gives the modules new times, so numba compiles the kernels again; do that here,
+    # once, rather than in the first node that starts.
+    stamp="$venv/.package.sha256"
+    want="$(cd "$root" && find bike_lean_ros config resource setup.py setup.cfg package.xml \
+        -type f ! -path '*/__pycache__/*' -print0 | sort -z | xargs -0 sha256sum \
+        | sha256sum)" || return 1
+    if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ] \
+        || ! (cd / && "$venv/bin/python" -c 'import bike_lean_ros' 2>/dev/null); then
+        rm -f "$stamp"
+        # Stale files in build/ would otherwise end up in the wheel.
+        rm -rf "$root/build"
+        (cd "$root" && "$venv/bin/python" -m pip install --no-deps --no-build-isolation \
+            --force-reinstall --quiet .) || return 1
+        (cd / && AMENT_PREFIX_PATH="$venv" "$venv/bin/python" -m bike_lean_ros.model.compiled) \
+            >&2 || return 1
+        printf '%s\n' "$want" > "$stamp"
+    fi
 
     export AMENT_PREFIX_PATH="$venv"
     export VIRTUAL_ENV="$venv"

@@ -8,6 +8,7 @@ every figure must be positive and finite (ratios too, where a reference exists).
 import math
 
 from bike_lean_ros import bench, cli
+from bike_lean_ros.model.bicycle import Bicycle
 
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 SIZES = {'calls': 20, 'repeats': 1, 'schedule': True, 'paper_duration': 0.2,
@@ -46,13 +47,17 @@ def test_lambdified_reference_evaluates_the_same_terms():
     model, _, _ = bench.setup()
     reference, derive_seconds, lambdify_seconds = bench.lambdified_terms()
     state = bench.sample_state(model)
-    ours = model.state_derivative(state, (1.0, 0.5))
+    python_model = Bicycle(model.parameters, compiled=False)
+    ours = python_model.state_derivative(state, (1.0, 0.5))
     with bench.terms_of(reference):
-        theirs = model.state_derivative(state, (1.0, 0.5))
+        theirs = python_model.state_derivative(state, (1.0, 0.5))
     assert max(abs(ours - theirs)) <= 1e-12 * max(abs(ours))
     assert derive_seconds > 0 and lambdify_seconds > 0
     # The swap is undone: our generated terms are back.
-    assert model.state_derivative(state, (1.0, 0.5)).tolist() == ours.tolist()
+    assert python_model.state_derivative(state, (1.0, 0.5)).tolist() == ours.tolist()
+    # The compiled call (what the benchmark times as ours) evaluates the same equations.
+    compiled = model.state_derivative(state, (1.0, 0.5))
+    assert max(abs(compiled - ours)) <= 1e-12 * max(abs(ours))
 
 
 def test_bench_subcommand_takes_its_options():

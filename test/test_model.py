@@ -2,9 +2,10 @@
 
 import json
 
-from bike_lean_ros import names, sim
+from bike_lean_ros import names, paths, sim
+from bike_lean_ros.control import config, modes, scenario
 from bike_lean_ros.model import linear
-from bike_lean_ros.model.bicycle import COORDINATE_INDEX
+from bike_lean_ros.model.bicycle import Bicycle, COORDINATE_INDEX, PitchError
 from conftest import reference
 import numpy as np
 import pytest
@@ -62,7 +63,8 @@ def _published_digits_tolerance(value, significant):
     return 0.5 * 10.0 ** (exponent - significant + 1)
 
 
-def test_rigid_rider_reproduces_basu_mandal_2007_table1(rigid):
+@pytest.mark.parametrize('path', ['python', 'compiled'])
+def test_rigid_rider_reproduces_basu_mandal_2007_table1(rigid, path):
     table = reference('basu_mandal_2007_table1.json')
     state_in = table['benchmark_coordinates']
     figures = table['significant_figures']
@@ -75,7 +77,17 @@ def test_rigid_rider_reproduces_basu_mandal_2007_table1(rigid):
                      'rear_wheel_rate': figures['betard']}
 
     def evaluate(values):
-        q, rates, acc, _, _ = rigid.solve(sim.initial_state(rigid, values))
+        state = sim.initial_state(rigid, values)
+        if path == 'python':   # complex-step capable; every coordinate's acceleration
+            q, rates, acc, _, _ = rigid.solve(state)
+            return np.concatenate([q, rates, acc])
+        # The compiled kernels: rates, and the independent accelerations of d(state)/dt.
+        q, rates = rigid.rates(state)
+        derivative = rigid.state_derivative(state)
+        acc = np.full(9, np.nan)
+        for coordinate in ('lean', 'steer', 'rear_wheel_angle'):
+            rate = 'rear_wheel_rate' if coordinate == 'rear_wheel_angle' else coordinate + '_rate'
+            acc[COORDINATE_INDEX[coordinate]] = derivative[names.FULL_STATE_INDEX[rate]]
         return np.concatenate([q, rates, acc])
 
     base = evaluate(inputs)
@@ -95,12 +107,125 @@ def test_rigid_rider_reproduces_basu_mandal_2007_table1(rigid):
              ('yaw', 'yaw', 'thetadd'), ('lean', 'lean', 'psidd'), ('pitch', 'pitch', 'phidd'),
              ('rear_wheel_angle', 'rear_wheel', 'betardd'), ('steer', 'steer', 'psifdd'),
              ('front_wheel_angle', 'front_wheel', 'betafdd'))]
+    checked = 0
     for index, published, significant in checks:
+        if np.isnan(base[index]):
+            continue       # a dependent acceleration, which the compiled path does not form
+        checked += 1
         tolerance = _published_digits_tolerance(published, significant) + spread[index]
         assert abs(base[index] - published) <= tolerance, (index, base[index], published)
+    assert checked == (9 if path == 'python' else 6)
     # The pitch is solved from the constraint; Basu-Mandal print it (as pi - phi) to 14
     # figures of phi, i.e. to 1e-13 rad, from lean and steer that are rounded themselves.
     assert base[c['pitch']] == pytest.approx(state_in['pitch'], abs=1e-13 + spread[c['pitch']])
+
+
+@pytest.mark.parametrize('rigid_rider', [False, True])
+def test_compiled_kernels_evaluate_the_python_paths_equations(parameters, rigid_rider):
+    compiled = Bicycle(parameters, rigid_rider=rigid_rider)
+    python = Bicycle(parameters, rigid_rider=rigid_rider, compiled=False)
+    rng = np.random.default_rng(7)
+    for _ in range(100):
+        state = np.zeros(len(names.FULL_STATES))
+        for name in names.STATES + names.KINEMATIC_STATES:
+            if not (rigid_rider and name.startswith('rider_lean')):
+                state[names.FULL_STATE_INDEX[name]] = rng.uniform(-0.5, 0.5)
+        state[names.FULL_STATE_INDEX['rear_wheel_rate']] = rng.uniform(-40.0, 0.0)
+        torques = rng.uniform(-20.0, 20.0, size=2)
+        ours, theirs = compiled.state_derivative(state, torques), python.state_derivative(
+            state, torques)
+        assert np.abs(ours - theirs).max() <= 1e-12 * np.abs(theirs).max()
+        for (a, b) in zip(compiled.rates(state), python.rates(state)):
+            assert np.abs(a - b).max() <= 1e-12 * np.abs(b).max()
+        ours, theirs = compiled.outputs(state), python.outputs(state)
+        for key, value in theirs.items():
+            assert ours[key] == pytest.approx(value, rel=1e-12, abs=1e-14), key
+
+
+def test_compiled_kernels_report_a_bicycle_on_its_side(free):
+    state = free.upright_state(5.0)
+    state[names.FULL_STATE_INDEX['lean']] = 1.5     # no pitch grounds the front wheel
+    state[names.FULL_STATE_INDEX['steer']] = 1.0
+    with pytest.raises(PitchError):
+        free.state_derivative(state)
+    with pytest.raises(PitchError):
+        free.outputs(state)
+
+
+def test_compiled_integrator_follows_scipys_dop853_step_for_step(parameters):
+    """The plant's compiled DOP853 against scipy's solve_ivp, same tolerances."""
+    settings = config.load(paths.config_file('controller.yaml'))
+    play = scenario.load(paths.config_file('scenarios/paper.yaml'), parameters['rR'])
+    runs = []
+    for compiled in (True, False):
+        model = Bicycle(parameters, compiled=compiled)
+        runs.append(sim.closed_loop(model, modes.build(model, settings), play,
+                                    settings['rate']).table)
+    assert runs[0].shape == runs[1].shape
+    columns = [sim.CSV_COLUMNS.index(n) for n in names.FULL_STATES]
+    assert np.abs(runs[0][:, columns] - runs[1][:, columns]).max() < 1e-9
+
+
+@pytest.mark.parametrize('rigid_rider, initial', [
+    (True, {'lean': 0.3}),
+    (False, {'lean': 0.3, 'rider_lean': 0.05}),
+    (False, {'rear_wheel_rate': -3.0 / 0.3, 'rider_lean': 0.05}),
+])
+def test_compiled_integrator_finds_the_fall_where_scipys_event_does(parameters, rigid_rider,
+                                                                    initial):
+    # Falls that stay clear of steer angles near 90 degrees, where the front contact's
+    # geometry is singular and any two integrations part (there they fall differently).
+    runs = []
+    for compiled in (True, False):
+        model = Bicycle(parameters, rigid_rider=rigid_rider, compiled=compiled)
+        runs.append(sim.run(model, sim.initial_state(model, initial), 5.0, 0.01))
+        assert runs[-1].fallen and runs[-1].failure is None
+    assert runs[0].fall_time == pytest.approx(runs[1].fall_time, abs=1e-9)
+    assert len(runs[0].rows) == len(runs[1].rows)
+    states = slice(1, 1 + len(names.FULL_STATES))
+    assert np.abs(runs[0].table[:, states] - runs[1].table[:, states]).max() < 1e-9
+
+
+def test_a_failed_integration_freezes_the_plant_as_fallen_and_says_why(free):
+    state = free.upright_state(5.0)
+    plant = sim.Plant(free, state)
+    plant.state[names.FULL_STATE_INDEX['lean']] = 1.5   # no pitch grounds the front wheel
+    plant.state[names.FULL_STATE_INDEX['steer']] = 1.0
+    plant.step((0.0, 0.0), 0.01)
+    assert plant.fallen and plant.fall_time == 0.0 and plant.time == 0.01
+    assert 'integration failed' in plant.failure
+    frozen = plant.state.copy()
+    plant.step((0.0, 0.0), 0.01)
+    assert np.array_equal(plant.state, frozen)
+
+
+def test_plant_step_reuses_the_end_slope_only_for_its_own_state(free):
+    plant = sim.Plant(free, free.upright_state(7.0))
+    counts = []
+    original = free.integrate
+
+    def counting(*args, **kwargs):
+        result = original(*args, **kwargs)
+        counts.append(result[4])
+        return result
+    free.integrate = counting
+    try:
+        for torques in ((0.0, 0.0), (1.0, -2.0), (3.0, 0.5)):
+            plant.step(torques, 0.005)
+        plant.restore_initial_state()
+        plant.step((0.0, 0.0), 0.005)
+    finally:
+        del free.integrate
+    # 12 stages a step, plus the first slope where none is known.
+    assert counts == [13, 12, 12, 13]
+    # The carried slope is the slope: the same steps with a fresh evaluation every time.
+    fresh = sim.Plant(free, free.upright_state(7.0))
+    again = sim.Plant(free, free.upright_state(7.0))
+    for torques in ((0.0, 0.0), (1.0, -2.0), (3.0, 0.5)):
+        fresh.step(torques, 0.005)
+        fresh._end = None
+        again.step(torques, 0.005)
+    assert np.abs(fresh.state - again.state).max() < 1e-13
 
 
 def test_pitch_solves_the_holonomic_constraint_to_1e_12(free):

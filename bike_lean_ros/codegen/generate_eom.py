@@ -228,7 +228,10 @@ def _emit_function(name, args, doc, matrices, shapes_comment, nonzero_name=None)
     lines.append(f'        # {shapes_comment}')
     lines.append('        return (')
     for expr in reduced:
-        lines.append(f'            {printer.doprint(expr)},')
+        # Constant entries as floats, so that every function returns floats only (numba
+        # compiles a tuple of one type into an array).
+        text = repr(float(expr)) if expr.is_number else printer.doprint(expr)
+        lines.append(f'            {text},')
     lines.append('        )')
     return '\n'.join(lines), positions
 

@@ -19,60 +19,46 @@ import math
 
 from bike_lean_ros import names
 from bike_lean_ros.model import _generated_eom as eom
+from bike_lean_ros.model.layout import ANGLE_COORDINATES, ANGLE_STATES, \
+    CONFIG_COORDINATES, CONFIGURATION_BLOCKS, CONFIGURATION_NONZERO, CONFIGURATION_SIZE, \
+    COORDINATE_INDEX, DEPENDENT, INDEPENDENT, INPUT_FORCES, KINEMATIC_COORDINATES, \
+    KINEMATIC_STATE_NAMES, RATE_COORDINATES, RATE_STATES, VELOCITY_BLOCKS, \
+    VELOCITY_NONZERO, VELOCITY_SIZE
 import numpy as np
 from scipy import linalg
 
 _REAL = eom.build(math.sin, math.cos, math.tan, math.sqrt)
 _COMPLEX = eom.build(cmath.sin, cmath.cos, cmath.tan, cmath.sqrt)
-
-COORDINATE_INDEX = {name: i for i, name in enumerate(eom.COORDINATES)}
-# Coordinates whose rates the constraints make dependent.
-DEPENDENT = tuple(COORDINATE_INDEX[n] for n in ('x', 'y', 'yaw', 'pitch', 'front_wheel_angle'))
-# Independent speeds of the model with a free rider, in the order of the paper's states.
-INDEPENDENT = tuple(COORDINATE_INDEX[n] for n in ('lean', 'rear_wheel_angle', 'steer',
-                                                  'rider_lean'))
 _DEPENDENT_LIST = list(DEPENDENT)
-# Coordinates taken from the state as they are, and those of the configuration tuple
-# (yaw, lean, pitch, steer, rider lean) that the generated functions receive.
-_KINEMATIC_STATE_NAMES = ('x', 'y', 'rear_wheel_angle', 'front_wheel_angle')
-_KINEMATIC_COORDINATES = [COORDINATE_INDEX[n] for n in _KINEMATIC_STATE_NAMES]
-# d(state)/dt: coordinates' rates for the angle-like states, accelerations for the rates.
-_ANGLE_STATES, _ANGLE_COORDINATES = (list(v) for v in zip(*(
-    (names.FULL_STATE_INDEX[n], COORDINATE_INDEX[n]) for n in (
-        'lean', 'steer', 'rider_lean', 'x', 'y', 'yaw', 'rear_wheel_angle',
-        'front_wheel_angle'))))
-_RATE_STATES, _RATE_COORDINATES = (list(v) for v in zip(*(
-    (names.FULL_STATE_INDEX[n + '_rate'], COORDINATE_INDEX[c]) for n, c in (
-        ('lean', 'lean'), ('steer', 'steer'), ('rider_lean', 'rider_lean'),
-        ('rear_wheel', 'rear_wheel_angle')))))
-_CONFIG_COORDINATES = [COORDINATE_INDEX[n] for n in ('yaw', 'lean', 'pitch', 'steer',
-                                                     'rider_lean')]
+_ANGLE_STATES, _ANGLE_COORDINATES = list(ANGLE_STATES), list(ANGLE_COORDINATES)
+_RATE_STATES, _RATE_COORDINATES = list(RATE_STATES), list(RATE_COORDINATES)
+_KINEMATIC_COORDINATES = list(KINEMATIC_COORDINATES)
+_CONFIG_COORDINATES = list(CONFIG_COORDINATES)
+# The integrator's status codes (see compiled.py), by name.
+STATUS = {0: 'ok', 1: 'fell', -1: 'step too small'}
+_KERNELS = []   # the `compiled` module, imported on first use (numba costs ~0.5 s and RSS)
+
+
+def kernels():
+    """Return the module of compiled kernels, importing it (and numba) on first use."""
+    if not _KERNELS:
+        from bike_lean_ros.model import compiled
+        _KERNELS.append(compiled)
+    return _KERNELS[0]
+
+
+_UNKNOWN = (np.full(len(names.FULL_STATES), math.nan),
+            np.full((len(names.FULL_STATES), len(names.INPUTS)), math.nan),
+            np.zeros(len(names.INPUTS)))
 RIGID_RIDER_STATES = tuple(n for n in names.STATES if not n.startswith('rider_lean'))
 
 
-def _slices(layout):
-    """Slice and shape of each named block of a flat generated output."""
-    out, start = {}, 0
-    for key, (rows, columns) in layout:
-        out[key] = (slice(start, start + rows * columns), (rows, columns))
-        start += rows * columns
-    return out
-
-
-_CONFIGURATION = _slices(eom.CONFIGURATION_LAYOUT)
-_VELOCITY = _slices(eom.VELOCITY_LAYOUT)
-_INPUT_FORCES = np.array(eom.INPUT_FORCES)
-_CONFIGURATION_NONZERO = np.array(eom.CONFIGURATION_NONZERO)
-_VELOCITY_NONZERO = np.array(eom.VELOCITY_NONZERO)
-_CONFIGURATION_SIZE = sum(r * c for _, (r, c) in eom.CONFIGURATION_LAYOUT)
-_VELOCITY_SIZE = sum(r * c for _, (r, c) in eom.VELOCITY_LAYOUT)
-
-
 def _block(flat, blocks, kind):
-    where, shape = blocks[kind]
-    return flat[where].reshape(shape)
+    start, stop, rows, columns = blocks[kind]
+    return flat[start:stop].reshape((rows, columns))
 
 
+_CONFIGURATION, _VELOCITY = CONFIGURATION_BLOCKS, VELOCITY_BLOCKS
 # LAPACK's LU directly: numpy.linalg's checks cost more than these 5x5 solves themselves.
 _LU = {dtype: linalg.get_lapack_funcs(('getrf', 'getrs', 'gesv'), dtype=dtype)
        for dtype in (np.float64, np.complex128)}
@@ -87,13 +73,17 @@ class Bicycle:
     The bicycle of Peterson & Hubbard 2008, or with `rigid_rider` the Whipple bicycle.
 
     The state is `names.FULL_STATES`: the paper's seven states then x, y, yaw and the wheel
-    angles. With a rigid rider the rider lean and its rate stay zero.
+    angles. With a rigid rider the rider lean and its rate stay zero. Real states are
+    evaluated by the compiled kernels of `compiled.py` unless `compiled` is False; complex
+    ones (complex step) always by the Python code here, which is the reference for both.
     """
 
-    def __init__(self, parameters, rigid_rider=False):
+    def __init__(self, parameters, rigid_rider=False, compiled=True):
         self.parameters = parameters
         self.rigid_rider = rigid_rider
+        self.compiled = compiled
         self._p = parameters.as_tuple
+        self._p_array = np.array(self._p, dtype=float)   # what the compiled kernels take
         self._masses = np.array([parameters[f'm{b}'] for b in eom.BODIES])
         self.independent = INDEPENDENT[:3] if rigid_rider else INDEPENDENT
         self.states = RIGID_RIDER_STATES if rigid_rider else names.STATES
@@ -143,8 +133,8 @@ class Bicycle:
         state = np.asarray(state).tolist()
         config = self._configuration(state)
         dtype = np.complex128 if complex_step else np.float64
-        flat = np.zeros(_CONFIGURATION_SIZE, dtype=dtype)
-        flat[_CONFIGURATION_NONZERO] = gen['configuration_terms'](*config, self._p)
+        flat = np.zeros(CONFIGURATION_SIZE, dtype=dtype)
+        flat[CONFIGURATION_NONZERO] = gen['configuration_terms'](*config, self._p)
         getrf, getrs, _ = _LU[dtype]
         constraint = _block(flat, _CONFIGURATION, 'constraint_matrix')
         ind, dep = self._independent_list, _DEPENDENT_LIST
@@ -156,12 +146,31 @@ class Bicycle:
         rates = t_matrix @ self._speeds(state)
         q = np.zeros(9, dtype=dtype)
         s = names.FULL_STATE_INDEX
-        q[_KINEMATIC_COORDINATES] = [state[s[n]] for n in _KINEMATIC_STATE_NAMES]
+        q[_KINEMATIC_COORDINATES] = [state[s[n]] for n in KINEMATIC_STATE_NAMES]
         q[_CONFIG_COORDINATES] = config
         return gen, flat, (lu, pivots), t_matrix, q, rates
 
+    def _real(self, state):
+        """Return the state as a float array if the compiled kernels take it, else None."""
+        if not self.compiled or np.iscomplexobj(state):
+            return None
+        return np.ascontiguousarray(state, dtype=float)
+
+    def _checked_pitch(self, pitch, state):
+        """Keep a compiled kernel's pitch as the next guess; raise if there was none."""
+        if math.isnan(pitch):
+            s = names.FULL_STATE_INDEX
+            self.pitch(state[s['lean']], state[s['steer']])   # raises PitchError
+        self._pitch_guess = pitch
+
     def rates(self, state):
         """Return the configuration q and the rates dq/dt of all nine coordinates."""
+        real = self._real(state)
+        if real is not None:
+            q, rates = kernels().rates(real, not self.rigid_rider, self._pitch_guess,
+                                       self._p_array)
+            self._checked_pitch(q[COORDINATE_INDEX['pitch']], real)
+            return q, rates
         _, _, _, _, q, rates = self._kinematics(state)
         return q, rates
 
@@ -180,16 +189,17 @@ class Bicycle:
         gen, flat, (lu, pivots), t_matrix, q, rates = self._kinematics(state)
         dtype = flat.dtype.type
         _, getrs, gesv = _LU[dtype]
-        vflat = np.zeros(_VELOCITY_SIZE, dtype=dtype)
-        vflat[_VELOCITY_NONZERO] = gen['velocity_terms'](*q[_CONFIG_COORDINATES].tolist(),
-                                                         *rates.tolist(), self._p)
+        vflat = np.zeros(VELOCITY_SIZE, dtype=dtype)
+        vflat[VELOCITY_NONZERO] = gen['velocity_terms'](*q[_CONFIG_COORDINATES].tolist(),
+                                                        *rates.tolist(), self._p)
         w_terms = np.zeros(9, dtype=dtype)
         w_terms[_DEPENDENT_LIST] = -getrs(lu, pivots, _block(
             vflat, _VELOCITY, 'constraint_rate'))[0][:, 0]
 
         jacobian = _block(flat, _CONFIGURATION, 'J')
         mass_matrix = jacobian.T @ _block(flat, _CONFIGURATION, 'K')
-        forcing = jacobian.T @ vflat[_VELOCITY['force_terms'][0]] + _INPUT_FORCES @ torques
+        forcing = (jacobian.T @ _block(vflat, _VELOCITY, 'force_terms')[:, 0]
+                   + INPUT_FORCES @ torques)
         if generalized_forces is not None:
             forcing = forcing + np.asarray(generalized_forces)
 
@@ -200,22 +210,57 @@ class Bicycle:
 
     def state_derivative(self, state, torques=(0.0, 0.0), generalized_forces=None):
         """d(state)/dt for `names.FULL_STATES` under the input torques [N m]."""
+        real = self._real(state) if generalized_forces is None else None
+        if real is not None and not np.iscomplexobj(torques):
+            derivative, pitch = kernels().derivative(
+                real, np.asarray(torques, dtype=float), not self.rigid_rider,
+                self._pitch_guess, self._p_array)
+            self._checked_pitch(pitch, real)
+            return derivative
         _, rates, acc, _, _ = self.solve(state, torques, generalized_forces)
         derivative = np.empty(len(names.FULL_STATES), dtype=acc.dtype)
         derivative[_ANGLE_STATES] = rates[_ANGLE_COORDINATES]
         derivative[_RATE_STATES] = acc[_RATE_COORDINATES]
         return derivative
 
+    def integrate(self, state, torques, duration, step_size, rtol, atol, lean_limit,
+                  rider_lean_limit, known=None):
+        """
+        Advance a real state `duration` [s] with the torques held (compiled DOP853).
+
+        Stops where |lean| reaches `lean_limit` or |rider lean| `rider_lean_limit` [rad].
+        `known`: (end slope, end input matrix, torques) of the previous call if it ended at
+        this state, which spares one evaluation. Returns (state, next step size [s],
+        status, time of the end or the fall [s from the start], derivative evaluations,
+        end slope, end input matrix d(slope)/d(torques)); status is 'ok', 'fell' or
+        'step too small'; after a fall the end slope is NaN.
+        """
+        known_slope, known_input, known_torques = known or _UNKNOWN
+        (state, step_size, self._pitch_guess, status, end, evaluations, end_slope,
+         end_input) = kernels().integrate(
+            np.ascontiguousarray(state, dtype=float), np.asarray(torques, dtype=float),
+            duration, step_size, not self.rigid_rider, self._pitch_guess, self._p_array,
+            rtol, atol, lean_limit, rider_lean_limit, known_slope, known_input, known_torques)
+        return state, step_size, STATUS[status], end, evaluations, end_slope, end_input
+
     # -- outputs ---------------------------------------------------------------------------
     def outputs(self, state):
         """Quantities derived from a state: pitch, dependent rates and energy (a dict)."""
-        _, flat, _, _, q, rates = self._kinematics(state)
-        mass_matrix = _block(flat, _CONFIGURATION, 'J').T @ _block(flat, _CONFIGURATION, 'K')
         c = COORDINATE_INDEX
-        heights = np.array(_REAL['heights'](q[c['lean']], q[c['pitch']], q[c['steer']],
-                                            q[c['rider_lean']], self._p))
-        kinetic = 0.5 * rates @ mass_matrix @ rates
-        potential = self.parameters['g'] * self._masses @ heights
+        real = self._real(state)
+        if real is not None:
+            q, rates, kinetic, potential = kernels().energies(
+                real, not self.rigid_rider, self._pitch_guess, self._p_array, self._masses,
+                self.parameters['g'])
+            self._checked_pitch(q[c['pitch']], real)
+        else:
+            _, flat, _, _, q, rates = self._kinematics(state)
+            mass_matrix = (_block(flat, _CONFIGURATION, 'J').T
+                           @ _block(flat, _CONFIGURATION, 'K'))
+            heights = np.array(_REAL['heights'](q[c['lean']], q[c['pitch']], q[c['steer']],
+                                                q[c['rider_lean']], self._p))
+            kinetic = 0.5 * rates @ mass_matrix @ rates
+            potential = self.parameters['g'] * self._masses @ heights
         return {
             'pitch': q[c['pitch']],
             'yaw_rate': rates[c['yaw']],

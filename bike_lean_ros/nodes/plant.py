@@ -116,7 +116,11 @@ class PlantNode(Node):
         if self.at_end():
             return
         self.applied = np.asarray(torques, dtype=float)
+        failed_before = self.plant.failure
         self.plant.step(self.applied, self.dt)
+        if self.plant.failure and not failed_before:
+            self.get_logger().error(f'{self.plant.failure}; the bicycle is frozen as fallen '
+                                    '(~/reset starts again)')
         self.tick += 1
         self.publish()
 
@@ -167,9 +171,7 @@ class PlantNode(Node):
     # -- services --------------------------------------------------------------------------
     def on_reset(self, request, response):
         """Back to the initial state; simulation time keeps running forward."""
-        self.plant.state = self.plant.initial.copy()
-        self.plant.fallen = False
-        self.plant.fall_time = None
+        self.plant.restore_initial_state()
         self.applied = np.zeros(2)
         self.resets += 1
         self.publish()
@@ -203,7 +205,9 @@ class PlantNode(Node):
         status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: bicycle',
                                   hardware_id='bike_lean_ros')
         if self.plant.fallen:
-            status.level, status.message = DiagnosticStatus.ERROR, 'fallen'
+            status.level = DiagnosticStatus.ERROR
+            status.message = f'fallen ({self.plant.failure})' if self.plant.failure \
+                else 'fallen'
         elif self.stale:
             status.level, status.message = DiagnosticStatus.WARN, 'stale command'
         elif self.paused:
