@@ -228,8 +228,9 @@ def test_every_recorded_message_deserializes_with_anyreader_and_the_jazzy_typest
 def test_count_of_each_topic_equals_the_count_published(recording):
     counts = {name: recording.count(name) for name in JAZZY_TYPES}
     expected = dict.fromkeys(PER_TICK, TICKS)
+    # The stamped reference goes out a tick ahead: also that of the tick after the last.
     expected.update(yaw_rate_ref=expected_reference_count(),
-                    speed_ref=expected_reference_count(), cmd_vel=0)
+                    speed_ref=expected_reference_count(), cmd_vel=0, reference=TICKS + 1)
     assert expected['yaw_rate_ref'] == 9     # t = 0, 1 (the step), 2, ..., 8 s
     assert counts == expected
     for name in PER_TICK:
@@ -237,7 +238,8 @@ def test_count_of_each_topic_equals_the_count_published(recording):
             stamps = [bags.nanoseconds(m.clock) for _, m in recording.messages[name]]
         else:
             stamps = [bags.nanoseconds(m.header.stamp) for _, m in recording.messages[name]]
-        assert sorted(stamps) == [k * 5_000_000 for k in range(TICKS)], name
+        ticks = TICKS + 1 if name == 'reference' else TICKS
+        assert sorted(stamps) == [k * 5_000_000 for k in range(ticks)], name
 
 
 @pytest.mark.graph
@@ -248,9 +250,11 @@ def test_receive_timestamps_are_simulation_time_in_nanoseconds(recording):
     for name in PER_TICK[1:]:
         for timestamp, message in recording.messages[name]:
             stamp = bags.nanoseconds(message.header.stamp)
-            # Sent after the /clock of its stamp; received then or later, or one tick
-            # earlier when it is taken before that /clock (another subscription).
-            assert stamp - 5_000_000 <= timestamp <= end, name
+            # Sent after the /clock of its stamp (the stamped reference: of the tick
+            # before); received then or later, or one tick earlier when it is taken before
+            # that /clock (another subscription).
+            sent = stamp - (5_000_000 if name == 'reference' else 0)
+            assert sent - 5_000_000 <= timestamp <= end, name
     # yaw_rate_ref has no stamp: each is received at or after the /clock it was sent on (or
     # one tick before it, as above) and before the next one is sent. How many ticks later
     # depends on when the recorder's executor takes it (in CI once the next /clock first).

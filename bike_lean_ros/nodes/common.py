@@ -46,6 +46,15 @@ def declare_bicycle_parameters(node):
     return BicycleParameters(values, source=f'ROS parameters of {node.get_fully_qualified_name()}')
 
 
+def declare_rate(node, use):
+    """Declare `rate`, the control rate [Hz] of controller.yaml, and check it is positive."""
+    rate = declare(node, 'rate', 200.0, f'control rate [Hz] (from controller.yaml): {use}')
+    if not (math.isfinite(rate) and rate > 0.0):
+        raise ParameterError(f'ROS parameters of {node.get_fully_qualified_name()}: rate: '
+                             f'must be a positive number, got {rate!r}')
+    return rate
+
+
 def declare_time_mode(node):
     """Declare time_mode (realtime or lockstep) and check it."""
     mode = declare(node, 'time_mode', 'realtime',

@@ -32,8 +32,7 @@ class PlantNode(Node):
         super().__init__('plant')
         parameters = common.declare_bicycle_parameters(self)
         self.time_mode = common.declare_time_mode(self)
-        rate = common.declare(self, 'rate', 200.0,
-                              'control rate = plant step rate [Hz] (from controller.yaml)')
+        rate = common.declare_rate(self, 'the plant steps once a control period')
         self.real_time_factor = common.declare(
             self, 'real_time_factor', 1.0, 'realtime: simulated seconds per wall second')
         lean_limit = common.declare(self, 'lean_limit', sim.DEFAULT_LEAN_LIMIT,
@@ -57,7 +56,7 @@ class PlantNode(Node):
             self, 'lockstep_resend_period', 0.2,
             'lockstep: wall seconds between re-sends of a state nobody answered')
         where = f'ROS parameters of {self.get_fully_qualified_name()}'
-        for name, value in (('rate', rate), ('real_time_factor', self.real_time_factor),
+        for name, value in (('real_time_factor', self.real_time_factor),
                             ('lean_limit', lean_limit),
                             ('rider_lean_limit', rider_lean_limit),
                             ('lockstep_resend_period', self.resend_period)):

@@ -6,8 +6,12 @@ the same lookup the ROS-free loop makes) and publishes yaw_rate_ref [rad/s, REP 
 positive turns left] and speed_ref [m/s] when they change, and once a simulated second
 while the scenario lasts (after it, references published by others hold). In
 lockstep it also publishes the stamped `reference` (geometry_msgs/TwistStamped) of every
-tick, which the controller waits for, so that runs are deterministic.
+tick, which the controller waits for, so that runs are deterministic. It sends each one a
+tick ahead (on /clock t, the reference of t + 1/rate; on the first /clock also that of t),
+so that the controller has it when the state of that tick arrives and this node is not on
+the path of every tick.
 """
+
 
 from bike_lean_ros import conventions
 from bike_lean_ros.control import scenario
@@ -30,6 +34,10 @@ class ReferenceNode(Node):
         path = common.declare(self, 'scenario', '',
                               'scenario file (empty: config/scenarios/paper.yaml)')
         self.radius = parameters['rR']
+        rate = common.declare_rate(self, 'lockstep sends the stamped reference of each tick '
+                                   'one tick ahead')
+        self.period_ns = round(1e9 / rate)
+        self.sent_ahead = None    # [ns] stamp of the last reference sent a tick ahead
         self.scenario = scenario.load(path or common.paths.config_file('scenarios/paper.yaml'),
                                       self.radius)
         self.yaw_pub = self.create_publisher(Float64, 'yaw_rate_ref', 10)
@@ -64,11 +72,19 @@ class ReferenceNode(Node):
             self.speed_pub.publish(Float64(data=speed))
             self.last, self.last_heartbeat = (yaw_rate, speed), heartbeat
         if self.time_mode == 'lockstep':
-            stamped = TwistStamped()
-            stamped.header.stamp = msg.clock
-            stamped.twist.linear.x = speed
-            stamped.twist.angular.z = yaw_rate
-            self.stamped_pub.publish(stamped)
+            if nanoseconds != self.sent_ahead:   # the first /clock, or one come again
+                self.publish_stamped(nanoseconds, yaw_rate, speed)
+            self.sent_ahead = nanoseconds + self.period_ns
+            self.publish_stamped(self.sent_ahead,
+                                 *self.ros_reference(self.sent_ahead * 1e-9))
+
+    def publish_stamped(self, nanoseconds, yaw_rate, speed):
+        """Publish the stamped reference of the tick at `nanoseconds`."""
+        stamped = TwistStamped()
+        stamped.header.stamp = common.stamp_from_nanoseconds(nanoseconds)
+        stamped.twist.linear.x = speed
+        stamped.twist.angular.z = yaw_rate
+        self.stamped_pub.publish(stamped)
 
 
 def main(args=None):
