@@ -55,10 +55,10 @@ class Monitor:
     """A node of bringup's own that follows the run for the progress line and summary."""
 
     def __init__(self, namespace, radius):
+        from bike_lean_ros.nodes import common
         from diagnostic_msgs.msg import DiagnosticArray
         from nav_msgs.msg import Odometry
         import rclpy
-        from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64
 
@@ -68,24 +68,25 @@ class Monitor:
         self.radius = radius
         self.sim_time = 0.0
         self.speed = math.nan
-        self.wheel_speed = math.nan
         self.yaw_rate = math.nan
         self.yaw_rate_ref = math.nan
         self.peak = [0.0, 0.0]
         self.answered = -math.inf   # [s] stamp of the latest torque_cmd
         self.diagnosed = -math.inf  # [s] stamp of the latest diagnostics
         self.yaw_errors = []
-        self.node.create_subscription(Clock, 'clock', self.on_clock, 10)
-        self.node.create_subscription(Odometry, 'odom', self.on_odom, 10)
-        self.node.create_subscription(JointState, 'torque_cmd', self.on_torque, 10)
-        self.node.create_subscription(JointState, 'joint_states', self.on_joint_state, 10)
-        self.node.create_subscription(Float64, 'yaw_rate_ref', self.on_yaw_ref, 10)
-        self.node.create_subscription(DiagnosticArray, 'diagnostics', self.on_diagnostics, 10)
-
-    def on_clock(self, msg):
-        self.sim_time = msg.clock.sec + msg.clock.nanosec * 1e-9
+        common.quiet_subscription(self.node, Odometry, 'odom', self.on_odom, 10)
+        common.quiet_subscription(self.node, JointState, 'torque_cmd', self.on_torque, 10)
+        # The lockstep plant starts once joint_states and odom have all their subscribers
+        # (lockstep_subscribers counts this node too): it follows joint_states for that.
+        common.quiet_subscription(self.node, JointState, 'joint_states', lambda msg: None, 10)
+        common.quiet_subscription(self.node, Float64, 'yaw_rate_ref', self.on_yaw_ref, 10)
+        common.quiet_subscription(self.node, DiagnosticArray, 'diagnostics', self.on_diagnostics,
+                                  10)
 
     def on_odom(self, msg):
+        # Simulation time from the stamp (the plant stamps /clock and odom alike): one
+        # subscription fewer at 200 Hz.
+        self.sim_time = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         self.speed = math.hypot(msg.twist.twist.linear.x, msg.twist.twist.linear.y)
         o = msg.pose.pose.orientation
         _, lean, pitch = conventions.model_angles_from_quaternion((o.x, o.y, o.z, o.w))
@@ -95,11 +96,6 @@ class Monitor:
         self.yaw_rate = conventions.YAW_SIGN * yaw_rate   # REP 103
         if math.isfinite(self.yaw_rate_ref):
             self.yaw_errors.append(self.yaw_rate - self.yaw_rate_ref)
-
-    def on_joint_state(self, msg):
-        if 'rear_wheel' in msg.name and len(msg.velocity) == len(msg.name):
-            rate = msg.velocity[list(msg.name).index('rear_wheel')]
-            self.wheel_speed = abs(rate) * self.radius
 
     def on_torque(self, msg):
         self.answered = max(self.answered, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)

@@ -18,13 +18,31 @@ from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.executors import ExternalShutdownException
 from sensor_msgs.msg import JointState
 
 TIME_MODES = ('realtime', 'lockstep')
+# Without rclpy's default QoS event handlers (two per publisher and subscription, each in
+# every wait of the executor: a fifth of a node's CPU at 200 Hz). Used for the graph's own
+# per-tick topics; the subscriptions of user inputs (torque_cmd, yaw_rate_ref, speed_ref,
+# cmd_vel) keep them, so that an incompatible QoS of a publisher there is reported.
+QUIET_PUBLISHER = PublisherEventCallbacks(use_default_callbacks=False)
+QUIET_SUBSCRIPTION = SubscriptionEventCallbacks(use_default_callbacks=False)
 FRAME_ID = 'odom'
 CHILD_FRAME_ID = 'base_link'
+
+
+def quiet_publisher(node, message_type, topic, depth):
+    """Create a publisher without rclpy's default QoS event handlers (QUIET_PUBLISHER)."""
+    return node.create_publisher(message_type, topic, depth, event_callbacks=QUIET_PUBLISHER)
+
+
+def quiet_subscription(node, message_type, topic, callback, depth):
+    """Create a subscription without rclpy's default QoS event handlers."""
+    return node.create_subscription(message_type, topic, callback, depth,
+                                    event_callbacks=QUIET_SUBSCRIPTION)
 
 
 def declare(node, name, default, description):

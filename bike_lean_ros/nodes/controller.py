@@ -60,14 +60,15 @@ class ControllerNode(Node):
         self.pending = None
         self.resets_seen = None
 
-        self.torque_pub = self.create_publisher(JointState, 'torque_cmd', 10)
-        self.create_subscription(JointState, 'joint_states', self.on_joint_state, 10)
-        self.create_subscription(common.Odometry, 'odom', self.on_odometry, 10)
+        self.torque_pub = common.quiet_publisher(self, JointState, 'torque_cmd', 10)
+        common.quiet_subscription(self, JointState, 'joint_states', self.on_joint_state, 10)
+        common.quiet_subscription(self, common.Odometry, 'odom', self.on_odometry, 10)
         self.create_subscription(Float64, 'yaw_rate_ref', self.on_yaw_rate_ref, 10)
         self.create_subscription(Float64, 'speed_ref', self.on_speed_ref, 10)
         self.create_subscription(Twist, 'cmd_vel', self.on_cmd_vel, 10)
-        self.create_subscription(TwistStamped, 'reference', self.on_stamped_reference, 100)
-        self.create_subscription(DiagnosticArray, 'diagnostics', self.on_diagnostics, 10)
+        common.quiet_subscription(self, TwistStamped, 'reference', self.on_stamped_reference,
+                                  100)
+        common.quiet_subscription(self, DiagnosticArray, 'diagnostics', self.on_diagnostics, 10)
         self.get_logger().info(f'{self.law.mode} controller at {self.settings["rate"]} Hz, '
                                f'{self.time_mode}')
 

@@ -40,10 +40,10 @@ class ReferenceNode(Node):
         self.sent_ahead = None    # [ns] stamp of the last reference sent a tick ahead
         self.scenario = scenario.load(path or common.paths.config_file('scenarios/paper.yaml'),
                                       self.radius)
-        self.yaw_pub = self.create_publisher(Float64, 'yaw_rate_ref', 10)
-        self.speed_pub = self.create_publisher(Float64, 'speed_ref', 10)
-        self.stamped_pub = self.create_publisher(TwistStamped, 'reference', 100)
-        self.create_subscription(Clock, 'clock', self.on_clock, 100)
+        self.yaw_pub = common.quiet_publisher(self, Float64, 'yaw_rate_ref', 10)
+        self.speed_pub = common.quiet_publisher(self, Float64, 'speed_ref', 10)
+        self.stamped_pub = common.quiet_publisher(self, TwistStamped, 'reference', 100)
+        common.quiet_subscription(self, Clock, 'clock', self.on_clock, 100)
         self.last = None
         self.last_heartbeat = None
         self.first_clock = None
