@@ -45,7 +45,7 @@ from bike_lean_ros.control import scenario as scenarios
 from bike_lean_ros.control.lqr import design_lqr
 from bike_lean_ros.model import _generated_eom as eom
 from bike_lean_ros.model import bicycle, linear
-from bike_lean_ros.model.bicycle import Bicycle
+from bike_lean_ros.model.bicycle import Bicycle, kernels
 from bike_lean_ros.model.parameters import BicycleParameters
 import control
 import numpy as np
@@ -65,14 +65,12 @@ SOAK_SPEEDS = (4.0, 8.0)    # [m/s]
 SOAK_YAW_RATES = (-0.2, 0.2)  # [rad/s] REP 103
 JOINT_NAMES = ('steer', 'rider_lean', 'rear_wheel', 'front_wheel')
 GRAPH_NODES = ('plant', 'controller', 'reference')
+PAPER_REPEATS = 3
 
-# Item 7: the full grid, rates at the paper's 8 s and durations at 100 Hz (800 s at 1000 Hz
-# alone would be 800 000 ticks), and the --quick grid.
+# Item 7: every control rate at every duration (the --quick grid is a corner of it).
 GROWTH_GRID = {
-    'full': {'rates': (100.0, 200.0, 500.0, 1000.0), 'rate_duration': 8.0,
-             'durations': (8.0, 80.0, 800.0), 'duration_rate': 100.0},
-    'quick': {'rates': (100.0, 200.0), 'rate_duration': 8.0,
-              'durations': (8.0,), 'duration_rate': 100.0},
+    'full': {'rates': (100.0, 200.0, 500.0, 1000.0), 'durations': (8.0, 80.0, 800.0)},
+    'quick': {'rates': (100.0, 200.0), 'durations': (8.0,)},
 }
 SIZES = {
     'full': {'calls': 2000, 'repeats': 7, 'lockstep': 8.0, 'realtime': 60.0, 'ticker': 20.0,
@@ -155,7 +153,13 @@ def machine_lines(info):
 
 # -- setup ---------------------------------------------------------------------------------
 def setup():
-    """Return the paper's model (leaning rider), the default controller settings, params."""
+    """
+    Return the paper's model (leaning rider), the default controller settings, params.
+
+    Loads the compiled kernels first (numba's cache), so that no timing includes that.
+    """
+    seconds = kernels().warm_up()
+    log(f'compiled kernels ready in {seconds:.1f} s')
     parameters = BicycleParameters.from_yaml(paths.config_file('bicycle.yaml'))
     settings = config.load(paths.config_file('controller.yaml'))
     return Bicycle(parameters), dict(settings, mode='lqr'), parameters
@@ -317,13 +321,14 @@ def bench_paper_scenario(model, settings, parameters, duration=PAPER_DURATION,
         f'{settings["rate"]:g} Hz), LQR design, gain schedule')
     rate = settings['rate']
     controller = modes.build(model, settings)
-    wall, result = _timed(lambda: sim.closed_loop(model, controller, paper_scenario(
-        parameters, duration), rate))
+    runs = [_timed(lambda: sim.closed_loop(model, controller, paper_scenario(
+        parameters, duration), rate)) for _ in range(PAPER_REPEATS)]
+    wall, result = min(runs, key=lambda run: run[0])
     ticks = len(result.rows) - 1
     rows = [
         row('2', f'paper scenario without ROS ({duration:g} s, lqr at {rate:g} Hz), wall time',
             wall, 's', 'real time (simulated time)', duration,
-            note=f'{ticks} ticks, {wall / ticks * 1e3:.3f} ms per tick; '
+            note=f'best of {PAPER_REPEATS}; {ticks} ticks, {wall / ticks * 1e3:.3f} ms per tick; '
             f'{"FELL" if result.fallen else "upright"}'),
         row('2', 'paper scenario without ROS, multiple of real time', duration / wall,
             'x real time', 'target of issue 3 (not measured)', 100.0),
@@ -370,25 +375,22 @@ def bench_torque_free(parameters, duration=FREE_DURATION, dt=FREE_DT):
 
 # -- 7. how cost grows ---------------------------------------------------------------------
 def growth_points(grid):
-    """Return the (rate [Hz], duration [s], sweep) points of a growth grid, no duplicates."""
-    points = [(r, grid['rate_duration'], 'rate') for r in grid['rates']]
-    points += [(grid['duration_rate'], d, 'duration') for d in grid['durations']
-               if (grid['duration_rate'], d) not in {(r, dd) for r, dd, _ in points}]
-    return points
+    """Return the (rate [Hz], duration [s]) points of a growth grid: the full product."""
+    return [(rate, duration) for rate in grid['rates'] for duration in grid['durations']]
 
 
 def bench_growth(model, settings, parameters, grid):
     """Item 7: the ROS-free paper scenario over control rates and durations."""
     points = growth_points(grid)
     log(f'7. how cost grows: {len(points)} runs of the ROS-free paper scenario '
-        f'({sum(r * d for r, d, _ in points):.0f} ticks in all)')
+        f'({sum(r * d for r, d in points):.0f} ticks in all)')
     measured = []
-    for rate, duration, sweep in points:
+    for rate, duration in points:
         controller = modes.build(model, dict(settings, rate=rate))
         log(f'   {rate:g} Hz, {duration:g} s')
         wall, result = _timed(lambda: sim.closed_loop(model, controller, paper_scenario(
             parameters, duration), rate))
-        measured.append({'rate': rate, 'duration': duration, 'sweep': sweep,
+        measured.append({'rate': rate, 'duration': duration,
                          'ticks': len(result.rows) - 1, 'wall': wall,
                          'fallen': bool(result.fallen)})
     base = min(measured, key=lambda m: (m['ticks'], m['rate']))
@@ -401,11 +403,9 @@ def bench_growth(model, settings, parameters, grid):
         rows.append(row('7', f'growth: {m["rate"]:g} Hz, {m["duration"]:g} s simulated',
                         m['wall'], 's', f'{base["rate"]:g} Hz, {base["duration"]:g} s run '
                         'scaled by ticks', per_tick * m['ticks'], note=note))
-    grid_note = (f'grid: rates {", ".join(f"{r:g}" for r in grid["rates"])} Hz at '
-                 f'{grid["rate_duration"]:g} s; durations '
-                 f'{", ".join(f"{d:g}" for d in grid["durations"])} s at '
-                 f'{grid["duration_rate"]:g} Hz (not the full 4 x 3 product: 800 s at '
-                 '1000 Hz alone would be 800 000 ticks)')
+    grid_note = (f'grid: every rate of {", ".join(f"{r:g}" for r in grid["rates"])} Hz '
+                 f'at every duration of {", ".join(f"{d:g}" for d in grid["durations"])} s '
+                 f'({sum(m["ticks"] for m in measured)} ticks in all)')
     return rows, measured, grid_note
 
 
@@ -433,34 +433,19 @@ def plot_growth(measured, path, title=''):
     ax.plot(span, span * base['wall'] / base['ticks'], color='0.6', linestyle='--',
             label=f'proportional to ticks (through {base["rate"]:g} Hz, '
             f'{base["duration"]:g} s)')
-    rate_durations = sorted({m['duration'] for m in measured if m['sweep'] == 'rate'})
-    duration_rates = sorted({m['rate'] for m in measured if m['sweep'] == 'duration'})
-    styles = {
-        'rate': ('o', 'C0', 'control rate sweep at '
-                 + ', '.join(f'{d:g} s' for d in rate_durations) + ' simulated'),
-        'duration': ('s', 'C1', 'duration sweep at '
-                     + ', '.join(f'{r:g} Hz' for r in duration_rates))}
-    for sweep, (marker, colour, label) in styles.items():
-        chosen = [m for m in measured if m['sweep'] == sweep
-                  or (sweep == 'duration' and m is base and any(
-                      n['sweep'] == 'duration' for n in measured))]
-        chosen = sorted(chosen, key=lambda m: m['ticks'])
-        if not chosen:
-            continue
-        ax.plot([m['ticks'] for m in chosen], [m['wall'] for m in chosen], marker=marker,
-                color=colour, label=label, markersize=7)
-    for m in measured:
-        text = (f'{m["rate"]:g} Hz' if m['sweep'] == 'rate' else f'{m["duration"]:g} s')
-        if m['sweep'] == 'rate' and m['rate'] == base['rate']:
-            text = f'{m["rate"]:g} Hz, {m["duration"]:g} s'
-        ax.annotate(text, (m['ticks'], m['wall']), textcoords='offset points',
-                    xytext=(6, -12 if m['sweep'] == 'rate' else 6), fontsize=8)
+    for index, rate in enumerate(sorted({m['rate'] for m in measured})):
+        chosen = sorted((m for m in measured if m['rate'] == rate), key=lambda m: m['ticks'])
+        ax.plot([m['ticks'] for m in chosen], [m['wall'] for m in chosen], marker='os^D'[
+            index % 4], color=f'C{index}', label=f'{rate:g} Hz control rate', markersize=7)
+        for m in chosen:
+            ax.annotate(f'{m["duration"]:g} s', (m['ticks'], m['wall']),
+                        textcoords='offset points', xytext=(6, -12), fontsize=8)
     ax.set_xscale('log')
     ax.set_yscale('log')
     for axis in (ax.xaxis, ax.yaxis):
         axis.set_major_formatter(ticker.FuncFormatter(_plain))
         axis.set_minor_formatter(ticker.FuncFormatter(_plain_minor))
-    ax.set_xlabel('simulated control ticks (rate [Hz] x duration [s])')
+    ax.set_xlabel('simulated control ticks (rate [Hz] x duration [s]; labels: duration)')
     ax.set_ylabel('wall time [s]')
     ax.set_title('ROS-free paper scenario (lqr): cost against simulated ticks'
                  + (f'\n{title}' if title else ''), fontsize=10)

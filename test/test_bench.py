@@ -13,8 +13,7 @@ from bike_lean_ros.model.bicycle import Bicycle
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 SIZES = {'calls': 20, 'repeats': 1, 'schedule': True, 'paper_duration': 0.2,
          'free_duration': 0.2}
-GRID = {'rates': (100.0, 200.0), 'rate_duration': 0.1, 'durations': (0.1, 0.2),
-        'duration_rate': 100.0}
+GRID = {'rates': (100.0, 200.0), 'durations': (0.1, 0.2)}
 
 
 def test_ros_free_items_give_every_row_with_positive_finite_figures(tmp_path):
@@ -23,7 +22,7 @@ def test_ros_free_items_give_every_row_with_positive_finite_figures(tmp_path):
 
     items = [r.item for r in rows]
     points = bench.growth_points(GRID)
-    assert len(points) == 3   # (100 Hz, 0.1 s) is in both sweeps, measured once
+    assert points == [(100.0, 0.1), (100.0, 0.2), (200.0, 0.1), (200.0, 0.2)]
     assert items == ['1'] * 2 + ['2'] * 4 + ['3'] + ['7'] * len(points)
     text = bench.table(rows)
     lines = text.splitlines()
@@ -33,7 +32,7 @@ def test_ros_free_items_give_every_row_with_positive_finite_figures(tmp_path):
         assert math.isfinite(r.value) and r.value > 0, r
         assert math.isfinite(r.reference_value) and r.reference_value > 0, r
         assert math.isfinite(r.ratio) and r.ratio > 0, r
-    for (rate, duration, _), measured in zip(points, raw['growth']):
+    for (rate, duration), measured in zip(points, raw['growth']):
         assert (measured['rate'], measured['duration']) == (rate, duration)
         assert measured['ticks'] == round(rate * duration)
         assert not measured['fallen']
