@@ -34,10 +34,10 @@ class Recorder:
         self.joint_states, self.odometry, self.diagnostics = {}, {}, []
         self.torques = []
         node = graph.node
-        node.create_subscription(JointState, prefix + 'joint_states', self.on_joint, 100)
-        node.create_subscription(Odometry, prefix + 'odom', self.on_odom, 100)
-        node.create_subscription(DiagnosticArray, prefix + 'diagnostics', self.on_diag, 100)
-        node.create_subscription(JointState, prefix + 'torque_cmd', self.torques.append, 100)
+        node.create_subscription(JointState, prefix + 'joint_states', self.on_joint, 1000)
+        node.create_subscription(Odometry, prefix + 'odom', self.on_odom, 1000)
+        node.create_subscription(DiagnosticArray, prefix + 'diagnostics', self.on_diag, 1000)
+        node.create_subscription(JointState, prefix + 'torque_cmd', self.torques.append, 1000)
 
     def on_joint(self, msg):
         self.joint_states[common.nanoseconds_of(msg.header.stamp)] = msg

@@ -29,12 +29,17 @@ TIME_MODES = ('realtime', 'lockstep')
 # per-tick topics; the subscriptions of user inputs (torque_cmd, yaw_rate_ref, speed_ref,
 # cmd_vel) keep them, so that an incompatible QoS of a publisher there is reported.
 QUIET_PUBLISHER = PublisherEventCallbacks(use_default_callbacks=False)
+# History depth of the per-tick publishers: a reliable writer keeps this many messages for a
+# subscriber that falls behind (a recorder, a test) before it drops the oldest; 1000 ticks
+# is 5 s at 200 Hz (a lockstep run goes as fast as the controller answers, not as the
+# slowest subscriber reads).
+TICK_QUEUE = 1000
 QUIET_SUBSCRIPTION = SubscriptionEventCallbacks(use_default_callbacks=False)
 FRAME_ID = 'odom'
 CHILD_FRAME_ID = 'base_link'
 
 
-def quiet_publisher(node, message_type, topic, depth):
+def quiet_publisher(node, message_type, topic, depth=TICK_QUEUE):
     """Create a publisher without rclpy's default QoS event handlers (QUIET_PUBLISHER)."""
     return node.create_publisher(message_type, topic, depth, event_callbacks=QUIET_PUBLISHER)
 

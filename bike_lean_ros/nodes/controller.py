@@ -60,7 +60,7 @@ class ControllerNode(Node):
         self.pending = None
         self.resets_seen = None
 
-        self.torque_pub = common.quiet_publisher(self, JointState, 'torque_cmd', 10)
+        self.torque_pub = common.quiet_publisher(self, JointState, 'torque_cmd')
         common.quiet_subscription(self, JointState, 'joint_states', self.on_joint_state, 10)
         common.quiet_subscription(self, common.Odometry, 'odom', self.on_odometry, 10)
         self.create_subscription(Float64, 'yaw_rate_ref', self.on_yaw_rate_ref, 10)

@@ -87,10 +87,10 @@ class PlantNode(Node):
         self.resets = 0
         self.rejected = 0
 
-        self.clock_pub = common.quiet_publisher(self, Clock, 'clock', 10)
-        self.joint_pub = common.quiet_publisher(self, JointState, 'joint_states', 10)
-        self.odom_pub = common.quiet_publisher(self, common.Odometry, 'odom', 10)
-        self.diag_pub = common.quiet_publisher(self, DiagnosticArray, 'diagnostics', 10)
+        self.clock_pub = common.quiet_publisher(self, Clock, 'clock')
+        self.joint_pub = common.quiet_publisher(self, JointState, 'joint_states')
+        self.odom_pub = common.quiet_publisher(self, common.Odometry, 'odom')
+        self.diag_pub = common.quiet_publisher(self, DiagnosticArray, 'diagnostics')
         self.create_subscription(JointState, 'torque_cmd', self.on_command, 10)
         self.create_service(Trigger, '~/reset', self.on_reset)
         self.create_service(SetBool, '~/pause', self.on_pause)

@@ -42,7 +42,7 @@ class ReferenceNode(Node):
                                       self.radius)
         self.yaw_pub = common.quiet_publisher(self, Float64, 'yaw_rate_ref', 10)
         self.speed_pub = common.quiet_publisher(self, Float64, 'speed_ref', 10)
-        self.stamped_pub = common.quiet_publisher(self, TwistStamped, 'reference', 100)
+        self.stamped_pub = common.quiet_publisher(self, TwistStamped, 'reference')
         common.quiet_subscription(self, Clock, 'clock', self.on_clock, 100)
         self.last = None
         self.last_heartbeat = None
