@@ -437,14 +437,19 @@ def plot_growth(measured, path, title=''):
         chosen = sorted((m for m in measured if m['rate'] == rate), key=lambda m: m['ticks'])
         ax.plot([m['ticks'] for m in chosen], [m['wall'] for m in chosen], marker='os^D'[
             index % 4], color=f'C{index}', label=f'{rate:g} Hz control rate', markersize=7)
+        # Equal tick counts meet (100 Hz x 80 s = 1000 Hz x 8 s): label the odd series
+        # below right, the even ones above left.
+        below = index % 2 == 0
         for m in chosen:
             ax.annotate(f'{m["duration"]:g} s', (m['ticks'], m['wall']),
-                        textcoords='offset points', xytext=(6, -12), fontsize=8)
+                        textcoords='offset points', xytext=(6, -12) if below else (-6, 6),
+                        ha='left' if below else 'right', fontsize=8, color=f'C{index}')
     ax.set_xscale('log')
     ax.set_yscale('log')
-    for axis in (ax.xaxis, ax.yaxis):
-        axis.set_major_formatter(ticker.FuncFormatter(_plain))
-        axis.set_minor_formatter(ticker.FuncFormatter(_plain_minor))
+    ax.xaxis.set_major_formatter(ticker.FuncFormatter(lambda v, _: f'{v:,.0f}'))
+    ax.xaxis.set_minor_formatter(ticker.NullFormatter())
+    ax.yaxis.set_major_formatter(ticker.FuncFormatter(_plain))
+    ax.yaxis.set_minor_formatter(ticker.FuncFormatter(_plain_minor))
     ax.set_xlabel('simulated control ticks (rate [Hz] x duration [s]; labels: duration)')
     ax.set_ylabel('wall time [s]')
     ax.set_title('ROS-free paper scenario (lqr): cost against simulated ticks'

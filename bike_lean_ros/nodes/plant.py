@@ -204,9 +204,7 @@ class PlantNode(Node):
         status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: bicycle',
                                   hardware_id='bike_lean_ros')
         if self.plant.fallen:
-            status.level = DiagnosticStatus.ERROR
-            status.message = f'fallen ({self.plant.failure})' if self.plant.failure \
-                else 'fallen'
+            status.level, status.message = DiagnosticStatus.ERROR, 'fallen'
         elif self.stale:
             status.level, status.message = DiagnosticStatus.WARN, 'stale command'
         elif self.paused:
@@ -220,7 +218,8 @@ class PlantNode(Node):
             ('rider_lean [rad]', f'{rider:.6f}'),
             ('fall_time [s]', '' if self.plant.fall_time is None
              else f'{self.plant.fall_time:.6f}'),
-            ('resets', str(self.resets)), ('rejected commands', str(self.rejected)))]
+            ('resets', str(self.resets)), ('rejected commands', str(self.rejected)),
+            ('integration failure', self.plant.failure or ''))]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = stamp
         return msg
