@@ -76,6 +76,33 @@ def nanoseconds(stamp):
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
+# What the plant publishes every control period, all with the stamp of that tick.
+PER_TICK_TOPICS = ('clock', 'joint_states', 'odom', 'diagnostics')
+
+
+def gaps(recording, period_ns):
+    """
+    Check that a recorded run is complete: no control tick missing in the plant's topics.
+
+    Returns {topic: [stamps [ns] of the ticks missing between the first and the last
+    recorded tick of the run]} for PER_TICK_TOPICS, and for each of them every tick of
+    the others (all four go out together, so a tick in one and not in another was lost).
+    Empty lists: nothing lost. A recording may start late (the recorder joins a running
+    graph), but from its first tick on, every tick must be there.
+    """
+    stamps = {}
+    for topic in PER_TICK_TOPICS:
+        messages = recording.messages.get(topic, ())
+        stamps[topic] = {nanoseconds(m.clock if topic == 'clock' else m.header.stamp)
+                         for _, m in messages}
+    union = set().union(*stamps.values())
+    if not union:
+        return {topic: ['no messages'] for topic in PER_TICK_TOPICS}
+    first, last = min(union), max(union)
+    ticks = set(range(first, last + 1, period_ns))
+    return {topic: sorted((ticks | union) - stamps[topic]) for topic in PER_TICK_TOPICS}
+
+
 def _by_stamp(messages):
     """Return {header stamp ns: message}, the last of each stamp (re-sends are copies)."""
     return {nanoseconds(m.header.stamp): m for _, m in messages}

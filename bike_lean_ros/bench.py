@@ -39,7 +39,7 @@ import sys
 import tempfile
 import time
 
-from bike_lean_ros import paths, sim
+from bike_lean_ros import bags, paths, sim
 from bike_lean_ros.control import config, modes
 from bike_lean_ros.control import scenario as scenarios
 from bike_lean_ros.control.lqr import design_lqr
@@ -866,7 +866,9 @@ def soak(tmp, duration=SOAK_DURATION, sample=SOAK_SAMPLE, seed=SOAK_SEED):
             fallen.append(probe.arrivals[-1][1] * 1e-9 if probe.arrivals else 0.0)
     probe.node.create_subscription(DiagnosticArray, 'diagnostics', on_diagnostics, 10)
     # No reference node: its once-a-second heartbeat would override cmd_vel.
-    process = start(bringup_command('realtime', duration, ['--no-reference']),
+    bag_path = tmp / 'soak_bag'
+    process = start(bringup_command('realtime', duration, ['--no-reference', '--record',
+                                                           str(bag_path)]),
                     tmp / 'soak.log')
     pids, samples, died, commands = {}, [], set(), 0
     try:
@@ -905,7 +907,18 @@ def soak(tmp, duration=SOAK_DURATION, sample=SOAK_SAMPLE, seed=SOAK_SEED):
         for name in pids:
             first, last = samples[0][name], samples[-1][name]
             growth[name] = 100.0 * (last - first) / first
+    try:
+        recording = bags.read(bag_path)
+        rate = config.load(paths.config_file('controller.yaml'))['rate']
+        missing = bags.gaps(recording, round(1e9 / rate))
+        bag = {'messages': sum(recording.count(t) for t in recording.messages),
+               'ticks': recording.count('joint_states'),
+               'missing': sum(len(m) for m in missing.values()),
+               'cmd_vel': recording.count('cmd_vel')}
+    except bags.BagError as error:
+        bag = {'error': str(error)}
     return {'died': sorted(died), 'status': process.returncode, 'commands': commands,
+            'nodes': sorted(pids), 'bag': bag,
             'samples': samples, 'growth_percent': growth, 'error_lines': errors,
             'fell_at': fallen[0] if fallen else None,
             'simulated': probe.arrivals[-1][1] * 1e-9 if probe.arrivals else 0.0}
@@ -919,14 +932,26 @@ def soak_rows(result, duration):
     return [
         row('soak', f'soak ({duration:g} s realtime, {result["commands"]} random cmd_vel): '
             'nodes that died', len(result['died']), 'nodes', 'nodes started',
-            len(GRAPH_NODES) - 1, note=f'{", ".join(result["died"]) or "none"}; bringup exit '
+            len(result['nodes']), note=f'{", ".join(result["died"]) or "none"}; bringup exit '
             f'{result["status"]}; {result["error_lines"]} error lines in the log; '
             f'{result["simulated"]:.1f} s simulated; '
             + ('upright throughout' if result['fell_at'] is None else
                f'FELL at {result["fell_at"]:.1f} s')),
         row('soak', 'soak: memory growth (worst node, first to last sample)', worst, '%',
             'limit of issue 6', 10.0, note=per_node),
+        bag_row(result['bag'], result['commands']),
     ]
+
+
+def bag_row(bag, commands):
+    """Return the soak's row of its bag: ticks missing in the plant's topics, cmd_vel."""
+    if 'error' in bag:
+        return row('soak', 'soak: the bag of the run', math.nan, 'missing ticks',
+                   'ticks recorded', math.nan, note=bag['error'])
+    return row('soak', 'soak: the bag of the run, ticks missing in clock, joint_states, odom, '
+               'diagnostics', bag['missing'], 'ticks', 'ticks recorded', bag['ticks'],
+               note=f'{bag["messages"]} messages; cmd_vel recorded {bag["cmd_vel"]} of '
+               f'{commands} published')
 
 
 # -- the table -------------------------------------------------------------------------------

@@ -11,7 +11,8 @@ import random
 import signal
 import time
 
-from bike_lean_ros import cli
+from bike_lean_ros import bags, cli
+from bike_lean_ros.control import config
 from conftest import BICYCLE_YAML, ROOT
 from geometry_msgs.msg import Twist
 import pytest
@@ -22,6 +23,7 @@ from test_graph import Recorder
 import yaml
 
 pytestmark = pytest.mark.graph
+RATE = config.load(ROOT / 'config' / 'controller.yaml')['rate']   # [Hz]
 
 
 def rss_kb(pid):
@@ -32,8 +34,10 @@ def rss_kb(pid):
     raise RuntimeError(f'no VmRSS for {pid}')
 
 
-def test_realtime_graph_under_random_references_for_30_s(graph):
+def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
     recorder = Recorder(graph)
+    bag = tmp_path / 'soak_bag'
+    graph.start_node('recorder', '-p', f'path:={bag}')
     graph.start_node('plant')
     graph.start_node('controller')
     publisher = graph.node.create_publisher(Twist, 'cmd_vel', 10)
@@ -64,6 +68,22 @@ def test_realtime_graph_under_random_references_for_30_s(graph):
           + ', '.join(f'{n} {g:+.1%}' for n, g in growth.items()))
     assert not died and not errors
     assert all(g < 0.10 for g in growth.values()), growth
+    # The bag of the run is complete: every tick from the first recorded on, in each of
+    # the plant's topics, and every cmd_vel published. The run ends with the plant; then
+    # the recorder is stopped (it drains what is queued, then closes the bag).
+    for name in ('plant', 'controller'):
+        graph.processes[name].send_signal(signal.SIGINT)
+        assert graph.processes[name].wait(30) == 0, graph.log(name)
+    graph.processes['recorder'].send_signal(signal.SIGINT)
+    assert graph.processes['recorder'].wait(30) == 0, graph.log('recorder')
+    recording = bags.read(bag)
+    period = round(1e9 / RATE)
+    assert all(not missing for missing in bags.gaps(recording, period).values()), \
+        bags.gaps(recording, period)
+    assert recording.count('joint_states') > 25 * RATE
+    assert recording.count('cmd_vel') == changes
+    print(f'robustness: 30 s soak bag: {recording.count("joint_states")} ticks, 0 missing, '
+          f'{recording.count("cmd_vel")}/{changes} cmd_vel')
 
 
 def test_fuzzed_references_and_commands_are_rejected_and_nothing_dies(graph):

@@ -6,6 +6,7 @@ changes go through `bike_lean_ros.conventions`.
 """
 
 import math
+import signal
 import sys
 import time
 
@@ -20,10 +21,12 @@ from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.exceptions import InvalidParameterTypeException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 
 TIME_MODES = ('realtime', 'lockstep')
+STOP_POLL = 0.1    # [s wall] how often the spin looks whether a signal asked it to stop
 # Without rclpy's default QoS event handlers (two per publisher and subscription, each in
 # every wait of the executor: a fifth of a node's CPU at 200 Hz). Used for the graph's own
 # per-tick topics; the subscriptions of user inputs (torque_cmd, yaw_rate_ref, speed_ref,
@@ -243,18 +246,26 @@ def run(node_class, args=None):
     """
     Build the node and spin it until Ctrl-C or SIGTERM, always cleaning up.
 
-    Returns 0, or 2 when the node's parameters are invalid (one line on stderr).
+    A signal stops the spin between callbacks, never inside one (within STOP_POLL s), so
+    that a tick's messages all go out or none do. Returns 0, or 2 when the node's
+    parameters are invalid (one line on stderr).
     """
     args = list(sys.argv if args is None else args)
     if not any(a.startswith('/clock:=') for a in args):
         # rclpy's time source listens on /clock; the plant publishes the relative `clock`,
         # so under a namespace each graph keeps its own time.
         args += ['--ros-args', '-r', '/clock:=clock']
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = []
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda number, frame: stop.append(number))
     node = None
     try:
         node = node_class()
-        rclpy.spin(node)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop and rclpy.ok():
+            executor.spin_once(timeout_sec=STOP_POLL)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ParameterError as error:
