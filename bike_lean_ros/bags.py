@@ -84,11 +84,11 @@ def gaps(recording, period_ns):
     """
     Check that a recorded run is complete: no control tick missing in the plant's topics.
 
-    Returns {topic: [stamps [ns] of the ticks missing between the first and the last
-    recorded tick of the run]} for PER_TICK_TOPICS, and for each of them every tick of
-    the others (all four go out together, so a tick in one and not in another was lost).
-    Empty lists: nothing lost. A recording may start late (the recorder joins a running
-    graph), but from its first tick on, every tick must be there.
+    Returns {topic: [stamps [ns] of the ticks missing]} for PER_TICK_TOPICS: every tick
+    from that topic's first recorded one to the last tick of the run (in any of them; all
+    four go out together, so a tick in one and not in another was lost). Empty lists:
+    nothing lost. Each topic's recording may start late, at its own tick: a realtime
+    graph does not wait for the recorder, whose subscriptions match one by one.
     """
     stamps = {}
     for topic in PER_TICK_TOPICS:
@@ -98,9 +98,16 @@ def gaps(recording, period_ns):
     union = set().union(*stamps.values())
     if not union:
         return {topic: ['no messages'] for topic in PER_TICK_TOPICS}
-    first, last = min(union), max(union)
-    ticks = set(range(first, last + 1, period_ns))
-    return {topic: sorted((ticks | union) - stamps[topic]) for topic in PER_TICK_TOPICS}
+    last = max(union)
+    missing = {}
+    for topic, present in stamps.items():
+        if not present:
+            missing[topic] = ['no messages']
+            continue
+        first = min(present)
+        expected = set(range(first, last + 1, period_ns)) | {t for t in union if t >= first}
+        missing[topic] = sorted(expected - present)
+    return missing
 
 
 def _by_stamp(messages):

@@ -65,7 +65,7 @@ SOAK_SPEEDS = (4.0, 8.0)    # [m/s]
 SOAK_YAW_RATES = (-0.2, 0.2)  # [rad/s] REP 103
 JOINT_NAMES = ('steer', 'rider_lean', 'rear_wheel', 'front_wheel')
 GRAPH_NODES = ('plant', 'controller', 'reference')
-PAPER_REPEATS = 3
+PAPER_REPEATS = 5
 
 # Item 7: every control rate at every duration (the --quick grid is a corner of it).
 GROWTH_GRID = {

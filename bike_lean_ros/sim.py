@@ -39,7 +39,8 @@ class Plant:
     failure: str = None        # why the integration failed, if it did (then also fallen)
     initial: np.ndarray = field(init=False)
     step_size: float = field(init=False, default=None)   # [s] the integrator's next try
-    # (state, slope, input matrix, torques) at the end of the last step, while valid.
+    # (state, slope, input matrix, torques, outputs) at the end of the last step, while
+    # valid: while self.state is that array (never changed in place).
     _end: tuple = field(init=False, default=None, repr=False)
 
     def __post_init__(self):
@@ -105,22 +106,29 @@ class Plant:
         # matrix give the slope under the new torques without another evaluation. They
         # hold while self.state is the array that step returned (reset clears them).
         torques = np.array(torques)
-        known = self._end[1:] if self._end and self._end[0] is self.state else None
-        state, self.step_size, status, offset, _, end_slope, end_input = self.model.integrate(
-            self.state, torques, dt, self.step_size or dt, RTOL, ATOL, self.lean_limit,
-            self.rider_lean_limit, known)
+        known = self._end[1:4] if self._end and self._end[0] is self.state else None
+        state, self.step_size, status, offset, _, end_slope, end_input, outputs = \
+            self.model.integrate(self.state, torques, dt, self.step_size or dt, RTOL, ATOL,
+                                 self.lean_limit, self.rider_lean_limit, known)
         if status == 'step too small':
             return self._failed(f'integration failed at t = {self.time + offset:.6f} s: '
                                 'the step size fell below 1e-12 of the control period '
                                 '(no pitch grounds the front wheel, or a singular '
                                 'configuration)', offset, dt)
         self.state = state
-        self._end = (state, end_slope, end_input, torques) if status == 'ok' else None
+        self._end = (state, end_slope, end_input, torques, outputs) if status == 'ok' \
+            else None
         if status == 'fell':
             self.fallen = True
             self.fall_time = self.time + offset
         self.time += dt
         return self.state
+
+    def outputs(self):
+        """Return the model's outputs of the state, from the last step's end if it is that."""
+        if self._end is not None and self._end[0] is self.state:
+            return self._end[4]
+        return self.model.outputs(self.state)
 
     def _failed(self, message, offset, dt):
         """Freeze the state as fallen at `offset` [s] into the step; keep the message."""
@@ -145,6 +153,7 @@ def initial_state(model, values=None):
     return state
 
 
+_WHEEL_RATE = names.FULL_STATE_INDEX['rear_wheel_rate']
 CSV_COLUMNS = (('time',) + names.FULL_STATES + ('pitch', 'yaw_rate', 'pitch_rate',
                'front_wheel_rate') + names.INPUTS
                + ('yaw_rate_ref', 'rear_wheel_rate_ref', 'speed', 'energy'))
@@ -153,10 +162,9 @@ CSV_COLUMNS = (('time',) + names.FULL_STATES + ('pitch', 'yaw_rate', 'pitch_rate
 def record(model, time, state, torques, reference, out=None):
     """One row of the simulation output, in the order of CSV_COLUMNS (`out`: outputs)."""
     out = model.outputs(state) if out is None else out
-    speed = -state[names.FULL_STATE_INDEX['rear_wheel_rate']] * model.parameters['rR']
-    return ([time] + list(state) + [out['pitch'], out['yaw_rate'], out['pitch_rate'],
-            out['front_wheel_rate']] + list(torques) + list(reference)
-            + [speed, out['energy']])
+    speed = -state[_WHEEL_RATE] * model.parameters['rR']
+    return [time, *state.tolist(), out['pitch'], out['yaw_rate'], out['pitch_rate'],
+            out['front_wheel_rate'], *torques, *reference, speed, out['energy']]
 
 
 @dataclass
@@ -201,7 +209,7 @@ def run(model, state, duration, dt, controller=None, reference=None):
     rows = []
     for k in range(steps + 1):
         time = k * dt
-        out = model.outputs(plant.state)
+        out = plant.outputs()
         torques = (0.0, 0.0) if controller is None else controller(time, plant.state, out)
         ref = (math.nan, math.nan) if reference is None else reference(time)
         rows.append(record(model, time, plant.state, torques, ref, out))

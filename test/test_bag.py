@@ -445,3 +445,33 @@ def test_replay_in_lockstep_reproduces_the_recorded_states(paper_bag, recording,
     for name in ('lean', 'steer', 'rider_lean', 'rear_wheel_rate', 'yaw_rate', 'x', 'y',
                  'yaw_rate_ref', 'rider_lean_torque', 'rear_wheel_torque'):
         assert np.max(np.abs(again[name] - original[name][:ticks])) < TOLERANCE, name
+
+
+# --- completeness of a recorded run -------------------------------------------------------
+
+def _fake_recording(ticks_by_topic):
+    from types import SimpleNamespace
+
+    def stamp(ns):
+        return SimpleNamespace(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    messages = {}
+    for topic, ticks in ticks_by_topic.items():
+        made = [SimpleNamespace(clock=stamp(t)) if topic == 'clock'
+                else SimpleNamespace(header=SimpleNamespace(stamp=stamp(t))) for t in ticks]
+        messages[topic] = [(t, m) for t, m in zip(ticks, made)]
+    return bags.Recording(pathlib.Path('fake'), {}, {}, messages, {})
+
+
+def test_gaps_finds_a_lost_tick_and_accepts_topics_that_start_late():
+    period = 5_000_000
+    run = [k * period for k in range(10, 100)]
+    complete = _fake_recording({'clock': run, 'joint_states': run[3:], 'odom': run[1:],
+                                'diagnostics': run})
+    assert all(not m for m in bags.gaps(complete, period).values())
+    lost = _fake_recording({'clock': run, 'joint_states': run[:40] + run[41:], 'odom': run,
+                            'diagnostics': run[:-1]})
+    missing = bags.gaps(lost, period)
+    assert missing['joint_states'] == [run[40]]
+    assert missing['diagnostics'] == [run[-1]]     # the last tick went out in the others
+    assert missing['clock'] == missing['odom'] == []
+    assert bags.gaps(_fake_recording({'clock': run}), period)['odom'] == ['no messages']

@@ -64,6 +64,22 @@ _LU = {dtype: linalg.get_lapack_funcs(('getrf', 'getrs', 'gesv'), dtype=dtype)
        for dtype in (np.float64, np.complex128)}
 
 
+def _outputs(q, rates, kinetic, potential):
+    """Return the dict of `Bicycle.outputs` from q, dq/dt and the energies [J]."""
+    c = COORDINATE_INDEX
+    return {
+        'pitch': q[c['pitch']],
+        'yaw_rate': rates[c['yaw']],
+        'pitch_rate': rates[c['pitch']],
+        'front_wheel_rate': rates[c['front_wheel_angle']],
+        'x_rate': rates[c['x']],
+        'y_rate': rates[c['y']],
+        'energy': kinetic + potential,
+        'kinetic_energy': kinetic,
+        'potential_energy': potential,
+    }
+
+
 class PitchError(RuntimeError):
     """The holonomic constraint has no solution near the guess (the bicycle is on its side)."""
 
@@ -152,7 +168,12 @@ class Bicycle:
 
     def _real(self, state):
         """Return the state as a float array if the compiled kernels take it, else None."""
-        if not self.compiled or np.iscomplexobj(state):
+        if not self.compiled:
+            return None
+        if type(state) is np.ndarray and state.dtype == np.float64 \
+                and state.flags.c_contiguous:
+            return state     # the plant's own state, every tick: no copy, no checks
+        if np.iscomplexobj(state):
             return None
         return np.ascontiguousarray(state, dtype=float)
 
@@ -232,16 +253,20 @@ class Bicycle:
         `known`: (end slope, end input matrix, torques) of the previous call if it ended at
         this state, which spares one evaluation. Returns (state, next step size [s],
         status, time of the end or the fall [s from the start], derivative evaluations,
-        end slope, end input matrix d(slope)/d(torques)); status is 'ok', 'fell' or
-        'step too small'; after a fall the end slope is NaN.
+        end slope, end input matrix d(slope)/d(torques), `outputs` of the end state);
+        status is 'ok', 'fell' or 'step too small'; unless 'ok' the end slope is NaN and
+        the outputs None.
         """
         known_slope, known_input, known_torques = known or _UNKNOWN
         (state, step_size, self._pitch_guess, status, end, evaluations, end_slope,
-         end_input) = kernels().integrate(
-            np.ascontiguousarray(state, dtype=float), np.asarray(torques, dtype=float),
+         end_input, q, rates, kinetic, potential) = kernels().integrate(
+            self._real(state), np.asarray(torques, dtype=float),
             duration, step_size, not self.rigid_rider, self._pitch_guess, self._p_array,
-            rtol, atol, lean_limit, rider_lean_limit, known_slope, known_input, known_torques)
-        return state, step_size, STATUS[status], end, evaluations, end_slope, end_input
+            rtol, atol, lean_limit, rider_lean_limit, known_slope, known_input, known_torques,
+            self._masses, self.parameters['g'])
+        outputs = _outputs(q, rates, kinetic, potential) if STATUS[status] == 'ok' else None
+        return (state, step_size, STATUS[status], end, evaluations, end_slope, end_input,
+                outputs)
 
     # -- outputs ---------------------------------------------------------------------------
     def outputs(self, state):
@@ -261,17 +286,7 @@ class Bicycle:
                                                 q[c['rider_lean']], self._p))
             kinetic = 0.5 * rates @ mass_matrix @ rates
             potential = self.parameters['g'] * self._masses @ heights
-        return {
-            'pitch': q[c['pitch']],
-            'yaw_rate': rates[c['yaw']],
-            'pitch_rate': rates[c['pitch']],
-            'front_wheel_rate': rates[c['front_wheel_angle']],
-            'x_rate': rates[c['x']],
-            'y_rate': rates[c['y']],
-            'energy': kinetic + potential,
-            'kinetic_energy': kinetic,
-            'potential_energy': potential,
-        }
+        return _outputs(q, rates, kinetic, potential)
 
     def yaw_rate(self, state):
         """Yaw rate [rad/s] (positive turns right) from the nonholonomic constraints."""

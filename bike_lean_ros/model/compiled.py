@@ -364,7 +364,8 @@ def _error_norm(state, new_state, h, stages, rtol, atol):
 
 @_jit
 def integrate(state, torques, duration, step_size, free_rider, guess, p, rtol, atol,
-              lean_limit, rider_lean_limit, known_slope, known_input, known_torques):
+              lean_limit, rider_lean_limit, known_slope, known_input, known_torques, masses,
+              gravity):
     """
     Advance `duration` [s] with the torques held; stop where the bicycle falls.
 
@@ -374,7 +375,9 @@ def integrate(state, torques, duration, step_size, free_rider, guess, p, rtol, a
     derivative is affine in the torques); pass NaN as `known_slope` when there are none.
     Returns (state, next step
     size [s], pitch guess, status, end or fall time [s from the start], derivative
-    evaluations, end slope, end input matrix); status OK, FELL or STEP_TOO_SMALL.
+    evaluations, end slope, end input matrix, and `energies` at the end state: q, dq/dt,
+    kinetic and potential energy); status OK, FELL or STEP_TOO_SMALL. Only with OK are the
+    end slope, input matrix and energies those of the returned state (else NaN).
     """
     stages = np.empty((_STAGES + 1, _STATE_COUNT))
     evaluations = 0
@@ -393,7 +396,7 @@ def integrate(state, torques, duration, step_size, free_rider, guess, p, rtol, a
         while True:
             if h_abs < min_step:
                 return (state, h_abs, guess, STEP_TOO_SMALL, time, evaluations, slope,
-                        input_matrix)
+                        input_matrix) + _no_energies()
             final = h_abs >= duration - time - min_step
             h = duration - time if final else h_abs
             h_abs = h
@@ -429,11 +432,19 @@ def integrate(state, torques, duration, step_size, free_rider, guess, p, rtol, a
                 else:
                     high, at_fall = middle, trial
             return (at_fall, h_abs, guess, FELL, time + high, evaluations,
-                    np.full(_STATE_COUNT, math.nan), np.full((_STATE_COUNT, 2), math.nan))
+                    np.full(_STATE_COUNT, math.nan),
+                    np.full((_STATE_COUNT, 2), math.nan)) + _no_energies()
         state, slope, guess, margin = new_state, stages[_STAGES].copy(), new_guess, new_margin
         input_matrix = new_input
         time = duration if final else time + h
-    return state, h_abs, guess, OK, duration, evaluations, slope, input_matrix
+    return (state, h_abs, guess, OK, duration, evaluations, slope, input_matrix) + energies(
+        state, free_rider, guess, p, masses, gravity)
+
+
+@_jit
+def _no_energies():
+    """Return the NaN stand-in of `energies`' result."""
+    return (np.full(_N, math.nan), np.full(_N, math.nan), math.nan, math.nan)
 
 
 def warm_up():
@@ -456,10 +467,11 @@ def warm_up():
     model.state_derivative(state, (0.0, 0.0))
     model.rates(state)
     model.outputs(state)
-    state, _, _, _, _, slope, input_matrix = model.integrate(
+    state, _, _, _, _, slope, input_matrix, _ = model.integrate(
         state, (0.0, 0.0), 0.005, 0.005, 1e-11, 1e-11, 1.0, 1.0)
     model.integrate(state, (0.0, 0.0), 0.005, 0.005, 1e-11, 1e-11, 1.0, 1.0,
                     (slope, input_matrix, np.zeros(2)))
+    model.integrate(state, (0.0, 0.0), 0.005, 0.005, 1e-11, 1e-11, 0.0, 0.0)   # a fall
     return time.perf_counter() - start
 
 
