@@ -52,8 +52,11 @@ _bike_env() {
     want="$(cd "$root" && find bike_lean_ros config resource setup.py setup.cfg package.xml \
         -type f ! -path '*/__pycache__/*' -print0 | sort -z | xargs -0 sha256sum \
         | sha256sum)" || return 1
-    if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ] \
-        || ! (cd / && "$venv/bin/python" -c 'import bike_lean_ros' 2>/dev/null); then
+    # Installed means its metadata and console script are there (an uninstall can leave
+    # the directory behind, with numba's cache in it, which still imports).
+    if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ] || [ ! -x "$venv/bin/bike-lean" ] \
+        || ! (cd / && "$venv/bin/python" -c \
+            'import importlib.metadata as m; m.distribution("bike_lean_ros")' 2>/dev/null); then
         rm -f "$stamp"
         # Stale files in build/ would otherwise end up in the wheel.
         rm -rf "$root/build"
@@ -63,6 +66,10 @@ _bike_env() {
             >&2 || return 1
         printf '%s\n' "$want" > "$stamp"
     fi
+    # The tests start nodes from the checkout (its modules come first on their path): warm
+    # the checkout's own numba cache too (under a second when it is current).
+    (cd "$root" && AMENT_PREFIX_PATH="$venv" "$venv/bin/python" -m bike_lean_ros.model.compiled) \
+        >&2 || return 1
 
     export AMENT_PREFIX_PATH="$venv"
     export VIRTUAL_ENV="$venv"

@@ -22,7 +22,9 @@ def prefix(tmp_path_factory):
     """Install the source tree into a throw-away prefix, as `pip install .` does."""
     prefix = tmp_path_factory.mktemp('prefix')
     subprocess.run(
-        [sys.executable, '-m', 'pip', 'install', '--quiet', '--no-deps',
+        # --ignore-installed: without it pip first uninstalls the package from the
+        # environment it runs in (the project's .venv), then installs into the prefix.
+        [sys.executable, '-m', 'pip', 'install', '--quiet', '--no-deps', '--ignore-installed',
          '--no-build-isolation', '--prefix', str(prefix), str(ROOT)],
         cwd=str(ROOT), check=True)
     return prefix
