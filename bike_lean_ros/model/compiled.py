@@ -79,7 +79,6 @@ PITCH_STEP_TOLERANCE = 1e-14
 _STAGES = DOP853.n_stages
 _A = np.ascontiguousarray(DOP853.A)
 _B = np.ascontiguousarray(DOP853.B)
-_C = np.ascontiguousarray(DOP853.C)
 _E3 = np.ascontiguousarray(DOP853.E3)
 _E5 = np.ascontiguousarray(DOP853.E5)
 _ERROR_EXPONENT = -1.0 / (DOP853.error_estimator_order + 1)
