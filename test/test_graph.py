@@ -120,9 +120,13 @@ def test_positive_angular_z_turns_left_and_graphs_under_namespaces_do_not_cross_
             msg.angular.z = yaw_rate
             publishers[ns].publish(msg)
     graph.node.create_timer(0.1, publish)
-    assert graph.spin(90, until=lambda: all(
-        r.odometry and max(r.odometry) > 4e9 for r in recorders.values())), \
-        graph.log('plant_bike1')
+
+    def well_into_the_turn(r):
+        # A heading change of 0.3 rad (1.5 s of the turn): past the first move the wrong
+        # way (the RHP zeros), however long discovery kept cmd_vel from the controller.
+        return r.odometry and max(r.odometry) > 4e9 and abs(yaw_of(r.latest_odom())) > 0.3
+    assert graph.spin(120, until=lambda: all(
+        well_into_the_turn(r) for r in recorders.values())), graph.log('plant_bike1')
     for ns, yaw_rate in bikes.items():
         odom = recorders[ns].latest_odom()
         yaw = yaw_of(odom)
