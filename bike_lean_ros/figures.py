@@ -15,7 +15,7 @@ ROS-free library and writes, into `out_dir`:
 - summary.md: the measured numbers beside the paper's.
 
 Every number in the summary is computed in the run; the paper's numbers are the decoded
-values of shared/reference/peterson_hubbard_2008.json (PAPER below). Benchmark signs and
+values of test/data/peterson_hubbard_2008.json (PAPER below). Benchmark signs and
 SI units throughout: x forward, y right, z down, a positive yaw rate turns right.
 """
 
@@ -31,9 +31,9 @@ from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
 import numpy as np
 
-# The paper's numbers as printed and as decoded (shared/reference/peterson_hubbard_2008.json:
+# The paper's numbers as printed and as decoded (test/data/peterson_hubbard_2008.json:
 # its PDF extraction lost every digit 0 and every minus sign), and the benchmark's critical
-# speeds (Meijaard et al. 2007, shared/reference/whipple_benchmark.json).
+# speeds (Meijaard et al. 2007, test/data/whipple_benchmark.json).
 PAPER = {
     # Eqn 13: the non-zero magnitudes of K's tau_phi_r row, state order of names.STATES
     # without rear_wheel_rate; then K's tau_theta_r entry on rear_wheel_rate.
@@ -569,7 +569,7 @@ def summary_markdown(measured, step_time, sources):
         TABLE_HEADINGS[0],
         '',
         'Paper: Eqn 13-15 as extracted from the PDF (every 0 and minus sign lost), decoded '
-        'in shared/reference/peterson_hubbard_2008.json; "agrees" compares |ours| rounded '
+        'in test/data/peterson_hubbard_2008.json; "agrees" compares |ours| rounded '
         'to the printed decimals with the decoded magnitude.',
         '',
         '| entry [row, column] | ours (signed) | paper as extracted | paper decoded | agrees |',
@@ -588,7 +588,7 @@ def summary_markdown(measured, step_time, sources):
         '',
         TABLE_HEADINGS[1],
         '',
-        'Paper: Meijaard et al. 2007 (shared/reference/whipple_benchmark.json) for the rigid '
+        'Paper: Meijaard et al. 2007 (test/data/whipple_benchmark.json) for the rigid '
         'rider; Peterson & Hubbard 2008, Figure 7 caption ("4.53", "6.4", read as 6.04) for '
         'the leaning rider.',
         '',

@@ -1,4 +1,4 @@
-"""Shared fixtures: the models, and the published reference data in ../shared/reference."""
+"""Shared fixtures: the models, and the published reference data in test/data."""
 
 import json
 import pathlib
@@ -8,12 +8,12 @@ from bike_lean_ros.model.parameters import BicycleParameters
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-REFERENCE = ROOT.parent / 'shared' / 'reference'
+REFERENCE = ROOT / 'test' / 'data'
 BICYCLE_YAML = ROOT / 'config' / 'bicycle.yaml'
 
 
 def reference(name):
-    """Load one published reference file of ../shared/reference."""
+    """Load one published reference file of test/data (see its README for the sources)."""
     path = REFERENCE / name
     if not path.is_file():
         pytest.fail(f'reference data {path} is missing: the tests compare with it')
