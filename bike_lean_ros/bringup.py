@@ -1,14 +1,20 @@
 """
-Start the whole graph (plant, controller, reference), each in its own process.
+Start the whole graph (plant, controller, reference) and follow it to a summary.
 
-`launch` is not on the package index, so this script does its job: every node runs as
-`python -m bike_lean_ros.nodes.<node> --ros-args --params-file <params>/bicycle.yaml
---params-file <params>/controller.yaml --params-file <params>/<node>.yaml ...`, under the
-namespace given, in realtime or lockstep. A small monitor node here follows /clock, odom and
-torque_cmd for the progress line and the summary. SIGINT or SIGTERM stops every child and
-exits 0; a child that dies stops the rest and exits 1 naming it. `--record PATH` also runs
-the recorder node (a rosbag2 bag at PATH, stopped last so that it keeps all the others
-sent); `--no-reference` leaves the references to another publisher (`bike-lean replay`).
+`launch` is not on the package index, so this script does its job. By default the three
+nodes run in this one process on one executor, as an rclcpp component container runs its
+components (`--processes one`); `--processes per-node` starts each as `python -m
+bike_lean_ros.nodes.<node>`. Either way every node gets `--ros-args --params-file
+<params>/bicycle.yaml --params-file <params>/controller.yaml --params-file
+<params>/<node>.yaml -p time_mode:=<mode>`, under the namespace given.
+
+A monitor node follows the plant's and the controller's diagnostics (1 Hz and on change:
+it is not on the per-tick path) for the progress line and the summary; the run ends when the
+plant reports that its last tick (`--duration`) was answered. SIGINT or SIGTERM stops every
+node and exits 0; a node that dies stops the rest and exits 1 naming it; `--fail-on-fall`
+exits 3 if the bicycle fell. `--record PATH` also runs the recorder node in a process of its
+own (a rosbag2 bag at PATH, stopped last so that it keeps all the others sent);
+`--no-reference` leaves the references to another publisher (`bike-lean replay`).
 """
 
 import argparse
@@ -20,118 +26,114 @@ import subprocess
 import sys
 import time
 
-from bike_lean_ros import conventions, paths
-from bike_lean_ros.model.parameters import BicycleParameters, ParameterError
+from bike_lean_ros import paths
+from bike_lean_ros.exit_codes import EXIT_BAD_INPUT, EXIT_CHILD_DIED, EXIT_FELL
+from bike_lean_ros.model.parameters import ParameterError
 
 NODES = ('plant', 'controller', 'reference')
-# Lockstep: the recorder subscribes the states (which the plant's start waits for) only
-# once it sees these publishers, so that it misses nothing of the first tick.
-RECORDER_WAITS_FOR = 'clock,diagnostics,torque_cmd,reference'
-EXIT_CHILD_DIED = 1
-EXIT_BAD_INPUT = 2
-LOCKSTEP_LINGER = 0.3   # [s wall] after the last tick is complete, before the nodes stop
+TIME_MODES = ('paced', 'lockstep', 'realtime')
+LINGER = 0.3   # [s wall] after the last tick is complete, before a recorded graph stops
+MAX_DURATION = 1e6   # [s] of simulated time
 
 
-class Stop(Exception):
-    """SIGINT or SIGTERM reached bringup."""
-
-
-def node_command(node, params_dir, mode, namespace, scenario, extra=()):
-    """Return the command line that starts one node."""
-    command = [sys.executable, '-m', f'bike_lean_ros.nodes.{node}', '--ros-args']
+def node_arguments(node, params_dir, mode, scenario, extra=()):
+    """Return the node's own ROS arguments: params files, time mode, scenario, extras."""
+    arguments = ['--ros-args']
     for name in dict.fromkeys(('bicycle.yaml', 'controller.yaml', f'{node}.yaml')):
         path = params_dir / name
         if path.is_file():
-            command += ['--params-file', str(path)]
-    command += ['-p', f'time_mode:={mode}']
+            arguments += ['--params-file', str(path)]
+    arguments += ['-p', f'time_mode:={mode}']
     if scenario and node in ('plant', 'reference'):
-        command += ['-p', f'scenario:={scenario}']
-    if namespace:
-        command += ['-r', f'__ns:={namespace}']
-    return command + list(extra)
+        arguments += ['-p', f'scenario:={scenario}']
+    return arguments + list(extra)
+
+
+def graph_arguments(namespace):
+    """ROS arguments of every node of the graph: its namespace, its relative clock."""
+    arguments = ['--ros-args', '-r', '/clock:=clock']
+    return arguments + (['-r', f'__ns:={namespace}'] if namespace else [])
 
 
 class Monitor:
-    """A node of bringup's own that follows the run for the progress line and summary."""
+    """Follows the plant's and the controller's diagnostics of one graph."""
 
-    def __init__(self, namespace, radius):
-        from bike_lean_ros.nodes import common
+    def __init__(self, node):
         from diagnostic_msgs.msg import DiagnosticArray
-        from nav_msgs.msg import Odometry
-        import rclpy
-        from sensor_msgs.msg import JointState
-        from std_msgs.msg import Float64
-
-        self.rclpy = rclpy
-        rclpy.init(args=['--ros-args'] + (['-r', f'__ns:={namespace}'] if namespace else []))
-        self.node = rclpy.create_node('bringup_monitor')
-        self.radius = radius
-        self.sim_time = 0.0
-        self.speed = math.nan
-        self.yaw_rate = math.nan
-        self.yaw_rate_ref = math.nan
-        self.peak = [0.0, 0.0]
-        self.answered = -math.inf   # [s] stamp of the latest torque_cmd
-        self.diagnosed = -math.inf  # [s] stamp of the latest diagnostics
-        self.yaw_errors = []
-        common.quiet_subscription(self.node, Odometry, 'odom', self.on_odom, 10)
-        common.quiet_subscription(self.node, JointState, 'torque_cmd', self.on_torque, 10)
-        # The lockstep plant starts once joint_states and odom have all their subscribers
-        # (lockstep_subscribers counts this node too): it follows joint_states for that.
-        common.quiet_subscription(self.node, JointState, 'joint_states', lambda msg: None, 10)
-        common.quiet_subscription(self.node, Float64, 'yaw_rate_ref', self.on_yaw_ref, 10)
-        common.quiet_subscription(self.node, DiagnosticArray, 'diagnostics', self.on_diagnostics,
-                                  10)
-
-    def on_odom(self, msg):
-        # Simulation time from the stamp (the plant stamps /clock and odom alike): one
-        # subscription fewer at 200 Hz.
-        self.sim_time = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        self.speed = math.hypot(msg.twist.twist.linear.x, msg.twist.twist.linear.y)
-        o = msg.pose.pose.orientation
-        _, lean, pitch = conventions.model_angles_from_quaternion((o.x, o.y, o.z, o.w))
-        w = msg.twist.twist.angular
-        yaw_rate, _, _ = conventions.model_rates_from_body_angular_velocity(
-            lean, pitch, (w.x, w.y, w.z))
-        self.yaw_rate = conventions.YAW_SIGN * yaw_rate   # REP 103
-        if math.isfinite(self.yaw_rate_ref):
-            self.yaw_errors.append(self.yaw_rate - self.yaw_rate_ref)
-
-    def on_torque(self, msg):
-        self.answered = max(self.answered, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
-        for i, name in enumerate(conventions.TORQUE_JOINTS):
-            if name in msg.name and len(msg.effort) == len(msg.name):
-                value = abs(msg.effort[list(msg.name).index(name)])
-                self.peak[i] = max(self.peak[i], value)
+        self.node = node
+        namespace = node.get_namespace().rstrip('/')
+        self.plant_name = f'{namespace}/plant: bicycle'
+        self.controller_name = f'{namespace}/controller: tracking'
+        self.plant = {}         # the plant's latest diagnostic values, and 'message'
+        self.controller = {}    # the controller's
+        node.create_subscription(DiagnosticArray, 'diagnostics', self.on_diagnostics, 100)
 
     def on_diagnostics(self, msg):
-        self.diagnosed = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        for status in msg.status:
+            values = dict({v.key: v.value for v in status.values}, message=status.message)
+            if status.name == self.plant_name:
+                self.plant = values
+            elif status.name == self.controller_name:
+                self.controller = values
 
-    def on_yaw_ref(self, msg):
-        self.yaw_rate_ref = msg.data
+    def sim_time(self):
+        """Return the plant's simulation time [s] (0 before it reported)."""
+        return float(self.plant.get('time [s]', 0.0))
 
-    def spin_once(self, timeout):
-        self.rclpy.spin_once(self.node, timeout_sec=timeout)
+    def finished(self):
+        """Return whether the last tick was answered and the controller reported on it."""
+        if self.plant.get('finished') != 'true':
+            return False
+        end = round(self.sim_time() * 1e9)
+        stamp = self.controller.get('last stamp [ns]', '')
+        return stamp.isdigit() and abs(int(stamp) - end) < 1000
 
-    def close(self):
-        self.node.destroy_node()
-        self.rclpy.try_shutdown()
+    def fell(self):
+        """Return the fall time [s] the plant reported, or None."""
+        text = self.plant.get('fall_time [s]', '')
+        return float(text) if text else None
+
+    def progress(self, wall):
+        """Return the one-line progress of the run."""
+        t = self.sim_time()
+        return (f'  t = {t:8.3f} s  x{t / wall if wall > 0 else math.nan:5.2f} real time  '
+                f'speed {_value(self.plant, "speed [m/s]"):6.3f} m/s  yaw rate '
+                f'{_value(self.controller, "yaw_rate [rad/s]"):+.4f} rad/s  '
+                f'{self.plant.get("message", "starting")}')
 
     def summary(self, wall):
         """Return a one-screen summary of the run (REP 103 signs)."""
-        rms = (math.sqrt(sum(e * e for e in self.yaw_errors) / len(self.yaw_errors))
-               if self.yaw_errors else math.nan)
-        final = self.yaw_errors[-1] if self.yaw_errors else math.nan
+        p, c = self.plant, self.controller
+        t = self.sim_time()
+        fall = self.fell()
+        fell = ('no' if fall is None else f'yes, at t = {fall:.4f} s (lean '
+                f'{_value(p, "lean [rad]"):+.4f} rad, rider lean '
+                f'{_value(p, "rider_lean [rad]"):+.4f} rad)')
+        if p.get('integration failure'):
+            fell += f': {p["integration failure"]}'
         return '\n'.join([
             'bike_lean_ros run summary',
-            f'  simulated time      {self.sim_time:10.3f} s in {wall:.2f} s wall '
-            f'(x{self.sim_time / wall if wall > 0 else math.nan:.2f} real time)',
-            f'  final speed         {self.speed:10.4f} m/s',
-            f'  final yaw rate      {self.yaw_rate:10.4f} rad/s (reference '
-            f'{self.yaw_rate_ref:.4f}, REP 103: positive turns left)',
-            f'  yaw-rate error      {final:10.4f} rad/s final, {rms:.4f} rad/s RMS',
-            f'  peak torques        {self.peak[0]:10.3f} N m rider lean, '
-            f'{self.peak[1]:.3f} N m rear wheel'])
+            f'  simulated time      {t:10.3f} s in {wall:.2f} s wall '
+            f'(x{t / wall if wall > 0 else math.nan:.2f} real time; {p.get("ticks", "0")} '
+            f'ticks, {p.get("time_mode", "?")})',
+            f'  fell                {fell}',
+            f'  final speed         {_value(p, "speed [m/s]"):10.4f} m/s',
+            f'  final yaw rate      {_value(c, "yaw_rate [rad/s]"):10.4f} rad/s (reference '
+            f'{_value(c, "yaw_rate_ref [rad/s]"):.4f}, REP 103: positive turns left)',
+            f'  yaw-rate error      {_value(c, "final yaw-rate error [rad/s]"):10.4f} rad/s '
+            f'final, {_value(c, "RMS yaw-rate error [rad/s]"):.4f} rad/s RMS over '
+            f'{c.get("ticks answered", "0")} ticks',
+            f'  peak torques        {_value(c, "peak rider lean torque [N m]"):10.3f} N m '
+            f'rider lean, {_value(c, "peak rear wheel torque [N m]"):.3f} N m rear wheel',
+            f'  zero-torque ticks   {p.get("zero-torque ticks", "0"):>10}  (late ticks '
+            f'{p.get("late ticks", "0")}, re-sent states {p.get("re-sent states", "0")})'])
+
+
+def _value(values, key):
+    try:
+        return float(values.get(key, 'nan'))
+    except ValueError:
+        return math.nan
 
 
 def stop_children(children, timeout=5.0):
@@ -156,9 +158,10 @@ def stop_children(children, timeout=5.0):
 def build_parser():
     """Return the argument parser of bringup."""
     parser = argparse.ArgumentParser(prog='bringup', description=__doc__.splitlines()[1])
-    parser.add_argument('--mode', choices=('realtime', 'lockstep'), default='realtime',
-                        help='realtime: paced to the wall clock; lockstep: deterministic, '
-                        'as fast as the machine allows (default realtime)')
+    parser.add_argument('--mode', choices=TIME_MODES, default='paced',
+                        help='paced: lockstep paced to the wall clock (default); lockstep: '
+                        'deterministic, as fast as the machine allows; realtime: wall-clock '
+                        'ticks with the latest command (late commands give zero torque)')
     parser.add_argument('--duration', type=float, default=None,
                         help='stop after this simulated time [s] (default: run until Ctrl-C)')
     parser.add_argument('--scenario', default='',
@@ -168,120 +171,220 @@ def build_parser():
     parser.add_argument('--params', default=str(paths.config_dir()),
                         help='directory of bicycle.yaml, controller.yaml, plant.yaml, '
                         'reference.yaml (default: the package config)')
+    parser.add_argument('--processes', choices=('one', 'per-node'), default='one',
+                        help='one: every node in this process on one executor (default); '
+                        'per-node: a process per node')
+    parser.add_argument('--executor', choices=('events', 'single'), default='events',
+                        help='events: rclpy EventsExecutor (default); single: '
+                        'SingleThreadedExecutor')
     parser.add_argument('--record', metavar='PATH', default='',
                         help='also record every topic into a rosbag2 bag (MCAP) at PATH, '
                         'which must not exist')
     parser.add_argument('--no-reference', action='store_true',
                         help='do not start the reference node (e.g. for bike-lean replay)')
+    parser.add_argument('--fail-on-fall', action='store_true',
+                        help=f'exit {EXIT_FELL} if the bicycle fell')
     parser.add_argument('--quiet', action='store_true', help='no progress line')
     return parser
 
 
+def check_arguments(args):
+    """Check every option before any node starts; ParameterError names the bad one."""
+    params_dir = pathlib.Path(args.params)
+    if not params_dir.is_dir():
+        raise ParameterError(f'--params: {str(params_dir)[:200]}: not a directory')
+    from bike_lean_ros.control import config
+    from bike_lean_ros.model.parameters import BicycleParameters
+    bicycle = BicycleParameters.from_yaml(params_dir / 'bicycle.yaml')
+    if (params_dir / 'controller.yaml').is_file():
+        config.load(params_dir / 'controller.yaml')
+    if args.scenario:
+        from bike_lean_ros.control import scenario
+        scenario.load(args.scenario, bicycle['rR'])
+        args.scenario = str(pathlib.Path(args.scenario).resolve())
+    if args.duration is not None and not (0 < args.duration <= MAX_DURATION):
+        raise ParameterError(f'--duration: expected a number of seconds in (0, '
+                             f'{MAX_DURATION:g}], got {args.duration}')
+    if args.record:
+        record = pathlib.Path(args.record)
+        if record.exists():
+            raise ParameterError(f'--record: {args.record[:200]} exists already; not '
+                                 'overwriting it')
+        parent = record.resolve().parent
+        if not parent.is_dir():
+            raise ParameterError(f'--record: {str(parent)[:200]}: no such directory')
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise ParameterError(f'--record: {str(parent)[:200]}: not writable')
+        args.record = str(record.resolve())
+    if args.namespace:
+        from rclpy.exceptions import InvalidNamespaceException
+        from rclpy.validate_namespace import validate_namespace
+        namespace = args.namespace if args.namespace.startswith('/') else '/' + args.namespace
+        try:
+            validate_namespace(namespace)
+        except InvalidNamespaceException as error:
+            reason = str(error).splitlines()[0]
+            raise ParameterError(f'--namespace: {args.namespace[:200]!r}: {reason}') from None
+        args.namespace = namespace
+    return params_dir
+
+
+class Graph:
+    """The nodes of one run, in this process or in processes of their own."""
+
+    def __init__(self, args, params_dir):
+        self.args = args
+        self.params_dir = params_dir
+        self.children = {}      # name -> Popen (per-node nodes, the recorder)
+        self.nodes = {}         # name -> Node built here
+        self.context = self.executor = self.monitor = None
+
+    def node_list(self):
+        args = self.args
+        return tuple(n for n in NODES if not (n == 'reference' and args.no_reference))
+
+    def extra(self, node):
+        """Arguments that bringup adds for `node`: what the plant's start waits for."""
+        args = self.args
+        if node == 'plant':
+            extra = ['-p', f'start_subscribers:={1 + bool(args.record)}',
+                     '-p', f'start_clock_subscribers:={0 if args.no_reference else 1}']
+            if args.duration is not None:
+                extra += ['-p', f'end_time:={float(args.duration)}']
+            return extra
+        if node == 'recorder':
+            waits = ['clock', 'diagnostics', 'torque_cmd']
+            if args.mode == 'lockstep' and not args.no_reference:
+                waits.append('reference')
+            return ['-p', f'path:={args.record}', '-p', f'wait_for:={",".join(waits)}']
+        return []
+
+    def start(self):
+        """Start the recorder and the nodes; build the monitor (and the nodes, if here)."""
+        import rclpy
+        from rclpy.signals import SignalHandlerOptions
+        from bike_lean_ros.nodes import runtime
+        args = self.args
+        if args.record:
+            self.spawn('recorder')
+        self.context = rclpy.Context()
+        rclpy.init(args=graph_arguments(args.namespace), context=self.context,
+                   signal_handler_options=SignalHandlerOptions.NO)
+        self.executor = runtime.make_executor(args.executor, self.context)
+        for node in self.node_list():
+            if args.processes == 'one':
+                self.build(node)
+            else:
+                self.spawn(node)
+        monitor = rclpy.create_node('bringup_monitor', context=self.context)
+        self.monitor = Monitor(monitor)
+        self.executor.add_node(monitor)
+
+    def build(self, node):
+        """Build one node in this process, with its own arguments (a component)."""
+        import importlib
+        module = importlib.import_module(f'bike_lean_ros.nodes.{node}')
+        node_class = {'plant': 'PlantNode', 'controller': 'ControllerNode',
+                      'reference': 'ReferenceNode'}[node]
+        built = getattr(module, node_class)(
+            context=self.context, cli_args=node_arguments(
+                node, self.params_dir, self.args.mode, self.args.scenario, self.extra(node)))
+        self.nodes[node] = built
+        self.executor.add_node(built)
+
+    def spawn(self, node):
+        """Start one node in a process of its own (own session: bringup stops it)."""
+        args = self.args
+        command = [sys.executable, '-m', f'bike_lean_ros.nodes.{node}', '--executor',
+                   args.executor] + graph_arguments(args.namespace) + node_arguments(
+                       node, self.params_dir, args.mode, args.scenario, self.extra(node))
+        self.children[node] = subprocess.Popen(command, start_new_session=True,
+                                               env=dict(os.environ))
+
+    def dead(self):
+        """Return (name, status) of a node that stopped, or None."""
+        for name, process in self.children.items():
+            if process.poll() is not None:
+                return name, process.returncode
+        for name, node in self.nodes.items():
+            if node.exit_status is not None:
+                return name, node.exit_status
+        return None
+
+    def spin_once(self, timeout):
+        self.executor.spin_once(timeout_sec=timeout)
+
+    def stop(self):
+        """Stop the nodes, then the recorder last (it keeps what the others sent)."""
+        stop_children({n: p for n, p in self.children.items() if n != 'recorder'})
+        for node in self.nodes.values():
+            node.destroy_node()
+        if self.executor is not None:
+            self.executor.shutdown()
+        if self.monitor is not None:
+            self.monitor.node.destroy_node()
+        if self.context is not None:
+            self.context.try_shutdown()
+        stop_children(self.children)
+
+
+def follow(graph, args, stop, start):
+    """Spin until the run ends, a node dies or a signal comes; return the exit status."""
+    monitor = graph.monitor
+    tty = sys.stderr.isatty() and not args.quiet
+    last_print = 0.0
+    while not stop:
+        graph.spin_once(0.05)
+        dead = graph.dead()
+        if dead:
+            print(f'\nbringup: error: node {dead[0]} exited with status {dead[1]}; '
+                  'stopping the graph', file=sys.stderr)
+            return EXIT_CHILD_DIED
+        if args.duration is not None and monitor.finished():
+            if args.record:
+                linger = time.monotonic() + LINGER
+                while time.monotonic() < linger:
+                    graph.spin_once(0.05)
+            break
+        now = time.monotonic()
+        if tty and now - last_print > 0.5:
+            print('\r' + monitor.progress(now - start), end='', file=sys.stderr, flush=True)
+            last_print = now
+    if tty:
+        print(file=sys.stderr)
+    return 0
+
+
 def main(argv=None):
     """Run the graph; returns the exit status."""
+    from bike_lean_ros.nodes.runtime import StopFlag
+    stop = StopFlag()      # from here on a signal only asks the loops to stop
+    start = time.monotonic()
     args = build_parser().parse_args(argv)
-    params_dir = pathlib.Path(args.params)
     try:
-        if not params_dir.is_dir():
-            raise ParameterError(f'{params_dir}: --params: not a directory')
-        bicycle = BicycleParameters.from_yaml(params_dir / 'bicycle.yaml')
-        if args.scenario:
-            from bike_lean_ros.control import scenario
-            scenario.load(args.scenario, bicycle['rR'])
-            args.scenario = str(pathlib.Path(args.scenario).resolve())
-        if args.duration is not None and not args.duration > 0:
-            raise ParameterError(f'--duration: must be positive, got {args.duration}')
-        if args.record:
-            if pathlib.Path(args.record).exists():
-                raise ParameterError(f'--record: {args.record} exists already; not '
-                                     'overwriting it')
-            args.record = str(pathlib.Path(args.record).resolve())
-        if args.namespace and not args.namespace.startswith('/'):
-            args.namespace = '/' + args.namespace
+        params_dir = check_arguments(args)
     except ParameterError as error:
         print(f'bringup: error: {error}', file=sys.stderr)
         return EXIT_BAD_INPUT
-
-    def on_signal(signum, frame):
-        raise Stop()
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
-
-    children = {}
-    monitor = None
+    graph = Graph(args, params_dir)
     status = 0
-    start = time.monotonic()
-    tty = sys.stderr.isatty() and not args.quiet
     try:
-        nodes = tuple(n for n in NODES if not (n == 'reference' and args.no_reference)) + (
-            ('recorder',) if args.record else ())
-        for node in nodes:
-            extra = []
-            if node == 'plant':
-                # The controller, this monitor and the recorder listen to the states.
-                extra = ['-p', f'lockstep_subscribers:={2 + bool(args.record)}']
-                if args.duration is not None:
-                    extra += ['-p', f'end_time:={float(args.duration)}']
-            elif node == 'recorder':
-                extra = ['-p', f'path:={args.record}']
-                if args.mode == 'lockstep':
-                    extra += ['-p', f'wait_for:={RECORDER_WAITS_FOR}']
-            command = node_command(node, params_dir, args.mode, args.namespace, args.scenario,
-                                   extra)
-            # Own process group: a terminal's Ctrl-C reaches bringup, which stops them.
-            children[node] = subprocess.Popen(command, start_new_session=True,
-                                              env=dict(os.environ))
-            if node == 'plant' and args.record:
-                # Recording: the plant starts alone, so that the state it sends as it starts
-                # reaches no node; every node (and the bag) then sees the same re-sent states.
-                monitor = Monitor(args.namespace, bicycle['rR'])
-                while (monitor.node.count_publishers('clock') == 0
-                       and children[node].poll() is None):
-                    monitor.spin_once(0.05)
-        if monitor is None:
-            monitor = Monitor(args.namespace, bicycle['rR'])
-        last_print = 0.0
-        while True:
-            monitor.spin_once(0.05)
-            dead = [(n, p.returncode) for n, p in children.items() if p.poll() is not None]
-            if dead:
-                name, code = dead[0]
-                print(f'bringup: error: node {name} exited with status {code}; stopping '
-                      'the graph', file=sys.stderr)
-                status = EXIT_CHILD_DIED
-                break
-            if args.duration is not None and monitor.sim_time >= args.duration - 1e-9:
-                if args.mode != 'lockstep':
-                    break
-                # Lockstep: wait until the last tick is complete (its diagnostics and the
-                # answer to it seen), and a little more, so that what every node sent of
-                # it reaches every subscriber (the recorder) before the nodes stop.
-                end = args.duration - 1e-9
-                if monitor.answered >= end and monitor.diagnosed >= end:
-                    linger = time.monotonic() + LOCKSTEP_LINGER
-                    while time.monotonic() < linger:
-                        monitor.spin_once(0.05)
-                    break
-            now = time.monotonic()
-            if tty and now - last_print > 0.5:
-                wall = now - start
-                print(f'\r  t = {monitor.sim_time:8.3f} s  x{monitor.sim_time / wall:5.2f} '
-                      f'real time  speed {monitor.speed:6.3f} m/s  yaw rate '
-                      f'{monitor.yaw_rate:+.4f} rad/s', end='', file=sys.stderr, flush=True)
-                last_print = now
-    except Stop:
-        pass
+        try:
+            graph.start()
+        except ParameterError as error:
+            print(f'bringup: error: {error}', file=sys.stderr)
+            return EXIT_BAD_INPUT
+        status = follow(graph, args, stop, start)
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        # The recorder last: it keeps recording what the others send until they are gone.
-        stop_children({n: p for n, p in children.items() if n != 'recorder'})
-        stop_children(children)
-        if tty:
-            print(file=sys.stderr)
-        if monitor is not None:
-            print(monitor.summary(time.monotonic() - start))
-            monitor.close()
+        monitor = graph.monitor
+        summary = monitor.summary(time.monotonic() - start) if monitor else None
+        graph.stop()
+    if summary:
+        print(summary)
+    if status == 0 and args.fail_on_fall and monitor.fell() is not None:
+        return EXIT_FELL
     return status
 
 

@@ -14,7 +14,6 @@ import math
 from bike_lean_ros import names
 from bike_lean_ros.model.bicycle import PitchError
 import numpy as np
-from scipy.integrate import solve_ivp
 
 # Integration tolerances: tight enough that the energy of a torque-free run drifts by less
 # than 1e-8 (relative) over 10 s (see test_model.py).
@@ -84,6 +83,7 @@ class Plant:
             return min(limit - abs(y[lean]), rider_limit - abs(y[rider]))
         fall.terminal = True
 
+        from scipy.integrate import solve_ivp   # only for models built with compiled=False
         try:
             solution = solve_ivp(lambda t, y: self.model.state_derivative(y, torques),
                                  (0.0, dt), self.state, method='DOP853', rtol=RTOL,

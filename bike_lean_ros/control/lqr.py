@@ -4,15 +4,20 @@ LQR design with output weighting and set-point feedforward (Peterson & Hubbard 2
     u = -K x + (K F + N) r,   [x_eq; u_eq] = [[A, B], [G, H]]^-1 [0; r],
     F: top 7 rows, right 2 columns;  N: bottom 2 rows, right 2 columns,
 
-with K minimizing J = integral(z' Q z + u' R u) dt, z = G x (H = 0), i.e. control.lqr on
+with K minimizing J = integral(z' Q z + u' R u) dt, z = G x (H = 0): the LQR on
 Q_x = G' Q G. The reference r is (yaw rate, rear wheel rate) in rad/s, benchmark signs.
+
+The Riccati equation is solved by scipy's `solve_continuous_are`, which is what
+`control.lqr` calls without slycot (same K, to rounding): python-control itself takes about
+1.5 s to import (matplotlib and scipy.signal come with it), and the controller node designs
+at start and live, so it stays out of the node's start-up.
 """
 
 from dataclasses import dataclass
 
 from bike_lean_ros import names
-import control
 import numpy as np
+from scipy import linalg
 
 
 class DesignError(ValueError):
@@ -131,9 +136,16 @@ def decoupled_blocks(a, b, q, r):
     return blocks
 
 
+def lqr(a, b, q, r):
+    """Return the LQR gain K = R^-1 B' P and the closed-loop eigenvalues of A - B K."""
+    p = linalg.solve_continuous_are(a, b, q, r)
+    k = np.linalg.solve(r, b.T @ p)
+    return k, np.linalg.eigvals(a - b @ k)
+
+
 def lqr_by_blocks(a, b, q, r):
     """
-    control.lqr on each decoupled block; the gain is exactly zero between blocks.
+    Solve the LQR of each decoupled block; the gain is exactly zero between blocks.
 
     A block with states but no input must already be stable (it cannot be moved); one with
     inputs but no state gets zero gain.
@@ -148,8 +160,7 @@ def lqr_by_blocks(a, b, q, r):
             continue
         if not states:
             continue
-        kb, _, eb = control.lqr(a[ix], b[np.ix_(states, inputs)], q[ix],
-                                r[np.ix_(inputs, inputs)])
+        kb, eb = lqr(a[ix], b[np.ix_(states, inputs)], q[ix], r[np.ix_(inputs, inputs)])
         k[np.ix_(inputs, states)] = kb
         eigenvalues.extend(eb)
     return k, np.array(eigenvalues)
@@ -161,10 +172,10 @@ def design_lqr(linear_model, output_weights, input_weights):
     q, r = _check_weights(output_weights, input_weights, g.shape[0], b.shape[1])
     check_stabilizable(a, b, linear_model.speed)
     q_states = g.T @ q @ g
-    q_states = 0.5 * (q_states + q_states.T)  # exactly symmetric, as control.lqr checks
+    q_states = 0.5 * (q_states + q_states.T)  # exactly symmetric, as the Riccati solver wants
     try:
         k, closed_loop = lqr_by_blocks(a, b, q_states, r)
-    except (ValueError, np.linalg.LinAlgError, control.ControlArgument) as error:
+    except (ValueError, np.linalg.LinAlgError) as error:
         raise DesignError(f'LQR design failed at {linear_model.speed} m/s: {error}') from None
     f, n = feedforward_matrices(a, b, g)
     return Gains(linear_model.speed, np.asarray(k), n, f, q, r, np.asarray(closed_loop))
@@ -186,7 +197,7 @@ def design_lqi(linear_model, output_weights, input_weights, integral_weights):
     q_aug = 0.5 * (q_aug + q_aug.T)
     try:
         k_aug, closed_loop = lqr_by_blocks(a_aug, b_aug, q_aug, r)
-    except (ValueError, np.linalg.LinAlgError, control.ControlArgument) as error:
+    except (ValueError, np.linalg.LinAlgError) as error:
         raise DesignError(f'LQI design failed at {linear_model.speed} m/s: {error}') from None
     f, n_ff = feedforward_matrices(a, b, g)
     gains = Gains(linear_model.speed, np.asarray(k_aug)[:, :n], n_ff, f, q, r,

@@ -11,7 +11,6 @@ from dataclasses import dataclass
 from bike_lean_ros import names
 from bike_lean_ros.model.bicycle import COORDINATE_INDEX
 import numpy as np
-from scipy import optimize
 
 STEP = 1e-30
 
@@ -156,6 +155,7 @@ def _capsize_eigenvalue(model, speed):
 
 def critical_speeds(model, weave_bracket=(3.0, 5.5), capsize_bracket=(5.0, 8.0)):
     """Speeds [m/s] at which the weave real part and the capsize eigenvalue cross zero."""
+    from scipy import optimize   # analysis only: kept out of the nodes' start-up
     weave = optimize.brentq(lambda v: _weave_real_part(model, v), *weave_bracket,
                             xtol=1e-13, rtol=1e-15)
     capsize = optimize.brentq(lambda v: _capsize_eigenvalue(model, v), *capsize_bracket,

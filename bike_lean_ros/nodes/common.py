@@ -1,13 +1,11 @@
 """
-What the nodes share: parameter declaration, messages to and from model states, main().
+What the nodes share: parameter declaration and messages to and from model states.
 
 Nodes only translate: messages, parameters and time to the ROS-free core. All sign and axis
-changes go through `bike_lean_ros.conventions`.
+changes go through `bike_lean_ros.conventions`; how a node spins is `nodes/runtime.py`.
 """
 
 import math
-import signal
-import sys
 import time
 
 from bike_lean_ros import conventions, names, paths
@@ -18,15 +16,14 @@ from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor
-import rclpy
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.exceptions import InvalidParameterTypeException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 
-TIME_MODES = ('realtime', 'lockstep')
-STOP_POLL = 0.1    # [s wall] how often the spin looks whether a signal asked it to stop
+# realtime: paced by the wall clock, the latest command (lateness is the experiment);
+# lockstep: one control period per command, as fast as the machine allows; paced: lockstep
+# paced to the wall clock (load slows the run, never drops the bicycle).
+TIME_MODES = ('realtime', 'lockstep', 'paced')
 # Without rclpy's default QoS event handlers (two per publisher and subscription, each in
 # every wait of the executor: a fifth of a node's CPU at 200 Hz). Used for the graph's own
 # per-tick topics; the subscriptions of user inputs (torque_cmd, yaw_rate_ref, speed_ref,
@@ -53,43 +50,75 @@ def quiet_subscription(node, message_type, topic, callback, depth):
                                     event_callbacks=QUIET_SUBSCRIPTION)
 
 
-def declare(node, name, default, description):
-    """Declare a parameter with its description and return its value."""
+def where(node):
+    """Return how errors name a node's parameters: 'ROS parameters of /ns/node'."""
+    return f'ROS parameters of {node.get_fully_qualified_name()}'
+
+
+def declare(node, name, default, description, read_only=False):
+    """
+    Declare a parameter with its description and return its value.
+
+    A float parameter also takes an integer (`rate: 100` in a params file, `ros2 param set
+    rate 100`), returned as a float; read-only ones refuse `ros2 param set` with a reason.
+    """
+    numeric = isinstance(default, float)
+    descriptor = ParameterDescriptor(description=description, read_only=read_only,
+                                     dynamic_typing=numeric)
     try:
-        node.declare_parameter(name, default, ParameterDescriptor(description=description))
+        node.declare_parameter(name, default, descriptor)
     except InvalidParameterTypeException as error:
-        raise ParameterError(f'ROS parameters of {node.get_fully_qualified_name()}: {name}: '
-                             f'expected the type of {default!r} ({error})') from None
-    return node.get_parameter(name).value
+        raise ParameterError(f'{where(node)}: {name}: expected the type of {default!r} '
+                             f'({error})') from None
+    value = node.get_parameter(name).value
+    if numeric:
+        return as_float(value, where(node), name)
+    return value
+
+
+def as_float(value, source, name):
+    """Return an int or float parameter value as a float; ParameterError otherwise."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f'{source}: {name}: expected a number, got {value!r:.200}')
+    return float(value)
 
 
 def declare_bicycle_parameters(node):
-    """Declare the bicycle's parameters (defaults: config/bicycle.yaml) and validate them."""
+    """Declare the bicycle's parameters (read-only; defaults: config/bicycle.yaml)."""
     defaults = ros_parameters(read_yaml(paths.config_file('bicycle.yaml')), 'bicycle.yaml')
     values = {name: declare(node, name, float(value), f'bicycle parameter {name} (SI units, '
-                            'Meijaard 2007 / Peterson & Hubbard 2008 Table 2)')
+                            'Meijaard 2007 / Peterson & Hubbard 2008 Table 2)',
+                            read_only=True)
               for name, value in defaults.items()}
-    return BicycleParameters(values, source=f'ROS parameters of {node.get_fully_qualified_name()}')
+    return BicycleParameters(values, source=where(node))
 
 
 def declare_rate(node, use):
-    """Declare `rate`, the control rate [Hz] of controller.yaml, and check it is positive."""
-    rate = declare(node, 'rate', 200.0, f'control rate [Hz] (from controller.yaml): {use}')
-    if not (math.isfinite(rate) and rate > 0.0):
-        raise ParameterError(f'ROS parameters of {node.get_fully_qualified_name()}: rate: '
-                             f'must be a positive number, got {rate!r}')
+    """Declare `rate`, the control rate [Hz] of controller.yaml (read-only), and check it."""
+    rate = declare(node, 'rate', 200.0, f'control rate [Hz] (from controller.yaml): {use}',
+                   read_only=True)
+    if not (math.isfinite(rate) and 0.0 < rate <= 10000.0):
+        raise ParameterError(f'{where(node)}: rate: must be a number in (0, 10000] Hz, '
+                             f'got {rate!r}')
     return rate
 
 
 def declare_time_mode(node):
-    """Declare time_mode (realtime or lockstep) and check it."""
+    """Declare time_mode (realtime, lockstep or paced; read-only) and check it."""
     mode = declare(node, 'time_mode', 'realtime',
-                   'realtime: paced to the wall clock; lockstep: one control period per '
-                   'command, as fast as the machine allows')
+                   'realtime: paced to the wall clock, the latest command; lockstep: one '
+                   'control period per command, as fast as the machine allows; paced: '
+                   'lockstep paced to the wall clock', read_only=True)
     if mode not in TIME_MODES:
-        raise ParameterError(f'ROS parameters of {node.get_fully_qualified_name()}: '
-                             f'time_mode: expected realtime or lockstep, got {mode!r}')
+        raise ParameterError(f'{where(node)}: time_mode: expected one of '
+                             f'{", ".join(TIME_MODES)}, got {mode!r:.200}')
     return mode
+
+
+def refuse_sim_time(node, why):
+    """Raise ParameterError if use_sim_time is set on a node that owns or ignores /clock."""
+    if node.get_parameter('use_sim_time').value:
+        raise ParameterError(f'{where(node)}: use_sim_time: must be false: {why}')
 
 
 class BadMessage(ValueError):
@@ -138,35 +167,41 @@ def nanoseconds_of(stamp):
 S = names.FULL_STATE_INDEX
 
 
-def joint_state_message(stamp, state, rates, torques):
-    """Build the plant's sensor_msgs/JointState: steer, rider_lean, rear_wheel, front_wheel."""
+def new_joint_state():
+    """Return the plant's sensor_msgs/JointState, its names set, for `fill_joint_state`."""
+    return JointState(name=list(conventions.JOINTS))
+
+
+def fill_joint_state(msg, stamp, state, rates, torques):
+    """Fill the plant's JointState of steer, rider_lean, rear_wheel, front_wheel in place."""
     from bike_lean_ros.model.bicycle import COORDINATE_INDEX
-    model_positions = {'steer': state[S['steer']], 'rider_lean': state[S['rider_lean']],
-                       'rear_wheel': state[S['rear_wheel_angle']],
-                       'front_wheel': state[S['front_wheel_angle']]}
-    model_rates = {'steer': state[S['steer_rate']],
-                   'rider_lean': state[S['rider_lean_rate']],
-                   'rear_wheel': state[S['rear_wheel_rate']],
-                   'front_wheel': rates[COORDINATE_INDEX['front_wheel_angle']]}
-    model_efforts = {'steer': 0.0, 'rider_lean': torques[0], 'rear_wheel': torques[1],
-                     'front_wheel': 0.0}
-    msg = JointState()
-    msg.header.stamp = stamp
-    msg.name = list(conventions.JOINTS)
     signs = conventions.JOINT_SIGNS
-    msg.position = [signs[j] * float(model_positions[j]) for j in conventions.JOINTS]
-    msg.velocity = [signs[j] * float(model_rates[j]) for j in conventions.JOINTS]
-    msg.effort = [signs[j] * float(model_efforts[j]) for j in conventions.JOINTS]
+    msg.header.stamp = stamp
+    msg.position = [signs['steer'] * float(state[S['steer']]),
+                    signs['rider_lean'] * float(state[S['rider_lean']]),
+                    signs['rear_wheel'] * float(state[S['rear_wheel_angle']]),
+                    signs['front_wheel'] * float(state[S['front_wheel_angle']])]
+    msg.velocity = [signs['steer'] * float(state[S['steer_rate']]),
+                    signs['rider_lean'] * float(state[S['rider_lean_rate']]),
+                    signs['rear_wheel'] * float(state[S['rear_wheel_rate']]),
+                    signs['front_wheel'] * float(rates[COORDINATE_INDEX['front_wheel_angle']])]
+    msg.effort = [0.0, signs['rider_lean'] * float(torques[0]),
+                  signs['rear_wheel'] * float(torques[1]), 0.0]
     return msg
 
 
-def odometry_message(stamp, state, q, rates):
-    """Build the nav_msgs/Odometry of the rear contact point (base_link) in odom, REP 103."""
-    from bike_lean_ros.model.bicycle import COORDINATE_INDEX as C
+def new_odometry():
+    """Return the plant's nav_msgs/Odometry, its frames set, for `fill_odometry`."""
     msg = Odometry()
-    msg.header.stamp = stamp
     msg.header.frame_id = FRAME_ID
     msg.child_frame_id = CHILD_FRAME_ID
+    return msg
+
+
+def fill_odometry(msg, stamp, q, rates):
+    """Fill the Odometry of the rear contact point (base_link) in odom in place, REP 103."""
+    from bike_lean_ros.model.bicycle import COORDINATE_INDEX as C
+    msg.header.stamp = stamp
     yaw, lean, pitch = q[C['yaw']], q[C['lean']], q[C['pitch']]
     msg.pose.pose.position.x = float(q[C['x']])
     msg.pose.pose.position.y = conventions.YAW_SIGN * float(q[C['y']])
@@ -240,39 +275,3 @@ def torques_from_message(msg):
         raise BadMessage('non-finite', f'non-finite effort {list(msg.effort)}')
     return np.array([conventions.JOINT_SIGNS[j] * efforts[j]
                      for j in conventions.TORQUE_JOINTS])
-
-
-def run(node_class, args=None):
-    """
-    Build the node and spin it until Ctrl-C or SIGTERM, always cleaning up.
-
-    A signal stops the spin between callbacks, never inside one (within STOP_POLL s), so
-    that a tick's messages all go out or none do. Returns 0, or 2 when the node's
-    parameters are invalid (one line on stderr).
-    """
-    args = list(sys.argv if args is None else args)
-    if not any(a.startswith('/clock:=') for a in args):
-        # rclpy's time source listens on /clock; the plant publishes the relative `clock`,
-        # so under a namespace each graph keeps its own time.
-        args += ['--ros-args', '-r', '/clock:=clock']
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = []
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda number, frame: stop.append(number))
-    node = None
-    try:
-        node = node_class()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while not stop and rclpy.ok():
-            executor.spin_once(timeout_sec=STOP_POLL)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ParameterError as error:
-        print(f'{node_class.__name__}: error: {error}', file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0

@@ -6,48 +6,55 @@ references from yaw_rate_ref and speed_ref (std_msgs/Float64, rad/s REP 103 and 
 cmd_vel (geometry_msgs/Twist: linear.x speed, angular.z yaw rate) and, in lockstep, the
 reference node's stamped `reference` (geometry_msgs/TwistStamped). Output: torque_cmd
 (sensor_msgs/JointState, names rider_lean and rear_wheel, efforts in N m) stamped with the
-state it answers. It answers every new state at once (the plant publishes one per control
-period); in lockstep only after the stamped reference of that tick has arrived, in realtime
-with the latest reference.
+state it answers. It answers every new state once, at once (the plant publishes one per
+control period); in lockstep only after the stamped reference of that tick has arrived,
+otherwise with the latest reference. It needs no clock: stamps come with the states.
+
+Its diagnostics (1 Hz wall, and when the plant reports a change) carry the tracking figures
+over every tick answered (`control.tracking`), which bringup's summary prints. `ros2 param
+set` re-designs the law live (mode, design_speed, weights, ...): a setting that does not
+validate or design is refused with the reason, and the old law stays; the bicycle, `rate`
+and `time_mode` are read-only.
 """
 
 import math
+import time
 
 from bike_lean_ros import conventions, names
-from bike_lean_ros.control import config, modes
+from bike_lean_ros.control import config, modes, tracking
 from bike_lean_ros.control.lqr import DesignError
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.nodes import common
-from diagnostic_msgs.msg import DiagnosticArray
+from bike_lean_ros.nodes import common, runtime
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist, TwistStamped
 import numpy as np
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 WHEEL = names.STATE_INDEX['rear_wheel_rate']
+DIAGNOSTICS_PERIOD = 1.0   # [s wall]
+# Settings fixed for the node's life: the period is the graph's, not the controller's.
+READ_ONLY = ('rate',)
 
 
 class ControllerNode(Node):
     """ROS shell around a controller of `control.modes`."""
 
-    def __init__(self):
-        # The plant owns time: this node always runs on its clock.
-        super().__init__('controller', parameter_overrides=[
-            Parameter('use_sim_time', Parameter.Type.BOOL, True)])
+    NAME = 'controller'
+
+    def __init__(self, **node_options):
+        super().__init__(self.NAME, **node_options)
+        self.exit_status = None
         parameters = common.declare_bicycle_parameters(self)
         self.time_mode = common.declare_time_mode(self)
-        values = {s.name: common.declare(self, s.name, s.default, s.description)
+        values = {s.name: common.declare(self, s.name, s.default, s.description,
+                                         read_only=s.name in READ_ONLY)
                   for s in config.SETTINGS}
-        self.settings = config.validate(values, f'ROS parameters of '
-                                                f'{self.get_fully_qualified_name()}')
         self.model = Bicycle(parameters)
-        try:
-            self.law = modes.build(self.model, self.settings)
-        except DesignError as error:
-            raise ParameterError(f'{self.get_fully_qualified_name()}: {error}') from None
+        self.settings, self.law = self.design(values)
         self.radius = parameters['rR']
         self.warn = common.Warnings(self.get_logger())
         self.joint_state = None
@@ -59,20 +66,64 @@ class ControllerNode(Node):
         self.last_command = None
         self.pending = None
         self.resets_seen = None
+        self.plant_status = None
+        self.tracking = tracking.Tracking()
+        self.last_diagnostics = -math.inf
+        self.redesigned = None          # (settings, law) checked, waiting to be applied
 
         self.torque_pub = common.quiet_publisher(self, JointState, 'torque_cmd')
+        self.diag_pub = common.quiet_publisher(self, DiagnosticArray, 'diagnostics', 100)
         common.quiet_subscription(self, JointState, 'joint_states', self.on_joint_state, 10)
         common.quiet_subscription(self, common.Odometry, 'odom', self.on_odometry, 10)
         self.create_subscription(Float64, 'yaw_rate_ref', self.on_yaw_rate_ref, 10)
         self.create_subscription(Float64, 'speed_ref', self.on_speed_ref, 10)
         self.create_subscription(Twist, 'cmd_vel', self.on_cmd_vel, 10)
-        common.quiet_subscription(self, TwistStamped, 'reference', self.on_stamped_reference,
-                                  100)
+        if self.time_mode == 'lockstep':
+            common.quiet_subscription(self, TwistStamped, 'reference',
+                                      self.on_stamped_reference, 100)
         common.quiet_subscription(self, DiagnosticArray, 'diagnostics', self.on_diagnostics, 10)
+        self.create_timer(DIAGNOSTICS_PERIOD, self.publish_diagnostics)
+        self.add_on_set_parameters_callback(self.check_parameters)
+        self.add_post_set_parameters_callback(self.apply_parameters)
         self.get_logger().info(f'{self.law.mode} controller at {self.settings["rate"]} Hz, '
                                f'{self.time_mode}')
 
-    # -- references ------------------------------------------------------------------------
+    # -- design and live parameters -------------------------------------------------------------
+    def design(self, values):
+        """Return (settings, law) of parameter values; ParameterError says what is wrong."""
+        settings = config.validate(values, common.where(self))
+        try:
+            return settings, modes.build(self.model, settings)
+        except DesignError as error:
+            raise ParameterError(f'{common.where(self)}: {error}') from None
+
+    def check_parameters(self, parameters):
+        """Validate and design a live change; refuse it with the reason if it fails."""
+        changes = {p.name: p.value for p in parameters if p.name in config.BY_NAME}
+        if not changes:
+            return SetParametersResult(successful=True)
+        values = dict(self.settings, **changes)
+        try:
+            for name, value in changes.items():
+                if isinstance(config.BY_NAME[name].default, float):
+                    values[name] = common.as_float(value, common.where(self), name)
+            self.redesigned = self.design(values)
+        except ParameterError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+
+    def apply_parameters(self, parameters):
+        """Take the law designed by check_parameters; the references are clamped anew."""
+        if self.redesigned is None:
+            return
+        self.settings, self.law = self.redesigned
+        self.redesigned = None
+        self.get_logger().info(f're-designed: {self.law.mode} at design speed '
+                               f'{self.settings["design_speed"]:g} m/s')
+        if self.requested is not None:
+            self.reference = self._set_reference()
+
+    # -- references -----------------------------------------------------------------------------
     def _finite(self, what, value, positive=False):
         """Return value if it can be a reference, else None (with a throttled warning)."""
         if not math.isfinite(value):
@@ -152,7 +203,7 @@ class ControllerNode(Node):
         except (ValueError, IndexError):
             return 0.0
 
-    # -- state -----------------------------------------------------------------------------
+    # -- state ----------------------------------------------------------------------------------
     def on_joint_state(self, msg):
         self.joint_state = msg
         self._state_arrived(resend_answer=False)
@@ -163,14 +214,21 @@ class ControllerNode(Node):
         self._state_arrived(resend_answer=True)
 
     def on_diagnostics(self, msg):
-        """Reset the law's own state (integrators, actuator) when the plant was reset."""
+        """Follow the plant: reset the law's own state on a reset; report on a change."""
         for status in msg.status:
-            for value in status.values:
-                if value.key == 'resets':
-                    if self.resets_seen is not None and value.value != self.resets_seen:
-                        self.law.reset()
-                        self.get_logger().info('plant reset: controller state reset')
-                    self.resets_seen = value.value
+            if not status.name.endswith(': bicycle'):
+                continue
+            values = {v.key: v.value for v in status.values}
+            resets = values.get('resets')
+            if self.resets_seen is not None and resets != self.resets_seen:
+                self.law.reset()
+                self.get_logger().info('plant reset: controller state reset')
+            self.resets_seen = resets
+            said = (status.message, values.get('finished'))
+            if said != self.plant_status:
+                # Finished or fallen: the tracking figures of every tick answered, now.
+                self.plant_status = said
+                self.publish_diagnostics(force=True)
 
     def _complete_state(self):
         """Return (stamp ns, x, z) when joint_states and odom carry one stamp, else None."""
@@ -191,16 +249,17 @@ class ControllerNode(Node):
         Answer each new complete state once, as soon as it is complete.
 
         The plant publishes one state per control period, so this is the controller's tick
-        at `rate`, without the up-to-one-period delay a separate timer would add. In lockstep
-        the answer also waits for the stamped reference of that tick.
+        at `rate`. A state sent again (the plant re-sends one nobody answered: this node may
+        have restarted) gets the same answer again. In lockstep the answer also waits for
+        the stamped reference of that tick.
         """
         complete = self._complete_state()
         if complete is None:
             return
         stamp = complete[0]
         if self.last_stamp is not None and stamp == self.last_stamp:
-            if self.time_mode == 'lockstep' and resend_answer:
-                self.torque_pub.publish(self.last_command)   # a re-sent state: same answer
+            if resend_answer:
+                self.torque_pub.publish(self.last_command)
             return
         if self.time_mode != 'lockstep' or stamp in self.stamped_references:
             self._answer(*complete)
@@ -211,6 +270,7 @@ class ControllerNode(Node):
         """Evaluate the law once for the state of `stamp` and publish torque_cmd."""
         if self.last_stamp is not None and stamp < self.last_stamp:
             self.law.reset()     # the plant restarted: time went back
+            self.tracking = tracking.Tracking()
             self.get_logger().info('simulation time went back: controller state reset')
         if self.time_mode == 'lockstep':
             reference = self.stamped_references[stamp]
@@ -224,11 +284,42 @@ class ControllerNode(Node):
         self.last_command = common.torque_message(common.stamp_from_nanoseconds(stamp),
                                                   torques)
         self.torque_pub.publish(self.last_command)
+        self.tracking.update(float(z[0]), float(z[1]), reference, torques)
+
+    # -- diagnostics ----------------------------------------------------------------------------
+    def publish_diagnostics(self, force=False):
+        """Publish the tracking figures (REP 103 signs) once a second, or now if forced."""
+        now = time.monotonic()
+        if not force and now - self.last_diagnostics < 0.5 * DIAGNOSTICS_PERIOD:
+            return
+        self.last_diagnostics = now
+        t = self.tracking
+        sign = conventions.YAW_SIGN
+        speed = conventions.rear_wheel_rate_to_speed(t.rear_wheel_rate, self.radius)
+        status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: tracking',
+                                  hardware_id='bike_lean_ros', level=DiagnosticStatus.OK,
+                                  message=f'{self.law.mode}')
+        status.values = [KeyValue(key=k, value=v) for k, v in (
+            ('mode', self.law.mode),
+            ('design_speed [m/s]', f'{self.settings["design_speed"]:g}'),
+            ('last stamp [ns]', '' if self.last_stamp is None else str(self.last_stamp)),
+            ('ticks answered', str(t.ticks)),
+            ('yaw_rate [rad/s]', f'{sign * t.yaw_rate:.9f}'),
+            ('yaw_rate_ref [rad/s]', f'{sign * t.yaw_rate_ref:.9f}'),
+            ('speed [m/s]', f'{speed:.9f}'),
+            ('final yaw-rate error [rad/s]', f'{sign * t.final_yaw_rate_error:.9f}'),
+            ('RMS yaw-rate error [rad/s]', f'{t.rms_yaw_rate_error:.9f}'),
+            ('peak rider lean torque [N m]', f'{t.peak_rider_lean_torque:.6f}'),
+            ('peak rear wheel torque [N m]', f'{t.peak_rear_wheel_torque:.6f}'))]
+        msg = DiagnosticArray(status=[status])
+        if self.last_stamp is not None:
+            msg.header.stamp = common.stamp_from_nanoseconds(self.last_stamp)
+        self.diag_pub.publish(msg)
 
 
 def main(args=None):
     """Run the controller node."""
-    return common.run(ControllerNode, args)
+    return runtime.run(ControllerNode, args)
 
 
 if __name__ == '__main__':

@@ -2,232 +2,429 @@
 The plant node: integrates the nonlinear bicycle and owns simulation time.
 
 Every control period it advances `sim.Plant` by one step with the torques held and
-publishes, with one stamp: clock, joint_states, odom and diagnostics. In `realtime` it
-ticks on a wall timer (paced by real_time_factor) with the latest command; in `lockstep` it
-advances only when the command stamped for the current tick arrives, re-sending the current
-state until it does. Services: ~/reset (back to the initial state, time runs on) and
-~/pause.
+publishes, with one stamp, clock, joint_states and odom; diagnostics go out once a
+`diagnostics_period` (wall) and at once when the status changes (the diagnostic_updater
+convention). Time modes (`time_mode`, read-only):
+
+- lockstep: the plant steps when the command stamped for the current tick arrives, as fast
+  as the machine allows (deterministic);
+- paced: the same, but a tick goes out no earlier than its wall time at real_time_factor;
+  when the graph cannot keep up, simulation time falls behind (the achieved factor is in
+  diagnostics), the bicycle never gets a late or zero torque;
+- realtime: a wall timer steps with the latest command; after watchdog_ticks without a fresh
+  one, zero torque (counted in diagnostics as zero-torque ticks).
+
+In every mode simulation time holds at 0 until the controller (a torque_cmd publisher) and
+`start_subscribers` state subscribers are matched, and the first step waits for the first
+command; after `start_timeout` wall seconds of waiting the node gives up (exit 1). In
+lockstep and paced, a state nobody answered for `resend_period` is published again (for a
+controller that restarted); subscribers take each stamp once. Services: ~/reset (back to
+the initial state, time runs on) and ~/pause.
 """
 
 import math
 import time
 
-from bike_lean_ros import sim
+from bike_lean_ros import conventions, sim
 from bike_lean_ros.control import scenario
+from bike_lean_ros.exit_codes import EXIT_CHILD_DIED
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.nodes import common
+from bike_lean_ros.nodes import common, runtime
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
+HOUSEKEEPING = 0.05   # [s wall] period of the start check, re-sends and diagnostics
+# Parameters that may change while the plant runs, and how each is checked.
+LIVE_POSITIVE = ('real_time_factor', 'lean_limit', 'rider_lean_limit', 'resend_period',
+                 'diagnostics_period')
+
 
 class PlantNode(Node):
-    """ROS shell around `sim.Plant`."""
+    """ROS shell around `sim.Plant`: integrates the bicycle and owns simulation time."""
 
-    def __init__(self):
-        super().__init__('plant')
+    NAME = 'plant'
+
+    def __init__(self, **node_options):
+        super().__init__(self.NAME, **node_options)
+        common.refuse_sim_time(self, 'the plant publishes the clock; it cannot run on one')
+        self.exit_status = None
         parameters = common.declare_bicycle_parameters(self)
         self.time_mode = common.declare_time_mode(self)
         rate = common.declare_rate(self, 'the plant steps once a control period')
-        self.real_time_factor = common.declare(
-            self, 'real_time_factor', 1.0, 'realtime: simulated seconds per wall second')
-        lean_limit = common.declare(self, 'lean_limit', sim.DEFAULT_LEAN_LIMIT,
-                                    '|lean| [rad] at which the bicycle has fallen')
-        rider_lean_limit = common.declare(
-            self, 'rider_lean_limit', sim.DEFAULT_RIDER_LEAN_LIMIT,
-            '|rider lean| [rad] relative to the frame at which the rider has fallen')
-        self.watchdog_ticks = common.declare(
-            self, 'watchdog_ticks', 3, 'realtime: ticks without a fresh command before the '
-            'plant applies zero torque')
-        scenario_file = common.declare(
-            self, 'scenario', '', 'scenario file whose initial state starts the run '
-            '(empty: config/scenarios/paper.yaml)')
-        self.end_time = common.declare(
-            self, 'end_time', 0.0, 'simulated time [s] at which the plant stops advancing '
-            '(0: never)')
-        self.subscribers = common.declare(
-            self, 'lockstep_subscribers', 1, 'lockstep: joint_states and odom subscribers '
-            'to wait for before the first step (the controller, plus any recorder)')
-        self.resend_period = common.declare(
-            self, 'lockstep_resend_period', 0.2,
-            'lockstep: wall seconds between re-sends of a state nobody answered')
-        where = f'ROS parameters of {self.get_fully_qualified_name()}'
-        for name, value in (('real_time_factor', self.real_time_factor),
-                            ('lean_limit', lean_limit),
-                            ('rider_lean_limit', rider_lean_limit),
-                            ('lockstep_resend_period', self.resend_period)):
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ParameterError(f'{where}: {name}: must be a positive number, '
-                                     f'got {value!r}')
-        for name, value in (('watchdog_ticks', self.watchdog_ticks),
-                            ('lockstep_subscribers', self.subscribers)):
-            if not (isinstance(value, int) and value >= 1):
-                raise ParameterError(f'{where}: {name}: must be a whole number >= 1, '
-                                     f'got {value!r}')
-        if not (isinstance(self.end_time, float) and self.end_time >= 0):
-            raise ParameterError(f'{where}: end_time: must be a number >= 0')
-
+        self.settings = self._declare_settings()
         self.model = Bicycle(parameters)
         self.warn = common.Warnings(self.get_logger())
-        path = scenario_file or common.paths.config_file('scenarios/paper.yaml')
-        play = scenario.load(path, parameters['rR'])
+        play = scenario.load(self.settings['scenario']
+                             or common.paths.config_file('scenarios/paper.yaml'),
+                             parameters['rR'])
         self.plant = sim.Plant(self.model, sim.initial_state(self.model, play.initial),
-                               lean_limit=lean_limit, rider_lean_limit=rider_lean_limit)
+                               lean_limit=self.settings['lean_limit'],
+                               rider_lean_limit=self.settings['rider_lean_limit'])
         self.dt = 1.0 / rate
         self.dt_ns = round(1e9 / rate)
+        self.end_ns = round(self.settings['end_time'] * 1e9)
         self.tick = 0
         self.applied = np.zeros(2)
         self.command = None          # (stamp ns, torques) of the latest valid command
+        self.started = False         # the controller and the subscribers are there
+        self.commanded = False       # a command has arrived since the start
+        self.due = False             # paced: the current tick's wall time has come
         self.stale = False
         self.paused = False
-        self.resets = 0
-        self.rejected = 0
+        self.counts = {'resets': 0, 'rejected': 0, 'zero_torque': 0, 'late': 0, 'resends': 0}
+        self.fall_reported = False
+        self.waiting_since = time.monotonic()
+        self.last_publish = -math.inf
+        self.last_diagnostics = (-math.inf, None)   # (wall time, what it said)
+        self.factor = (time.monotonic(), 0, math.nan)  # (wall, tick, achieved factor)
 
+        self.clock_msg, self.joint_msg = Clock(), common.new_joint_state()
+        self.odom_msg = common.new_odometry()
         self.clock_pub = common.quiet_publisher(self, Clock, 'clock')
         self.joint_pub = common.quiet_publisher(self, JointState, 'joint_states')
         self.odom_pub = common.quiet_publisher(self, common.Odometry, 'odom')
-        self.diag_pub = common.quiet_publisher(self, DiagnosticArray, 'diagnostics')
+        self.diag_pub = common.quiet_publisher(self, DiagnosticArray, 'diagnostics', 100)
         self.create_subscription(JointState, 'torque_cmd', self.on_command, 10)
         self.create_service(Trigger, '~/reset', self.on_reset)
         self.create_service(SetBool, '~/pause', self.on_pause)
-        if self.time_mode == 'realtime':
-            self.create_timer(self.dt / self.real_time_factor, self.on_timer)
-        else:
-            self.create_timer(self.resend_period / 2, self.resend_if_idle)
-        self.last_publish = 0.0
-        # Lockstep publishes the first state only once every expected subscriber listens, so
-        # that nobody misses tick 0; realtime starts at once.
-        self.started = self.time_mode == 'realtime'
-        self.try_start()
+        self.tick_timer = None
+        self.create_timer(HOUSEKEEPING, self.housekeeping)
+        self.add_on_set_parameters_callback(self.check_parameters)
+        self.add_post_set_parameters_callback(self.apply_parameters)
+        self.get_logger().info(f'{self.time_mode} at {rate:g} Hz; waiting for '
+                               f'{self.waiting_for() or "nothing"}')
 
-    # -- time ------------------------------------------------------------------------------
+    def _declare_settings(self):
+        d = common.declare
+        values = {
+            'real_time_factor': d(self, 'real_time_factor', 1.0, 'realtime and paced: '
+                                  'simulated seconds per wall second (live)'),
+            'lean_limit': d(self, 'lean_limit', sim.DEFAULT_LEAN_LIMIT,
+                            '|lean| [rad] at which the bicycle has fallen (live)'),
+            'rider_lean_limit': d(self, 'rider_lean_limit', sim.DEFAULT_RIDER_LEAN_LIMIT,
+                                  '|rider lean| [rad] relative to the frame at which the '
+                                  'rider has fallen (live)'),
+            'watchdog_ticks': d(self, 'watchdog_ticks', 3, 'realtime: ticks without a fresh '
+                                'command before the plant applies zero torque (live)'),
+            'scenario': d(self, 'scenario', '', 'scenario file whose initial state starts '
+                          'the run (empty: config/scenarios/paper.yaml)', read_only=True),
+            'end_time': d(self, 'end_time', 0.0, 'simulated time [s] at which the plant '
+                          'stops advancing (0: never)', read_only=True),
+            'start_subscribers': d(self, 'start_subscribers', 1, 'joint_states and odom '
+                                   'subscribers to wait for before the first tick',
+                                   read_only=True),
+            'start_clock_subscribers': d(self, 'start_clock_subscribers', 0, 'clock '
+                                         'subscribers to wait for before the first tick',
+                                         read_only=True),
+            'start_timeout': d(self, 'start_timeout', 60.0, 'wall seconds to wait for the '
+                               'controller and subscribers before giving up (0: forever)',
+                               read_only=True),
+            'resend_period': d(self, 'resend_period', 1.0, 'lockstep and paced: wall '
+                               'seconds before an unanswered state is published again (live)'),
+            'diagnostics_period': d(self, 'diagnostics_period', 1.0, 'wall seconds between '
+                                    'diagnostics (also sent at once on a change; live)'),
+        }
+        source = common.where(self)
+        for name in LIVE_POSITIVE:
+            check_positive(source, name, values[name])
+        for name in ('watchdog_ticks', 'start_subscribers'):
+            check_count(source, name, values[name], 1)
+        check_count(source, 'start_clock_subscribers', values['start_clock_subscribers'], 0)
+        for name in ('end_time', 'start_timeout'):
+            if not (math.isfinite(values[name]) and 0.0 <= values[name] <= 1e9):
+                raise ParameterError(f'{source}: {name}: must be a number in [0, 1e9], got '
+                                     f'{values[name]!r}')
+        return values
+
+    # -- parameters at run time ---------------------------------------------------------------
+    def check_parameters(self, parameters):
+        """Refuse a live change that is not valid; read-only ones rclpy refuses itself."""
+        for parameter in parameters:
+            try:
+                value = parameter.value
+                if parameter.name in LIVE_POSITIVE:
+                    check_positive(parameter.name, parameter.name,
+                                   common.as_float(value, parameter.name, parameter.name))
+                elif parameter.name == 'watchdog_ticks':
+                    check_count(parameter.name, parameter.name, value, 1)
+            except ParameterError as error:
+                return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+
+    def apply_parameters(self, parameters):
+        """Apply live changes: limits and the watchdog at once, a new rate on the timer."""
+        for parameter in parameters:
+            if parameter.name in LIVE_POSITIVE or parameter.name == 'watchdog_ticks':
+                value = parameter.value
+                self.settings[parameter.name] = (value if parameter.name == 'watchdog_ticks'
+                                                 else float(value))
+        self.plant.lean_limit = self.settings['lean_limit']
+        self.plant.rider_lean_limit = self.settings['rider_lean_limit']
+        if any(p.name == 'real_time_factor' for p in parameters) and self.tick_timer:
+            self.destroy_timer(self.tick_timer)
+            self.tick_timer = None
+            self.start_ticking()
+
+    # -- start ----------------------------------------------------------------------------------
+    def waiting_for(self):
+        """Return what the start still waits for, in words ('' when nothing)."""
+        missing = []
+        if self.count_publishers('torque_cmd') < 1:
+            missing.append('the controller (a torque_cmd publisher)')
+        want = self.settings['start_subscribers']
+        have = min(self.count_subscribers('joint_states'), self.count_subscribers('odom'))
+        if have < want:
+            missing.append(f'{want} joint_states and odom subscribers ({have} so far)')
+        want = self.settings['start_clock_subscribers']
+        have = self.count_subscribers('clock')
+        if have < want:
+            missing.append(f'{want} clock subscribers ({have} so far)')
+        return ', '.join(missing)
+
+    def try_start(self):
+        """Publish tick 0 once everything the start waits for is there; give up on timeout."""
+        missing = self.waiting_for()
+        if not missing:
+            self.started = True
+            self.get_logger().info('started: publishing tick 0')
+            self.publish()
+            self.start_ticking()
+            return
+        timeout = self.settings['start_timeout']
+        if timeout and time.monotonic() - self.waiting_since > timeout:
+            self.get_logger().error(f'gave up after {timeout:g} s waiting for {missing}')
+            self.exit_status = EXIT_CHILD_DIED
+
+    def start_ticking(self):
+        """Realtime and paced: the wall timer of the control period at real_time_factor."""
+        if self.time_mode != 'lockstep':
+            self.tick_timer = self.create_timer(self.dt / self.settings['real_time_factor'],
+                                                self.on_timer)
+
+    # -- time -----------------------------------------------------------------------------------
     @property
     def now_ns(self):
         """Return the simulation time [ns] of the current state."""
         return self.tick * self.dt_ns
 
+    def at_end(self):
+        """Return whether simulation time has reached end_time (never if it is 0)."""
+        return bool(self.end_ns) and self.now_ns >= self.end_ns
+
+    def finished(self):
+        """Return whether the run is over: at end_time, and the last tick was answered."""
+        return self.at_end() and self.fresh_command() is not None
+
     def advance(self, torques):
-        """Advance one control period with `torques` (model signs) held."""
-        if self.at_end():
+        """Advance one control period with `torques` (model signs) held, and publish."""
+        if self.at_end() or self.paused:
             return
         self.applied = np.asarray(torques, dtype=float)
-        failed_before = self.plant.failure
         self.plant.step(self.applied, self.dt)
-        if self.plant.failure and not failed_before:
-            self.get_logger().error(f'{self.plant.failure}; the bicycle is frozen as fallen '
-                                    '(~/reset starts again)')
         self.tick += 1
+        self.due = False
+        if self.plant.fallen and not self.fall_reported:
+            self.report_fall()
         self.publish()
 
+    def report_fall(self):
+        """Log the fall once, at error level, with its time and angles."""
+        self.fall_reported = True
+        state = self.plant.state
+        lean, rider = state[common.S['lean']], state[common.S['rider_lean']]
+        why = self.plant.failure or (
+            f'lean {lean:+.4f} rad ({math.degrees(lean):+.1f} deg), rider lean '
+            f'{rider:+.4f} rad ({math.degrees(rider):+.1f} deg); limits '
+            f'{self.plant.lean_limit:.4f} and {self.plant.rider_lean_limit:.4f} rad')
+        self.get_logger().error(f'the bicycle fell at t = {self.plant.fall_time:.4f} s: '
+                                f'{why}; frozen until ~/reset')
+
+    def fresh_command(self):
+        """Return the torques of the command for the current tick, or None."""
+        if self.command is not None and self.command[0] == self.now_ns:
+            return self.command[1]
+        return None
+
     def on_timer(self):
-        """Realtime tick: step with the latest command, or zero torque if it is stale."""
-        if self.paused:
+        """Realtime and paced tick of the wall timer."""
+        if self.paused or self.at_end():
             return
-        fresh = (self.command is not None
-                 and self.now_ns - self.command[0] < self.watchdog_ticks * self.dt_ns)
-        if not fresh and not self.stale:
-            self.get_logger().warning('no fresh torque_cmd: applying zero torque')
+        if self.time_mode == 'paced':
+            torques = self.fresh_command()
+            if torques is None:
+                if not self.due:
+                    self.counts['late'] += 1
+                self.due = True          # step as soon as the command arrives
+            else:
+                self.advance(torques)
+            return
+        if not self.commanded:
+            return                       # the first step waits for the first command
+        age = self.now_ns - self.command[0]
+        fresh = age < self.settings['watchdog_ticks'] * self.dt_ns
+        if not fresh:
+            self.counts['zero_torque'] += 1
+            self.warn('stale', f'no fresh torque_cmd for {age * 1e-9:.3f} s of simulated '
+                      'time: applying zero torque')
         self.stale = not fresh
         self.advance(self.command[1] if fresh else np.zeros(2))
 
     def on_command(self, msg):
-        """Check a torque_cmd; in lockstep, the command for this tick advances time."""
+        """Check a torque_cmd; in lockstep (and paced, when due) it advances time."""
         try:
             torques = common.torques_from_message(msg)
         except common.BadMessage as error:
-            self.rejected += 1
+            self.counts['rejected'] += 1
             self.warn(error.kind, f'torque_cmd ignored: {error}')
             return
         stamp = common.nanoseconds_of(msg.header.stamp)
+        if self.command is not None and stamp < self.command[0] and self.commanded:
+            return    # an answer to an older state (a re-send, or a controller restarting)
         self.command = (stamp, torques)
-        if (self.time_mode == 'lockstep' and self.started and stamp == self.now_ns
-                and not self.paused):
+        if not self.started:
+            return
+        if self.at_end():
+            self.publish_diagnostics()    # the last tick is answered: finished
+        self.commanded = True
+        if stamp != self.now_ns or self.paused:
+            return
+        if self.time_mode == 'lockstep' or (self.time_mode == 'paced' and self.due):
             self.advance(torques)
 
-    def try_start(self):
-        """Publish the first state, in lockstep once the expected subscribers listen."""
-        if self.started or min(self.count_subscribers('joint_states'),
-                               self.count_subscribers('odom')) >= self.subscribers:
-            self.started = True
-            self.publish()
-
-    def resend_if_idle(self):
-        """Lockstep: publish the current state again if no command answered it for a while."""
+    def housekeeping(self):
+        """Start check, re-send of an unanswered state, diagnostics at their period."""
+        if self.exit_status is not None:
+            return
         if not self.started:
             self.try_start()
-        elif (time.monotonic() - self.last_publish >= self.resend_period
-              and not self.at_end()):
+        elif (self.time_mode != 'realtime' or not self.commanded) and not self.at_end() \
+                and time.monotonic() - self.last_publish >= self.settings['resend_period'] \
+                and not self.paused and self.fresh_command() is None:
+            self.counts['resends'] += 1
             self.publish()
+        self.publish_diagnostics()
 
-    def at_end(self):
-        """Return whether simulation time has reached end_time (never if it is 0)."""
-        return bool(self.end_time) and self.now_ns >= round(self.end_time * 1e9)
-
-    # -- services --------------------------------------------------------------------------
+    # -- services -------------------------------------------------------------------------------
     def on_reset(self, request, response):
         """Back to the initial state; simulation time keeps running forward."""
         self.plant.restore_initial_state()
         self.applied = np.zeros(2)
-        self.resets += 1
-        self.publish()
+        self.counts['resets'] += 1
+        self.fall_reported = False
+        if self.started:
+            self.publish()
         response.success = True
         response.message = f'reset to the initial state at t = {self.now_ns * 1e-9:.3f} s'
         return response
 
     def on_pause(self, request, response):
-        """Pause (true) or resume (false) the integration."""
+        """Pause (true) or resume (false) the integration; diagnostics go on."""
         self.paused = bool(request.data)
+        if not self.paused and self.time_mode == 'lockstep' and self.started \
+                and self.fresh_command() is not None:
+            self.advance(self.fresh_command())     # the command that came while paused
+        self.publish_diagnostics()
         response.success = True
         response.message = 'paused' if self.paused else 'running'
         return response
 
-    # -- output ----------------------------------------------------------------------------
+    # -- output ---------------------------------------------------------------------------------
     def publish(self):
-        """Publish clock, joint_states, odom and diagnostics of the current state."""
+        """Publish clock, joint_states and odom of the current state, with one stamp."""
         stamp = common.stamp_from_nanoseconds(self.now_ns)
-        state = self.plant.state
-        q, rates = self.model.rates(state)
-        clock = Clock()
-        clock.clock = stamp
-        self.clock_pub.publish(clock)
-        self.joint_pub.publish(common.joint_state_message(stamp, state, rates, self.applied))
-        self.odom_pub.publish(common.odometry_message(stamp, state, q, rates))
-        self.diag_pub.publish(self.diagnostics(stamp))
+        q, rates = self.model.rates(self.plant.state)
+        self.clock_msg.clock = stamp
+        self.clock_pub.publish(self.clock_msg)
+        self.joint_pub.publish(common.fill_joint_state(self.joint_msg, stamp,
+                                                       self.plant.state, rates, self.applied))
+        self.odom_pub.publish(common.fill_odometry(self.odom_msg, stamp, q, rates))
         self.last_publish = time.monotonic()
+        self.publish_diagnostics()
 
-    def diagnostics(self, stamp):
-        """Build the diagnostic_msgs/DiagnosticArray: OK, stale command, or fallen."""
-        status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: bicycle',
-                                  hardware_id='bike_lean_ros')
+    def status(self):
+        """Return (level, message) of the bicycle now."""
         if self.plant.fallen:
-            status.level, status.message = DiagnosticStatus.ERROR, 'fallen'
-        elif self.stale:
-            status.level, status.message = DiagnosticStatus.WARN, 'stale command'
-        elif self.paused:
-            status.level, status.message = DiagnosticStatus.OK, 'paused'
-        else:
-            status.level, status.message = DiagnosticStatus.OK, 'OK'
-        lean = self.plant.state[common.S['lean']]
-        rider = self.plant.state[common.S['rider_lean']]
+            return DiagnosticStatus.ERROR, 'fallen'
+        if not self.started:
+            return DiagnosticStatus.WARN, 'waiting'
+        if self.stale:
+            return DiagnosticStatus.WARN, 'stale command'
+        if self.paused:
+            return DiagnosticStatus.OK, 'paused'
+        if self.finished():
+            return DiagnosticStatus.OK, 'finished'
+        return DiagnosticStatus.OK, 'OK'
+
+    def publish_diagnostics(self):
+        """Publish diagnostics at diagnostics_period, and at once when the status changed."""
+        now = time.monotonic()
+        said = (self.status(), self.counts['resets'], self.counts['rejected'])
+        last_time, last_said = self.last_diagnostics
+        if said == last_said and now - last_time < self.settings['diagnostics_period']:
+            return
+        wall, tick, factor = self.factor
+        if now - wall >= self.settings['diagnostics_period'] or not math.isfinite(factor):
+            if now > wall:
+                factor = (self.tick - tick) * self.dt / (now - wall)
+            self.factor = (now, self.tick, factor)
+        self.last_diagnostics = (now, said)
+        stamp = common.stamp_from_nanoseconds(self.now_ns)
+        msg = DiagnosticArray(status=[self.diagnostic_status(factor)])
+        msg.header.stamp = stamp
+        self.diag_pub.publish(msg)
+
+    def diagnostic_status(self, factor):
+        """Return the DiagnosticStatus of the bicycle: what it does, its counts."""
+        (level, message) = self.status()
+        if message == 'waiting':
+            message = f'waiting for {self.waiting_for() or "the first command"}'
+        status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: bicycle',
+                                  hardware_id='bike_lean_ros', level=level, message=message)
+        state = self.plant.state
+        speed = conventions.rear_wheel_rate_to_speed(state[common.S['rear_wheel_rate']],
+                                                     self.model.parameters['rR'])
         status.values = [KeyValue(key=k, value=v) for k, v in (
-            ('time_mode', self.time_mode), ('lean [rad]', f'{lean:.6f}'),
-            ('rider_lean [rad]', f'{rider:.6f}'),
+            ('time_mode', self.time_mode),
+            ('time [s]', f'{self.now_ns * 1e-9:.6f}'),
+            ('ticks', str(self.tick)),
+            ('finished', str(self.finished()).lower()),
+            ('achieved real time factor', f'{factor:.4f}'),
+            ('lean [rad]', f'{state[common.S["lean"]]:.6f}'),
+            ('rider_lean [rad]', f'{state[common.S["rider_lean"]]:.6f}'),
+            ('speed [m/s]', f'{speed:.6f}'),
             ('fall_time [s]', '' if self.plant.fall_time is None
              else f'{self.plant.fall_time:.6f}'),
-            ('resets', str(self.resets)), ('rejected commands', str(self.rejected)),
+            ('resets', str(self.counts['resets'])),
+            ('rejected commands', str(self.counts['rejected'])),
+            ('zero-torque ticks', str(self.counts['zero_torque'])),
+            ('late ticks', str(self.counts['late'])),
+            ('re-sent states', str(self.counts['resends'])),
             ('integration failure', self.plant.failure or ''))]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = stamp
-        return msg
+        return status
+
+
+def check_positive(source, name, value):
+    """Raise ParameterError unless `value` is a finite positive number."""
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ParameterError(f'{source}: {name}: must be a positive number, got {value!r}')
+
+
+def check_count(source, name, value, minimum):
+    """Raise ParameterError unless `value` is a whole number >= minimum."""
+    if not (isinstance(value, int) and not isinstance(value, bool) and value >= minimum):
+        raise ParameterError(f'{source}: {name}: must be a whole number >= {minimum}, got '
+                             f'{value!r:.200}')
 
 
 def main(args=None):
     """Run the plant node."""
-    return common.run(PlantNode, args)
+    return runtime.run(PlantNode, args)
 
 
 if __name__ == '__main__':

@@ -18,16 +18,19 @@ Messages are written as they arrive. SIGINT or SIGTERM first drains what is stil
 (until nothing has arrived for QUIET seconds, at most DRAIN seconds; a second signal stops
 at once), then closes the bag (metadata.yaml) with everything received, and logs the counts
 per topic. A `path` that exists
-already is refused (exit 2), never overwritten.
+already is refused (exit 2), never overwritten. A state the plant sent again (to a
+controller that restarted) and the answer to it are recorded once: on the per-tick topics
+a message with the stamp of the one before it is not written again.
 """
 
+import collections
 import pathlib
 import signal
 import sys
 import time
 
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.nodes import common
+from bike_lean_ros.nodes import common, runtime
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
@@ -57,6 +60,11 @@ TOPICS = (
 )
 # The topics the plant's lockstep start counts subscribers of: subscribed last (see wait_for).
 GATED = ('joint_states', 'odom')
+# Topics with one message a tick, each stamped first thing (Clock.clock, or Header.stamp):
+# the CDR bytes 4..12 after the encapsulation header are the stamp.
+STAMPED_PER_TICK = ('clock', 'joint_states', 'odom', 'torque_cmd', 'reference')
+STAMP_BYTES = slice(4, 12)
+RECENT = 16   # stamps remembered per topic (a re-send repeats the last one or two)
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 BAG_VERSION = 9
 # Deep queues: the recorder must not drop what it falls behind on.
@@ -147,9 +155,12 @@ class Bag:
 class RecorderNode(Node):
     """Subscribes to every topic of the graph, raw, and writes the bytes into a bag."""
 
-    def __init__(self):
-        super().__init__('recorder', parameter_overrides=[
-            Parameter('use_sim_time', Parameter.Type.BOOL, True)])
+    NAME = 'recorder'
+
+    def __init__(self, **node_options):
+        super().__init__(self.NAME, parameter_overrides=[
+            Parameter('use_sim_time', Parameter.Type.BOOL, True)], **node_options)
+        self.exit_status = None
         path = common.declare(self, 'path', '', 'bag directory to create (must not exist)')
         storage = common.declare(self, 'storage', 'mcap', 'storage plugin: mcap or sqlite3')
         wait_for = common.declare(
@@ -173,6 +184,8 @@ class RecorderNode(Node):
         self.first_clock = None        # [ns] of the first /clock, once it came
         self.early = []                # (topic, data) received before the first /clock
         self.rejected = 0
+        self.duplicates = 0
+        self.recent = {topic: collections.deque(maxlen=RECENT) for topic in STAMPED_PER_TICK}
         self.all_seen = None
         self.last_message = time.monotonic()
         self.stop_requested = None
@@ -244,6 +257,12 @@ class RecorderNode(Node):
             self.get_logger().warning(f'{topic}: message not recorded: {error}',
                                       throttle_duration_sec=1.0)
             return
+        if topic in STAMPED_PER_TICK:
+            stamp, recent = data[STAMP_BYTES], self.recent[topic]
+            if stamp in recent:
+                self.duplicates += 1      # a re-sent tick: in the bag once
+                return
+            recent.append(stamp)
         now = self.get_clock().now().nanoseconds
         if topic == 'clock':
             message = TYPESTORE.deserialize_cdr(data, msgtype)
@@ -278,6 +297,8 @@ class RecorderNode(Node):
         if line:
             if self.rejected:
                 line += f'; {self.rejected} unreadable messages not recorded'
+            if self.duplicates:
+                line += f'; {self.duplicates} re-sent ticks recorded once'
             self.get_logger().info(line)
 
     def destroy_node(self):
@@ -288,7 +309,7 @@ class RecorderNode(Node):
 def main(args=None):
     """Run the recorder node; the bag is closed whatever ends the run."""
     try:
-        return common.run(RecorderNode, args)
+        return runtime.run(RecorderNode, args)
     finally:
         for bag in list(_OPEN):
             line = bag.close()

@@ -9,16 +9,17 @@ lockstep it also publishes the stamped `reference` (geometry_msgs/TwistStamped) 
 tick, which the controller waits for, so that runs are deterministic. It sends each one a
 tick ahead (on /clock t, the reference of t + 1/rate; on the first /clock also that of t),
 so that the controller has it when the state of that tick arrives and this node is not on
-the path of every tick.
+the path of every tick. In realtime and paced the controller takes the latest reference
+(this node's or anyone's), so only changes and the heartbeat go out. It needs no clock of its
+own (use_sim_time stays false): the plant's `clock` messages are its time.
 """
 
 
 from bike_lean_ros import conventions
 from bike_lean_ros.control import scenario
-from bike_lean_ros.nodes import common
+from bike_lean_ros.nodes import common, runtime
 from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
@@ -26,13 +27,16 @@ from std_msgs.msg import Float64
 class ReferenceNode(Node):
     """Publishes the references of a scenario at the simulation time of /clock."""
 
-    def __init__(self):
-        super().__init__('reference', parameter_overrides=[
-            Parameter('use_sim_time', Parameter.Type.BOOL, True)])
+    NAME = 'reference'
+
+    def __init__(self, **node_options):
+        super().__init__(self.NAME, **node_options)
+        self.exit_status = None
         parameters = common.declare_bicycle_parameters(self)
         self.time_mode = common.declare_time_mode(self)
         path = common.declare(self, 'scenario', '',
-                              'scenario file (empty: config/scenarios/paper.yaml)')
+                              'scenario file (empty: config/scenarios/paper.yaml)',
+                              read_only=True)
         self.radius = parameters['rR']
         rate = common.declare_rate(self, 'lockstep sends the stamped reference of each tick '
                                    'one tick ahead')
@@ -42,7 +46,8 @@ class ReferenceNode(Node):
                                       self.radius)
         self.yaw_pub = common.quiet_publisher(self, Float64, 'yaw_rate_ref', 10)
         self.speed_pub = common.quiet_publisher(self, Float64, 'speed_ref', 10)
-        self.stamped_pub = common.quiet_publisher(self, TwistStamped, 'reference')
+        if self.time_mode == 'lockstep':
+            self.stamped_pub = common.quiet_publisher(self, TwistStamped, 'reference')
         common.quiet_subscription(self, Clock, 'clock', self.on_clock, 100)
         self.last = None
         self.last_heartbeat = None
@@ -89,7 +94,7 @@ class ReferenceNode(Node):
 
 def main(args=None):
     """Run the reference node."""
-    return common.run(ReferenceNode, args)
+    return runtime.run(ReferenceNode, args)
 
 
 if __name__ == '__main__':

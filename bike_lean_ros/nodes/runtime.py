@@ -1,0 +1,115 @@
+"""
+How the nodes run: the executor, signals, and main() of one node alone.
+
+Every node spins on rclpy's C++ `EventsExecutor` (dispatch from the middleware's callbacks,
+no wait sets rebuilt each spin: a fraction of the CPU of `SingleThreadedExecutor`), or on
+`SingleThreadedExecutor` with `--executor single`. A node runs alone (`ros2 run`, `python -m
+bike_lean_ros.nodes.<node>`) through `run`, or with the others in one process and one
+executor (bringup's default), where bringup builds the nodes with their own `cli_args`, as
+an rclcpp component container does.
+
+SIGINT and SIGTERM stop the spin between callbacks, never inside one (within STOP_POLL
+seconds), so that a tick's messages all go out or none do.
+"""
+
+import argparse
+import signal
+import sys
+
+from bike_lean_ros.exit_codes import EXIT_BAD_INPUT
+from bike_lean_ros.model.parameters import ParameterError
+
+EXECUTORS = ('events', 'single')
+STOP_POLL = 0.1    # [s wall] how often the spin looks whether a signal asked it to stop
+
+
+def make_executor(kind='events', context=None):
+    """Return an rclpy executor: 'events' (EventsExecutor, C++) or 'single'."""
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    if kind == 'single':
+        from rclpy.executors import SingleThreadedExecutor
+        return SingleThreadedExecutor(context=context)
+    raise ValueError(f'executor: expected one of {", ".join(EXECUTORS)}, got {kind!r}')
+
+
+class StopFlag:
+    """SIGINT and SIGTERM set it; the spin loops look at it between callbacks."""
+
+    def __init__(self):
+        self.signals = []
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, lambda number, frame: self.signals.append(number))
+
+    def __bool__(self):
+        return bool(self.signals)
+
+
+def spin_until(executor, stop, done=lambda: False, poll=STOP_POLL):
+    """Spin until `stop` (a StopFlag) is set, `done()` is true or rclpy shuts down."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    try:
+        while not stop and not done() and rclpy.ok(context=executor.context):
+            executor.spin_once(timeout_sec=poll)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+
+
+def node_argument_parser(prog, description):
+    """Return the parser of a node executable's own (non-ROS) arguments."""
+    parser = argparse.ArgumentParser(
+        prog=prog, description=description,
+        epilog='ROS arguments follow --ros-args, e.g. --ros-args --params-file '
+        'config/bicycle.yaml -p time_mode:=lockstep -r __ns:=/bike1')
+    parser.add_argument('--executor', choices=EXECUTORS, default='events',
+                        help='events: rclpy.experimental.EventsExecutor (default); single: '
+                        'SingleThreadedExecutor')
+    return parser
+
+
+def relative_clock(args):
+    """Remap rclpy's /clock to the graph's relative `clock` unless the caller remapped it."""
+    if any(a.startswith('/clock:=') for a in args):
+        return list(args)
+    return list(args) + ['--ros-args', '-r', '/clock:=clock']
+
+
+def run(node_class, args=None):
+    """
+    Build one node and spin it until Ctrl-C or SIGTERM, always cleaning up.
+
+    Returns 0, or EXIT_BAD_INPUT when the node's arguments or parameters are invalid (one
+    line on stderr), or the node's own `exit_status` if it stopped itself with one.
+    """
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+    from rclpy.utilities import remove_ros_args
+    args = list(sys.argv if args is None else args)
+    name = node_class.NAME
+    parser = node_argument_parser(name, (node_class.__doc__ or '').strip().splitlines()[0])
+    # --help prints help and starts nothing; an unknown option is one line, exit 2.
+    options = parser.parse_args(remove_ros_args(args)[1:])
+    rclpy.init(args=relative_clock(args), signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopFlag()
+    node = executor = None
+    status = 0
+    try:
+        node = node_class()
+        executor = make_executor(options.executor)
+        executor.add_node(node)
+        spin_until(executor, stop, done=lambda: node.exit_status is not None)
+        status = node.exit_status or 0
+    except ParameterError as error:
+        print(f'{name}: error: {error}', file=sys.stderr)
+        status = EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        pass
+    finally:
+        if executor is not None:
+            executor.shutdown()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status
