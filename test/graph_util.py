@@ -59,7 +59,7 @@ class Graph:
         log.close()
         return self.processes[name]
 
-    def start_node(self, node, *ros_args, namespace=''):
+    def start_node(self, node, *ros_args, namespace='', executor='events'):
         """Start one of the package's nodes with the package's parameter files."""
         params = []
         for name in dict.fromkeys(('bicycle.yaml', 'controller.yaml', f'{node}.yaml')):
@@ -67,7 +67,8 @@ class Graph:
             if path.is_file():
                 params += ['--params-file', str(path)]
         return self.start(f'{node}{namespace.replace("/", "_")}', f'bike_lean_ros.nodes.{node}',
-                          *params, *ros_args, namespace=namespace)
+                          *params, *ros_args, namespace=namespace,
+                          args=('--executor', executor))
 
     def log(self, name):
         """Return what process `name` printed so far."""

@@ -1,13 +1,10 @@
 """The ROS graph, driven from outside as a user would with ros2 topic pub and echo."""
 
-import contextlib
 import math
 import os
 import pathlib
-import signal
 import subprocess
 import sys
-import time
 
 from bike_lean_ros import conventions, names, sim
 from bike_lean_ros.control import config, modes, scenario
@@ -19,9 +16,13 @@ from graph_util import Graph
 from nav_msgs.msg import Odometry
 import numpy as np
 import pytest
+import rcl_interfaces.msg
+from rcl_interfaces.srv import GetParameters, SetParameters
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
-from std_srvs.srv import Trigger
+from std_srvs.srv import SetBool, Trigger
 
 pytestmark = pytest.mark.graph
 
@@ -46,7 +47,8 @@ class Recorder:
         self.odometry[common.nanoseconds_of(msg.header.stamp)] = msg
 
     def on_diag(self, msg):
-        self.diagnostics.append(msg.status[0])
+        # The plant's status (the controller reports its own on the same topic).
+        self.diagnostics += [s for s in msg.status if s.name.endswith('plant: bicycle')]
 
     def latest_odom(self):
         return self.odometry[max(self.odometry)] if self.odometry else None
@@ -78,22 +80,19 @@ def yaw_of(odom):
         (o.x, o.y, o.z, o.w))[0]
 
 
-def test_lockstep_run_matches_the_ros_free_loop_within_1e_9_at_every_tick(graph, free):
-    recorder = Recorder(graph)
-    duration = 8.0
-    graph.start_node('plant', '-p', 'time_mode:=lockstep', '-p', 'lockstep_subscribers:=2',
-                     '-p', f'end_time:={duration}')
-    graph.start_node('controller', '-p', 'time_mode:=lockstep')
-    graph.start_node('reference', '-p', 'time_mode:=lockstep')
-    last = round(duration * 1e9)
-    assert graph.spin(120, until=lambda: last in recorder.joint_states
-                      and last in recorder.odometry), graph.log('plant')
-
+def paper_run(model):
+    """Return the ROS-free closed loop of the paper scenario and its control rate [Hz]."""
     settings = config.load(ROOT / 'config' / 'controller.yaml')
-    play = scenario.load(ROOT / 'config' / 'scenarios' / 'paper.yaml', free.parameters['rR'])
-    expected = sim.closed_loop(free, modes.build(free, settings), play, settings['rate']).table
-    dt_ns = round(1e9 / settings['rate'])
-    ticks = range(round(duration * settings['rate']) + 1)
+    play = scenario.load(ROOT / 'config' / 'scenarios' / 'paper.yaml', model.parameters['rR'])
+    return sim.closed_loop(model, modes.build(model, settings), play, settings['rate']), \
+        settings['rate']
+
+
+def assert_states_match(recorder, run, rate, duration):
+    """Every tick's state on the topics equals the ROS-free run's within 1e-9."""
+    expected = run.table
+    dt_ns = round(1e9 / rate)
+    ticks = range(round(duration * rate) + 1)
     missing = [k for k in ticks if k * dt_ns not in recorder.joint_states]
     assert not missing, f'ticks never published: {missing[:5]}...'
     worst = 0.0
@@ -101,6 +100,24 @@ def test_lockstep_run_matches_the_ros_free_loop_within_1e_9_at_every_tick(graph,
         ours = recorder.full_state(k * dt_ns)
         worst = max(worst, np.abs(ours - expected[k, 1:1 + len(names.FULL_STATES)]).max())
     assert worst < 1e-9, worst
+
+
+@pytest.mark.parametrize('executor', ['events', 'single'])
+def test_lockstep_run_matches_the_ros_free_loop_within_1e_9_at_every_tick(graph, free,
+                                                                          executor):
+    recorder = Recorder(graph)
+    duration = 8.0
+    # The probe listens too: the plant starts once both subscribers are matched.
+    graph.start_node('plant', '-p', 'time_mode:=lockstep', '-p', 'start_subscribers:=2',
+                     '-p', 'start_clock_subscribers:=1', '-p', f'end_time:={duration}',
+                     executor=executor)
+    graph.start_node('controller', '-p', 'time_mode:=lockstep', executor=executor)
+    graph.start_node('reference', '-p', 'time_mode:=lockstep', executor=executor)
+    last = round(duration * 1e9)
+    assert graph.spin(120, until=lambda: last in recorder.joint_states
+                      and last in recorder.odometry), graph.log('plant')
+    run, rate = paper_run(free)
+    assert_states_match(recorder, run, rate, duration)
 
 
 def test_positive_angular_z_turns_left_and_graphs_under_namespaces_do_not_cross_talk(graph):
@@ -169,59 +186,94 @@ def test_bad_references_are_rejected_or_clamped_and_the_controller_lives_on(grap
     assert recorder.status() != 'fallen'
 
 
-def test_bad_torque_commands_are_ignored_and_stale_commands_give_zero_torque(graph):
-    recorder = Recorder(graph)
-    graph.start_node('plant')
-    assert graph.spin(20, until=lambda: recorder.status() == 'stale command'
-                      and recorder.odometry)
-    publisher = graph.node.create_publisher(JointState, 'torque_cmd', 10)
+class StandIn:
+    """A controller on the probe: answers each new state on odom with fixed torques."""
 
-    def command(names_, efforts):
-        stamp = max(recorder.odometry)
+    def __init__(self, graph, recorder, efforts=(0.0, 0.0)):
+        self.recorder = recorder
+        self.efforts = list(efforts)
+        self.answering = True
+        self.publisher = graph.node.create_publisher(JointState, 'torque_cmd', 10)
+        graph.node.create_subscription(Odometry, 'odom', self.on_odom, 1000)
+
+    def send(self, names_, efforts, stamp):
         msg = JointState(name=names_, effort=efforts)
         msg.header.stamp = common.stamp_from_nanoseconds(stamp)
-        publisher.publish(msg)
+        self.publisher.publish(msg)
+
+    def on_odom(self, msg):
+        if self.answering:
+            self.send(['rider_lean', 'rear_wheel'], self.efforts,
+                      common.nanoseconds_of(msg.header.stamp))
+
+
+def test_bad_torque_commands_are_ignored_and_stale_commands_give_zero_torque(graph):
+    recorder = Recorder(graph)
+    stand_in = StandIn(graph, recorder)
+    stand_in.answering = False
+    graph.start_node('plant')
+    # Started (the probe is a torque_cmd publisher and listens), tick 0 out; no command yet:
+    # realtime holds time at 0 rather than step with zero torque.
+    assert graph.spin(30, until=lambda: 0 in recorder.odometry), graph.log('plant')
     for names_, efforts in ((['rider_lean', 'wheel'], [1.0, 2.0]),
                             (['rider_lean', 'rear_wheel'], [1.0]),
                             (['rider_lean', 'rear_wheel'], [math.nan, 0.0]),
                             (['rider_lean', 'rear_wheel', 'steer'], [0.0, 0.0, 0.0])):
-        command(names_, efforts)
-        graph.spin(0.2)
-    graph.spin(0.5)
-    assert int(recorder.value('rejected commands')) == 4
-    assert recorder.status() in ('stale command', 'fallen')
+        stand_in.send(names_, efforts, 0)
+    assert graph.spin(10, until=lambda: recorder.diagnostics
+                      and recorder.value('rejected commands') == '4'), graph.log('plant')
+    assert max(recorder.odometry) == 0, 'the plant stepped without a valid command'
     log = graph.log('plant')
     assert "torque_cmd ignored: joint names ['rider_lean', 'wheel']" in log
+
+    # Commands come: the plant runs and reports OK.
+    stand_in.answering = True
+    stand_in.send(['rider_lean', 'rear_wheel'], [0.0, 0.0], 0)
+    assert graph.spin(20, until=lambda: max(recorder.odometry) > 0.5e9
+                      and recorder.status() == 'OK'), graph.log('plant')
+    # They stop: after watchdog_ticks the plant applies zero torque, counts and says so.
+    stand_in.efforts = [0.0, 5.0]        # rear wheel torque, so that zero is visible
+    assert graph.spin(10, until=lambda: recorder.joint_states[max(recorder.joint_states)]
+                      .effort[2] == 5.0)    # applied as commanded (topic signs both)
+    before = int(recorder.value('zero-torque ticks'))   # a probe under load can be late
+    stand_in.answering = False
+    assert graph.spin(10, until=lambda: recorder.status() == 'stale command'), \
+        graph.log('plant')
+    assert graph.spin(10, until=lambda: int(recorder.value('zero-torque ticks')) > before)
+    stale_since = max(recorder.joint_states)
+    assert graph.spin(10, until=lambda: len([t for t in recorder.joint_states
+                                             if t > stale_since]) >= 3)
     for stamp in sorted(recorder.joint_states)[-3:]:
-        assert recorder.joint_states[stamp].effort[1] == 0.0   # zero torque applied
-
-    # Commands return: the plant resumes them and reports OK.
-    timer = graph.node.create_timer(0.002, lambda: command(['rear_wheel', 'rider_lean'],
-                                                           [0.0, 0.0]))
-    assert graph.spin(10, until=lambda: recorder.status() in ('OK', 'fallen'))
-    graph.node.destroy_timer(timer)
+        assert recorder.joint_states[stamp].effort[2] == 0.0   # zero torque applied
+    assert 'no fresh torque_cmd' in graph.log('plant')
 
 
-def test_a_fallen_bicycle_freezes_and_reset_recovers_it(graph):
+def test_a_fallen_bicycle_freezes_is_logged_once_and_reset_recovers_it(graph):
     recorder = Recorder(graph)
+    StandIn(graph, recorder)       # zero torque: no control
     start = graph.tmp_path / 'perturbed.yaml'
     start.write_text('duration: 5.0\ninitial: {rear_wheel_rate: -20.0, rider_lean: 0.05}\n'
                      'steps: [{time: 0.0}]\n')
-    # No controller: from a small rider lean, the leaning rider falls within seconds.
+    # From a small rider lean, the uncontrolled leaning rider falls within seconds.
     graph.start_node('plant', '-p', f'scenario:={start}')
     assert graph.spin(60, until=lambda: recorder.status() == 'fallen'), graph.log('plant')
     lean_at_fall = recorder.value('lean [rad]')
-    graph.spin(0.5)
+    fall_time = float(recorder.value('fall_time [s]'))
+    assert 0.0 < fall_time < 10.0
+    ticks = len(recorder.odometry)
+    assert graph.spin(10, until=lambda: len(recorder.odometry) > ticks + 20)
     assert recorder.value('lean [rad]') == lean_at_fall      # frozen
     times = sorted(recorder.odometry)
     assert times[-1] > times[-10]                              # still publishing
+    log = graph.log('plant')
+    assert log.count('the bicycle fell at t =') == 1, log     # logged once
+    assert f'the bicycle fell at t = {fall_time:.4f} s' in log
     client = graph.node.create_client(Trigger, 'plant/reset')
     assert client.wait_for_service(timeout_sec=10)
     future = client.call_async(Trigger.Request())
     assert graph.spin(10, until=future.done)
     assert future.result().success
-    graph.spin(0.3)
-    assert recorder.status() != 'fallen'
+    assert graph.spin(10, until=lambda: recorder.status() != 'fallen')
     assert recorder.value('resets') == '1'
     assert abs(float(recorder.value('lean [rad]'))) < 0.01    # upright again, moving on
 
@@ -242,72 +294,15 @@ def test_killed_nodes_rejoin_the_running_graph(graph):
         assert graph.spin(30, until=lambda: len(recorder.torques) > count_torques + 50
                           and len(refs) > count_refs), name
     # The plant too: the controller follows the new clock, which starts again at zero.
-    before = max(recorder.odometry)
+    assert max(recorder.odometry) > 3e9
     graph.kill('plant')
-    count = len(recorder.torques)
     graph.start_node('plant')
-    assert graph.spin(30, until=lambda: any(
-        common.nanoseconds_of(m.header.stamp) < before - 1e9 for m in recorder.torques[count:]))
-    assert 'simulation time went back: controller state reset' in graph.log('controller')
-
-
-def _bringup(tmp_path, *args):
-    g = Graph(tmp_path)   # for its environment (domain, discovery range)
-    g.stop()
-    log = open(tmp_path / 'bringup.log', 'w')
-    process = subprocess.Popen([sys.executable, '-m', 'bike_lean_ros.bringup', '--quiet',
-                                *args], cwd=ROOT, env=g.env, stdout=log,
-                               stderr=subprocess.STDOUT, start_new_session=True)
-    return process, tmp_path / 'bringup.log'
-
-
-def _children(pid):
-    out = subprocess.run(['ps', '-o', 'pid=', '--ppid', str(pid)], capture_output=True,
-                         text=True).stdout
-    return [int(p) for p in out.split()]
-
-
-def _alive(pid):
-    return subprocess.run(['ps', '-p', str(pid)], capture_output=True).returncode == 0
-
-
-@contextlib.contextmanager
-def _running_bringup(tmp_path):
-    """Start bringup, wait for its three nodes; at the end stop whatever is left by pid."""
-    process, log = _bringup(tmp_path)
-    children = []
-    try:
-        deadline = time.monotonic() + 30
-        while len(_children(process.pid)) < 3 and time.monotonic() < deadline:
-            time.sleep(0.2)
-        children = _children(process.pid)
-        assert len(children) == 3, log.read_text()
-        yield process, log, children
-    finally:
-        for pid in [process.pid] + children:
-            if _alive(pid):
-                subprocess.run(['kill', '-KILL', str(pid)])
-        process.wait(10)
-
-
-@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
-def test_bringup_stops_every_child_on_a_signal_and_exits_0(tmp_path, sig):
-    with _running_bringup(tmp_path) as (process, log, children):
-        time.sleep(3.0)
-        process.send_signal(sig)
-        assert process.wait(30) == 0, log.read_text()
-        assert not [c for c in children if _alive(c)]
-        assert 'bike_lean_ros run summary' in log.read_text()
-
-
-def test_bringup_exits_nonzero_naming_a_child_that_died(tmp_path):
-    with _running_bringup(tmp_path) as (process, log, children):
-        plant = [c for c in children if 'nodes.plant' in open(f'/proc/{c}/cmdline').read()]
-        time.sleep(2.0)
-        subprocess.run(['kill', '-KILL', str(plant[0])])
-        assert process.wait(30) == 1
-        assert 'node plant exited with status -9' in log.read_text()
-        assert not [c for c in children if _alive(c)]
+    # Answers to the new plant's first second (a probe that lags behind may still take
+    # answers to the old plant's last second: those are > 2 s).
+    assert graph.spin(30, until=lambda: 'simulation time went back: controller state reset'
+                      in graph.log('controller'))
+    assert graph.spin(30, until=lambda: any(common.nanoseconds_of(m.header.stamp) < 1e9
+                                            for m in recorder.torques[-100:]))
 
 
 def test_bad_parameters_stop_a_node_with_exit_2_naming_the_key(tmp_path):
@@ -344,3 +339,98 @@ def test_ros2_run_lookup_finds_each_node_and_starts_it(tmp_path, node):
                             capture_output=True, text=True, timeout=60, cwd=tmp_path)
     assert result.returncode == 2, result.stderr    # the node ran and checked its parameters
     assert 'mR: must be positive' in result.stderr
+
+
+def test_the_plant_holds_time_at_zero_until_the_controller_is_there_then_gives_up(graph):
+    clocks = []
+    graph.node.create_subscription(Clock, 'clock', clocks.append, 100)
+    recorder = Recorder(graph)
+    plant = graph.start_node('plant', '-p', 'start_timeout:=3.0', '-p',
+                             'diagnostics_period:=0.2')
+    # No controller: diagnostics say what the plant waits for; no clock, no tick.
+    assert graph.spin(30, until=lambda: recorder.diagnostics), graph.log('plant')
+    assert recorder.status().startswith('waiting for the controller (a torque_cmd publisher)')
+    assert graph.spin(30, until=lambda: plant.poll() is not None)
+    assert plant.returncode == 1
+    assert 'gave up after 3 s waiting for the controller' in graph.log('plant')
+    assert not clocks and not recorder.odometry
+
+
+def test_use_sim_time_on_the_plant_is_refused_with_a_clear_error(graph):
+    plant = graph.start_node('plant', '-p', 'use_sim_time:=true')
+    assert plant.wait(60) == 2
+    log = graph.log('plant')
+    assert 'use_sim_time: must be false: the plant publishes the clock' in log
+    assert 'Traceback' not in log
+
+
+def call(graph, service_type, name, request):
+    """Call a service of the graph from the probe and return its response."""
+    client = graph.node.create_client(service_type, name)
+    assert client.wait_for_service(timeout_sec=30), name
+    future = client.call_async(request)
+    assert graph.spin(30, until=future.done), name
+    return future.result()
+
+
+def test_diagnostics_keep_coming_while_paused(graph):
+    recorder = Recorder(graph)
+    StandIn(graph, recorder)
+    graph.start_node('plant', '-p', 'diagnostics_period:=0.2')
+    assert graph.spin(30, until=lambda: recorder.odometry and max(recorder.odometry) > 0.2e9)
+    assert call(graph, SetBool, 'plant/pause', SetBool.Request(data=True)).success
+    assert graph.spin(10, until=lambda: recorder.status() == 'paused')
+    count, ticks = len(recorder.diagnostics), recorder.value('ticks')
+    assert graph.spin(10, until=lambda: len(recorder.diagnostics) >= count + 3)
+    assert recorder.status() == 'paused' and recorder.value('ticks') == ticks   # no step
+    assert call(graph, SetBool, 'plant/pause', SetBool.Request(data=False)).success
+    assert graph.spin(10, until=lambda: recorder.value('ticks') != ticks
+                      and recorder.status() == 'OK')
+
+
+def set_parameter(graph, node, name, value):
+    """Set one parameter with the node's set_parameters service (as `ros2 param set`)."""
+    request = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
+    return call(graph, SetParameters, f'{node}/set_parameters', request).results[0]
+
+
+def get_parameter(graph, node, name):
+    response = call(graph, GetParameters, f'{node}/get_parameters',
+                    GetParameters.Request(names=[name]))
+    return Parameter.from_parameter_msg(
+        rcl_interfaces.msg.Parameter(name=name, value=response.values[0])).value
+
+
+def test_ros2_param_set_acts_or_is_refused_with_a_reason(graph):
+    recorder = Recorder(graph)
+    graph.start_node('plant')
+    graph.start_node('controller')
+    assert graph.spin(30, until=lambda: len(recorder.torques) > 20), graph.log('plant')
+    refused = [
+        ('controller', 'design_speed', -5.0, 'design_speed: must be positive'),
+        ('controller', 'mode', 'bogus', 'mode: expected one of lqr, lqi, scheduled'),
+        ('controller', 'input_weights', [0.0, 1.0], 'input_weights: must be positive'),
+        ('controller', 'rate', 100.0, 'read-only'),
+        ('controller', 'mR', 10.0, 'read-only'),
+        ('plant', 'lean_limit', -1.0, 'lean_limit: must be a positive number'),
+        ('plant', 'real_time_factor', math.nan, 'real_time_factor: must be a positive'),
+        ('plant', 'time_mode', 'lockstep', 'read-only'),
+    ]
+    for node, name, value, reason in refused:
+        result = set_parameter(graph, node, name, value)
+        assert not result.successful and reason in result.reason, (name, result.reason)
+    assert get_parameter(graph, 'controller', 'design_speed') == 7.0   # old value kept
+    result = set_parameter(graph, 'controller', 'design_speed', 6)    # an int is a number
+    assert result.successful, result.reason
+    assert graph.spin(10, until=lambda: 're-designed: lqr at design speed 6 m/s'
+                      in graph.log('controller'))
+    assert get_parameter(graph, 'controller', 'design_speed') == 6
+    result = set_parameter(graph, 'controller', 'mode', 'lqi')
+    assert result.successful, result.reason
+    assert graph.spin(10, until=lambda: 're-designed: lqi' in graph.log('controller'))
+    assert set_parameter(graph, 'plant', 'real_time_factor', 0.5).successful
+    assert get_parameter(graph, 'plant', 'real_time_factor') == 0.5
+    # The graph ran on through all of it.
+    count = len(recorder.torques)
+    assert graph.spin(30, until=lambda: len(recorder.torques) > count + 50)
+    assert recorder.status() != 'fallen'

@@ -17,6 +17,7 @@ validate or design is refused with the reason, and the old law stays; the bicycl
 and `time_mode` are read-only.
 """
 
+import array
 import math
 import time
 
@@ -99,7 +100,8 @@ class ControllerNode(Node):
 
     def check_parameters(self, parameters):
         """Validate and design a live change; refuse it with the reason if it fails."""
-        changes = {p.name: p.value for p in parameters if p.name in config.BY_NAME}
+        changes = {p.name: list(p.value) if isinstance(p.value, array.array) else p.value
+                   for p in parameters if p.name in config.BY_NAME}
         if not changes:
             return SetParametersResult(successful=True)
         values = dict(self.settings, **changes)

@@ -353,10 +353,10 @@ class PlantNode(Node):
             return DiagnosticStatus.ERROR, 'fallen'
         if not self.started:
             return DiagnosticStatus.WARN, 'waiting'
-        if self.stale:
-            return DiagnosticStatus.WARN, 'stale command'
         if self.paused:
             return DiagnosticStatus.OK, 'paused'
+        if self.stale:
+            return DiagnosticStatus.WARN, 'stale command'
         if self.finished():
             return DiagnosticStatus.OK, 'finished'
         return DiagnosticStatus.OK, 'OK'
