@@ -34,6 +34,7 @@ NODES = ('plant', 'controller', 'reference')
 TIME_MODES = ('paced', 'lockstep', 'realtime')
 LINGER = 0.3   # [s wall] after the last tick is complete, before a recorded graph stops
 MAX_DURATION = 1e6   # [s] of simulated time
+CHECK_PERIOD = 0.02   # [s wall] how often the run's end, a dead node and progress are looked at
 
 
 def node_arguments(node, params_dir, mode, scenario, extra=()):
@@ -334,7 +335,9 @@ def follow(graph, args, stop, start):
     tty = sys.stderr.isatty() and not args.quiet
     last_print = 0.0
     while not stop:
-        graph.spin_once(0.05)
+        until = time.monotonic() + CHECK_PERIOD
+        while time.monotonic() < until and not stop:
+            graph.spin_once(0.05)
         dead = graph.dead()
         if dead:
             print(f'\nbringup: error: node {dead[0]} exited with status {dead[1]}; '

@@ -23,7 +23,6 @@ new y: R = Rz(yaw) Rx(lean) Ry(pitch) in the model, Rz(-yaw) Rx(lean) Ry(-pitch)
 
 import math
 
-import numpy as np
 
 # Joint names on joint_states and the sign that takes the model's angle to the ROS joint.
 JOINT_SIGNS = {'steer': -1.0, 'rider_lean': 1.0, 'rear_wheel': -1.0, 'front_wheel': -1.0}
@@ -33,21 +32,26 @@ TORQUE_JOINTS = ('rider_lean', 'rear_wheel')
 YAW_SIGN = -1.0
 
 
+# The functions below run for every message of every tick (the plant builds odom, the
+# controller reads it back), so they are closed forms on Python floats: about 10x faster
+# than numpy on 3-vectors, and than scipy's Rotation (which test_conventions.py checks them
+# against).
+
 def _axis_quaternion(axis, angle):
     half = 0.5 * angle
     q = [0.0, 0.0, 0.0, math.cos(half)]
     q[axis] = math.sin(half)
-    return np.array(q)
+    return q
 
 
 def _multiply(a, b):
     """Hamilton product of quaternions given as (x, y, z, w)."""
     ax, ay, az, aw = a
     bx, by, bz, bw = b
-    return np.array([aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw,
-                     aw * bw - ax * bx - ay * by - az * bz])
+    return (aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz)
 
 
 def quaternion_from_model(yaw, lean, pitch):
@@ -57,56 +61,51 @@ def quaternion_from_model(yaw, lean, pitch):
 
 
 def rotation_from_quaternion(q):
-    """Rotation matrix of a unit quaternion (x, y, z, w)."""
+    """Rotation matrix (rows of floats) of a unit quaternion (x, y, z, w)."""
     x, y, z, w = q
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return ((1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
+            (2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
+            (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)))
 
 
 def model_angles_from_quaternion(q):
     """Return the model's (yaw, lean, pitch) [rad] of a ROS orientation (x, y, z, w)."""
-    r = rotation_from_quaternion(np.asarray(q, dtype=float) / np.linalg.norm(q))
+    norm = math.sqrt(sum(v * v for v in q))
+    r = rotation_from_quaternion(tuple(v / norm for v in q))
     # R = Rz(a) Rx(b) Ry(c): r[2,1] = sin b, r[0,1] = -sin a cos b, r[1,1] = cos a cos b,
     # r[2,0] = -cos b sin c, r[2,2] = cos b cos c.
-    lean = math.asin(max(-1.0, min(1.0, r[2, 1])))
-    yaw_ros = math.atan2(-r[0, 1], r[1, 1])
-    pitch_ros = math.atan2(-r[2, 0], r[2, 2])
+    lean = math.asin(max(-1.0, min(1.0, r[2][1])))
+    yaw_ros = math.atan2(-r[0][1], r[1][1])
+    pitch_ros = math.atan2(-r[2][0], r[2][2])
     return YAW_SIGN * yaw_ros, lean, -pitch_ros
 
 
-def _rate_matrix(lean, pitch):
+def body_angular_velocity(lean, pitch, yaw_rate, lean_rate, pitch_rate):
     """
-    Map (yaw rate, lean rate, pitch rate) to the rear frame's body angular velocity.
+    Angular velocity of the rear frame in base_link (ROS axes) [rad/s].
 
-    In the model's body axes: w = Ry(pitch)^T [(lean_rate, 0, 0) + Rx(lean)^T (0, 0,
-    yaw_rate)] + (0, pitch_rate, 0).
+    In the model's body axes w = Ry(pitch)^T [(lean_rate, 0, 0) + Rx(lean)^T (0, 0,
+    yaw_rate)] + (0, pitch_rate, 0); ROS axes are P = diag(1, -1, -1) of those.
     """
     cl, sl, cp, sp = math.cos(lean), math.sin(lean), math.cos(pitch), math.sin(pitch)
-    # Columns: yaw rate, lean rate, pitch rate; rows: body x, y, z (model axes).
-    return np.array([[-cl * sp, cp, 0.0],
-                     [sl, 0.0, 1.0],
-                     [cl * cp, sp, 0.0]])
-
-
-_P = np.diag([1.0, -1.0, -1.0])
-
-
-def body_angular_velocity(lean, pitch, yaw_rate, lean_rate, pitch_rate):
-    """Angular velocity of the rear frame in base_link (ROS axes) [rad/s]."""
-    return _P @ _rate_matrix(lean, pitch) @ np.array([yaw_rate, lean_rate, pitch_rate])
+    return (-cl * sp * yaw_rate + cp * lean_rate,
+            -(sl * yaw_rate + pitch_rate),
+            -(cl * cp * yaw_rate + sp * lean_rate))
 
 
 def model_rates_from_body_angular_velocity(lean, pitch, omega):
     """Invert body_angular_velocity: (yaw rate, lean rate, pitch rate) in the model's signs."""
-    return np.linalg.solve(_rate_matrix(lean, pitch), _P @ np.asarray(omega, dtype=float))
+    wx, wy, wz = omega[0], -omega[1], -omega[2]      # model body axes
+    cl, sl, cp, sp = math.cos(lean), math.sin(lean), math.cos(pitch), math.sin(pitch)
+    yaw_rate = (cp * wz - sp * wx) / cl
+    return yaw_rate, cp * wx + sp * wz, wy - sl * yaw_rate
 
 
 def body_linear_velocity(yaw, lean, pitch, x_rate, y_rate):
     """Velocity of the rear contact point in base_link (ROS axes) [m/s]."""
-    rotation = rotation_from_quaternion(quaternion_from_model(yaw, lean, pitch))
-    return rotation.T @ np.array([x_rate, -y_rate, 0.0])
+    r = rotation_from_quaternion(quaternion_from_model(yaw, lean, pitch))
+    v = (x_rate, -y_rate)                             # ROS ground axes, no vertical part
+    return tuple(r[0][i] * v[0] + r[1][i] * v[1] for i in range(3))
 
 
 def speed_to_rear_wheel_rate(speed, rear_wheel_radius):

@@ -9,6 +9,7 @@ import math
 import time
 
 from bike_lean_ros import conventions, names, paths
+from bike_lean_ros.model.layout import COORDINATE_INDEX as C
 from bike_lean_ros.model.parameters import BicycleParameters, ParameterError, \
     ros_parameters
 from bike_lean_ros.model.parameters import read_yaml
@@ -174,8 +175,7 @@ def new_joint_state():
 
 def fill_joint_state(msg, stamp, state, rates, torques):
     """Fill the plant's JointState of steer, rider_lean, rear_wheel, front_wheel in place."""
-    from bike_lean_ros.model.bicycle import COORDINATE_INDEX
-    signs = conventions.JOINT_SIGNS
+    signs = conventions.JOINT_SIGNS   # the joints in conventions.JOINTS order
     msg.header.stamp = stamp
     msg.position = [signs['steer'] * float(state[S['steer']]),
                     signs['rider_lean'] * float(state[S['rider_lean']]),
@@ -184,7 +184,7 @@ def fill_joint_state(msg, stamp, state, rates, torques):
     msg.velocity = [signs['steer'] * float(state[S['steer_rate']]),
                     signs['rider_lean'] * float(state[S['rider_lean_rate']]),
                     signs['rear_wheel'] * float(state[S['rear_wheel_rate']]),
-                    signs['front_wheel'] * float(rates[COORDINATE_INDEX['front_wheel_angle']])]
+                    signs['front_wheel'] * float(rates[C['front_wheel_angle']])]
     msg.effort = [0.0, signs['rider_lean'] * float(torques[0]),
                   signs['rear_wheel'] * float(torques[1]), 0.0]
     return msg
@@ -200,20 +200,21 @@ def new_odometry():
 
 def fill_odometry(msg, stamp, q, rates):
     """Fill the Odometry of the rear contact point (base_link) in odom in place, REP 103."""
-    from bike_lean_ros.model.bicycle import COORDINATE_INDEX as C
     msg.header.stamp = stamp
-    yaw, lean, pitch = q[C['yaw']], q[C['lean']], q[C['pitch']]
+    yaw, lean, pitch = float(q[C['yaw']]), float(q[C['lean']]), float(q[C['pitch']])
     msg.pose.pose.position.x = float(q[C['x']])
     msg.pose.pose.position.y = conventions.YAW_SIGN * float(q[C['y']])
     quaternion = conventions.quaternion_from_model(yaw, lean, pitch)
     o = msg.pose.pose.orientation
-    o.x, o.y, o.z, o.w = (float(v) for v in quaternion)
-    linear = conventions.body_linear_velocity(yaw, lean, pitch, rates[C['x']], rates[C['y']])
-    angular = conventions.body_angular_velocity(lean, pitch, rates[C['yaw']],
-                                                rates[C['lean']], rates[C['pitch']])
+    o.x, o.y, o.z, o.w = quaternion
+    linear = conventions.body_linear_velocity(yaw, lean, pitch, float(rates[C['x']]),
+                                              float(rates[C['y']]))
+    angular = conventions.body_angular_velocity(lean, pitch, float(rates[C['yaw']]),
+                                                float(rates[C['lean']]),
+                                                float(rates[C['pitch']]))
     t = msg.twist.twist
-    t.linear.x, t.linear.y, t.linear.z = (float(v) for v in linear)
-    t.angular.x, t.angular.y, t.angular.z = (float(v) for v in angular)
+    t.linear.x, t.linear.y, t.linear.z = linear
+    t.angular.x, t.angular.y, t.angular.z = angular
     return msg
 
 
@@ -239,18 +240,16 @@ def model_state_from_messages(joint_state, odometry):
     w = odometry.twist.twist.angular
     yaw_rate, lean_rate, _ = conventions.model_rates_from_body_angular_velocity(
         lean, pitch, (w.x, w.y, w.z))
-    x = np.zeros(len(names.STATES))
     values = {'lean': lean, 'steer': joint('steer', 'position'),
               'rider_lean': joint('rider_lean', 'position'), 'lean_rate': lean_rate,
               'rear_wheel_rate': joint('rear_wheel', 'velocity'),
               'steer_rate': joint('steer', 'velocity'),
               'rider_lean_rate': joint('rider_lean', 'velocity')}
-    for name, value in values.items():
-        x[names.STATE_INDEX[name]] = value
-    z = np.array([yaw_rate, x[names.STATE_INDEX['rear_wheel_rate']]])
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(z))):
+    x = [values[name] for name in names.STATES]
+    z = [yaw_rate, values['rear_wheel_rate']]
+    if not all(math.isfinite(v) for v in x + z):
         raise ValueError('state messages hold non-finite values')
-    return x, z
+    return np.array(x), np.array(z)
 
 
 def torque_message(stamp, torques):

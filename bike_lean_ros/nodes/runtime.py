@@ -15,12 +15,14 @@ seconds), so that a tick's messages all go out or none do.
 import argparse
 import signal
 import sys
+import time
 
 from bike_lean_ros.exit_codes import EXIT_BAD_INPUT
 from bike_lean_ros.model.parameters import ParameterError
 
 EXECUTORS = ('events', 'single')
 STOP_POLL = 0.1    # [s wall] how often the spin looks whether a signal asked it to stop
+CHECK_PERIOD = 0.02   # [s wall] how often it looks whether the node is done or rclpy is down
 
 
 def make_executor(kind='events', context=None):
@@ -46,13 +48,22 @@ class StopFlag:
         return bool(self.signals)
 
 
-def spin_until(executor, stop, done=lambda: False, poll=STOP_POLL):
-    """Spin until `stop` (a StopFlag) is set, `done()` is true or rclpy shuts down."""
+def spin_until(executor, stop, done=lambda: False, poll=STOP_POLL, check=CHECK_PERIOD):
+    """
+    Spin until `stop` (a StopFlag) is set, `done()` is true or rclpy shuts down.
+
+    Each spin_once runs one callback; the conditions are looked at every `check` seconds
+    rather than after each one (at thousands of callbacks a second that would cost more
+    than some of the callbacks).
+    """
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    context = executor.context
     try:
-        while not stop and not done() and rclpy.ok(context=executor.context):
-            executor.spin_once(timeout_sec=poll)
+        while not stop and not done() and rclpy.ok(context=context):
+            until = time.monotonic() + check
+            while time.monotonic() < until and not stop:
+                executor.spin_once(timeout_sec=poll)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
 
