@@ -28,7 +28,7 @@ import time
 
 from bike_lean_ros import paths
 from bike_lean_ros.exit_codes import EXIT_BAD_INPUT, EXIT_CHILD_DIED, EXIT_FELL
-from bike_lean_ros.model.parameters import ParameterError
+from bike_lean_ros.model.parameters import ParameterError, read_yaml, ros_parameters
 
 NODES = ('plant', 'controller', 'reference')
 TIME_MODES = ('paced', 'lockstep', 'realtime')
@@ -199,6 +199,10 @@ def check_arguments(args):
     bicycle = BicycleParameters.from_yaml(params_dir / 'bicycle.yaml')
     if (params_dir / 'controller.yaml').is_file():
         config.load(params_dir / 'controller.yaml')
+    for node in ('plant', 'reference'):
+        path = params_dir / f'{node}.yaml'
+        if path.is_file():       # the node checks its values; here, that the file reads
+            ros_parameters(read_yaml(path), path)
     if args.scenario:
         from bike_lean_ros.control import scenario
         scenario.load(args.scenario, bicycle['rR'])
@@ -372,10 +376,11 @@ def main(argv=None):
     graph = Graph(args, params_dir)
     status = 0
     try:
+        from bike_lean_ros.nodes import runtime
         try:
             graph.start()
-        except ParameterError as error:
-            print(f'bringup: error: {error}', file=sys.stderr)
+        except (ParameterError, *runtime.rcl_errors()) as error:
+            print(f'bringup: error: {runtime.ros_error_line(error)}', file=sys.stderr)
             return EXIT_BAD_INPUT
         status = follow(graph, args, stop, start)
     finally:

@@ -21,6 +21,15 @@ from bike_lean_ros.exit_codes import EXIT_BAD_INPUT
 from bike_lean_ros.model.parameters import ParameterError
 
 EXECUTORS = ('events', 'single')
+
+
+def rcl_errors():
+    """The exceptions rclpy raises for bad ROS arguments and parameter overrides."""
+    from rclpy.exceptions import InvalidNamespaceException, InvalidNodeNameException, \
+        ParameterException
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+    return (_rclpy.RCLError, _rclpy.RCLInvalidROSArgsError, ParameterException,
+            InvalidNamespaceException, InvalidNodeNameException)
 STOP_POLL = 0.1    # [s wall] how often the spin looks whether a signal asked it to stop
 CHECK_PERIOD = 0.02   # [s wall] how often it looks whether the node is done or rclpy is down
 
@@ -68,9 +77,22 @@ def spin_until(executor, stop, done=lambda: False, poll=STOP_POLL, check=CHECK_P
         pass
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line, 'prog: error: ...', and exit 2."""
+
+    def error(self, message):
+        self.exit(EXIT_BAD_INPUT, f'{self.prog}: error: {message} (see --help)\n')
+
+
+def ros_error_line(error):
+    """Return the first line of an rcl error, without rcl's source locations."""
+    line = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+    return line.split(', at /')[0][:300]
+
+
 def node_argument_parser(prog, description):
     """Return the parser of a node executable's own (non-ROS) arguments."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog=prog, description=description,
         epilog='ROS arguments follow --ros-args, e.g. --ros-args --params-file '
         'config/bicycle.yaml -p time_mode:=lockstep -r __ns:=/bike1')
@@ -97,13 +119,18 @@ def run(node_class, args=None):
     import rclpy
     from rclpy.signals import SignalHandlerOptions
     from rclpy.utilities import remove_ros_args
+    RCL_ERRORS = rcl_errors()
     args = list(sys.argv if args is None else args)
     name = node_class.NAME
     parser = node_argument_parser(name, (node_class.__doc__ or '').strip().splitlines()[0])
-    # --help prints help and starts nothing; an unknown option is one line, exit 2.
-    options = parser.parse_args(remove_ros_args(args)[1:])
-    rclpy.init(args=relative_clock(args), signal_handler_options=SignalHandlerOptions.NO)
     stop = StopFlag()
+    try:
+        # --help prints help and starts nothing; an unknown option is one line, exit 2.
+        options = parser.parse_args(remove_ros_args(args)[1:])
+        rclpy.init(args=relative_clock(args), signal_handler_options=SignalHandlerOptions.NO)
+    except RCL_ERRORS as error:     # a params file that does not parse, a bad remap
+        print(f'{name}: error: {ros_error_line(error)}', file=sys.stderr)
+        return EXIT_BAD_INPUT
     node = executor = None
     status = 0
     try:
@@ -112,8 +139,8 @@ def run(node_class, args=None):
         executor.add_node(node)
         spin_until(executor, stop, done=lambda: node.exit_status is not None)
         status = node.exit_status or 0
-    except ParameterError as error:
-        print(f'{name}: error: {error}', file=sys.stderr)
+    except (ParameterError, *RCL_ERRORS) as error:
+        print(f'{name}: error: {ros_error_line(error)}', file=sys.stderr)
         status = EXIT_BAD_INPUT
     except KeyboardInterrupt:
         pass
