@@ -373,10 +373,11 @@ def call(graph, service_type, name, request):
     return future.result()
 
 
-def test_diagnostics_keep_coming_while_paused(graph):
+@pytest.mark.parametrize('executor', ['events', 'single'])
+def test_diagnostics_keep_coming_while_paused(graph, executor):
     recorder = Recorder(graph)
     StandIn(graph, recorder)
-    graph.start_node('plant', '-p', 'diagnostics_period:=0.2')
+    graph.start_node('plant', '-p', 'diagnostics_period:=0.2', executor=executor)
     assert graph.spin(30, until=lambda: recorder.odometry and max(recorder.odometry) > 0.2e9)
     assert call(graph, SetBool, 'plant/pause', SetBool.Request(data=True)).success
     assert graph.spin(10, until=lambda: recorder.status() == 'paused')
