@@ -7,18 +7,31 @@
   <maintainer email="maintainers@bike-lean-ros.invalid">bike_lean_ros maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <depend>rclpy</depend>
-  <depend>std_msgs</depend>
-  <depend>sensor_msgs</depend>
-  <depend>nav_msgs</depend>
-  <depend>geometry_msgs</depend>
-  <depend>std_srvs</depend>
-  <depend>rosgraph_msgs</depend>
-  <depend>diagnostic_msgs</depend>
-  <depend>python3-numpy</depend>
-  <depend>python3-scipy</depend>
-  <depend>python3-numba</depend>
-  <depend>python3-yaml</depend>
+  <!-- ROS 2 packages (imported by bike_lean_ros/nodes, bringup.py, replay.py, paths.py). -->
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+
+  <!-- Python libraries with a rosdep key. -->
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-sympy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <!-- Python libraries without a rosdep key for Jazzy's Ubuntu 24.04: install them with pip
+       (requirements.txt holds the tested versions; setup.py's install_requires names them):
+       pip package "control" (python-control: LQR design, bike_lean_ros/control),
+       pip package "rosbags" (the recorder node, bag reading, replay, plots),
+       pip package "numba" (the compiled plant, bike_lean_ros/model/compiled.py; the rosdep
+       key python3-numba resolves only on Debian and Ubuntu bionic/focal, not on noble). -->
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>

@@ -11,10 +11,13 @@ package_name = 'bike_lean_ros'
 
 _executables = runpy.run_path(os.path.join(package_name, 'executables.py'))
 EXECUTABLES = _executables['EXECUTABLES']
+CONSOLE_SCRIPTS = _executables['CONSOLE_SCRIPTS']
 
-# `pip install` ignores setup.cfg's install_scripts, but `ros2 run` wants an
-# executable at <prefix>/lib/<package>/<name>: generate one sh trampoline per
-# executable and install it as data, mode 0755 (the wheel keeps the mode).
+# `ros2 run` wants an executable at <prefix>/lib/<package>/<name>. Console
+# scripts go to <prefix>/bin (pip ignores setup.cfg's install_scripts; setup.cfg
+# sets none, so that `colcon build` puts them there too): generate one sh
+# trampoline per node executable instead and install it as data, mode 0755
+# (the wheel keeps the mode), the same way for pip and colcon.
 _trampoline_dir = os.path.join('build', package_name + '_trampolines')
 os.makedirs(_trampoline_dir, exist_ok=True)
 _trampolines = []
@@ -37,7 +40,19 @@ setup(
          sorted(glob('config/scenarios/*.yaml'))),
         ('lib/' + package_name, _trampolines),
     ],
-    install_requires=['setuptools'],
+    # The Python libraries the package imports (tested versions: requirements.txt). The ROS 2
+    # packages (rclpy, ament_index_python, the message packages) are in package.xml only:
+    # they come from a ROS installation or from their own wheels, under other names.
+    install_requires=[
+        'control',
+        'matplotlib',
+        'numba',
+        'numpy',
+        'PyYAML',
+        'rosbags',
+        'scipy',
+        'sympy',
+    ],
     zip_safe=True,
     maintainer='bike_lean_ros maintainers',
     maintainer_email='maintainers@bike-lean-ros.invalid',
@@ -45,8 +60,8 @@ setup(
     license='Apache-2.0',
     extras_require={'test': ['pytest']},
     entry_points={
-        'console_scripts': ['bike-lean = bike_lean_ros.cli:main'] + [
-            f'{name} = {target}' for name, target in sorted(EXECUTABLES.items())
+        'console_scripts': [
+            f'{name} = {target}' for name, target in sorted(CONSOLE_SCRIPTS.items())
         ],
     },
 )

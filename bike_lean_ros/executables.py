@@ -2,20 +2,35 @@
 Single source of truth for the executables this package installs.
 
 ``setup.py`` reads this file with :func:`runpy.run_path` (so it never imports
-the package) to declare one console script per entry of ``EXECUTABLES`` and to
-generate one POSIX-sh trampoline per entry into ``lib/bike_lean_ros/``, which
-is where ``ros2 run bike_lean_ros <name>`` looks for it.  Keep this module free
-of imports beyond the standard library.
+the package) and installs:
+
+- ``EXECUTABLES``: one POSIX-sh trampoline per entry into
+  ``<prefix>/lib/bike_lean_ros/``, which is where
+  ``ros2 run bike_lean_ros <name>`` looks for it, and nowhere else: generic
+  names such as ``plant`` do not belong in ``<prefix>/bin``;
+- ``CONSOLE_SCRIPTS``: the console scripts, in ``<prefix>/bin`` (on PATH),
+  each name prefixed with ``bike-lean``.
+
+Keep this module free of imports beyond the standard library.
 """
 
 PACKAGE = 'bike_lean_ros'
 
+# Node executables (and bringup), for `ros2 run bike_lean_ros <name>`.
 EXECUTABLES = {
     'plant': 'bike_lean_ros.nodes.plant:main',
     'controller': 'bike_lean_ros.nodes.controller:main',
     'reference': 'bike_lean_ros.nodes.reference:main',
     'recorder': 'bike_lean_ros.nodes.recorder:main',
     'bringup': 'bike_lean_ros.bringup:main',
+}
+
+# Commands on PATH. bike-lean-bringup is `bringup` under a name that cannot clash with
+# another package's: without the `launch` package (not on the package index) and the ros2
+# command line it is the one way to start the whole graph from a shell.
+CONSOLE_SCRIPTS = {
+    'bike-lean': 'bike_lean_ros.cli:main',
+    'bike-lean-bringup': 'bike_lean_ros.bringup:main',
 }
 
 TRAMPOLINE_TEMPLATE = """\

@@ -7,7 +7,8 @@
 # installs requirements.txt only when it changed since the last install,
 # reinstalls this package when its files changed (then compiles the numba
 # kernels into the installed copy's cache) and exports
-# AMENT_PREFIX_PATH, PATH and PYTHONNOUSERSITE.  Leaves the cwd unchanged.
+# AMENT_PREFIX_PATH, PATH, PYTHONNOUSERSITE and ROS_DISTRO (jazzy, unless set).
+# Leaves the cwd unchanged.
 
 _bike_env() {
     local root venv py cand stamp want
@@ -73,6 +74,8 @@ _bike_env() {
 
     export AMENT_PREFIX_PATH="$venv"
     export VIRTUAL_ENV="$venv"
+    # What a sourced ROS setup script sets; the pip wheels are Jazzy's.
+    export ROS_DISTRO="${ROS_DISTRO:-jazzy}"
     case ":$PATH:" in
         "$venv/bin:"*) ;;
         *) export PATH="$venv/bin:$PATH" ;;
