@@ -16,11 +16,11 @@ import math
 import pathlib
 import sys
 
-from bike_lean_ros import bags, conventions, paths
+from bike_lean_ros import bags, conventions
+from bike_lean_ros.errors import BadInput, EXIT_BAD_INPUT
 from bike_lean_ros.model.parameters import BicycleParameters
 import numpy as np
 
-EXIT_BAD_INPUT = 2
 SETTLING_BAND = 0.05     # settling: |yaw rate - final reference| within 5 % of it for good
 STEADY_WINDOW = 1.0      # [s] steady-state error: mean over the last second
 PLOT_FILES = ('fig3_yaw_rate_and_wheel_rate.png', 'fig4_torques_and_angles.png', 'path.png')
@@ -31,7 +31,7 @@ COLUMNS = ('bag', 'yaw-rate RMS error [rad/s]', 'steady-state yaw-rate error [ra
            'peak rear wheel torque [N m]', 'energy [J]', 'fell')
 
 
-class BagUsageError(ValueError):
+class BagUsageError(BadInput):
     """A bag that cannot be plotted (unreadable, or without states); exit 2."""
 
 
@@ -301,25 +301,3 @@ def cmd_compare(args):
         for path in plot_compare(runs, args.out):
             print(path, file=sys.stderr)
     return 0
-
-
-def add_parser(subparsers):
-    """Register the `plot` and `compare` subcommands on an argparse subparsers object."""
-    default_params = str(paths.config_file('bicycle.yaml'))
-
-    def with_params(p):
-        p.add_argument('--params', default=default_params,
-                       help='bicycle parameter file, for the rear wheel radius of the speed '
-                       f'references (default {default_params})')
-        return p
-    p = with_params(subparsers.add_parser(
-        'plot', help="the paper's Figures 3 and 4 and the ground path from a bag (PNG)"))
-    p.add_argument('bag', help='rosbag2 bag directory (as bringup --record writes)')
-    p.add_argument('--out', required=True, help='output directory (created if missing)')
-    p.set_defaults(func=cmd_plot)
-    p = with_params(subparsers.add_parser(
-        'compare', help='one Markdown table of tracking, torque, energy and falls per bag'))
-    p.add_argument('bags', nargs='+', help='rosbag2 bag directories')
-    p.add_argument('--out', default='', help='also write overlay PNGs into this directory')
-    p.set_defaults(func=cmd_compare)
-    return p

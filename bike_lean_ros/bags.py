@@ -15,12 +15,26 @@ import math
 import pathlib
 
 from bike_lean_ros import conventions
+from bike_lean_ros.errors import BadInput, quote_text
 import numpy as np
 
 REFERENCE_TOPICS = ('yaw_rate_ref', 'speed_ref', 'cmd_vel', 'reference')
+# The message type of every topic that replay, plot and compare read (by base name); a bag
+# whose topic of that name has another type is refused, naming the topic and both types.
+EXPECTED_TYPES = {
+    'clock': 'rosgraph_msgs/msg/Clock',
+    'joint_states': 'sensor_msgs/msg/JointState',
+    'odom': 'nav_msgs/msg/Odometry',
+    'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+    'torque_cmd': 'sensor_msgs/msg/JointState',
+    'yaw_rate_ref': 'std_msgs/msg/Float64',
+    'speed_ref': 'std_msgs/msg/Float64',
+    'cmd_vel': 'geometry_msgs/msg/Twist',
+    'reference': 'geometry_msgs/msg/TwistStamped',
+}
 
 
-class BagError(ValueError):
+class BagError(BadInput):
     """A path that is not a readable bag; the message says why."""
 
 
@@ -58,17 +72,33 @@ def read(path):
             topics, types, qos, messages = {}, {}, {}, {}
             for connection in reader.connections:
                 name = base_name(connection.topic)
+                if name in EXPECTED_TYPES:
+                    _check_connection(path, name, connection, topics, types)
                 topics[name], types[name] = connection.topic, connection.msgtype
                 qos[name] = list(getattr(connection.ext, 'offered_qos_profiles', []))
                 messages.setdefault(name, [])
             for connection, timestamp, data in reader.messages():
                 messages[base_name(connection.topic)].append(
                     (timestamp, reader.deserialize(data, connection.msgtype)))
+    except BagError:
+        raise
     except Exception as error:   # rosbags, mcap, sqlite3, yaml, struct: all mean unreadable
         text = str(error).strip().splitlines()[0] if str(error).strip() else ''
         raise BagError(f'{path}: not a readable bag ({type(error).__name__}'
-                       f'{": " + text if text else ""})') from None
+                       f'{": " + quote_text(text) if text else ""})') from None
     return Recording(path, topics, types, messages, qos)
+
+
+def _check_connection(path, name, connection, topics, types):
+    """Raise BagError if a topic we read has an unexpected type, or two topics share its name."""
+    expected = EXPECTED_TYPES[name]
+    if connection.msgtype != expected:
+        raise BagError(f'{path}: topic {quote_text(connection.topic, 100)} has type '
+                       f'{quote_text(connection.msgtype, 100)}, expected {expected}')
+    if name in topics and topics[name] != connection.topic:
+        raise BagError(f'{path}: topics {quote_text(topics[name], 100)} and '
+                       f'{quote_text(connection.topic, 100)} both end in {name}: one graph '
+                       'per bag')
 
 
 def nanoseconds(stamp):

@@ -1056,18 +1056,3 @@ def cmd_bench(args):
     if args.out:
         log(f'wrote {pathlib.Path(args.out) / "bench.md"}, bench.json, bench_growth.png')
     return 0
-
-
-def add_parser(subparsers):
-    """Register the `bench` subcommand on an argparse subparsers object; return it."""
-    p = subparsers.add_parser(
-        'bench', help='measure speed, timing and memory; print one Markdown table')
-    p.add_argument('--quick', action='store_true',
-                   help='short versions of every measurement (a smoke test, a few minutes)')
-    p.add_argument('--out', metavar='DIR',
-                   help='also write DIR/bench.md, bench.json and bench_growth.png')
-    p.add_argument('--soak', action='store_true',
-                   help=f'also run the {SOAK_DURATION / 60:g}-minute realtime soak (random '
-                   'cmd_vel, memory growth, nodes that died)')
-    p.set_defaults(func=cmd_bench)
-    return p

@@ -2,40 +2,161 @@
 `bike-lean`: the ROS-free command line (linearize, simulate, ...).
 
 Bad input (a parameter file, an option) exits with status 2 and one line naming what is
-wrong; no traceback. Signs and units are the benchmark's (x forward, y right, z down).
+wrong; no traceback. Ctrl-C exits with 130 and one line (simulate keeps the CSV rows made
+so far). Signs and units are the benchmark's (x forward, y right, z down).
+
+Fast: building the parser imports only argparse and the light modules `errors`, `limits`
+and `paths`; each subcommand imports what it needs (numpy, scipy, control, numba,
+matplotlib, rclpy, rosbags) when it runs, so that --help and argument errors cost little
+more than starting Python.
 """
 
 import argparse
-import json
+import importlib
 import math
+import os
+import re
+import signal
 import sys
 
-from bike_lean_ros import names, paths
-from bike_lean_ros.model.parameters import BicycleParameters, ParameterError
-import numpy as np
+from bike_lean_ros import errors, limits, paths
+from bike_lean_ros.errors import BadInput, EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL, \
+    EXIT_INTERRUPTED, quote
 
-EXIT_BAD_INPUT = 2
-EXIT_FELL = 3
+TRACEBACK_VARIABLE = 'BIKE_LEAN_TRACEBACK'   # set to 1: show a traceback of internal errors
 
 
-class UsageError(Exception):
+class UsageError(BadInput):
     """An option value that cannot be used; reported as 'bike-lean: error: ...', exit 2."""
 
 
+class Interrupted(Exception):
+    """Ctrl-C, caught where something can still be said about it (the message)."""
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with errors on one line (no usage block): 'prog: error: ...', exit 2."""
+
+    def error(self, message):
+        # Cut any long quoted value argparse echoes (an invalid choice, unknown arguments).
+        message = re.sub(r"'([^']{%d,})'" % errors.QUOTE_LIMIT,
+                         lambda m: quote(m.group(1)), errors.one_line(message, 10 ** 6))
+        message = re.sub(r'[^\s\']{%d,}' % errors.QUOTE_LIMIT,
+                         lambda m: errors.quote_text(m.group(0)), message)
+        self.exit(EXIT_BAD_INPUT, f'{self.prog}: error: {errors.one_line(message)}\n')
+
+
+def number(low, high, unit='', low_open=False, what='a number'):
+    """Return an argparse type: a finite float in [low, high] ((low, high] with `low_open`)."""
+    bracket = '(' if low_open else '['
+    bounds = f'{bracket}{low:g}, {high:g}]' + (f' {unit}' if unit else '')
+
+    def parse(text):
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'expected {what}, got {quote(text)}') from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f'expected a finite number in {bounds}, got '
+                                             f'{quote(text)}')
+        if not ((low < value if low_open else low <= value) and value <= high):
+            raise argparse.ArgumentTypeError(f'must be in {bounds}, got {quote(text)}')
+        return value
+    parse.bounds = bounds
+    return parse
+
+
+SPEED = number(-limits.MAX_SPEED, limits.MAX_SPEED, 'm/s')
+DESIGN_SPEED = number(limits.MIN_DESIGN_SPEED, limits.MAX_SPEED, 'm/s')
+DURATION = number(0.0, limits.MAX_DURATION, 's', low_open=True)
+STEP = number(limits.MIN_STEP, limits.MAX_STEP, 's')
+RATE = number(limits.MIN_RATE, limits.MAX_RATE, 'Hz')
+NAMESPACE = re.compile(r'^/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$')
+
+
+def namespace(text):
+    """Check a ROS namespace for argparse ('' for none) and return it."""
+    if text and not NAMESPACE.match(text):
+        raise argparse.ArgumentTypeError(f'not a valid ROS namespace (letters, digits, _ '
+                                         f'and /), got {quote(text)}')
+    return text
+
+
+# -- outputs: checked before anything runs ---------------------------------------------------
+def check_output_dir(path, option='--out'):
+    """Create the output directory if missing; BadInput if it cannot be one."""
+    if os.path.lexists(path) and not os.path.isdir(path):
+        raise UsageError(f'{option}: {path} exists and is not a directory')
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError as error:
+        raise UsageError(f'{option}: cannot create the directory {path}: '
+                         f'{error.strerror or error}') from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise UsageError(f'{option}: {path}: the directory is not writable')
+
+
+def check_output_file(path, force, option='--output'):
+    """Refuse an output file that exists (without `force`) or whose directory does not."""
+    if os.path.isdir(path):
+        raise UsageError(f'{option}: {path} is a directory; give a file name')
+    if os.path.lexists(path) and not force:
+        raise UsageError(f'{option}: {path} exists already; not overwriting it (add --force '
+                         'to replace it)')
+    parent = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(parent):
+        raise UsageError(f'{option}: {path}: the directory {os.path.dirname(path) or parent} '
+                         'does not exist')
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise UsageError(f'{option}: {path}: the directory {parent} is not writable')
+
+
+def open_output_file(path, force, option='--output'):
+    """Open an output file for text, created exclusively unless `force`."""
+    try:
+        return open(path, 'w' if force else 'x', encoding='utf-8')
+    except FileExistsError:
+        raise UsageError(f'{option}: {path} exists already; not overwriting it (add --force '
+                         'to replace it)') from None
+    except OSError as error:
+        raise UsageError(f'{option}: cannot write {path}: {error.strerror or error}') from None
+
+
+# -- the subcommands -------------------------------------------------------------------------
 def load_model(args):
     """Build the bicycle model of --params (and --rigid-rider)."""
     from bike_lean_ros.model.bicycle import Bicycle
+    from bike_lean_ros.model.parameters import BicycleParameters
     parameters = BicycleParameters.from_yaml(args.params)
     return Bicycle(parameters, rigid_rider=getattr(args, 'rigid_rider', False))
 
 
 def _matrix(m):
+    import numpy as np
     return np.asarray(m, dtype=float).tolist()
+
+
+def _json(value):
+    """JSON text of a result, with null for nan and inf (which JSON does not have)."""
+    import json
+
+    def clean(v):
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        return v
+    return json.dumps(clean(value))
 
 
 def cmd_linearize(args):
     """Print A, B, G and the eigenvalues (and with --rigid-rider M, C1, K0, K2)."""
+    import json
+
     from bike_lean_ros.model import linear
+    import numpy as np
     model = load_model(args)
     result = linear.linearize(model, args.speed).as_dict()
     if model.rigid_rider:
@@ -49,13 +170,13 @@ def cmd_linearize(args):
         if key in result:
             print(f'{key} =\n{np.array(result[key])}')
     print('eigenvalues [1/s]:')
-    for re, im in result['eigenvalues']:
-        print(f'  {re: .10f} {im:+.10f}j')
+    for re_, im in result['eigenvalues']:
+        print(f'  {re_: .10f} {im:+.10f}j')
     return 0
 
 
 def load_controller_settings(args):
-    """Load --controller-config, with --controller overriding its mode."""
+    """Load --controller-config, with --controller overriding its mode (and --rate)."""
     from bike_lean_ros.control import config
     settings = config.load(args.controller_config)
     if getattr(args, 'controller', None):
@@ -67,13 +188,14 @@ def load_controller_settings(args):
 
 def cmd_design(args):
     """Print K, N, F, the weights and the closed-loop eigenvalues of the LQR design."""
+    import json
+
     from bike_lean_ros.control.lqr import design_lqr, DesignError
     from bike_lean_ros.model import linear
+    import numpy as np
     model = load_model(args)
     settings = load_controller_settings(args)
     speed = settings['design_speed'] if args.speed is None else args.speed
-    if not speed > 0:
-        raise UsageError(f'--speed: must be positive, got {speed!r}')
     try:
         gains = design_lqr(linear.linearize(model, speed), settings['output_weights'],
                            settings['input_weights'])
@@ -88,37 +210,125 @@ def cmd_design(args):
     for key in ('Q', 'R', 'K', 'N', 'F'):
         print(f'{key} =\n{np.array(result[key])}')
     print('closed-loop eigenvalues [1/s]:')
-    for re, im in result['closed_loop_eigenvalues']:
-        print(f'  {re: .6f} {im:+.6f}j')
+    for re_, im in result['closed_loop_eigenvalues']:
+        print(f'  {re_: .6f} {im:+.6f}j')
+    return 0
+
+
+def cmd_envelope(args):
+    """Print the speed interval where the closed loop of the gains is stable, and yaw limits."""
+    import json
+
+    from bike_lean_ros.control import modes, references
+    from bike_lean_ros.control.lqr import DesignError
+    model = load_model(args)
+    settings = load_controller_settings(args)
+    try:
+        controller = modes.build(model, settings)
+        envelope = references.envelope(model, controller, settings)
+    except (DesignError, references.EnvelopeError) as error:
+        raise UsageError(str(error)) from None
+    result = envelope.as_dict()
+    if args.json:
+        print(json.dumps(result, indent=1))
+        return 0
+    print(f'{settings["mode"]} at {settings["rate"]:g} Hz: stable (slowest mode decaying at '
+          f'least {envelope.decay_margin:g} /s) over {envelope.speed_low:.4f}..'
+          f'{envelope.speed_high:.4f} m/s of speed_range {settings["speed_range"]}')
+    print(f'yaw rate limit min({envelope.yaw_rate_limit:g} rad/s, '
+          f'{envelope.max_lateral_acceleration:g} m/s^2 / speed): '
+          f'{envelope.yaw_rate_bound(envelope.speed_low):.4f} rad/s at '
+          f'{envelope.speed_low:.4f} m/s, {envelope.yaw_rate_bound(envelope.speed_high):.4f} '
+          f'rad/s at {envelope.speed_high:.4f} m/s')
+    print(f'computed in {envelope.seconds * 1000:.0f} ms over {envelope.points} speeds')
     return 0
 
 
 def parse_initial(text, model):
     """Parse the --initial JSON object, keyed by state names, into a state vector."""
+    import json
+
     from bike_lean_ros import sim
+    from bike_lean_ros.control import scenario
     try:
         values = json.loads(text) if text else {}
     except json.JSONDecodeError as error:
         raise UsageError(f'--initial: not valid JSON: {error}') from None
+    except (ValueError, RecursionError) as error:   # a number of 5000 digits, deep nesting
+        raise UsageError(f'--initial: not usable JSON: {errors.one_line(error, 200)}') \
+            from None
     if not isinstance(values, dict):
         raise UsageError('--initial: expected a JSON object keyed by state names')
     for key, value in values.items():
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(
                 value):
-            raise UsageError(f'--initial: {key}: expected a finite number, got {value!r}')
+            raise UsageError(f'--initial: {errors.quote_text(key, 80)}: expected a finite '
+                             f'number, got {quote(value)}')
+    values = scenario.check_initial(values, model.parameters['rR'], '--initial', prefix='')
     try:
         return sim.initial_state(model, values)
     except (KeyError, ValueError) as error:
         raise UsageError(f'--initial: {error.args[0]}') from None
 
 
+class _Sink:
+    """Takes each row of a run: writes it to the CSV (flushed in chunks), keeps a summary."""
+
+    FLUSH_ROWS = 100
+
+    def __init__(self, columns, out=None):
+        import numpy as np
+        self.np = np
+        self.out = out
+        self.rows = 0
+        self.last = None
+        self.index = {name: i for i, name in enumerate(columns)}
+        self.energy = [math.inf, -math.inf, None]      # min, max, first
+        self.peaks = [0.0, 0.0]
+
+    def __call__(self, row):
+        if self.out is not None:
+            self.out.write(','.join('%.17g' % v for v in row) + '\n')
+            if (self.rows + 1) % self.FLUSH_ROWS == 0:
+                self.out.flush()
+        self.rows += 1
+        self.last = row
+        energy = row[self.index['energy']]
+        if self.energy[2] is None:
+            self.energy[2] = energy
+        self.energy[0] = min(self.energy[0], energy)
+        self.energy[1] = max(self.energy[1], energy)
+        for i, name in enumerate(('rider_lean_torque', 'rear_wheel_torque')):
+            self.peaks[i] = max(self.peaks[i], abs(float(row[self.index[name]])))
+
+    def value(self, name):
+        """Return the last row's value of a column."""
+        return float(self.last[self.index[name]])
+
+    def close(self):
+        """Flush and close the CSV (all rows so far are in it)."""
+        if self.out is not None:
+            self.out.flush()
+            self.out.close()
+            self.out = None
+
+
+def _check_ticks(duration, period, what):
+    if duration / period > limits.MAX_TICKS * (1 + 1e-12):
+        raise UsageError(f'{what}: {duration:g} s is {duration / period:.6g} periods of '
+                         f'{period:g} s; a run has at most {limits.MAX_TICKS} periods')
+
+
 def cmd_simulate(args):
     """Simulate the nonlinear model; write a CSV and print a one-line JSON summary."""
-    from bike_lean_ros import sim
+    from bike_lean_ros import names, sim
     from bike_lean_ros.control import modes, scenario
     from bike_lean_ros.control.lqr import DesignError
+    if args.output:
+        check_output_file(args.output, args.force)
     model = load_model(args)
-    if args.scenario or args.controller:
+    controlled = bool(args.scenario or args.controller)
+    if controlled:
         if model.rigid_rider:
             raise UsageError('--controller needs the leaning rider (drop --rigid-rider)')
         settings = load_controller_settings(args)
@@ -129,44 +339,67 @@ def cmd_simulate(args):
         if args.initial:
             play.initial = {name: value for name, value in zip(
                 names.FULL_STATES, parse_initial(args.initial, model)) if value != 0.0}
+        period = 1.0 / settings['rate']
+        _check_ticks(play.duration, period, '--duration' if args.duration else
+                     'duration of the scenario')
+        try:
+            sim.check_steps(play.duration, period)
+        except ValueError as error:
+            raise UsageError(str(error)) from None
         try:
             controller = modes.build(model, settings)
         except DesignError as error:
             raise UsageError(str(error)) from None
-        try:
-            result = sim.closed_loop(model, controller, play, settings['rate'])
-        except ValueError as error:
-            raise UsageError(str(error)) from None
+
+        def start(sink):
+            return sim.closed_loop(model, controller, play, settings['rate'], on_row=sink,
+                                   keep_rows=False)
     else:
         if args.duration is None:
             raise UsageError('--duration is required without --scenario')
         state = parse_initial(args.initial, model)
-        if not args.duration > 0 or not args.dt > 0:
-            raise UsageError('--duration and --dt must be positive')
+        _check_ticks(args.duration, args.dt, '--duration')
         try:
-            result = sim.run(model, state, args.duration, args.dt)
+            sim.check_steps(args.duration, args.dt)
         except ValueError as error:
             raise UsageError(str(error)) from None
+
+        def start(sink):
+            return sim.run(model, state, args.duration, args.dt, on_row=sink,
+                           keep_rows=False)
+    out = None
     if args.output:
-        result.write_csv(args.output)
-    final = result.rows[-1]
-    energy = result.column('energy')
+        out = open_output_file(args.output, args.force)
+        out.write(sim.csv_header() + '\n')
+        out.flush()
+    sink = _Sink(sim.CSV_COLUMNS, out)
+    try:
+        result = start(sink)
+    except KeyboardInterrupt:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)   # a second Ctrl-C: no traceback
+        sink.close()
+        reached = f' at t = {sink.value("time"):.4f} s' if sink.last is not None else ''
+        kept = (f'; {args.output} keeps the {sink.rows} rows computed' if args.output
+                else '')
+        raise Interrupted(f'interrupted{reached}{kept}') from None
+    finally:
+        sink.close()
     summary = {'event': 'fallen' if result.fallen else 'completed',
-               'time': final[0], 'fall_time': result.fall_time}
+               'time': sink.value('time'), 'fall_time': result.fall_time}
     if result.failure:
         summary['failure'] = result.failure
-    if not (args.scenario or args.controller):
+    if not controlled:
         # Torque-free, the energy is conserved: its drift measures the integration.
-        summary['energy_drift'] = float(np.ptp(energy) / abs(energy[0]))
+        low, high, first = sink.energy
+        summary['energy_drift'] = (high - low) / abs(first) if first else math.nan
     else:
         summary.update({
             'controller': settings['mode'], 'rate': settings['rate'],
-            'final_yaw_rate_error': float(result.column('yaw_rate')[-1]
-                                          - result.column('yaw_rate_ref')[-1]),
-            'final_rear_wheel_rate_error': float(result.column('rear_wheel_rate')[-1]
-                                                 - result.column('rear_wheel_rate_ref')[-1]),
-            'peak_torques': [float(np.abs(result.column(n)).max()) for n in names.INPUTS]})
-    print(json.dumps(summary))
+            'final_yaw_rate_error': sink.value('yaw_rate') - sink.value('yaw_rate_ref'),
+            'final_rear_wheel_rate_error': (sink.value('rear_wheel_rate')
+                                            - sink.value('rear_wheel_rate_ref')),
+            'peak_torques': list(sink.peaks)})
+    print(_json(summary))
     if result.fallen:
         limit = math.degrees(sim.DEFAULT_LEAN_LIMIT)
         reason = result.failure or f'|lean| or |rider lean| reached {limit:.0f} deg'
@@ -181,6 +414,7 @@ def cmd_demo(args):
     """Print the paper's linear analysis (critical speeds, RHP zeros) without ROS."""
     from bike_lean_ros.model import linear
     from bike_lean_ros.model.bicycle import Bicycle
+    from bike_lean_ros.model.parameters import BicycleParameters
     parameters = BicycleParameters.from_yaml(args.params)
     rigid = Bicycle(parameters, rigid_rider=True)
     free = Bicycle(parameters)
@@ -198,79 +432,156 @@ def cmd_demo(args):
     return 0
 
 
+# -- the parser ------------------------------------------------------------------------------
 def build_parser():
-    """Return the argument parser of bike-lean."""
+    """Return the argument parser of bike-lean (imports nothing heavy)."""
     default_params = str(paths.config_file('bicycle.yaml'))
-    parser = argparse.ArgumentParser(prog='bike-lean', description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest='command', required=True)
+    default_controller = str(paths.config_file('controller.yaml'))
+    parser = Parser(prog='bike-lean', description=__doc__.splitlines()[1])
+    sub = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
 
-    def with_params(p):
-        p.add_argument('--params', default=default_params,
-                       help=f'bicycle parameter file (default {default_params})')
+    def command(name, handler, help_text):
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.set_defaults(handler=handler)
         return p
 
-    p = with_params(sub.add_parser('linearize', help='linearize about the upright state'))
-    p.add_argument('--speed', type=float, required=True, help='forward speed [m/s]')
-    p.add_argument('--rigid-rider', action='store_true',
-                   help='lock the rider lean (the Whipple bicycle); adds M, C1, K0, K2')
-    p.add_argument('--json', action='store_true', help='print one JSON object')
-    p.set_defaults(func=cmd_linearize)
-
-    default_controller = str(paths.config_file('controller.yaml'))
+    def with_params(p, what='bicycle parameter file'):
+        p.add_argument('--params', default=default_params,
+                       help=f'{what} (default {default_params})')
+        return p
 
     def with_controller(p):
         p.add_argument('--controller-config', default=default_controller,
                        help=f'controller settings (default {default_controller})')
         return p
 
-    p = with_controller(with_params(sub.add_parser(
-        'design', help='design the LQR and print K, N, F')))
-    p.add_argument('--speed', type=float, default=None,
-                   help='linearization speed [m/s] (default: design_speed of the settings)')
+    p = with_params(command('linearize', 'bike_lean_ros.cli:cmd_linearize',
+                            'linearize about the upright state'))
+    p.add_argument('--speed', type=SPEED, required=True,
+                   help=f'forward speed, {SPEED.bounds}')
+    p.add_argument('--rigid-rider', action='store_true',
+                   help='lock the rider lean (the Whipple bicycle); adds M, C1, K0, K2')
     p.add_argument('--json', action='store_true', help='print one JSON object')
-    p.set_defaults(func=cmd_design)
 
-    p = with_controller(with_params(sub.add_parser(
-        'simulate', help='simulate the nonlinear model, free or under a controller')))
-    p.add_argument('--duration', type=float, default=None,
-                   help="simulated time [s] (default: the scenario's)")
-    p.add_argument('--dt', type=float, default=0.005,
-                   help='output step without a controller [s] (default 0.005)')
+    p = with_controller(with_params(command('design', 'bike_lean_ros.cli:cmd_design',
+                                            'design the LQR and print K, N, F')))
+    p.add_argument('--speed', type=DESIGN_SPEED, default=None,
+                   help=f'linearization speed, {DESIGN_SPEED.bounds} (default: design_speed '
+                   'of the settings)')
+    p.add_argument('--json', action='store_true', help='print one JSON object')
+
+    p = with_controller(with_params(command(
+        'envelope', 'bike_lean_ros.cli:cmd_envelope',
+        'the speeds at which the closed loop of the controller is stable, and its yaw-rate '
+        'limit there')))
+    p.add_argument('--controller', choices=('lqr', 'lqi', 'scheduled'),
+                   help='controller mode (default: mode of the settings)')
+    p.add_argument('--rate', type=RATE, default=None,
+                   help=f'control rate, {RATE.bounds} (default: rate of the settings)')
+    p.add_argument('--json', action='store_true', help='print one JSON object')
+
+    p = with_controller(with_params(command(
+        'simulate', 'bike_lean_ros.cli:cmd_simulate',
+        'simulate the nonlinear model, free or under a controller')))
+    p.add_argument('--duration', type=DURATION, default=None,
+                   help=f"simulated time, {DURATION.bounds} (default: the scenario's)")
+    p.add_argument('--dt', type=STEP, default=0.005,
+                   help=f'output step without a controller, {STEP.bounds} (default 0.005)')
     p.add_argument('--initial', default='',
                    help='JSON object of initial states by name (missing states are zero)')
-    p.add_argument('--output', help='CSV file to write (a header names columns and units)')
+    p.add_argument('--output', help='CSV file to write as the run goes (a header names '
+                   'columns and units); an existing file is refused without --force')
+    p.add_argument('--force', action='store_true', help='replace an existing --output file')
     p.add_argument('--rigid-rider', action='store_true', help='lock the rider lean')
     p.add_argument('--controller', choices=('lqr', 'lqi', 'scheduled'),
                    help='close the loop with this controller mode')
     p.add_argument('--scenario', help='scenario file of reference steps '
                    '(default with --controller: config/scenarios/paper.yaml)')
-    p.add_argument('--rate', type=float, default=None,
-                   help='control rate [Hz] (default: rate of the settings, 200)')
+    p.add_argument('--rate', type=RATE, default=None,
+                   help=f'control rate, {RATE.bounds} (default: rate of the settings, 200)')
     p.add_argument('--fail-on-fall', action='store_true',
                    help=f'exit {EXIT_FELL} if the bicycle falls')
-    p.set_defaults(func=cmd_simulate)
 
-    p = with_params(sub.add_parser('demo', help='the ROS-free demonstration'))
-    p.set_defaults(func=cmd_demo)
+    with_params(command('demo', 'bike_lean_ros.cli:cmd_demo', 'the ROS-free demonstration'))
 
-    from bike_lean_ros import bagplot, figures, replay
-    figures.add_parser(sub)
-    from bike_lean_ros import bench
-    bench.add_parser(sub)
-    replay.add_parser(sub)
-    bagplot.add_parser(sub)
+    p = with_controller(with_params(command(
+        'figures', 'bike_lean_ros.figures:cmd_figures',
+        "write the paper's Figures 3-7, two extra figures and summary.md")))
+    p.add_argument('--out', required=True, help='output directory (created if missing)')
+    p.add_argument('--rate', type=RATE, default=200.0,
+                   help=f'control and sampling rate, {RATE.bounds} (default 200)')
+
+    p = command('bench', 'bike_lean_ros.bench:cmd_bench',
+                'measure speed, timing and memory; print one Markdown table')
+    p.add_argument('--quick', action='store_true',
+                   help='short versions of every measurement (a smoke test, a few minutes)')
+    p.add_argument('--out', metavar='DIR',
+                   help='also write DIR/bench.md, bench.json and bench_growth.png')
+    p.add_argument('--soak', action='store_true',
+                   help='also run the 10-minute realtime soak (random cmd_vel, memory growth, '
+                   'nodes that died)')
+
+    p = command('replay', 'bike_lean_ros.replay:cmd_replay',
+                'publish the reference topics of a bag into a live graph, on /clock')
+    p.add_argument('bag', help='rosbag2 bag directory (as bringup --record writes)')
+    p.add_argument('--namespace', type=namespace, default='',
+                   help='ROS namespace of the graph')
+
+    bag_params = 'bicycle parameter file, for the rear wheel radius of the speed references'
+    p = with_params(command('plot', 'bike_lean_ros.bagplot:cmd_plot',
+                            "the paper's Figures 3 and 4 and the ground path from a bag "
+                            '(PNG)'), bag_params)
+    p.add_argument('bag', help='rosbag2 bag directory (as bringup --record writes)')
+    p.add_argument('--out', required=True, help='output directory (created if missing)')
+    p = with_params(command('compare', 'bike_lean_ros.bagplot:cmd_compare',
+                            'one Markdown table of tracking, torque, energy and falls per '
+                            'bag'), bag_params)
+    p.add_argument('bags', nargs='+', help='rosbag2 bag directories')
+    p.add_argument('--out', default='', help='also write overlay PNGs into this directory')
     return parser
+
+
+def resolve(args):
+    """Return the function that runs the parsed subcommand (importing its module)."""
+    module, _, name = args.handler.partition(':')
+    return getattr(importlib.import_module(module), name)
+
+
+def _stdout_closed():
+    """Say once, without a traceback, that stdout went away (`bike-lean ... | head`)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+    print('bike-lean: error: standard output closed', file=sys.stderr)
+    return EXIT_FAILURE
 
 
 def main(argv=None):
     """Entry point of bike-lean; returns the exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
     try:
-        return args.func(args)
-    except (ParameterError, UsageError) as error:
-        print(f'bike-lean: error: {error}', file=sys.stderr)
+        args = build_parser().parse_args(argv)
+        if getattr(args, 'out', None):
+            check_output_dir(args.out)          # before anything long runs
+        return resolve(args)(args)
+    except BadInput as error:
+        print(f'bike-lean: error: {errors.one_line(error)}', file=sys.stderr)
         return EXIT_BAD_INPUT
+    except (KeyboardInterrupt, Interrupted) as error:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        print(f'bike-lean: {error if isinstance(error, Interrupted) else "interrupted"}',
+              file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        return _stdout_closed()
+    except Exception as error:     # a bug, not bad input: still one line, unless asked
+        if os.environ.get(TRACEBACK_VARIABLE):
+            raise
+        print(f'bike-lean: internal error: {type(error).__name__}: '
+              f'{errors.one_line(error, 400)} (set {TRACEBACK_VARIABLE}=1 for the traceback)',
+              file=sys.stderr)
+        return EXIT_FAILURE
 
 
 if __name__ == '__main__':

@@ -19,13 +19,13 @@ values of test/data/peterson_hubbard_2008.json (PAPER below). Benchmark signs an
 SI units throughout: x forward, y right, z down, a positive yaw rate turns right.
 """
 
-import argparse
 import math
 import pathlib
 
 from bike_lean_ros import names, paths, sim
 from bike_lean_ros.control import config, modes
 from bike_lean_ros.control import scenario as scenarios
+from bike_lean_ros.errors import BadInput
 from bike_lean_ros.model import linear
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
@@ -86,7 +86,7 @@ TABLE_HEADINGS = (
 )
 
 
-class FiguresError(ValueError):
+class FiguresError(BadInput):
     """An option of write_figures that cannot be used; the message says why."""
 
 
@@ -794,16 +794,6 @@ def write_figures(out_dir, params_path=None, controller_path=None, rate=200.0):
     return measured
 
 
-def _rate(text):
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'expected a number of Hz, got {text!r}') from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f'expected a positive rate, got {text!r}')
-    return value
-
-
 def cmd_figures(args):
     """Write the figures and summary.md; print where. ParameterError propagates (exit 2)."""
     import sys
@@ -815,20 +805,3 @@ def cmd_figures(args):
     for path in measured['files']:
         print(path)
     return 0
-
-
-def add_parser(subparsers):
-    """Register the `figures` subcommand on an argparse subparsers object; return it."""
-    default_params = str(paths.config_file('bicycle.yaml'))
-    default_controller = str(paths.config_file('controller.yaml'))
-    p = subparsers.add_parser(
-        'figures', help="write the paper's Figures 3-7, two extra figures and summary.md")
-    p.add_argument('--out', required=True, help='output directory (created if missing)')
-    p.add_argument('--params', default=default_params,
-                   help=f'bicycle parameter file (default {default_params})')
-    p.add_argument('--controller-config', default=default_controller,
-                   help=f'controller settings file (default {default_controller})')
-    p.add_argument('--rate', type=_rate, default=200.0,
-                   help='control and sampling rate [Hz] (default 200)')
-    p.set_defaults(func=cmd_figures)
-    return p

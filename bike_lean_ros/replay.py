@@ -17,8 +17,7 @@ import sys
 import time
 
 from bike_lean_ros import bags
-
-EXIT_BAD_INPUT = 2
+from bike_lean_ros.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED
 LINGER = 1.0     # [s wall] after the last message, so that it is delivered before exiting
 QUEUE = 1000
 
@@ -56,7 +55,7 @@ def play(events, namespace=''):
     for _, topic, msgtype, _ in events:
         if topic not in publishers:
             publishers[topic] = node.create_publisher(message_class(msgtype), topic, QUEUE)
-    state = {'next': 0, 'done': None, 'clock': None}
+    state = {'next': 0, 'done': None, 'clock': None, 'interrupted': False}
     stamped = {}    # stamp ns -> serialized `reference` of that tick, once published
 
     def on_clock(msg):
@@ -79,10 +78,12 @@ def play(events, namespace=''):
         while state['done'] is None or time.monotonic() - state['done'] < LINGER:
             rclpy.spin_once(node, timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        state['interrupted'] = True     # Ctrl-C (rclpy's handler shuts the context down)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+    if state['interrupted']:
+        raise KeyboardInterrupt(f'{state["next"]} of {len(events)} messages replayed')
     return state['next']
 
 
@@ -101,16 +102,11 @@ def cmd_replay(args):
     namespace = args.namespace
     if namespace and not namespace.startswith('/'):
         namespace = '/' + namespace
-    sent = play(events, namespace)
+    try:
+        sent = play(events, namespace)
+    except KeyboardInterrupt as interrupt:
+        done = f' ({interrupt.args[0]})' if interrupt.args else ''
+        print(f'bike-lean: replay interrupted{done}', file=sys.stderr)
+        return EXIT_INTERRUPTED
     print(f'replayed {sent} of {len(events)} messages of {args.bag}')
     return 0
-
-
-def add_parser(subparsers):
-    """Register the `replay` subcommand on an argparse subparsers object; return it."""
-    p = subparsers.add_parser(
-        'replay', help='publish the reference topics of a bag into a live graph, on /clock')
-    p.add_argument('bag', help='rosbag2 bag directory (as bringup --record writes)')
-    p.add_argument('--namespace', default='', help='ROS namespace of the graph')
-    p.set_defaults(func=cmd_replay)
-    return p

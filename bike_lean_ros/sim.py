@@ -124,6 +124,27 @@ class Plant:
         self.time += dt
         return self.state
 
+    def check_start(self):
+        """
+        Fall at once (at the current time) if the state cannot start a run.
+
+        A lean or rider lean already at or past its limit, or a configuration where no
+        pitch grounds the front wheel, makes the plant fallen before any step (an event at
+        t = 0 rather than a run that integrates a bicycle lying on the ground). Returns
+        whether it is fallen.
+        """
+        lean = abs(self.state[names.FULL_STATE_INDEX['lean']])
+        rider = abs(self.state[names.FULL_STATE_INDEX['rider_lean']])
+        if not (lean < self.lean_limit and rider < self.rider_lean_limit):
+            self.fallen, self.fall_time = True, self.time
+            return True
+        try:
+            self.model.outputs(self.state)
+        except PitchError as error:
+            self.fallen, self.fall_time = True, self.time
+            self.failure = f'cannot start at t = {self.time:.6f} s: {error}'
+        return self.fallen
+
     def outputs(self):
         """Return the model's outputs of the state, from the last step's end if it is that."""
         if self._end is not None and self._end[0] is self.state:
@@ -159,9 +180,17 @@ CSV_COLUMNS = (('time',) + names.FULL_STATES + ('pitch', 'yaw_rate', 'pitch_rate
                + ('yaw_rate_ref', 'rear_wheel_rate_ref', 'speed', 'energy'))
 
 
+_NO_OUTPUTS = {name: math.nan for name in ('pitch', 'yaw_rate', 'pitch_rate',
+                                           'front_wheel_rate', 'energy')}
+
+
 def record(model, time, state, torques, reference, out=None):
     """One row of the simulation output, in the order of CSV_COLUMNS (`out`: outputs)."""
-    out = model.outputs(state) if out is None else out
+    if out is None:
+        try:
+            out = model.outputs(state)
+        except PitchError:
+            out = _NO_OUTPUTS      # a state that no pitch grounds: outputs unknown
     speed = -state[_WHEEL_RATE] * model.parameters['rR']
     return [time, *state.tolist(), out['pitch'], out['yaw_rate'], out['pitch_rate'],
             out['front_wheel_rate'], *torques, *reference, speed, out['energy']]
@@ -187,12 +216,32 @@ class Run:
 
     def write_csv(self, path):
         """Write the run with a header naming each column and its unit."""
-        header = ','.join(names.column(name) for name in CSV_COLUMNS)
-        np.savetxt(path, self.table, delimiter=',', header=header, comments='',
+        np.savetxt(path, self.table, delimiter=',', header=csv_header(), comments='',
                    fmt='%.17g')
 
 
-def run(model, state, duration, dt, controller=None, reference=None):
+def csv_header():
+    """Return the CSV header line (without newline): each column's name and unit."""
+    return ','.join(names.column(name) for name in CSV_COLUMNS)
+
+
+def csv_line(row):
+    """One CSV line of a row (with newline), formatted as `Run.write_csv` formats it."""
+    return ','.join('%.17g' % value for value in row) + '\n'
+
+
+def check_steps(duration, dt):
+    """Return the number of periods of `dt` in `duration`; ValueError if not whole."""
+    if not (math.isfinite(duration) and math.isfinite(dt) and duration > 0 and dt > 0):
+        raise ValueError(f'duration {duration} s and step {dt} s must be positive and finite')
+    steps = int(round(duration / dt))
+    if steps < 1 or abs(steps * dt - duration) > 1e-9 * max(1.0, duration):
+        raise ValueError(f'duration {duration} s is not a whole number of steps of {dt} s')
+    return steps
+
+
+def run(model, state, duration, dt, controller=None, reference=None, on_row=None,
+        keep_rows=True):
     """
     Simulate `duration` [s] in control periods of `dt` [s].
 
@@ -200,19 +249,31 @@ def run(model, state, duration, dt, controller=None, reference=None):
     evaluated at the start of every period and held (zero-order hold); without one the
     torques are zero. `reference(time) -> (yaw rate,
     rear wheel rate)` is only recorded here (the controller reads its own). Stops early if
-    the bicycle falls.
+    the bicycle falls; a state that starts past the fall limit (or that no pitch grounds)
+    is fallen at t = 0, with its one row. `on_row(row)` sees each row as it is made (to
+    write it out as the run goes); with `keep_rows` False the Run keeps only the last row.
     """
     plant = Plant(model, state)
-    steps = int(round(duration / dt))
-    if steps < 1 or abs(steps * dt - duration) > 1e-9 * max(1.0, duration):
-        raise ValueError(f'duration {duration} s is not a whole number of steps of {dt} s')
+    steps = check_steps(duration, dt)
     rows = []
+    plant.check_start()
     for k in range(steps + 1):
         time = k * dt
-        out = plant.outputs()
-        torques = (0.0, 0.0) if controller is None else controller(time, plant.state, out)
+        if plant.fallen and k == 0:
+            out = None      # record() computes what it can (nan where no pitch exists)
+            torques = (0.0, 0.0)
+        else:
+            out = plant.outputs()
+            torques = ((0.0, 0.0) if controller is None
+                       else controller(time, plant.state, out))
         ref = (math.nan, math.nan) if reference is None else reference(time)
-        rows.append(record(model, time, plant.state, torques, ref, out))
+        row = record(model, time, plant.state, torques, ref, out)
+        if keep_rows or not rows:
+            rows.append(row)
+        else:
+            rows[0] = row
+        if on_row is not None:
+            on_row(row)
         if k == steps or plant.fallen:
             break
         plant.step(torques, dt)
@@ -230,12 +291,13 @@ def paper_states(state):
     return state[:len(names.STATES)]
 
 
-def closed_loop(model, controller, scenario, rate):
+def closed_loop(model, controller, scenario, rate, on_row=None, keep_rows=True):
     """
     Run a scenario with a controller at `rate` [Hz], zero-order hold on the torques.
 
     The controller sees the state and outputs at the start of each tick and the reference
-    in force then; this is what the ROS graph does in lockstep.
+    in force then; this is what the ROS graph does in lockstep. `on_row`, `keep_rows`: as
+    in `run`.
     """
     controller.reset()
     dt = 1.0 / rate
@@ -244,4 +306,5 @@ def closed_loop(model, controller, scenario, rate):
         return controller(paper_states(state), measured_outputs(state, outputs),
                           scenario.reference(time))
     return run(model, initial_state(model, scenario.initial), scenario.duration, dt,
-               controller=law, reference=scenario.reference)
+               controller=law, reference=scenario.reference, on_row=on_row,
+               keep_rows=keep_rows)

@@ -61,7 +61,7 @@ def test_lambdified_reference_evaluates_the_same_terms():
 
 def test_bench_subcommand_takes_its_options():
     args = cli.build_parser().parse_args(['bench', '--quick', '--out', 'x', '--soak'])
-    assert args.func is bench.cmd_bench
+    assert cli.resolve(args) is bench.cmd_bench
     assert (args.quick, args.out, args.soak) == (True, 'x', True)
     args = cli.build_parser().parse_args(['bench'])
     assert (args.quick, args.out, args.soak) == (False, None, False)

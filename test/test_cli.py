@@ -63,7 +63,7 @@ def test_simulate_reports_a_fall_and_fails_only_when_asked(tmp_path):
 
 
 @pytest.mark.parametrize('initial, words', [
-    ('{"wobble": 1}', "unknown state 'wobble'"),
+    ('{"wobble": 1}', '--initial: wobble: unknown state'),
     ('{"lean": "x"}', 'lean: expected a finite number'),
     ('[1, 2]', 'JSON object'),
     ('{lean: 1}', 'not valid JSON'),

@@ -6,59 +6,74 @@ node declares the same names from this table. The defaults are the paper's desig
 """
 
 from dataclasses import dataclass
-import math
 
+from bike_lean_ros import limits
+from bike_lean_ros.errors import quote, quote_text
 from bike_lean_ros.model.parameters import check_number, ParameterError, read_yaml, \
     ros_parameters
 
 MODES = ('lqr', 'lqi', 'scheduled')
 
+# The bounds shared with the command line and the scenario files (see limits.py).
+MIN_SPEED, MIN_DESIGN_SPEED, MAX_SPEED = limits.MIN_SPEED, limits.MIN_DESIGN_SPEED, \
+    limits.MAX_SPEED
+MIN_RATE, MAX_RATE = limits.MIN_RATE, limits.MAX_RATE
+MAX_DURATION, MAX_TICKS = limits.MAX_DURATION, limits.MAX_TICKS
+MAX_YAW_RATE, MAX_SCHEDULE_POINTS = limits.MAX_YAW_RATE, limits.MAX_SCHEDULE_POINTS
+
 
 @dataclass(frozen=True)
 class Setting:
-    """One controller setting: its default, what it means, and the length of a list."""
+    """One controller setting: its default, what it means, its bounds, a list's length."""
 
     name: str
     default: object
     description: str
     length: int = 0            # list settings: their length; 0 for a scalar
-    minimum: float = None      # inclusive lower bound of every number
-    positive: bool = False     # every number strictly positive
+    low: float = None          # every number >= low (> low with low_open)
+    high: float = None         # every number <= high
+    low_open: bool = False     # low excluded (then 'must be positive' for low = 0)
+    unit: str = ''
 
 
 SETTINGS = (
     Setting('mode', 'lqr', 'controller mode: lqr (the paper), lqi (integral action) or '
             'scheduled (gains interpolated over speed)'),
-    Setting('rate', 200.0, 'control rate [Hz]', positive=True),
+    Setting('rate', 200.0, 'control rate [Hz]', low=MIN_RATE, high=MAX_RATE, unit='Hz'),
     Setting('design_speed', 7.0, 'linearization speed of the lqr and lqi designs [m/s]',
-            positive=True),
+            low=MIN_DESIGN_SPEED, high=MAX_SPEED, unit='m/s'),
     Setting('output_weights', [10000.0, 100.0],
-            'Q diagonal: weights of yaw rate and rear wheel rate', length=2, minimum=0.0),
+            'Q diagonal: weights of yaw rate and rear wheel rate', length=2, low=1e-2,
+            high=1e8),
     Setting('input_weights', [1.0, 1.0],
             'R diagonal: weights of rider lean torque and rear wheel torque', length=2,
-            positive=True),
+            low=1e-4, high=1e4),
     Setting('integral_weights', [100000.0, 1000.0],
             'lqi: weights of the integrated yaw-rate and wheel-rate errors', length=2,
-            minimum=0.0),
+            low=1e-2, high=1e9),
     Setting('integral_limit', [0.02, 0.2],
-            'lqi anti-windup: bound of each integrated error [rad]', length=2, positive=True),
+            'lqi anti-windup: bound of each integrated error [rad]', length=2, low=0.0,
+            high=100.0, low_open=True, unit='rad'),
     Setting('schedule_speeds', [1.0, 10.0, 91.0],
             'scheduled: first and last design speed [m/s] and the number of grid points',
-            length=3, positive=True),
+            length=3, low=0.0, low_open=True),
     Setting('actuator_enabled', False,
             'apply the torque limits and the actuator lag (any mode)'),
     Setting('torque_limits', [50.0, 20.0],
-            'saturation of rider lean and rear wheel torque [N m]', length=2, positive=True),
+            'saturation of rider lean and rear wheel torque [N m]', length=2, low=0.0,
+            high=1e4, low_open=True, unit='N m'),
     Setting('actuator_time_constant', 0.02, 'first-order actuator lag [s] (0: none)',
-            minimum=0.0),
+            low=0.0, high=10.0, unit='s'),
     Setting('speed_range', [1.0, 12.0],
-            'accepted speed references [m/s]; others are clamped', length=2, minimum=0.0),
+            'accepted speed references [m/s]; others are clamped', length=2, low=MIN_SPEED,
+            high=MAX_SPEED, unit='m/s'),
     Setting('yaw_rate_limit', 0.7,
             'largest accepted |yaw rate reference| [rad/s]; others are clamped',
-            positive=True),
+            low=0.0, high=MAX_YAW_RATE, low_open=True, unit='rad/s'),
     Setting('max_lateral_acceleration', 3.0,
             'yaw rate references are clamped to this lateral acceleration, speed * yaw rate '
-            '[m/s^2] (3 m/s^2: about 17 deg of lean)', positive=True),
+            '[m/s^2] (3 m/s^2: about 17 deg of lean)', low=0.0, high=50.0, low_open=True,
+            unit='m/s^2'),
 )
 BY_NAME = {s.name: s for s in SETTINGS}
 
@@ -69,51 +84,77 @@ def defaults():
             for s in SETTINGS}
 
 
+def bounds_text(setting):
+    """Return the bounds of a setting as an interval, e.g. '[1, 10000] Hz' or '(0, 10] rad/s'."""
+    bracket = '(' if setting.low_open else '['
+    high = f'{setting.high:g}]' if setting.high is not None else 'inf)'
+    return f'{bracket}{setting.low:g}, {high}' + (f' {setting.unit}' if setting.unit else '')
+
+
+def _check_bounds(setting, value, source):
+    """Raise ParameterError if a number of `value` is outside the setting's bounds."""
+    if setting.low is None:
+        return
+    numbers = value if isinstance(value, list) else [value]
+    lowest, highest = min(numbers), max(numbers)
+    below = lowest <= setting.low if setting.low_open else lowest < setting.low
+    if below or (setting.high is not None and highest > setting.high):
+        positive = setting.low > 0 or setting.low_open
+        what = 'must be positive (in' if positive and lowest <= 0 else 'must be in'
+        close = ')' if what.endswith('(in') else ''
+        raise ParameterError(f'{source}: {setting.name}: {what} {bounds_text(setting)}{close}, '
+                             f'got {quote(value)}')
+
+
 def validate(values, source='<controller settings>'):
     """Return complete, checked settings; ParameterError names the file and the key."""
+    if not isinstance(values, dict):
+        raise ParameterError(f'{source}: expected a mapping of controller settings, got '
+                             f'{quote(values)}')
     unknown = sorted(str(k) for k in values if k not in BY_NAME)
     if unknown:
-        raise ParameterError(f'{source}: {unknown[0]}: unknown controller setting (expected '
-                             f'one of {", ".join(BY_NAME)})')
+        raise ParameterError(f'{source}: {quote_text(unknown[0], 80)}: unknown controller setting '
+                             f'(expected one of {", ".join(BY_NAME)})')
     out = defaults()
     for name, value in values.items():
         setting = BY_NAME[name]
         if name == 'mode':
-            if value not in MODES:
+            if not isinstance(value, str) or value not in MODES:
                 raise ParameterError(f'{source}: mode: expected one of {", ".join(MODES)}, '
-                                     f'got {value!r}')
+                                     f'got {quote(value)}')
         elif isinstance(setting.default, bool):
             if not isinstance(value, bool):
                 raise ParameterError(f'{source}: {name}: expected true or false, '
-                                     f'got {value!r}')
+                                     f'got {quote(value)}')
         elif setting.length:
             if not isinstance(value, (list, tuple)) or len(value) != setting.length:
                 raise ParameterError(f'{source}: {name}: expected a list of {setting.length} '
-                                     f'numbers, got {value!r}')
+                                     f'numbers, got {quote(value)}')
             value = [check_number(v, source, name) for v in value]
         else:
             value = check_number(value, source, name)
-        numbers = value if isinstance(value, list) else [value]
         if not isinstance(value, (bool, str)):
-            if setting.positive and min(numbers) <= 0:
-                raise ParameterError(f'{source}: {name}: must be positive, got {value!r}')
-            if setting.minimum is not None and min(numbers) < setting.minimum:
-                raise ParameterError(f'{source}: {name}: must be at least {setting.minimum}, '
-                                     f'got {value!r}')
+            _check_bounds(setting, value, source)
         out[name] = value
     low, high, points = out['schedule_speeds']
     if not (low < high and points >= 2 and float(points).is_integer()):
         raise ParameterError(f'{source}: schedule_speeds: expected [first, last, points] '
                              f'with first < last and a whole number of points >= 2, got '
-                             f'{out["schedule_speeds"]!r}')
+                             f'{quote(out["schedule_speeds"])}')
+    if not (MIN_DESIGN_SPEED <= low and high <= MAX_SPEED):
+        raise ParameterError(f'{source}: schedule_speeds: first and last design speed must '
+                             f'be in [{MIN_DESIGN_SPEED:g}, {MAX_SPEED:g}] m/s, got '
+                             f'{quote(out["schedule_speeds"])}')
+    if points > MAX_SCHEDULE_POINTS:
+        raise ParameterError(f'{source}: schedule_speeds: at most {MAX_SCHEDULE_POINTS} '
+                             f'points, got {points:g}')
     if not out['speed_range'][0] < out['speed_range'][1]:
         raise ParameterError(f'{source}: speed_range: expected [low, high] with low < high, '
-                             f'got {out["speed_range"]!r}')
-    if not math.isfinite(out['rate']) or out['rate'] > 10000.0:
-        raise ParameterError(f'{source}: rate: expected at most 10000 Hz, got {out["rate"]!r}')
+                             f'got {quote(out["speed_range"])}')
     return out
 
 
 def load(path):
     """Load and validate a controller settings file."""
-    return validate(ros_parameters(read_yaml(path) or {}, path), source=path)
+    data = read_yaml(path)
+    return validate(ros_parameters({} if data is None else data, path), source=path)

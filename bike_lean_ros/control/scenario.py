@@ -12,15 +12,66 @@ A scenario file (`config/scenarios/*.yaml`) in the paper's (benchmark) signs::
 `yaw_rate` is in rad/s (positive turns right); each step gives the wheel either as
 `rear_wheel_rate` [rad/s] (negative forward) or as `speed` [m/s], converted with
 rear_wheel_rate = -speed / rR.
+
+Bounds (the same for the command line and the ROS nodes, which load scenarios here): a
+duration in (0, 3600] s, at most 10000 steps at times in [0, 3600] s, |yaw_rate| <= 10
+rad/s, speeds (and |rear_wheel_rate| * rR) in [0.1, 30] m/s; the initial state within
+INITIAL_BOUNDS. Each error states the bound.
 """
 
-from dataclasses import dataclass
+import bisect
+from dataclasses import dataclass, field
 import math
 
 from bike_lean_ros import names
-from bike_lean_ros.model.parameters import check_number, ParameterError, read_yaml
+from bike_lean_ros.control.config import MAX_DURATION, MAX_SPEED, MAX_YAW_RATE, MIN_SPEED
+from bike_lean_ros.errors import quote, quote_text
+from bike_lean_ros.model.parameters import check_number, check_range, ParameterError, \
+    read_yaml
 
 STEP_KEYS = ('time', 'yaw_rate', 'rear_wheel_rate', 'speed')
+MAX_STEPS = 10_000
+# Largest |value| of each initial state (SI units); the rear wheel rate is bounded by
+# MAX_SPEED through the wheel radius. Angles past the fall limit (60 deg) are accepted: the
+# run then reports the fall at t = 0.
+INITIAL_BOUNDS = {
+    'lean': (math.pi, 'rad'), 'steer': (math.pi, 'rad'), 'rider_lean': (math.pi, 'rad'),
+    'lean_rate': (100.0, 'rad/s'), 'steer_rate': (100.0, 'rad/s'),
+    'rider_lean_rate': (100.0, 'rad/s'),
+    'x': (1e6, 'm'), 'y': (1e6, 'm'), 'yaw': (1e6, 'rad'),
+    'rear_wheel_angle': (1e6, 'rad'), 'front_wheel_angle': (1e6, 'rad'),
+}
+
+
+def check_wheel_rate(value, rear_wheel_radius, source, key):
+    """Return a rear wheel rate [rad/s] whose speed |rate| * rR is at most MAX_SPEED."""
+    rate = check_number(value, source, key)
+    limit = MAX_SPEED / rear_wheel_radius
+    if abs(rate) > limit:
+        raise ParameterError(f'{source}: {key}: must be within +-{limit:.6g} rad/s '
+                             f'({MAX_SPEED:g} m/s at rR = {rear_wheel_radius:g} m), '
+                             f'got {rate:g}')
+    return rate
+
+
+def check_initial(values, rear_wheel_radius, source, prefix='initial.'):
+    """Return {state name: float} of a mapping of initial states, each within its bound."""
+    if not isinstance(values, dict):
+        raise ParameterError(f'{source}: {prefix.rstrip(".")}: expected a mapping of state '
+                             f'names, got {quote(values)}')
+    out = {}
+    for key, value in values.items():
+        if key not in names.FULL_STATE_INDEX:
+            raise ParameterError(f'{source}: {prefix}{quote_text(key, 80)}: '
+                                 f'unknown state (expected one of '
+                                 f'{", ".join(names.FULL_STATES)})')
+        where = f'{prefix}{key}'
+        if key == 'rear_wheel_rate':
+            out[key] = check_wheel_rate(value, rear_wheel_radius, source, where)
+        else:
+            bound, unit = INITIAL_BOUNDS[key]
+            out[key] = check_range(value, source, where, -bound, bound, unit)
+    return out
 
 
 @dataclass
@@ -31,16 +82,15 @@ class Scenario:
     initial: dict
     steps: list
     source: str = '<scenario>'
+    _times: list = field(default=None, init=False, repr=False, compare=False)
 
     def reference(self, time):
         """Return the yaw-rate and rear-wheel-rate reference [rad/s] in force at `time` [s]."""
-        current = self.steps[0]
-        for step in self.steps:
-            # A step at t applies from the tick at t on, despite rounding of k * dt.
-            if step[0] <= time + 1e-9:
-                current = step
-            else:
-                break
+        if self._times is None or len(self._times) != len(self.steps):
+            self._times = [s[0] for s in self.steps]
+        # A step at t applies from the tick at t on, despite rounding of k * dt.
+        i = bisect.bisect_right(self._times, time + 1e-9) - 1
+        current = self.steps[max(i, 0)]
         return current[1], current[2]
 
     def step_times(self):
@@ -61,17 +111,17 @@ def parse(data, rear_wheel_radius, source='<scenario>'):
     duration = check_number(data['duration'], source, 'duration')
     if duration <= 0:
         raise ParameterError(f'{source}: duration: must be positive, got {duration!r}')
+    duration = check_range(duration, source, 'duration', 0.0, MAX_DURATION, 's', low_open=True)
     initial = data.get('initial') or {}
     if not isinstance(initial, dict):
         raise ParameterError(f'{source}: initial: expected a mapping of state names')
-    for key, value in initial.items():
-        if key not in names.FULL_STATE_INDEX:
-            raise ParameterError(f'{source}: initial.{key}: unknown state (expected one of '
-                                 f'{", ".join(names.FULL_STATES)})')
-        initial[key] = check_number(value, source, f'initial.{key}')
+    initial = check_initial(initial, rear_wheel_radius, source)
     raw_steps = data.get('steps')
     if not isinstance(raw_steps, list) or not raw_steps:
         raise ParameterError(f'{source}: steps: expected a non-empty list of steps')
+    if len(raw_steps) > MAX_STEPS:
+        raise ParameterError(f'{source}: steps: at most {MAX_STEPS} steps, got '
+                             f'{len(raw_steps)}')
     yaw_rate = 0.0
     wheel = initial.get('rear_wheel_rate', 0.0)
     steps, last_time = [], -math.inf
@@ -79,27 +129,31 @@ def parse(data, rear_wheel_radius, source='<scenario>'):
         where = f'steps[{i}]'
         if not isinstance(step, dict):
             raise ParameterError(f'{source}: {where}: expected a mapping')
-        bad = sorted(set(step) - set(STEP_KEYS))
+        bad = sorted(str(k) for k in set(step) - set(STEP_KEYS))
         if bad:
-            raise ParameterError(f'{source}: {where}.{bad[0]}: unknown key (expected '
-                                 f'{", ".join(STEP_KEYS)})')
+            raise ParameterError(f'{source}: {where}.{quote_text(bad[0], 80)}: '
+                                 f'unknown key (expected {", ".join(STEP_KEYS)})')
         if 'time' not in step:
             raise ParameterError(f'{source}: {where}.time: missing')
         time = check_number(step['time'], source, f'{where}.time')
         if time < 0 or time <= last_time:
             raise ParameterError(f'{source}: {where}.time: steps must start at or after 0 s '
                                  f'and increase, got {time!r} after {last_time!r}')
+        time = check_range(time, source, f'{where}.time', 0.0, MAX_DURATION, 's')
         if 'speed' in step and 'rear_wheel_rate' in step:
             raise ParameterError(f'{source}: {where}: give speed or rear_wheel_rate, not both')
         if 'yaw_rate' in step:
-            yaw_rate = check_number(step['yaw_rate'], source, f'{where}.yaw_rate')
+            yaw_rate = check_range(step['yaw_rate'], source, f'{where}.yaw_rate',
+                                   -MAX_YAW_RATE, MAX_YAW_RATE, 'rad/s')
         if 'rear_wheel_rate' in step:
-            wheel = check_number(step['rear_wheel_rate'], source, f'{where}.rear_wheel_rate')
+            wheel = check_wheel_rate(step['rear_wheel_rate'], rear_wheel_radius, source,
+                                     f'{where}.rear_wheel_rate')
         if 'speed' in step:
             speed = check_number(step['speed'], source, f'{where}.speed')
             if speed <= 0:
                 raise ParameterError(f'{source}: {where}.speed: must be positive (forward), '
                                      f'got {speed!r}')
+            speed = check_range(speed, source, f'{where}.speed', MIN_SPEED, MAX_SPEED, 'm/s')
             wheel = -speed / rear_wheel_radius
         steps.append((time, yaw_rate, wheel))
         last_time = time

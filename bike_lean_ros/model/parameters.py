@@ -9,13 +9,24 @@ own mass centre in the benchmark axes, in kg m^2, as matrix entries (IBFxz is th
 """
 
 import math
+import os
 import pathlib
+import re
+import stat
 
+from bike_lean_ros.errors import BadInput, quote, quote_text
 from bike_lean_ros.model._generated_eom import PARAMETER_NAMES
 import numpy as np
 import yaml
 
 MASSES = ('mR', 'mBF', 'mBR', 'mH', 'mF')
+# Bounds of every parameter (SI units): far outside any bicycle, inside what the numerics
+# of the model take (a mass of 1e-300 kg or 1e300 kg makes its matrices singular).
+PARAMETER_BOUND = 1e4            # |value| of every parameter [kg, m, kg m^2, rad, m/s^2]
+SMALLEST_POSITIVE = 1e-3         # masses [kg], w, rR, rF, hR [m], g [m/s^2]
+MAX_FILE_BYTES = 1 << 20         # a configuration file is read up to 1 MiB
+MAX_YAML_DEPTH = 50              # nesting of mappings and sequences
+MAX_YAML_NODES = 100_000         # nodes of a document with its aliases expanded
 LENGTHS_POSITIVE = ('w', 'rR', 'rF', 'hR')
 # Each body's inertia matrix as (xx, yy, zz, xz) parameter names; None where zero by symmetry.
 INERTIAS = {
@@ -27,7 +38,7 @@ INERTIAS = {
 }
 
 
-class ParameterError(ValueError):
+class ParameterError(BadInput):
     """A parameter or configuration file that cannot be used; the message names file and key."""
 
 
@@ -45,31 +56,205 @@ def ros_parameters(data, path):
         if isinstance(inner, dict) and 'ros__parameters' in inner:
             if set(inner) != {'ros__parameters'} or not isinstance(
                     inner['ros__parameters'], dict):
-                raise ParameterError(f'{path}: {node}: expected only a ros__parameters mapping')
+                raise ParameterError(f'{path}: {quote_text(node, 80)}: expected only a '
+                                     'ros__parameters mapping')
             return inner['ros__parameters']
     return data
 
 
-def read_yaml(path):
-    """Parse a YAML file; unreadable or malformed files raise ParameterError naming it."""
+class _YamlLimit(Exception):
+    """A YAML document past a limit (nesting, expanded size, a duplicate key)."""
+
+
+class _Loader(yaml.SafeLoader):
+    """
+    SafeLoader that refuses duplicate keys and deep nesting, and reads 1e6 as a number.
+
+    PyYAML (YAML 1.1) resolves `1e6` and `2.5e3` (an exponent without a sign or without a
+    dot) as strings; YAML 1.2 and every other tool read them as floats, and so do we.
+    """
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent, index):
+        self._depth += 1
+        try:
+            if self._depth > MAX_YAML_DEPTH:
+                raise _YamlLimit(f'nested deeper than {MAX_YAML_DEPTH} levels')
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen = set()
+            for key_node, _ in node.value:
+                if key_node.tag == 'tag:yaml.org,2002:merge':
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    duplicate = key in seen
+                except TypeError:
+                    raise _YamlLimit(f'{quote(key)}: a key that is not a scalar (line '
+                                     f'{key_node.start_mark.line + 1})') from None
+                if duplicate:
+                    raise _YamlLimit(f'{quote(key, 80)}: duplicate key (line '
+                                     f'{key_node.start_mark.line + 1})')
+                seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+_Loader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$'),
+    list('-+.0123456789'))
+
+
+def _expanded_size(node):
+    """Nodes of a composed document with every alias expanded (memoized: linear time)."""
+    memo, open_nodes = {}, set()
+
+    def size(node, depth):
+        if depth > MAX_YAML_DEPTH:
+            raise _YamlLimit(f'nested deeper than {MAX_YAML_DEPTH} levels (through aliases)')
+        key = id(node)
+        if key in memo:
+            return memo[key]
+        if key in open_nodes:
+            raise _YamlLimit('a recursive alias (a node that contains itself)')
+        open_nodes.add(key)
+        total = 1
+        if isinstance(node, yaml.SequenceNode):
+            children = node.value
+        elif isinstance(node, yaml.MappingNode):
+            children = [n for pair in node.value for n in pair]
+        else:
+            children = ()
+        for child in children:
+            total += size(child, depth + 1)
+            if total > MAX_YAML_NODES:
+                raise _YamlLimit(f'expands to more than {MAX_YAML_NODES} nodes (an alias '
+                                 'bomb?)')
+        open_nodes.discard(key)
+        memo[key] = total
+        return total
+    return size(node, 1)
+
+
+def read_text(path):
+    """
+    Return the text of a small UTF-8 file; ParameterError names it and says what is wrong.
+
+    Reads at most MAX_FILE_BYTES (a device such as /dev/zero or /dev/urandom costs one
+    bounded read, never a hang); refuses directories, FIFOs and sockets, binary files
+    (a NUL byte) and text that is not UTF-8.
+    """
     path = pathlib.Path(path)
     try:
-        text = path.read_text()
+        info = os.stat(path)
     except OSError as error:
         raise ParameterError(f'{path}: cannot read: {error.strerror}') from None
+    except ValueError as error:     # a NUL character in the name
+        raise ParameterError(f'{quote(str(path))}: cannot read: {error}') from None
+    if stat.S_ISDIR(info.st_mode):
+        raise ParameterError(f'{path}: cannot read: is a directory, not a file')
+    if stat.S_ISFIFO(info.st_mode) or stat.S_ISSOCK(info.st_mode):
+        raise ParameterError(f'{path}: cannot read: a FIFO or socket, not a regular file')
+    limit = f'larger than {MAX_FILE_BYTES // (1 << 20)} MiB, the limit of a configuration file'
+    if stat.S_ISREG(info.st_mode) and info.st_size > MAX_FILE_BYTES:
+        raise ParameterError(f'{path}: {limit} ({info.st_size} bytes)')
+    chunks, size = [], 0
     try:
-        return yaml.safe_load(text)
+        # O_NONBLOCK: a terminal or other device without data fails at once, never waits.
+        fd = os.open(path, os.O_RDONLY | getattr(os, 'O_NONBLOCK', 0))
+        with os.fdopen(fd, 'rb', buffering=0) as f:
+            while size <= MAX_FILE_BYTES:
+                chunk = f.read(MAX_FILE_BYTES + 1 - size)
+                if not chunk:
+                    break
+                chunks.append(chunk)
+                size += len(chunk)
+    except OSError as error:
+        raise ParameterError(f'{path}: cannot read: {error.strerror or error}') from None
+    data = b''.join(chunks)
+    if len(data) > MAX_FILE_BYTES:
+        raise ParameterError(f'{path}: {limit}')
+    nul = data.find(b'\0')
+    if nul >= 0:
+        raise ParameterError(f'{path}: a binary file (NUL byte at offset {nul}), not YAML text')
+    try:
+        return data.decode('utf-8-sig')
+    except UnicodeDecodeError as error:
+        raise ParameterError(f'{path}: not UTF-8 text (byte 0x{data[error.start]:02x} at '
+                             f'offset {error.start})') from None
+
+
+def _yaml_problem(error):
+    """One line of a PyYAML error: the problem and where (line, column)."""
+    problem = ' '.join(str(p) for p in (getattr(error, 'context', None),
+                                        getattr(error, 'problem', None)) if p)
+    mark = getattr(error, 'problem_mark', None) or getattr(error, 'context_mark', None)
+    text = ' '.join(str(problem or error).split())
+    if mark is not None:
+        text += f' (line {mark.line + 1}, column {mark.column + 1})'
+    return quote_text(text)
+
+
+def parse_yaml(text, path):
+    """Parse YAML text with the limits of `_Loader`; ParameterError names the file."""
+    loader = None
+    try:
+        loader = _Loader(text)
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _expanded_size(node)
+        return loader.construct_document(node)
+    except _YamlLimit as error:
+        raise ParameterError(f'{path}: {error}') from None
     except yaml.YAMLError as error:
-        raise ParameterError(f'{path}: not valid YAML: {error}') from None
+        raise ParameterError(f'{path}: not valid YAML: {_yaml_problem(error)}') from None
+    except (ValueError, OverflowError, RecursionError) as error:
+        # int('1' * 5000) (past Python's 4300 digits), a timestamp such as 2001-13-45
+        raise ParameterError(f'{path}: not valid YAML: a value that cannot be read '
+                             f'({quote_text(" ".join(str(error).split()))})') from None
+    finally:
+        if loader is not None:
+            loader.dispose()
+
+
+def read_yaml(path):
+    """Parse a YAML file; unreadable or malformed files raise ParameterError naming it."""
+    return parse_yaml(read_text(path), pathlib.Path(path))
 
 
 def check_number(value, path, key):
     """Return value as a float, or raise ParameterError if it is not a finite number."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f'{path}: {key}: expected a number, got {value!r}')
-    if not math.isfinite(value):
-        raise ParameterError(f'{path}: {key}: expected a finite number, got {value!r}')
-    return float(value)
+        raise ParameterError(f'{path}: {key}: expected a number, got {quote(value)}')
+    try:
+        number = float(value)
+    except OverflowError:
+        number = math.inf
+    if not math.isfinite(number):
+        raise ParameterError(f'{path}: {key}: expected a finite number, got {quote(value)}')
+    return number
+
+
+def check_range(value, path, key, low, high, unit='', low_open=False):
+    """
+    Return value as a float in [low, high] ((low, high] with `low_open`), else raise.
+
+    The error states the bound, e.g. 'rate: must be in [1, 10000] Hz, got 1e+06'.
+    """
+    number = check_number(value, path, key)
+    if not ((low < number if low_open else low <= number) and number <= high):
+        bracket = '(' if low_open else '['
+        raise ParameterError(f'{path}: {key}: must be in {bracket}{low:g}, {high:g}]'
+                             f'{" " + unit if unit else ""}, got {number:g}')
+    return number
 
 
 class BicycleParameters:
@@ -119,12 +304,19 @@ class BicycleParameters:
                                     if len(missing) > 1 else ''))
         unknown = sorted(str(k) for k in values if k not in PARAMETER_NAMES)
         if unknown:
-            raise ParameterError(f'{path}: {unknown[0]}: unknown parameter (expected only '
-                                 f'{", ".join(PARAMETER_NAMES)})')
+            raise ParameterError(f'{path}: {quote_text(unknown[0], 80)}: unknown parameter '
+                                 f'(expected only {", ".join(PARAMETER_NAMES)})')
         values = {k: check_number(values[k], path, k) for k in PARAMETER_NAMES}
         for key in MASSES + LENGTHS_POSITIVE + ('g',):
             if values[key] <= 0.0:
                 raise ParameterError(f'{path}: {key}: must be positive, got {values[key]!r}')
+            if values[key] < SMALLEST_POSITIVE:
+                raise ParameterError(f'{path}: {key}: must be at least {SMALLEST_POSITIVE:g} '
+                                     f'(SI units), got {values[key]!r}')
+        for key in PARAMETER_NAMES:
+            if abs(values[key]) > PARAMETER_BOUND:
+                raise ParameterError(f'{path}: {key}: must be within +-{PARAMETER_BOUND:g} '
+                                     f'(SI units), got {values[key]!r}')
         if not abs(values['lam']) < math.pi / 2:
             raise ParameterError(f'{path}: lam: the steer axis tilt must lie within '
                                  f'(-pi/2, pi/2) rad, got {values["lam"]!r}')
