@@ -16,7 +16,8 @@ ratio of the two:
 5. the realtime graph at 200 Hz: late ticks, jitter, CPU of each node, against a bare
    rclpy 200 Hz wall timer in its own process;
 6. resident memory of each node, against that bare rclpy process;
-7. how cost grows with control rate and duration (and a log-log PNG with --out).
+7. how cost grows with control rate and duration (and a log-log PNG with --out);
+8. the start of the command line: `bike-lean --help` against `python -c 'import rclpy'`.
 
 `--soak` adds the 10-minute realtime soak of issue 6 (random seeded cmd_vel references,
 memory sampled every 10 s). ROS processes run with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
@@ -979,6 +980,34 @@ def table(rows):
     return '\n'.join(lines)
 
 
+def bike_lean_command():
+    """Return the bike-lean command of this Python: its console script, else -m."""
+    script = pathlib.Path(sys.executable).parent / 'bike-lean'
+    return [str(script)] if script.is_file() else [sys.executable, '-m', 'bike_lean_ros']
+
+
+def _wall(command, repeats):
+    """Best wall time [s] of running `command` to its end `repeats` times."""
+    best = math.inf
+    for _ in range(repeats):
+        started = time.perf_counter()
+        subprocess.run(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                       check=True)
+        best = min(best, time.perf_counter() - started)
+    return best
+
+
+def bench_cli_startup(repeats=3):
+    """Item 8: `bike-lean --help` against `python -c 'import rclpy'`, best of `repeats`."""
+    command = bike_lean_command()
+    reference = _wall([sys.executable, '-c', 'import rclpy'], repeats)
+    value = _wall(command + ['--help'], repeats)
+    return [row('8', '`bike-lean --help`, wall time (best of '
+                f'{repeats})', value, 's', "`python -c 'import rclpy'`", reference,
+                note='target of issue 10: at most 2x the reference; '
+                + ' '.join(pathlib.Path(c).name for c in command[:1]))]
+
+
 def ros_free_rows(model, settings, parameters, sizes, grid):
     """Items 1, 2, 3 and 7 (no ROS): rows and raw data."""
     rows = bench_state_derivative(model, sizes['calls'], sizes['repeats'])
@@ -1005,6 +1034,7 @@ def run_bench(quick=False, out=None, soak_run=False, ros=True):
         if ros:
             ros_part, raw['ros'] = ros_rows(tmp, sizes, model, settings, parameters)
             rows = rows[:-len(raw['growth'])] + ros_part + rows[-len(raw['growth']):]
+        rows += bench_cli_startup()
         if soak_run:
             raw['soak'] = soak(tmp)
             rows += soak_rows(raw['soak'], SOAK_DURATION)

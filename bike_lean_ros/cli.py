@@ -123,11 +123,16 @@ def open_output_file(path, force, option='--output'):
 
 
 # -- the subcommands -------------------------------------------------------------------------
-def load_model(args):
-    """Build the bicycle model of --params (and --rigid-rider)."""
-    from bike_lean_ros.model.bicycle import Bicycle
+def load_parameters(args):
+    """Load and check --params (numpy-free: a bad file is answered fast)."""
     from bike_lean_ros.model.parameters import BicycleParameters
-    parameters = BicycleParameters.from_yaml(args.params)
+    return BicycleParameters.from_yaml(args.params)
+
+
+def load_model(args, parameters=None):
+    """Build the bicycle model of --params (and --rigid-rider)."""
+    parameters = load_parameters(args) if parameters is None else parameters
+    from bike_lean_ros.model.bicycle import Bicycle
     return Bicycle(parameters, rigid_rider=getattr(args, 'rigid_rider', False))
 
 
@@ -189,12 +194,12 @@ def load_controller_settings(args):
 def cmd_design(args):
     """Print K, N, F, the weights and the closed-loop eigenvalues of the LQR design."""
     import json
-
+    parameters = load_parameters(args)
+    settings = load_controller_settings(args)
     from bike_lean_ros.control.lqr import design_lqr, DesignError
     from bike_lean_ros.model import linear
     import numpy as np
-    model = load_model(args)
-    settings = load_controller_settings(args)
+    model = load_model(args, parameters)
     speed = settings['design_speed'] if args.speed is None else args.speed
     try:
         gains = design_lqr(linear.linearize(model, speed), settings['output_weights'],
@@ -218,11 +223,11 @@ def cmd_design(args):
 def cmd_envelope(args):
     """Print the speed interval where the closed loop of the gains is stable, and yaw limits."""
     import json
-
+    parameters = load_parameters(args)
+    settings = load_controller_settings(args)
     from bike_lean_ros.control import modes, references
     from bike_lean_ros.control.lqr import DesignError
-    model = load_model(args)
-    settings = load_controller_settings(args)
+    model = load_model(args, parameters)
     try:
         controller = modes.build(model, settings)
         envelope = references.envelope(model, controller, settings)
@@ -244,11 +249,10 @@ def cmd_envelope(args):
     return 0
 
 
-def parse_initial(text, model):
-    """Parse the --initial JSON object, keyed by state names, into a state vector."""
+def parse_initial(text, radius):
+    """Parse the --initial JSON object into {state name: value}, each within its bound."""
     import json
 
-    from bike_lean_ros import sim
     from bike_lean_ros.control import scenario
     try:
         values = json.loads(text) if text else {}
@@ -264,7 +268,12 @@ def parse_initial(text, model):
                 value):
             raise UsageError(f'--initial: {errors.quote_text(key, 80)}: expected a finite '
                              f'number, got {quote(value)}')
-    values = scenario.check_initial(values, model.parameters['rR'], '--initial', prefix='')
+    return scenario.check_initial(values, radius, '--initial', prefix='')
+
+
+def initial_vector(model, values):
+    """Return the full state vector of {state name: value} (UsageError if not possible)."""
+    from bike_lean_ros import sim
     try:
         return sim.initial_state(model, values)
     except (KeyError, ValueError) as error:
@@ -321,31 +330,35 @@ def _check_ticks(duration, period, what):
 
 def cmd_simulate(args):
     """Simulate the nonlinear model; write a CSV and print a one-line JSON summary."""
-    from bike_lean_ros import names, sim
-    from bike_lean_ros.control import modes, scenario
-    from bike_lean_ros.control.lqr import DesignError
+    from bike_lean_ros.control import scenario
     if args.output:
         check_output_file(args.output, args.force)
-    model = load_model(args)
+    # Every file and option is checked before numpy, scipy and numba are imported.
+    parameters = load_parameters(args)
     controlled = bool(args.scenario or args.controller)
+    initial = parse_initial(args.initial, parameters['rR'])
     if controlled:
-        if model.rigid_rider:
+        if args.rigid_rider:
             raise UsageError('--controller needs the leaning rider (drop --rigid-rider)')
         settings = load_controller_settings(args)
         play = scenario.load(args.scenario or paths.config_file('scenarios/paper.yaml'),
-                             model.parameters['rR'])
+                             parameters['rR'])
         if args.duration is not None:
             play.duration = args.duration
         if args.initial:
-            play.initial = {name: value for name, value in zip(
-                names.FULL_STATES, parse_initial(args.initial, model)) if value != 0.0}
+            play.initial = {name: value for name, value in initial.items() if value != 0.0}
         period = 1.0 / settings['rate']
-        _check_ticks(play.duration, period, '--duration' if args.duration else
-                     'duration of the scenario')
+        what = '--duration' if args.duration else f'{play.source}: duration'
+        _check_ticks(play.duration, period, what)
+        from bike_lean_ros import sim
+        from bike_lean_ros.control import modes
+        from bike_lean_ros.control.lqr import DesignError
+        model = load_model(args, parameters)
+        initial_vector(model, play.initial)
         try:
             sim.check_steps(play.duration, period)
         except ValueError as error:
-            raise UsageError(str(error)) from None
+            raise UsageError(f'{what}: {error}') from None
         try:
             controller = modes.build(model, settings)
         except DesignError as error:
@@ -357,12 +370,14 @@ def cmd_simulate(args):
     else:
         if args.duration is None:
             raise UsageError('--duration is required without --scenario')
-        state = parse_initial(args.initial, model)
         _check_ticks(args.duration, args.dt, '--duration')
+        from bike_lean_ros import sim
+        model = load_model(args, parameters)
+        state = initial_vector(model, initial)
         try:
             sim.check_steps(args.duration, args.dt)
         except ValueError as error:
-            raise UsageError(str(error)) from None
+            raise UsageError(f'--duration, --dt: {error}') from None
 
         def start(sink):
             return sim.run(model, state, args.duration, args.dt, on_row=sink,
@@ -412,10 +427,9 @@ def cmd_simulate(args):
 
 def cmd_demo(args):
     """Print the paper's linear analysis (critical speeds, RHP zeros) without ROS."""
+    parameters = load_parameters(args)
     from bike_lean_ros.model import linear
     from bike_lean_ros.model.bicycle import Bicycle
-    from bike_lean_ros.model.parameters import BicycleParameters
-    parameters = BicycleParameters.from_yaml(args.params)
     rigid = Bicycle(parameters, rigid_rider=True)
     free = Bicycle(parameters)
     speeds_rigid = linear.critical_speeds(rigid)

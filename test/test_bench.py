@@ -42,6 +42,15 @@ def test_ros_free_items_give_every_row_with_positive_finite_figures(tmp_path):
     assert png.read_bytes().startswith(PNG_MAGIC)
 
 
+def test_cli_startup_row_times_help_against_importing_rclpy():
+    rows = bench.bench_cli_startup(repeats=1)
+    assert [r.item for r in rows] == ['8']
+    r, = rows
+    assert 'bike-lean --help' in r.label and 'import rclpy' in r.reference
+    assert math.isfinite(r.value) and r.value > 0
+    assert math.isfinite(r.ratio) and r.ratio > 0
+
+
 def test_lambdified_reference_evaluates_the_same_terms():
     model, _, _ = bench.setup()
     reference, derive_seconds, lambdify_seconds = bench.lambdified_terms()

@@ -1,7 +1,4 @@
-"""
-The reference envelope: where the closed loop of the gains is stable, and the clamping of
-references in it (control/references.py).
-"""
+"""The reference envelope (control/references.py): stable speeds, clamped references."""
 
 import json
 import math
@@ -48,7 +45,7 @@ def test_papers_gains_are_unstable_at_1_m_s_so_the_envelope_starts_above_it(
     assert 4.0 < lqr_envelope.speed_low < 5.0
     assert lqr_envelope.speed_high == settings['speed_range'][1]
     assert lqr_envelope.speed_low <= settings['design_speed'] <= lqr_envelope.speed_high
-    print(f'envelope of the paper\'s lqr gains: {lqr_envelope.speed_low:.4f}..'
+    print(f"envelope of the paper's lqr gains: {lqr_envelope.speed_low:.4f}.."
           f'{lqr_envelope.speed_high:.4f} m/s, computed in {lqr_envelope.seconds:.3f} s')
 
 

@@ -1,6 +1,9 @@
 """
-The reference envelope: the speeds at which a controller's closed loop is stable, and the
-acceptance and clamping of yaw-rate and speed references (ROS-free).
+The reference envelope: where a controller's closed loop is stable; reference clamping.
+
+The ROS-free part of the controller node's references: the speeds at which the closed loop
+of the built gains is stable, and the acceptance and clamping of yaw-rate and speed
+references in that envelope.
 
 `envelope(model, controller, settings)` takes a controller of `modes.build` and finds,
 within settings['speed_range'], the speeds at which the linearized closed loop of *its*
@@ -89,7 +92,7 @@ class Envelope:
 
 
 def range_envelope(settings, mode=''):
-    """The envelope of speed_range itself (no stability analysis): what the node had."""
+    """Return the envelope of speed_range itself (no stability analysis): what the node had."""
     low, high = settings['speed_range']
     return Envelope(float(low), float(high), settings['yaw_rate_limit'],
                     settings['max_lateral_acceleration'], mode=mode,
@@ -178,7 +181,7 @@ def _sampled(a, b, period):
 
 def closed_loop_matrix(a, b, g, k, period, integral_gain=None, decay=None):
     """
-    The one-tick transition matrix of the linearized closed loop, as the plant and law run.
+    Return the one-tick transition matrix of the linearized closed loop, as the plant and law run.
 
     States [x_k, (xi_k), (u_{k-1})]: u_k = d u_{k-1} + (1 - d)(-K x_k - K_i xi_k) with the
     actuator (d its decay), else u_k = -K x_k - K_i xi_k; xi_{k+1} = xi_k + T G x_k;

@@ -16,7 +16,6 @@ import stat
 
 from bike_lean_ros.errors import BadInput, quote, quote_text
 from bike_lean_ros.model._generated_eom import PARAMETER_NAMES
-import numpy as np
 import yaml
 
 MASSES = ('mR', 'mBF', 'mBR', 'mH', 'mF')
@@ -100,7 +99,8 @@ class _Loader(yaml.SafeLoader):
                     raise _YamlLimit(f'{quote(key)}: a key that is not a scalar (line '
                                      f'{key_node.start_mark.line + 1})') from None
                 if duplicate:
-                    raise _YamlLimit(f'{quote(key, 80)}: duplicate key (line '
+                    shown = quote_text(key, 80) if isinstance(key, str) else quote(key, 80)
+                    raise _YamlLimit(f'{shown}: duplicate key (line '
                                      f'{key_node.start_mark.line + 1})')
                 seen.add(key)
         return super().construct_mapping(node, deep=deep)
@@ -257,6 +257,17 @@ def check_range(value, path, key, low, high, unit='', low_open=False):
     return number
 
 
+def principal_moments(xx, yy, zz, xz):
+    """
+    Eigenvalues, ascending, of [[xx, 0, xz], [0, yy, 0], [xz, 0, zz]] (no numpy needed).
+
+    yy is one; the x-z block gives the other two in closed form.
+    """
+    mean, half = 0.5 * (xx + zz), 0.5 * (xx - zz)
+    radius = math.hypot(half, xz)
+    return sorted((mean - radius, yy, mean + radius))
+
+
 class BicycleParameters:
     """A validated parameter set of the bicycle with a leaning rider (SI units)."""
 
@@ -275,6 +286,7 @@ class BicycleParameters:
 
     def inertia_matrix(self, body):
         """Return the 3x3 inertia matrix of a body (R, BF, BR, H, F) about its mass centre."""
+        import numpy as np
         xx, yy, zz, xz = (0.0 if n is None else self.values[n] for n in INERTIAS[body])
         return np.array([[xx, 0.0, xz], [0.0, yy, 0.0], [xz, 0.0, zz]])
 
@@ -284,6 +296,7 @@ class BicycleParameters:
 
         This is the benchmark's rigid rear body B when the split is consistent.
         """
+        import numpy as np
         v = self.values
         mass = v['mBF'] + v['mBR']
         centre = np.array([v['mBF'] * v['xBF'] + v['mBR'] * v['xBR'],
@@ -323,8 +336,7 @@ class BicycleParameters:
         for body, names in INERTIAS.items():
             xx, yy, zz, xz = (0.0 if n is None else values[n] for n in names)
             key = '/'.join(dict.fromkeys(n for n in names if n is not None))
-            matrix = np.array([[xx, 0.0, xz], [0.0, yy, 0.0], [xz, 0.0, zz]])
-            principal = np.linalg.eigvalsh(matrix)
+            principal = principal_moments(xx, yy, zz, xz)
             if principal[0] <= 0.0:
                 raise ParameterError(
                     f'{path}: {key}: the inertia matrix of {body} is not positive definite '

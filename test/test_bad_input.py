@@ -1,0 +1,505 @@
+"""
+Every bad input to `bike-lean` is answered with one line and exit 2 (issue 10).
+
+Each case runs a subcommand as a user does (`python -m bike_lean_ros ...` in a
+subprocess; the cases run a few at a time) and requires exit status 2, exactly one line on
+stderr that starts 'bike-lean' and names the file, option or key, no 'Traceback', at most
+about 200 characters of a bad value quoted, and nothing written. Also: Ctrl-C (exit 130,
+the CSV rows kept), --help of every subcommand (exit 0, nothing heavy imported), outputs
+checked before the run, and bags whose topics have unexpected message types.
+"""
+
+from concurrent.futures import ThreadPoolExecutor
+import csv
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+from bike_lean_ros import sim
+from conftest import BICYCLE_YAML, ROOT
+import pytest
+import yaml
+
+CONTROLLER_YAML = ROOT / 'config' / 'controller.yaml'
+PAPER = ROOT / 'config' / 'scenarios' / 'paper.yaml'
+MAX_LINE = 700          # characters of the one error line (a path, a key and <= 200 of value)
+TIMEOUT = 120           # [s] no case may take longer (a hang fails)
+HEAVY = ('numpy', 'scipy', 'control', 'numba', 'matplotlib', 'rclpy', 'rosbags', 'yaml')
+
+
+def command(*args):
+    return [sys.executable, '-m', 'bike_lean_ros', *map(str, args)]
+
+
+def ros_env():
+    # Only replay starts rclpy; it must stay on this machine and in its own domain.
+    return dict(os.environ, ROS_DOMAIN_ID='87', ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+
+
+def run(args, **kwargs):
+    return subprocess.run(command(*args), cwd=ROOT, capture_output=True, text=True,
+                          timeout=TIMEOUT, env=ros_env(), **kwargs)
+
+
+# -- the files -------------------------------------------------------------------------------
+def _bicycle():
+    return dict(yaml.safe_load(BICYCLE_YAML.read_text())['/**']['ros__parameters'])
+
+
+BOMB = ''.join(f'{k}: &{k} [{", ".join(["*" + p] * 9 if p else ["lol"] * 9)}]\n'
+               for p, k in zip(['', 'a', 'b', 'c', 'd', 'e', 'f', 'g'], 'abcdefgh'))
+# (name, bytes or text, words in the error); written once per kind of file.
+FILE_KINDS = [
+    ('binary', b'rate: 200\n\x00\x01\x02', 'binary file (NUL byte at offset 10)'),
+    ('latin1', 'rate: 200 # caf\xe9\n'.encode('latin-1'), 'not UTF-8 text (byte 0xe9'),
+    ('huge', b'#' * (2 << 20), 'larger than 1 MiB'),
+    ('alias_bomb', BOMB, 'expands to more than 100000 nodes'),
+    ('recursive_alias', 'a: &a [*a]\n', 'recursive alias'),
+    ('deep', '[' * 5000 + ']' * 5000 + '\n', 'nested deeper than 50 levels'),
+    ('not_yaml', 'a: [1, 2\n', 'not valid YAML'),
+    ('two_documents', 'a: 1\n---\nb: 2\n', 'not valid YAML'),
+    ('python_tag', 'a: !!python/object/apply:os.system [echo hi]\n', 'not valid YAML'),
+    ('long_integer', 'a: ' + '9' * 5000 + '\n', 'cannot be read'),
+    ('bad_date', 'a: 2001-13-45\n', 'month must be in 1..12'),
+    ('control_character', 'a: \x07\n', 'not valid YAML'),
+    ('empty_key_list', '? [1, 2]\n: 3\n', 'a key that is not a scalar'),
+]
+DEVICES = [('/dev/zero', 'larger than 1 MiB'), ('/dev/urandom', 'larger than 1 MiB')]
+FILE_OPTIONS = {   # which subcommand reads which file, and how
+    'bicycle': ('linearize', '--speed', 5, '--params'),
+    'controller': ('design', '--controller-config'),
+    'scenario': ('simulate', '--duration', 0.1, '--scenario'),
+}
+
+
+def _duplicate(kind):
+    if kind == 'bicycle':
+        text = BICYCLE_YAML.read_text().replace('    rR: 0.3\n', '    rR: 0.3\n    rR: 0.4\n')
+        return text, 'rR: duplicate key (line'
+    if kind == 'controller':
+        return 'rate: 200\nmode: lqr\nrate: 100\n', 'rate: duplicate key (line 3)'
+    return ('duration: 2\nsteps:\n  - {time: 0, yaw_rate: 0.1, yaw_rate: 0.2}\n',
+            'yaw_rate: duplicate key (line 3)')
+
+
+def cases(tmp):
+    """Yield (id, args, words in the error, files that must stay as they are)."""
+    for kind, (*head, option) in FILE_OPTIONS.items():
+        for name, content, words in FILE_KINDS:
+            path = tmp / f'{kind}_{name}.yaml'
+            (path.write_bytes if isinstance(content, bytes) else path.write_text)(content)
+            yield f'{kind}-{name}', [*head, option, path], [str(path), words]
+        text, words = _duplicate(kind)
+        path = tmp / f'{kind}_duplicate.yaml'
+        path.write_text(text)
+        yield f'{kind}-duplicate', [*head, option, path], [str(path), words]
+        for device, words in DEVICES:
+            yield f'{kind}-{device}', [*head, option, device], [device, words]
+        yield f'{kind}-directory', [*head, option, tmp], [str(tmp), 'is a directory']
+        missing = tmp / 'none.yaml'
+        yield f'{kind}-missing', [*head, option, missing], ['none.yaml', 'No such file']
+
+    # Numbers on the command line: NaN, inf, huge, tiny, zero, negative, text.
+    numbers = {
+        'linearize --speed': (['linearize', '--speed'], '[-30, 30] m/s'),
+        'design --speed': (['design', '--speed'], '[0.5, 30] m/s'),
+        'simulate --duration': (['simulate', '--controller', 'lqr', '--duration'],
+                                '(0, 3600] s'),
+        'simulate --dt': (['simulate', '--duration', 1, '--dt'], '[0.0001, 1] s'),
+        'simulate --rate': (['simulate', '--controller', 'lqr', '--rate'], '[1, 10000] Hz'),
+        'figures --rate': (['figures', '--out', tmp / 'never_figures', '--rate'],
+                           '[1, 10000] Hz'),
+        'envelope --rate': (['envelope', '--rate'], '[1, 10000] Hz'),
+    }
+    for name, (args, bound) in numbers.items():
+        option = name.split()[1]
+        *args, flag = args
+        for value in ('nan', 'inf', '-inf', '1e308', '-1e308', '1e-300', '0', '-5', 'abc',
+                      '', '1e400'):
+            if value in ('1e-300', '0', '-5') and name == 'linearize --speed':
+                continue     # a speed of 0, 1e-300 or -5 m/s is a valid linearization
+            words = [f'argument {option}']
+            if value not in ('abc', ''):
+                words.append(bound)
+            # --speed=-inf: a value that starts with '-' is not taken for an option.
+            yield f'{name}={value}', [*args, f'{flag}={value}'], words
+
+    # Controller settings, bounded with the bound in the message.
+    settings = {
+        'R near zero': ('input_weights: [1.0e-300, 1.0]\n', 'input_weights: must be in '
+                        '[0.0001, 10000]'),
+        'Q zero': ('output_weights: [0, 0]\n', 'output_weights: must be positive'),
+        'a million schedule points': ('mode: scheduled\nschedule_speeds: [1, 10, 1e6]\n',
+                                      'schedule_speeds: at most 500 points'),
+        'rate 1e6': ('rate: 1e6\n', 'rate: must be in [1, 10000] Hz, got 1000000.0'),
+        'rate 0.5': ('rate: 0.5\n', 'rate: must be in [1, 10000] Hz'),
+        'design speed 1e9': ('design_speed: 1.0e9\n', 'design_speed: must be in [0.5, 30]'),
+        'speed range from 0': ('speed_range: [0, 12]\n', 'speed_range: must be positive'),
+        'yaw rate limit 1e9': ('yaw_rate_limit: 1e9\n', 'yaw_rate_limit: must be in (0, 10]'),
+        'lateral acceleration nan': ('max_lateral_acceleration: .nan\n',
+                                     'max_lateral_acceleration: expected a finite number'),
+        'time constant 1e9': ('actuator_time_constant: 1e9\n',
+                              'actuator_time_constant: must be in [0, 10] s'),
+        'torque limit 1e300': ('torque_limits: [1.0e+300, 20]\n',
+                               'torque_limits: must be in (0, 10000] N m'),
+        'a huge mode': ('mode: ' + 'x' * 100000 + '\n', 'mode: expected one of'),
+        # PyYAML takes keys of at most 1024 characters (a longer one is not valid YAML).
+        'a long key': ('x' * 1000 + ': 1\n', 'unknown controller setting'),
+        'a huge key': ('x' * 100000 + ': 1\n', 'not valid YAML'),
+    }
+    for name, (text, words) in settings.items():
+        path = tmp / f'controller_{name.replace(" ", "_")}.yaml'
+        path.write_text(text)
+        args = ['design', '--controller-config', path]
+        yield f'controller: {name}', args, [str(path), words]
+
+    # Scenario files: bounded steps, durations, initial states.
+    steps = ', '.join(f'{{time: {i}}}' for i in range(10001))
+    scenarios = {
+        'a yaw-rate step of 50 rad/s': (
+            'duration: 2\nsteps: [{time: 0}, {time: 1, yaw_rate: 50}]\n',
+            'steps[1].yaw_rate: must be in [-10, 10] rad/s'),
+        'a speed of 1e6': ('duration: 2\nsteps: [{time: 0, speed: 1e6}]\n',
+                           'steps[0].speed: must be in [0.1, 30] m/s'),
+        'a wheel rate of -1e6': ('duration: 2\nsteps: [{time: 0, rear_wheel_rate: -1e6}]\n',
+                                 'steps[0].rear_wheel_rate: must be within +-100'),
+        'a duration of 1e9': ('duration: 1e9\nsteps: [{time: 0}]\n',
+                              'duration: must be in (0, 3600] s'),
+        'a step at 1e9 s': ('duration: 2\nsteps: [{time: 0}, {time: 1e9}]\n',
+                            'steps[1].time: must be in [0, 3600] s'),
+        'an initial lean of 1e9': ('duration: 2\ninitial: {lean: 1e9}\nsteps: [{time: 0}]\n',
+                                   'initial.lean: must be in [-3.14159, 3.14159] rad'),
+        '10001 steps': (f'duration: 2\nsteps: [{steps}]\n', 'steps: at most 10000 steps'),
+        'a long unknown key': ('duration: 2\nsteps: [{time: 0, ' + 'y' * 1000 + ': 1}]\n',
+                               'steps[0].yyy'),
+    }
+    for i, (name, (text, words)) in enumerate(scenarios.items()):
+        path = tmp / f'scenario_{i}.yaml'
+        path.write_text(text)
+        yield f'scenario: {name}', ['simulate', '--scenario', path], [str(path), words]
+
+    # Too many control periods for one run.
+    yield 'simulate: 3600 s at 10 kHz', ['simulate', '--controller', 'lqr', '--duration',
+                                         3600, '--rate', 10000], ['--duration',
+                                                                  'at most 2000000 periods']
+
+    # --initial JSON.
+    for name, text, words in (
+            ('inf', '{"lean": 1e400}', 'lean: expected a finite number'),
+            ('NaN', '{"lean": NaN}', 'lean: expected a finite number'),
+            ('huge rate', '{"lean_rate": 1e300}', 'lean_rate: must be in [-100, 100] rad/s'),
+            ('huge wheel rate', '{"rear_wheel_rate": -1e9}', 'rear_wheel_rate: must be '
+             'within +-100 rad/s'),
+            ('deep', '[' * 100000, '--initial: not usable JSON'),
+            ('long integer', '{"lean": ' + '1' * 5000 + '}', '--initial: not usable JSON'),
+            ('long key', '{"' + 'k' * 100000 + '": 1}', 'unknown state')):
+        yield f'--initial {name}', ['simulate', '--duration', 1, '--initial', text], \
+            ['--initial', words]
+
+    # Outputs: checked before the run, never overwritten.
+    existing = tmp / 'existing.csv'
+    existing.write_text('keep me\n')
+    yield '--output onto an existing file', ['simulate', '--controller', 'lqr', '--output',
+                                             existing], [str(existing), 'exists already',
+                                                         '--force']
+    yield '--output into a missing directory', [
+        'simulate', '--controller', 'lqr', '--output', tmp / 'no_dir' / 'run.csv'], [
+        '--output', 'does not exist']
+    yield '--output onto a directory', ['simulate', '--duration', 1, '--output', tmp], [
+        '--output', 'is a directory']
+    for args in (['figures'], ['plot', tmp], ['compare', tmp], ['bench']):
+        yield f'{args[0]} --out onto a file', [*args, '--out', existing], [
+            '--out', str(existing), 'not a directory']
+    yield 'figures --out under a file', ['figures', '--out', existing / 'sub'], [
+        '--out', 'cannot create']
+
+    # Options that are not numbers.
+    yield 'a huge unknown option', ['linearize', '--speed', 5, '--' + 'z' * 100000], [
+        'unrecognized arguments']
+    yield 'a huge invalid choice', ['simulate', '--controller', 'p' * 100000], [
+        'argument --controller: invalid choice']
+    yield 'replay --namespace', ['replay', tmp, '--namespace', 'a b'], [
+        'argument --namespace', 'not a valid ROS namespace']
+    yield 'no subcommand', [], ['the following arguments are required']
+    yield 'simulate without --duration', ['simulate'], ['--duration is required']
+
+
+@pytest.fixture(scope='module')
+def results(tmp_path_factory):
+    """Run every case, four at a time; return {id: (args, words, CompletedProcess)}."""
+    tmp = tmp_path_factory.mktemp('bad_input')
+    found = list(cases(tmp))
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        done = list(pool.map(lambda case: run(case[1]), found))
+    out = {case_id: (args, words, result) for (case_id, args, words), result in
+           zip(found, done)}
+    out['_tmp'] = tmp
+    return out
+
+
+def _ids():
+    tmp = pathlib.Path('/nonexistent')   # ids only: the files are written by `results`
+    ids = []
+    for case_id, *_ in _generate_ids(tmp):
+        ids.append(case_id)
+    return ids
+
+
+def _generate_ids(tmp):
+    """Return the cases() of a path that writes no file (for their ids)."""
+    class _Dry(type(tmp)):
+        def write_text(self, *args, **kwargs):
+            pass
+
+        def write_bytes(self, *args, **kwargs):
+            pass
+    return cases(_Dry(tmp))
+
+
+CASE_IDS = _ids()
+
+
+def test_the_bad_input_suite_covers_each_category():
+    print(f'bad inputs tested: {len(CASE_IDS)}')
+    assert len(CASE_IDS) == len(set(CASE_IDS))
+    assert len(CASE_IDS) >= 150
+
+
+@pytest.mark.parametrize('case_id', CASE_IDS)
+def test_bad_input_gets_one_line_and_exit_2(results, case_id):
+    args, words, result = results[case_id]
+    lines = result.stderr.splitlines()
+    assert 'Traceback' not in result.stderr, result.stderr[-3000:]
+    assert result.returncode == 2, (result.returncode, result.stderr[-2000:])
+    assert len(lines) == 1, result.stderr[:2000]
+    line = lines[0]
+    assert line.startswith('bike-lean'), line[:300]
+    assert len(line) <= MAX_LINE, line[:MAX_LINE + 100]
+    for word in words:
+        assert word in line, (word, line)
+    assert result.stdout == ''
+
+
+def test_nothing_was_written_by_the_bad_inputs(results):
+    tmp = results['_tmp']
+    assert (tmp / 'existing.csv').read_text() == 'keep me\n'
+    assert not (tmp / 'never_figures').exists() or not any((tmp / 'never_figures').iterdir())
+    assert not (tmp / 'no_dir').exists()
+
+
+# -- what is not an error --------------------------------------------------------------------
+def test_rate_100_an_integer_and_1e6_a_float_are_numbers(tmp_path):
+    path = tmp_path / 'controller.yaml'
+    path.write_text('rate: 100\noutput_weights: [1e4, 1e2]\n')
+    result = run(['design', '--controller-config', path, '--json'])
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)['Q'] == [[10000.0, 0.0], [0.0, 100.0]]
+
+
+@pytest.mark.parametrize('initial, words', [
+    ('{"lean": 1.2}', 'reached 60 deg'),                      # past the fall limit
+    ('{"rider_lean": -1.1, "rear_wheel_rate": -20}', 'reached 60 deg'),
+    ('{"lean": 2.0, "steer": 3.0}', 'fell at t = 0.0000 s'),   # on the ground
+])
+def test_a_state_past_the_fall_limit_falls_at_t_0(tmp_path, initial, words):
+    out = tmp_path / 'run.csv'
+    for extra in ([], ['--controller', 'lqr']):
+        out.unlink(missing_ok=True)
+        result = run(['simulate', '--duration', 1, '--initial', initial, '--output', out,
+                      *extra])
+        assert result.returncode == 0, result.stderr
+        assert 'Traceback' not in result.stderr
+        summary = json.loads(result.stdout)
+        assert (summary['event'], summary['fall_time'], summary['time']) == ('fallen', 0.0,
+                                                                             0.0)
+        assert words in result.stderr and len(result.stderr.splitlines()) == 1
+        rows = list(csv.reader(out.open()))
+        assert len(rows) == 2     # the header and the state at t = 0
+    assert run(['simulate', '--duration', 1, '--initial', initial,
+                '--fail-on-fall']).returncode == 3
+
+
+def test_force_replaces_an_existing_output(tmp_path):
+    out = tmp_path / 'run.csv'
+    out.write_text('old\n')
+    result = run(['simulate', '--duration', 0.05, '--output', out, '--force'])
+    assert result.returncode == 0, result.stderr
+    rows = list(csv.reader(out.open()))
+    assert len(rows) == 1 + 11 and rows[0][0] == 'time [s]'
+
+
+SUBCOMMANDS = ('linearize', 'design', 'envelope', 'simulate', 'demo', 'figures', 'bench',
+               'replay', 'plot', 'compare')
+
+
+@pytest.mark.parametrize('subcommand', (None,) + SUBCOMMANDS)
+def test_help_prints_help_and_imports_nothing_heavy(subcommand):
+    args = ['--help'] if subcommand is None else [subcommand, '--help']
+    result = subprocess.run([sys.executable, '-X', 'importtime', '-m', 'bike_lean_ros',
+                             *args], cwd=ROOT, capture_output=True, text=True,
+                            timeout=TIMEOUT)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert result.stdout.startswith('usage: bike-lean')
+    imported = {line.split('|')[-1].strip().split('.')[0]
+                for line in result.stderr.splitlines() if line.startswith('import time:')}
+    assert not imported & set(HEAVY), imported & set(HEAVY)
+
+
+# -- Ctrl-C ----------------------------------------------------------------------------------
+def _wait_for(condition, process, what, timeout=TIMEOUT):
+    """Poll `condition` until true; fail if the process ends first or the time runs out."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if process.poll() is not None:
+            pytest.fail(f'the process ended ({process.returncode}) before {what}: '
+                        f'{process.stderr.read()[-2000:]}')
+        if time.monotonic() > deadline:
+            pytest.fail(f'no {what} within {timeout} s')
+        time.sleep(0.02)
+
+
+def _interrupt(process):
+    process.send_signal(signal.SIGINT)
+    try:
+        _, err = process.communicate(timeout=TIMEOUT)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    return err
+
+
+def _rows(path):
+    lines = path.read_text().splitlines()
+    return len(lines) - 1 if lines else 0
+
+
+def test_ctrl_c_during_simulate_keeps_the_rows_and_exits_130(tmp_path):
+    out = tmp_path / 'run.csv'
+    process = subprocess.Popen(command('simulate', '--controller', 'lqr', '--duration', 3600,
+                                       '--rate', 500, '--output', out),
+                               cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)
+    try:
+        _wait_for(lambda: out.exists() and _rows(out) >= 200, process, 'CSV rows')
+        seen = _rows(out)
+        err = _interrupt(process)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130, err
+    assert 'Traceback' not in err
+    lines = err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith('bike-lean: interrupted at t = '), err
+    rows = list(csv.reader(out.open()))
+    assert rows[0][0] == 'time [s]'
+    kept = rows[1:]
+    assert len(kept) >= seen
+    assert f'keeps the {len(kept)} rows computed' in lines[0]
+    # Every row complete, one tick apart: nothing lost, nothing torn.
+    assert all(len(r) == len(sim.CSV_COLUMNS) for r in kept)
+    times = [float(r[0]) for r in kept]
+    assert times == pytest.approx([k / 500 for k in range(len(kept))], abs=1e-9)
+
+
+@pytest.mark.parametrize('args, ready', [
+    (['simulate', '--controller', 'lqr', '--duration', 3600], None),
+    (['bench', '--quick'], 'bench:'),
+    (['figures', '--out', '{tmp}/figures'], None),
+    (['simulate', '--duration', 1000, '--dt', 0.001], None),
+])
+def test_ctrl_c_in_any_subcommand_exits_130_in_one_line(tmp_path, args, ready):
+    args = [str(a).format(tmp=tmp_path) for a in args]
+    process = subprocess.Popen(command(*args), cwd=ROOT, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, env=ros_env(),
+                               start_new_session=True)
+    try:
+        # Interrupt once the subcommand runs: its module is imported (python -X importtime
+        # is not needed: the first line of progress, or the lazy import of numpy).
+        marker = tmp_path / 'started'
+        if ready is None:
+            _wait_for_import(process, marker)
+        else:
+            _wait_for_line(process, ready)
+        err = _interrupt(process)
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+    assert process.returncode == 130, err[-2000:]
+    assert 'Traceback' not in err
+    lines = [line for line in err.splitlines() if not line.startswith('bench: ')]
+    assert len(lines) == 1 and lines[0].startswith('bike-lean: '), err[-2000:]
+    assert 'interrupted' in lines[0]
+
+
+def _wait_for_line(process, marker):
+    """Read stderr until a line holds `marker` (the process's progress)."""
+    deadline = time.monotonic() + TIMEOUT
+    while time.monotonic() < deadline:
+        line = process.stderr.readline()
+        if not line:
+            pytest.fail(f'the process ended before printing {marker!r}')
+        if marker in line:
+            return
+    pytest.fail(f'no {marker!r} within {TIMEOUT} s')
+
+
+def _wait_for_import(process, marker):
+    """Wait until the process has imported numpy (the subcommand is running)."""
+    _wait_for(lambda: _maps_numpy(process.pid), process, 'the subcommand to start')
+
+
+def _maps_numpy(pid):
+    try:
+        return 'numpy' in pathlib.Path(f'/proc/{pid}/maps').read_text()
+    except OSError:
+        return False
+
+
+# -- bags with unexpected message types ------------------------------------------------------
+def _write_bag(path, topics):
+    """Write a rosbag2 bag (MCAP) with one message per (topic, type, message)."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import get_typestore, Stores
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        for i, (topic, msgtype, message) in enumerate(topics):
+            connection = writer.add_connection(topic, msgtype, typestore=store)
+            writer.write(connection, 1000 + i,
+                         bytes(store.serialize_cdr(message, msgtype)))
+
+
+def _string(text='odd'):
+    from rosbags.typesys import get_typestore, Stores
+    return get_typestore(Stores.ROS2_JAZZY).types['std_msgs/msg/String'](data=text)
+
+
+@pytest.mark.parametrize('topic', ['odom', 'joint_states', 'cmd_vel', 'speed_ref',
+                                   'reference', 'diagnostics', 'torque_cmd', 'clock'])
+@pytest.mark.parametrize('subcommand', ['plot', 'compare', 'replay'])
+def test_a_bag_topic_of_an_unexpected_type_is_refused_naming_it(
+        tmp_path, topic, subcommand):
+    bag = tmp_path / 'bag'
+    _write_bag(bag, [(f'/{topic}', 'std_msgs/msg/String', _string())])
+    args = {'plot': ['plot', bag, '--out', tmp_path / 'out'], 'compare': ['compare', bag],
+            'replay': ['replay', bag]}[subcommand]
+    result = run(args)
+    assert result.returncode == 2, result.stderr[-2000:]
+    assert 'Traceback' not in result.stderr
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1, result.stderr
+    assert f'topic /{topic} has type std_msgs/msg/String, expected' in lines[0]
+
+
+def test_two_topics_with_one_name_are_refused(tmp_path):
+    from rosbags.typesys import get_typestore, Stores
+    float64 = get_typestore(Stores.ROS2_JAZZY).types['std_msgs/msg/Float64']
+    bag = tmp_path / 'bag'
+    _write_bag(bag, [('/a/speed_ref', 'std_msgs/msg/Float64', float64(data=5.0)),
+                     ('/b/speed_ref', 'std_msgs/msg/Float64', float64(data=6.0))])
+    result = run(['replay', bag])
+    assert result.returncode == 2 and len(result.stderr.splitlines()) == 1, result.stderr
+    assert 'both end in speed_ref' in result.stderr
