@@ -125,6 +125,8 @@ def cases(tmp):
             words = [f'argument {option}']
             if value not in ('abc', ''):
                 words.append(bound)
+            if (name, value) == ('simulate --duration', '1e-300'):
+                words = ['--duration', 'not a whole number of steps of 0.005 s']
             # --speed=-inf: a value that starts with '-' is not taken for an option.
             yield f'{name}={value}', [*args, f'{flag}={value}'], words
 
@@ -433,6 +435,27 @@ def test_ctrl_c_in_any_subcommand_exits_130_in_one_line(tmp_path, args, ready):
     lines = [line for line in err.splitlines() if not line.startswith('bench: ')]
     assert len(lines) == 1 and lines[0].startswith('bike-lean: '), err[-2000:]
     assert 'interrupted' in lines[0]
+
+
+def test_ctrl_c_during_replay_exits_130_in_one_line(tmp_path):
+    from rosbags.typesys import get_typestore, Stores
+    float64 = get_typestore(Stores.ROS2_JAZZY).types['std_msgs/msg/Float64']
+    bag = tmp_path / 'bag'
+    _write_bag(bag, [('/speed_ref', 'std_msgs/msg/Float64', float64(data=5.0))])
+    # No graph: the replay waits for a /clock that never comes, until Ctrl-C.
+    process = subprocess.Popen(command('replay', bag), cwd=ROOT, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, env=ros_env(),
+                               start_new_session=True)
+    try:
+        _wait_for_line(process, 'replaying 1 messages')
+        err = _interrupt(process)
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+    assert process.returncode == 130, err
+    assert 'Traceback' not in err
+    assert err.strip().splitlines() == ['bike-lean: replay interrupted (0 of 1 messages '
+                                        'replayed)']
 
 
 def _wait_for_line(process, marker):
