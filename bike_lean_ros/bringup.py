@@ -26,14 +26,13 @@ import subprocess
 import sys
 import time
 
-from bike_lean_ros import paths
-from bike_lean_ros.exit_codes import EXIT_BAD_INPUT, EXIT_CHILD_DIED, EXIT_FELL
+from bike_lean_ros import limits, nodes, paths   # noqa: F401 (nodes: before numpy)
+from bike_lean_ros.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL
 from bike_lean_ros.model.parameters import ParameterError, read_yaml, ros_parameters
 
 NODES = ('plant', 'controller', 'reference')
 TIME_MODES = ('paced', 'lockstep', 'realtime')
 LINGER = 0.3   # [s wall] after the last tick is complete, before a recorded graph stops
-MAX_DURATION = 1e6   # [s] of simulated time
 CHECK_PERIOD = 0.02   # [s wall] how often the run's end, a dead node and progress are looked at
 
 
@@ -207,9 +206,9 @@ def check_arguments(args):
         from bike_lean_ros.control import scenario
         scenario.load(args.scenario, bicycle['rR'])
         args.scenario = str(pathlib.Path(args.scenario).resolve())
-    if args.duration is not None and not (0 < args.duration <= MAX_DURATION):
+    if args.duration is not None and not (0 < args.duration <= limits.MAX_DURATION):
         raise ParameterError(f'--duration: expected a number of seconds in (0, '
-                             f'{MAX_DURATION:g}], got {args.duration}')
+                             f'{limits.MAX_DURATION:g}], got {args.duration}')
     if args.record:
         record = pathlib.Path(args.record)
         if record.exists():
@@ -346,7 +345,7 @@ def follow(graph, args, stop, start):
         if dead:
             print(f'\nbringup: error: node {dead[0]} exited with status {dead[1]}; '
                   'stopping the graph', file=sys.stderr)
-            return EXIT_CHILD_DIED
+            return EXIT_FAILURE
         if args.duration is not None and monitor.finished():
             if args.record:
                 linger = time.monotonic() + LINGER

@@ -8,7 +8,7 @@ import pytest
 PACKAGE = pathlib.Path(__file__).resolve().parents[1] / 'bike_lean_ros'
 ROS_FREE = sorted([*PACKAGE.glob('model/*.py'), *PACKAGE.glob('control/*.py'),
                    PACKAGE / 'sim.py', PACKAGE / 'names.py', PACKAGE / 'conventions.py',
-                   PACKAGE / 'exit_codes.py'])
+                   PACKAGE / 'errors.py'])
 
 
 def imported_modules(path):

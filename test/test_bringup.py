@@ -192,7 +192,7 @@ def test_paced_run_beside_two_busy_processes_stays_upright_with_no_zero_torque(t
 
 def test_bad_options_are_refused_before_any_node_starts(tmp_path):
     cases = [
-        (['--duration', 'nan'], '--duration: expected a number of seconds in (0, 1e+06]'),
+        (['--duration', 'nan'], '--duration: expected a number of seconds in (0, 3600]'),
         (['--duration', '-1'], '--duration:'),
         (['--namespace', 'bad name!'], '--namespace:'),
         (['--record', str(tmp_path / 'missing' / 'bag')], '--record:'),

@@ -240,11 +240,9 @@ def test_bad_torque_commands_are_ignored_and_stale_commands_give_zero_torque(gra
     assert graph.spin(10, until=lambda: recorder.status() == 'stale command'), \
         graph.log('plant')
     assert graph.spin(10, until=lambda: int(recorder.value('zero-torque ticks')) > before)
-    stale_since = max(recorder.joint_states)
-    assert graph.spin(10, until=lambda: len([t for t in recorder.joint_states
-                                             if t > stale_since]) >= 3)
-    for stamp in sorted(recorder.joint_states)[-3:]:
-        assert recorder.joint_states[stamp].effort[2] == 0.0   # zero torque applied
+    # Zero torque applied, once the answers still in the probe's queue are through.
+    assert graph.spin(10, until=lambda: all(recorder.joint_states[t].effort[2] == 0.0
+                                            for t in sorted(recorder.joint_states)[-3:]))
     assert 'no fresh torque_cmd' in graph.log('plant')
 
 

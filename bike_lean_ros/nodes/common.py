@@ -8,7 +8,7 @@ changes go through `bike_lean_ros.conventions`; how a node spins is `nodes/runti
 import math
 import time
 
-from bike_lean_ros import conventions, names, paths
+from bike_lean_ros import conventions, limits, names, paths
 from bike_lean_ros.model.layout import COORDINATE_INDEX as C
 from bike_lean_ros.model.parameters import BicycleParameters, ParameterError, \
     ros_parameters
@@ -98,9 +98,9 @@ def declare_rate(node, use):
     """Declare `rate`, the control rate [Hz] of controller.yaml (read-only), and check it."""
     rate = declare(node, 'rate', 200.0, f'control rate [Hz] (from controller.yaml): {use}',
                    read_only=True)
-    if not (math.isfinite(rate) and 0.0 < rate <= 10000.0):
-        raise ParameterError(f'{where(node)}: rate: must be a number in (0, 10000] Hz, '
-                             f'got {rate!r}')
+    if not (math.isfinite(rate) and limits.MIN_RATE <= rate <= limits.MAX_RATE):
+        raise ParameterError(f'{where(node)}: rate: must be a number in [{limits.MIN_RATE:g}, '
+                             f'{limits.MAX_RATE:g}] Hz, got {rate!r}')
     return rate
 
 

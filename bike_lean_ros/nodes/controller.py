@@ -22,7 +22,7 @@ import math
 import time
 
 from bike_lean_ros import conventions, names
-from bike_lean_ros.control import config, modes, tracking
+from bike_lean_ros.control import config, modes, references, tracking
 from bike_lean_ros.control.lqr import DesignError
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import ParameterError
@@ -55,13 +55,15 @@ class ControllerNode(Node):
                                          read_only=s.name in READ_ONLY)
                   for s in config.SETTINGS}
         self.model = Bicycle(parameters)
-        self.settings, self.law = self.design(values)
         self.radius = parameters['rR']
+        self.settings, self.law, envelope = self.design(values)
+        # Acceptance and clamping of references (ROS-free): into the speeds at which the
+        # closed loop of these gains is stable, and the yaw rate the rule allows there.
+        self.references = references.References(self.settings, self.radius, envelope)
         self.warn = common.Warnings(self.get_logger())
         self.joint_state = None
         self.odometry = None
         self.reference = None           # (yaw rate, wheel rate), model signs
-        self.requested = None           # [yaw rate REP 103, speed] as last asked for
         self.stamped_references = {}    # lockstep: stamp ns -> reference
         self.last_stamp = None
         self.last_command = None
@@ -87,15 +89,24 @@ class ControllerNode(Node):
         self.add_on_set_parameters_callback(self.check_parameters)
         self.add_post_set_parameters_callback(self.apply_parameters)
         self.get_logger().info(f'{self.law.mode} controller at {self.settings["rate"]} Hz, '
-                               f'{self.time_mode}')
+                               f'{self.time_mode}; {self.envelope_words(envelope)}')
+
+    @staticmethod
+    def envelope_words(envelope):
+        """Say which speeds and yaw rates the references are clamped into."""
+        return (f'speed references clamped into [{envelope.speed_low:.3g}, '
+                f'{envelope.speed_high:.3g}] m/s, where the closed loop of these gains is '
+                f'stable; |yaw rate| to min({envelope.yaw_rate_limit:g} rad/s, '
+                f'{envelope.max_lateral_acceleration:g} m/s^2 / speed)')
 
     # -- design and live parameters -------------------------------------------------------------
     def design(self, values):
-        """Return (settings, law) of parameter values; ParameterError says what is wrong."""
+        """Return (settings, law, envelope); ParameterError says what is wrong."""
         settings = config.validate(values, common.where(self))
         try:
-            return settings, modes.build(self.model, settings)
-        except DesignError as error:
+            law = modes.build(self.model, settings)
+            return settings, law, references.envelope(self.model, law, settings)
+        except (DesignError, references.EnvelopeError) as error:
             raise ParameterError(f'{common.where(self)}: {error}') from None
 
     def check_parameters(self, parameters):
@@ -118,65 +129,30 @@ class ControllerNode(Node):
         """Take the law designed by check_parameters; the references are clamped anew."""
         if self.redesigned is None:
             return
-        self.settings, self.law = self.redesigned
+        self.settings, self.law, envelope = self.redesigned
         self.redesigned = None
         self.get_logger().info(f're-designed: {self.law.mode} at design speed '
-                               f'{self.settings["design_speed"]:g} m/s')
-        if self.requested is not None:
-            self.reference = self._set_reference()
+                               f'{self.settings["design_speed"]:g} m/s; '
+                               f'{self.envelope_words(envelope)}')
+        self.references.settings = self.settings
+        reference, reports = self.references.set_envelope(envelope)
+        self._warn_all(reports)
+        if reference is not None:
+            self.reference = reference
 
     # -- references -----------------------------------------------------------------------------
-    def _finite(self, what, value, positive=False):
-        """Return value if it can be a reference, else None (with a throttled warning)."""
-        if not math.isfinite(value):
-            self.warn(f'{what} not finite', f'{what} {value} rejected: not finite; keeping '
-                      'the last good reference')
-            return None
-        if positive and value <= 0:
-            # Not a bicycle's speed (going backwards, say): a sign error more likely than a
-            # wish, so it is rejected rather than clamped to the lowest speed.
-            self.warn(f'{what} not positive', f'{what} {value} m/s rejected: not positive; '
-                      'keeping the last good reference')
-            return None
-        return value
-
-    def _clamped(self, what, value, low, high, unit):
-        if low <= value <= high:
-            return value
-        clamped = min(max(value, low), high)
-        self.warn(f'{what} clamped', f'{what} {value} {unit} clamped to {clamped:.6g} {unit}: '
-                  f'outside [{low:.6g}, {high:.6g}]')
-        return clamped
+    def _warn_all(self, reports):
+        for kind, message in reports:
+            self.warn(kind, message)
 
     def _set_reference(self, yaw_rate=None, speed=None):
-        """
-        Take a REP 103 yaw rate [rad/s] and/or speed [m/s]; return the model reference.
-
-        Non-finite values (and speeds that are not positive) are rejected and the last good
-        value stays; the speed is clamped to speed_range, and the yaw rate to what the
-        bicycle can hold at that speed: |yaw rate| <= min(yaw_rate_limit,
-        max_lateral_acceleration / speed). The clamp is applied again whenever the speed
-        changes, to the yaw rate asked for.
-        """
-        if self.requested is None:
-            measured = conventions.rear_wheel_rate_to_speed(self._measured_wheel_rate(),
-                                                            self.radius)
-            self.requested = [0.0, measured if measured > 0 else 1.0]
-        if yaw_rate is not None:
-            yaw_rate = self._finite('yaw rate reference', yaw_rate)
-            if yaw_rate is not None:
-                self.requested[0] = yaw_rate
-        if speed is not None:
-            speed = self._finite('speed reference', speed, positive=True)
-            if speed is not None:
-                self.requested[1] = speed
-        low, high = self.settings['speed_range']
-        speed = self._clamped('speed reference', self.requested[1], low, high, 'm/s')
-        limit = min(self.settings['yaw_rate_limit'],
-                    self.settings['max_lateral_acceleration'] / speed)
-        yaw = self._clamped('yaw rate reference', self.requested[0], -limit, limit, 'rad/s')
-        return (conventions.YAW_SIGN * yaw,
-                conventions.speed_to_rear_wheel_rate(speed, self.radius))
+        """Take a REP 103 yaw rate [rad/s] and/or speed [m/s]; return the model reference."""
+        measured = conventions.rear_wheel_rate_to_speed(self._measured_wheel_rate(),
+                                                        self.radius)
+        reference, reports = self.references.update(yaw_rate=yaw_rate, speed=speed,
+                                                    measured_speed=measured)
+        self._warn_all(reports)
+        return reference
 
     def on_yaw_rate_ref(self, msg):
         self.reference = self._set_reference(yaw_rate=msg.data)

@@ -27,8 +27,9 @@ import time
 
 from bike_lean_ros import conventions, sim
 from bike_lean_ros.control import scenario
-from bike_lean_ros.exit_codes import EXIT_CHILD_DIED
-from bike_lean_ros.model.bicycle import Bicycle
+from bike_lean_ros.errors import EXIT_FAILURE
+from bike_lean_ros.model.bicycle import Bicycle, PitchError
+from bike_lean_ros.model.layout import COORDINATE_INDEX
 from bike_lean_ros.model.parameters import ParameterError
 from bike_lean_ros.nodes import common, runtime
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -66,6 +67,7 @@ class PlantNode(Node):
         self.plant = sim.Plant(self.model, sim.initial_state(self.model, play.initial),
                                lean_limit=self.settings['lean_limit'],
                                rider_lean_limit=self.settings['rider_lean_limit'])
+        self.kinematics = None       # (q, rates) of the last state whose pitch was found
         self.dt = 1.0 / rate
         self.dt_ns = round(1e9 / rate)
         self.end_ns = round(self.settings['end_time'] * 1e9)
@@ -99,6 +101,8 @@ class PlantNode(Node):
         self.add_post_set_parameters_callback(self.apply_parameters)
         self.get_logger().info(f'{self.time_mode} at {rate:g} Hz; waiting for '
                                f'{self.waiting_for() or "nothing"}')
+        if self.plant.check_start():     # past a limit, or no pitch grounds the front wheel
+            self.report_fall()
 
     def _declare_settings(self):
         d = common.declare
@@ -199,7 +203,7 @@ class PlantNode(Node):
         timeout = self.settings['start_timeout']
         if timeout and time.monotonic() - self.waiting_since > timeout:
             self.get_logger().error(f'gave up after {timeout:g} s waiting for {missing}')
-            self.exit_status = EXIT_CHILD_DIED
+            self.exit_status = EXIT_FAILURE
 
     def start_ticking(self):
         """Realtime and paced: the wall timer of the control period at real_time_factor."""
@@ -317,6 +321,8 @@ class PlantNode(Node):
         self.applied = np.zeros(2)
         self.counts['resets'] += 1
         self.fall_reported = False
+        if self.plant.check_start():
+            self.report_fall()
         if self.started:
             self.publish()
         response.success = True
@@ -338,7 +344,7 @@ class PlantNode(Node):
     def publish(self):
         """Publish clock, joint_states and odom of the current state, with one stamp."""
         stamp = common.stamp_from_nanoseconds(self.now_ns)
-        q, rates = self.model.rates(self.plant.state)
+        q, rates = self.state_kinematics()
         self.clock_msg.clock = stamp
         self.clock_pub.publish(self.clock_msg)
         self.joint_pub.publish(common.fill_joint_state(self.joint_msg, stamp,
@@ -346,6 +352,25 @@ class PlantNode(Node):
         self.odom_pub.publish(common.fill_odometry(self.odom_msg, stamp, q, rates))
         self.last_publish = time.monotonic()
         self.publish_diagnostics()
+
+    def state_kinematics(self):
+        """
+        Return (q, rates) of the current state for odom and joint_states.
+
+        A state where no pitch grounds the front wheel (a start that cannot be, or a frozen
+        failed integration) has none: the last state's that had one, else the state's own
+        coordinates with pitch and every rate zero.
+        """
+        try:
+            self.kinematics = self.model.rates(self.plant.state)
+        except PitchError:
+            if self.kinematics is None:
+                q = np.zeros(len(COORDINATE_INDEX))
+                for name, i in COORDINATE_INDEX.items():
+                    if name in common.S:
+                        q[i] = self.plant.state[common.S[name]]
+                self.kinematics = (q, np.zeros(len(COORDINATE_INDEX)))
+        return self.kinematics
 
     def status(self):
         """Return (level, message) of the bicycle now."""

@@ -17,21 +17,21 @@ import signal
 import sys
 import time
 
-from bike_lean_ros.exit_codes import EXIT_BAD_INPUT
+from bike_lean_ros.errors import EXIT_BAD_INPUT
 from bike_lean_ros.model.parameters import ParameterError
 
 EXECUTORS = ('events', 'single')
+STOP_POLL = 0.1    # [s wall] how often the spin looks whether a signal asked it to stop
+CHECK_PERIOD = 0.02   # [s wall] how often it looks whether the node is done or rclpy is down
 
 
 def rcl_errors():
-    """The exceptions rclpy raises for bad ROS arguments and parameter overrides."""
+    """Return the exceptions rclpy raises for bad ROS arguments and parameter overrides."""
     from rclpy.exceptions import InvalidNamespaceException, InvalidNodeNameException, \
         ParameterException
     from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
     return (_rclpy.RCLError, _rclpy.RCLInvalidROSArgsError, ParameterException,
             InvalidNamespaceException, InvalidNodeNameException)
-STOP_POLL = 0.1    # [s wall] how often the spin looks whether a signal asked it to stop
-CHECK_PERIOD = 0.02   # [s wall] how often it looks whether the node is done or rclpy is down
 
 
 def make_executor(kind='events', context=None):
