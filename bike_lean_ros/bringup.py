@@ -26,7 +26,7 @@ import subprocess
 import sys
 import time
 
-from bike_lean_ros import limits, nodes, paths   # noqa: F401 (nodes: before numpy)
+from bike_lean_ros import blas, limits, paths
 from bike_lean_ros.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL
 from bike_lean_ros.model.parameters import ParameterError, read_yaml, ros_parameters
 
@@ -363,6 +363,7 @@ def follow(graph, args, stop, start):
 
 def main(argv=None):
     """Run the graph; returns the exit status."""
+    blas.single_threaded()   # before the nodes load numpy
     from bike_lean_ros.nodes.runtime import StopFlag
     stop = StopFlag()      # from here on a signal only asks the loops to stop
     start = time.monotonic()

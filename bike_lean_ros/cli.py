@@ -19,10 +19,11 @@ import re
 import signal
 import sys
 
-from bike_lean_ros import errors, limits, paths
+from bike_lean_ros import blas, errors, limits, paths
 from bike_lean_ros.errors import BadInput, EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL, \
     EXIT_INTERRUPTED, quote
 
+blas.single_threaded()     # before a subcommand loads numpy
 TRACEBACK_VARIABLE = 'BIKE_LEAN_TRACEBACK'   # set to 1: show a traceback of internal errors
 
 

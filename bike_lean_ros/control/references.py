@@ -39,6 +39,7 @@ import time
 from bike_lean_ros import conventions
 from bike_lean_ros.model import linear
 import numpy as np
+from scipy import linalg
 
 DECAY_MARGIN = 0.1        # [1/s] the slowest closed-loop mode must decay at least this fast
 GRID_STEP = 0.1           # [m/s] spacing of the speeds tried before the edges are refined
@@ -149,33 +150,12 @@ def _law(controller):
         (None if actuator is None else actuator.decay)
 
 
-def _expm(matrix):
-    """
-    Matrix exponential by scaling and squaring of a degree-14 Taylor series (error < 1e-15).
-
-    Matrix products only: scipy's expm goes through LAPACK, which multithreaded OpenBLAS
-    makes 100 times slower for a 9x9 matrix on a loaded two-core machine (11 ms against
-    0.1 ms; measured).
-    """
-    norm = float(np.abs(matrix).sum(axis=1).max())
-    squarings = max(0, int(math.ceil(math.log2(norm / 0.25)))) if norm > 0.25 else 0
-    x = matrix / 2.0 ** squarings
-    result = np.eye(len(matrix)) + x
-    term = x
-    for k in range(2, 15):
-        term = term @ x / k
-        result = result + term
-    for _ in range(squarings):
-        result = result @ result
-    return result
-
-
 def _sampled(a, b, period):
     """Zero-order-hold discretization (Ad, Bd) of x' = A x + B u over `period` [s]."""
     n, m = b.shape
     block = np.zeros((n + m, n + m))
     block[:n, :n], block[:n, n:] = a, b
-    phi = _expm(block * period)
+    phi = linalg.expm(block * period)
     return phi[:n, :n], phi[:n, n:]
 
 
