@@ -341,3 +341,14 @@ def test_linearize_json_is_complete(free):
     data = json.loads(json.dumps(linear.linearize(free, 3.0).as_dict()))
     assert data['states'] == list(names.STATES)
     assert len(data['eigenvalues']) == 7
+
+
+def test_the_compiled_integrators_tables_are_scipys_dop853():
+    """The tables read from scipy's module file are the ones scipy.integrate.DOP853 uses."""
+    from bike_lean_ros.model import compiled
+    from scipy.integrate import DOP853
+    assert compiled._STAGES == DOP853.n_stages
+    assert compiled.ERROR_ESTIMATOR_ORDER == DOP853.error_estimator_order
+    for ours, theirs in ((compiled._A, DOP853.A), (compiled._B, DOP853.B),
+                         (compiled._E3, DOP853.E3), (compiled._E5, DOP853.E5)):
+        assert np.array_equal(ours, theirs)

@@ -14,14 +14,15 @@ numba compiles on first use and caches the machine code beside this file (`cache
 so only the first process after an install pays the ~10 s compile.
 """
 
+import importlib.util
 import math
+import pathlib
 
 from bike_lean_ros import names
 from bike_lean_ros.model import _generated_eom as eom
 from bike_lean_ros.model import layout
 import numba
 import numpy as np
-from scipy.integrate import DOP853
 
 _jit = numba.njit(cache=True, error_model='numpy')
 _GENERATED = eom.build(math.sin, math.cos, math.tan, math.sqrt)
@@ -75,13 +76,35 @@ _K_AT, _K_ROW, _K_COLUMN = _entries(_K0, _K1)
 PITCH_ITERATIONS = 30
 PITCH_STEP_TOLERANCE = 1e-14
 
-# DOP853: the tables and the step-size rule of scipy.integrate.DOP853.
-_STAGES = DOP853.n_stages
-_A = np.ascontiguousarray(DOP853.A)
-_B = np.ascontiguousarray(DOP853.B)
-_E3 = np.ascontiguousarray(DOP853.E3)
-_E5 = np.ascontiguousarray(DOP853.E5)
-_ERROR_EXPONENT = -1.0 / (DOP853.error_estimator_order + 1)
+
+
+def _scipy_dop853_tables():
+    """
+    Return scipy's own DOP853 coefficient module, read without importing scipy.integrate.
+
+    `scipy.integrate.DOP853` takes these tables from `scipy/integrate/_ivp/
+    dop853_coefficients.py` (numpy only); importing the package for them costs every node
+    about 0.5 s of start-up (scipy.integrate brings scipy.optimize and scipy.sparse), and
+    the plant needs nothing else of it. test_model checks the tables equal DOP853's.
+    """
+    origin = pathlib.Path(importlib.util.find_spec('scipy').origin).parent
+    path = origin / 'integrate' / '_ivp' / 'dop853_coefficients.py'
+    spec = importlib.util.spec_from_file_location('_scipy_dop853_coefficients', path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+# DOP853: the tables and the step-size rule of scipy.integrate.DOP853 (order 8, error
+# estimator of order 7: the step-size exponent is -1/8).
+_TABLES = _scipy_dop853_tables()
+_STAGES = _TABLES.N_STAGES
+_A = np.ascontiguousarray(_TABLES.A[:_STAGES, :_STAGES])
+_B = np.ascontiguousarray(_TABLES.B)
+_E3 = np.ascontiguousarray(_TABLES.E3)
+_E5 = np.ascontiguousarray(_TABLES.E5)
+ERROR_ESTIMATOR_ORDER = 7
+_ERROR_EXPONENT = -1.0 / (ERROR_ESTIMATOR_ORDER + 1)
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 FALL_TIME_TOLERANCE = 1e-12   # [s] bisection on the step length
 
