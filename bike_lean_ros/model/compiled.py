@@ -77,7 +77,6 @@ PITCH_ITERATIONS = 30
 PITCH_STEP_TOLERANCE = 1e-14
 
 
-
 def _scipy_dop853_tables():
     """
     Return scipy's own DOP853 coefficient module, read without importing scipy.integrate.
