@@ -32,7 +32,7 @@ from bike_lean_ros.model.parameters import ParameterError, read_yaml, ros_parame
 
 NODES = ('plant', 'controller', 'reference')
 TIME_MODES = ('paced', 'lockstep', 'realtime')
-LINGER = 0.3   # [s wall] after the last tick is complete, before a recorded graph stops
+LINGER = 0.3   # [s wall] after the last tick is complete, before the graph stops
 CHECK_PERIOD = 0.02   # [s wall] how often the run's end, a dead node and progress are looked at
 
 
@@ -251,8 +251,10 @@ class Graph:
         """Arguments that bringup adds for `node`: what the plant's start waits for."""
         args = self.args
         if node == 'plant':
+            # The recorder has two clock subscriptions: its own and its use_sim_time's.
+            clocks = (0 if args.no_reference else 1) + (2 if args.record else 0)
             extra = ['-p', f'start_subscribers:={1 + bool(args.record)}',
-                     '-p', f'start_clock_subscribers:={0 if args.no_reference else 1}']
+                     '-p', f'start_clock_subscribers:={clocks}']
             if args.duration is not None:
                 extra += ['-p', f'end_time:={float(args.duration)}']
             return extra
@@ -347,10 +349,11 @@ def follow(graph, args, stop, start):
                   'stopping the graph', file=sys.stderr)
             return EXIT_FAILURE
         if args.duration is not None and monitor.finished():
-            if args.record:
-                linger = time.monotonic() + LINGER
-                while time.monotonic() < linger:
-                    graph.spin_once(0.05)
+            # A little more, so that the last messages reach every subscriber (the
+            # recorder, a probe in another process) before the nodes stop.
+            linger = time.monotonic() + LINGER
+            while time.monotonic() < linger:
+                graph.spin_once(0.05)
             break
         now = time.monotonic()
         if tty and now - last_print > 0.5:

@@ -1,5 +1,5 @@
 # The reference node (bike_lean_ros/nodes/reference.py).
 /**:
   ros__parameters:
-    time_mode: realtime   # realtime | lockstep (lockstep also publishes the stamped reference)
+    time_mode: realtime   # realtime | paced | lockstep (lockstep also publishes the stamped reference)
     scenario: ''          # scenario file ('' = scenarios/paper.yaml)

@@ -73,7 +73,8 @@ QUEUE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                    durability=DurabilityPolicy.VOLATILE)
 SETTLE = 0.5   # [s wall] after every awaited publisher is seen, before subscribing GATED
 QUIET = 0.3    # [s wall] without a message after SIGINT / SIGTERM: everything is in
-DRAIN = 2.0    # [s wall] at most between SIGINT / SIGTERM and closing the bag
+DRAIN = 10.0   # [s wall] at most between SIGINT / SIGTERM and closing the bag (a recorder
+#                behind a fast lockstep run on a busy machine takes seconds to catch up)
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
 # Bags still open, closed by main()'s finally whatever happened to the node.
@@ -280,8 +281,10 @@ class RecorderNode(Node):
         self._write(topic, now, data)
 
     def _write(self, topic, timestamp, data):
-        connection = self.bag.connection(self.topic_names[topic], self.types[topic],
-                                         self.offered_qos(topic))
+        name = self.topic_names[topic]
+        connection = self.bag.connections.get(name)
+        if connection is None:   # the graph query for the QoS once a topic, not a message
+            connection = self.bag.connection(name, self.types[topic], self.offered_qos(topic))
         self.bag.write(connection, timestamp, data)
 
     def close(self):
