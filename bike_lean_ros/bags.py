@@ -76,8 +76,9 @@ def nanoseconds(stamp):
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
-# What the plant publishes every control period, all with the stamp of that tick.
-PER_TICK_TOPICS = ('clock', 'joint_states', 'odom', 'diagnostics')
+# What the plant publishes every control period, all with the stamp of that tick
+# (diagnostics go out once a wall second and on a change, not per tick).
+PER_TICK_TOPICS = ('clock', 'joint_states', 'odom')
 
 
 def gaps(recording, period_ns):
@@ -86,7 +87,7 @@ def gaps(recording, period_ns):
 
     Returns {topic: [stamps [ns] of the ticks missing]} for PER_TICK_TOPICS: every tick
     from that topic's first recorded one to the last tick of the run (in any of them; all
-    four go out together, so a tick in one and not in another was lost). Empty lists:
+    three go out together, so a tick in one and not in another was lost). Empty lists:
     nothing lost. Each topic's recording may start late, at its own tick: a realtime
     graph does not wait for the recorder, whose subscriptions match one by one.
     """
@@ -147,7 +148,9 @@ def curves(recording, radius):
     at each state's stamp (from `reference`, else yaw_rate_ref / speed_ref / cmd_vel at
     their receive times); effort_<joint> [N m] and velocity_<joint> [rad/s] of joint_states
     (the torque applied over the step before); torque_time [s] and rider_lean_torque,
-    rear_wheel_torque [N m] of torque_cmd; fell (bool) and fall_time [s] from diagnostics.
+    rear_wheel_torque [N m] of torque_cmd; fell (bool) and fall_time [s] from the plant's
+    diagnostics (sent at once when the status changes, so a fall is in the bag even though
+    diagnostics are not per tick).
     """
     joints = _by_stamp(recording.messages.get('joint_states', ()))
     odometry = _by_stamp(recording.messages.get('odom', ()))
@@ -199,9 +202,25 @@ def curves(recording, radius):
                            conventions.TORQUE_JOINTS):
         out[name] = np.array([_joint(torques[s], joint, 'effort') for s in torque_stamps])
 
-    fall_times = [nanoseconds(m.header.stamp) * 1e-9
+    fall_times = [fall_time(status, m.header.stamp)
                   for _, m in recording.messages.get('diagnostics', ())
-                  if any(status.message == 'fallen' for status in m.status)]
+                  for status in m.status if is_plant(status) and status.message == 'fallen']
     out['fell'] = bool(fall_times)
     out['fall_time'] = min(fall_times) if fall_times else math.nan
     return out
+
+
+def is_plant(status):
+    """Return whether a DiagnosticStatus is the plant's ('<ns>/plant: bicycle')."""
+    return status.name.endswith(': bicycle')
+
+
+def fall_time(status, stamp):
+    """Return the plant's 'fall_time [s]' of a fallen status, else its message stamp [s]."""
+    for value in status.values:
+        if value.key == 'fall_time [s]' and value.value:
+            try:
+                return float(value.value)
+            except ValueError:
+                break
+    return nanoseconds(stamp) * 1e-9

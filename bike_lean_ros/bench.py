@@ -11,18 +11,26 @@ ratio of the two:
 2. the 8 s paper scenario without ROS (lqr at 200 Hz), one LQR design, the 91-point
    gain schedule;
 3. the 10 s torque-free simulation of the rigid-rider bicycle at 5 m/s;
-4. the lockstep graph's wall time per control tick against the bare rclpy round trip of
-   one JointState between two processes;
-5. the realtime graph at 200 Hz: late ticks, jitter, CPU of each node, against a bare
-   rclpy 200 Hz wall timer in its own process;
-6. resident memory of each node, against that bare rclpy process;
+4. the lockstep graph (bringup, one process on EventsExecutor, the default): wall time per
+   control tick against the bare rclpy round trip of one JointState between two processes
+   on EventsExecutor (and on SingleThreadedExecutor, for context; the graph on that
+   executor and with a process per node too); the wall time of `bash scripts/main`
+   (`bringup --mode lockstep --duration 8`) and of a 60 s run, start-up included, against
+   real time; the start-up, bringup's start to the plant's first tick;
+5. the paced graph at 200 Hz, quiet and beside two CPU-bound processes (the achieved real
+   time factor, falls, zero-torque and late ticks), and the realtime graph: late ticks and
+   jitter of its /clock against a bare rclpy 200 Hz wall timer in its own process,
+   measured the same way;
+6. the whole graph's resident memory (one process: bringup's; a process per node for
+   comparison) and CPU per simulated second, of the one process and of each node's own;
 7. how cost grows with control rate and duration (and a log-log PNG with --out).
 
 `--soak` adds the 10-minute realtime soak of issue 6 (random seeded cmd_vel references,
 memory sampled every 10 s). ROS processes run with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 (unless set) in the ROS_DOMAIN_ID of the environment (default 0), and are always stopped
 by their process ids. The references of items 4-6 are bare rclpy processes (HELPER: rclpy
-and the message packages only, none of this package).
+and the message packages only, none of this package). `--quick` and `--graph-seconds`
+shorten the graph runs.
 """
 
 import contextlib
@@ -33,6 +41,7 @@ import os
 import pathlib
 import platform
 import random
+import re
 import signal
 import subprocess
 import sys
@@ -66,18 +75,26 @@ SOAK_YAW_RATES = (-0.2, 0.2)  # [rad/s] REP 103
 JOINT_NAMES = ('steer', 'rider_lean', 'rear_wheel', 'front_wheel')
 GRAPH_NODES = ('plant', 'controller', 'reference')
 PAPER_REPEATS = 5
+BUSY = 2                    # CPU-bound processes beside the loaded paced run
+EXECUTOR_NAMES = {'events': 'EventsExecutor', 'single': 'SingleThreadedExecutor'}
 
 # Item 7: every control rate at every duration (the --quick grid is a corner of it).
 GROWTH_GRID = {
     'full': {'rates': (100.0, 200.0, 500.0, 1000.0), 'durations': (8.0, 80.0, 800.0)},
     'quick': {'rates': (100.0, 200.0), 'durations': (8.0,)},
 }
+# Durations [s simulated] of the graph runs: lockstep (the 8 s of `bash scripts/main`) and
+# lockstep_long, paced (quiet, and beside BUSY busy processes), realtime and its reference
+# timer (ticker), per_node (the paced run with a process per node, for RSS and CPU).
 SIZES = {
-    'full': {'calls': 2000, 'repeats': 7, 'lockstep': 8.0, 'realtime': 60.0, 'ticker': 20.0,
-             'pings': PING_COUNT, 'schedule': True},
-    'quick': {'calls': 300, 'repeats': 3, 'lockstep': 2.0, 'realtime': 10.0, 'ticker': 5.0,
-              'pings': 300, 'schedule': True},
+    'full': {'calls': 2000, 'repeats': 7, 'pings': PING_COUNT, 'schedule': True,
+             'lockstep': 8.0, 'lockstep_long': 60.0, 'paced': 60.0, 'realtime': 60.0,
+             'ticker': 30.0, 'per_node': 20.0},
+    'quick': {'calls': 300, 'repeats': 3, 'pings': 300, 'schedule': True,
+              'lockstep': 8.0, 'lockstep_long': 10.0, 'paced': 10.0, 'realtime': 10.0,
+              'ticker': 5.0, 'per_node': 5.0},
 }
+GRAPH_RUNS = ('lockstep_long', 'paced', 'realtime', 'ticker', 'per_node')
 
 
 class BenchError(RuntimeError):
@@ -506,20 +523,27 @@ def alive(pid):
 
 
 def cpu_seconds(pid):
-    """User + system CPU time [s] of a process from /proc/<pid>/stat."""
-    fields = pathlib.Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    """User + system CPU time [s] of a process from /proc/<pid>/stat (nan once gone)."""
+    try:
+        fields = pathlib.Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    except OSError:
+        return math.nan
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 def rss_mb(pid):
-    """Resident memory [MB] of a process from /proc/<pid>/status (VmRSS)."""
-    for line in pathlib.Path(f'/proc/{pid}/status').read_text().splitlines():
+    """Resident memory [MB] of a process from /proc/<pid>/status (VmRSS; nan once gone)."""
+    try:
+        text = pathlib.Path(f'/proc/{pid}/status').read_text()
+    except OSError:
+        return math.nan
+    for line in text.splitlines():
         if line.startswith('VmRSS:'):
             return int(line.split()[1]) / 1024.0
-    raise BenchError(f'process {pid} has no VmRSS')
+    return math.nan
 
 
-def node_pids(bringup, timeout=60.0):
+def node_pids(bringup, names=GRAPH_NODES, timeout=60.0):
     """Node name -> pid of the node processes that bringup started (its children)."""
     deadline = time.monotonic() + timeout
     found = {}
@@ -528,14 +552,14 @@ def node_pids(bringup, timeout=60.0):
                              capture_output=True, text=True).stdout
         for line in out.splitlines():
             pid, _, args = line.strip().partition(' ')
-            for name in GRAPH_NODES:
+            for name in names:
                 if f'bike_lean_ros.nodes.{name} ' in args + ' ':
                     found[name] = int(pid)
-        if all(n in found for n in GRAPH_NODES if n != 'reference' or '--no-reference'
-               not in bringup.args):
+        if all(n in found for n in names):
             return found
         time.sleep(0.1)
-    raise BenchError(f'bringup did not start its nodes (found {sorted(found)})')
+    raise BenchError(f'bringup did not start its node processes (found {sorted(found)} of '
+                     f'{list(names)})')
 
 
 def tail(path, lines=15):
@@ -546,8 +570,23 @@ def tail(path, lines=15):
         return ''
 
 
+@contextlib.contextmanager
+def busy_processes(count):
+    """Run `count` CPU-bound processes (`while True: pass`) for the duration; kill by pid."""
+    busy = [subprocess.Popen([sys.executable, '-c', 'while True: pass'],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                             start_new_session=True) for _ in range(count)]
+    try:
+        yield busy
+    finally:
+        for process in busy:
+            with contextlib.suppress(ProcessLookupError):
+                process.kill()
+            process.wait(10)
+
+
 class Probe:
-    """A node in this process, in the benchmark's domain, that records arrival times."""
+    """A node in this process, in the benchmark's domain, that records what arrives."""
 
     def __init__(self, name='bench_probe'):
         import rclpy
@@ -560,18 +599,39 @@ class Probe:
         self.node = rclpy.create_node(name, context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
-        self.arrivals = []   # (perf_counter [s], stamp [ns]) of each new stamp
+        # (arrival perf_counter [s], stamp [ns], source timestamp [ns, the publisher's
+        # system clock]) of each new stamp
+        self.arrivals = []
+        self.plant = []        # (arrival perf_counter [s], values) of the plant's statuses
+        self.controller = []   # the same of the controller's
+        self.on_plant = None   # called with (arrival, values) of each plant status
 
     def follow_clock(self, topic='clock'):
-        """Record the arrival of every /clock message with a new stamp."""
+        """Record the arrival (and source time) of every /clock message with a new stamp."""
         from rosgraph_msgs.msg import Clock
 
-        def on_clock(msg):
+        def on_clock(msg, info):
             now = time.perf_counter()
             stamp = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
             if not self.arrivals or stamp > self.arrivals[-1][1]:
-                self.arrivals.append((now, stamp))
-        self.node.create_subscription(Clock, topic, on_clock, 100)
+                self.arrivals.append((now, stamp, int(info['source_timestamp'])))
+        self.node.create_subscription(Clock, topic, on_clock, 1000)
+
+    def follow_diagnostics(self):
+        """Record the plant's and the controller's diagnostics (1 Hz and on change)."""
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        def on_diagnostics(msg):
+            now = time.perf_counter()
+            for status in msg.status:
+                values = dict({v.key: v.value for v in status.values}, message=status.message)
+                if status.name.endswith(': bicycle'):
+                    self.plant.append((now, values))
+                    if self.on_plant is not None:
+                        self.on_plant(now, values)
+                elif status.name.endswith(': tracking'):
+                    self.controller.append((now, values))
+        self.node.create_subscription(DiagnosticArray, 'diagnostics', on_diagnostics, 100)
 
     def spin(self, timeout):
         """Handle what arrived, waiting up to `timeout` [s]."""
@@ -584,45 +644,90 @@ class Probe:
         self.rclpy.try_shutdown(context=self.context)
 
 
-# The bare rclpy process of the references: `echo` sends every JointState of `ping` back on
-# `pong`; `ticker RATE` publishes a Clock on `tick` from a wall timer at RATE [Hz].
+# The bare rclpy processes of the references (rclpy and message packages only), each on the
+# executor named: `echo` sends every JointState of `ping` back on `pong`; `ping COUNT` sends
+# a JointState on `ping` and the next as soon as it is back on `pong`, COUNT times after 50
+# warm-up trips, then prints the round trips [s] as JSON; `ticker` publishes a Clock on
+# `tick` from a wall timer at RATE [Hz].
 HELPER = """
+import json
 import sys
+import time
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-kind, rate = sys.argv[1], float(sys.argv[2])
+kind, rate, executor_kind, count = sys.argv[1], float(sys.argv[2]), sys.argv[3], int(sys.argv[4])
+WARM = 50
 rclpy.init()
 node = rclpy.create_node('bench_' + kind)
-count = [0]
+if executor_kind == 'events':
+    from rclpy.experimental import EventsExecutor
+    executor = EventsExecutor()
+else:
+    executor = SingleThreadedExecutor()
+executor.add_node(node)
+done = [False]
 if kind == 'echo':
     pub = node.create_publisher(JointState, 'pong', 10)
     node.create_subscription(JointState, 'ping', pub.publish, 10)
+elif kind == 'ping':
+    pub = node.create_publisher(JointState, 'ping', 10)
+    trips, state = [], {'index': -WARM, 'sent': 0.0}
+
+    def send():
+        msg = JointState(name=['steer', 'rider_lean', 'rear_wheel', 'front_wheel'],
+                         position=[float(state['index']), 0.1, 0.1, 0.1],
+                         velocity=[0.2] * 4, effort=[0.3] * 4)
+        state['sent'] = time.perf_counter()
+        pub.publish(msg)
+
+    def on_pong(msg):
+        now = time.perf_counter()
+        if msg.position[0] != state['index']:
+            return
+        if state['index'] >= 0:
+            trips.append(now - state['sent'])
+        state['index'] += 1
+        if len(trips) >= count:
+            done[0] = True
+        else:
+            send()
+    node.create_subscription(JointState, 'pong', on_pong, 10)
+
+    def retry():    # until the echo is matched (and for a lost message)
+        if not done[0] and time.perf_counter() - state['sent'] > 0.5:
+            send()
+    node.create_timer(0.1, retry)
 else:
     pub = node.create_publisher(Clock, 'tick', 10)
     period_ns = round(1e9 / rate)
+    ticks = [0]
 
     def tick():
-        count[0] += 1
+        ticks[0] += 1
         msg = Clock()
-        msg.clock.sec, msg.clock.nanosec = divmod(count[0] * period_ns, 1000000000)
+        msg.clock.sec, msg.clock.nanosec = divmod(ticks[0] * period_ns, 1000000000)
         pub.publish(msg)
     node.create_timer(1.0 / rate, tick)
 try:
-    rclpy.spin(node)
+    while not done[0] and rclpy.ok():
+        executor.spin_once(timeout_sec=0.1)
 except (KeyboardInterrupt, ExternalShutdownException):
     pass
 finally:
+    executor.shutdown()
     node.destroy_node()
     rclpy.try_shutdown()
+if kind == 'ping':
+    print(json.dumps(trips))
 """
 
 
-def helper_command(kind, rate=200.0):
-    """Command line of a bare rclpy helper process (`echo` or `ticker`)."""
-    return [sys.executable, '-c', HELPER, kind, f'{rate:g}']
+def helper_command(kind, rate=200.0, executor='events', count=0):
+    """Command line of a bare rclpy helper process (`echo`, `ping` or `ticker`)."""
+    return [sys.executable, '-c', HELPER, kind, f'{rate:g}', executor, str(count)]
 
 
 def bringup_command(mode, duration, extra=()):
@@ -631,99 +736,208 @@ def bringup_command(mode, duration, extra=()):
             f'{duration:g}', '--quiet', *extra]
 
 
-# -- 4. lockstep ---------------------------------------------------------------------------
-def joint_state(index):
-    """Return a JointState like the plant's, carrying `index` in its first position."""
-    from sensor_msgs.msg import JointState
-    n = len(JOINT_NAMES)
-    return JointState(name=list(JOINT_NAMES), position=[float(index)] + [0.1] * (n - 1),
-                      velocity=[0.2] * n, effort=[0.3] * n)
-
-
-def bench_round_trip(tmp, count=PING_COUNT):
-    """Median [s] of `count` JointState round trips to an echo process (and all of them)."""
-    from sensor_msgs.msg import JointState
-    log(f'4. the floor: {count} JointState round trips to an echo process')
-    echo = start(helper_command('echo'), tmp / 'echo.log')
-    probe = Probe('bench_ping')
-    got = []
+# -- 4. lockstep and start-up --------------------------------------------------------------
+def bench_round_trip(tmp, count=PING_COUNT, executor='events'):
+    """Median [s] of `count` JointState round trips between two bare rclpy processes."""
+    log(f'4. reference: {count} JointState round trips between two bare rclpy processes '
+        f'({EXECUTOR_NAMES[executor]})')
+    echo = start(helper_command('echo', executor=executor), tmp / f'echo_{executor}.log')
+    out_path = tmp / f'ping_{executor}.json'
     try:
-        pub = probe.node.create_publisher(JointState, 'ping', 10)
-        probe.node.create_subscription(
-            JointState, 'pong', lambda m: got.append((time.perf_counter(), m.position[0])), 10)
-        deadline = time.monotonic() + 60.0
-        while not (pub.get_subscription_count() and probe.node.count_publishers('pong')):
-            if time.monotonic() > deadline or echo.poll() is not None:
-                raise BenchError(f'the echo process did not come up:\n{tail(tmp / "echo.log")}')
-            probe.spin(0.05)
-
-        def trip(index, timeout):
-            del got[:]
-            start_time = time.perf_counter()
-            pub.publish(joint_state(index))
-            limit = start_time + timeout
-            while time.perf_counter() < limit:
-                probe.spin(timeout)
-                for arrival, value in got:
-                    if value == index:
-                        return arrival - start_time
-            return None
-        warm = 0
-        for i in range(-1000, 0):   # until the first round trips succeed
-            if trip(i, 0.5) is not None:
-                warm += 1
-                if warm >= 50:
-                    break
-            if time.monotonic() > deadline:
-                raise BenchError('no JointState came back from the echo process')
-        trips = []
-        for i in range(count):
-            seconds = trip(i, 2.0)
-            if seconds is None:
-                raise BenchError(f'round trip {i} lost')
-            trips.append(seconds)
+        with open(out_path, 'wb') as out, open(tmp / f'ping_{executor}.log', 'ab') as err:
+            ping = subprocess.Popen(helper_command('ping', executor=executor, count=count),
+                                    stdout=out, stderr=err, env=ros_env(),
+                                    start_new_session=True)
+        try:
+            ping.wait(120.0 + count * 0.05)
+        except subprocess.TimeoutExpired:
+            raise BenchError(f'the ping process did not finish {count} round trips:\n'
+                             f'{tail(tmp / f"ping_{executor}.log")}') from None
+        finally:
+            stop(ping)
     finally:
-        probe.close()
         stop(echo)
+    try:
+        trips = json.loads(out_path.read_text())
+    except ValueError:
+        trips = []
+    if len(trips) != count:
+        raise BenchError(f'the ping process exited {ping.returncode} after {len(trips)} '
+                         f'round trips:\n{tail(tmp / f"ping_{executor}.log")}')
     return float(np.median(trips)), trips
 
 
-def bench_lockstep(tmp, duration, rate):
-    """Wall time per control tick [s] of a lockstep bringup run, from /clock at a probe."""
-    log(f'4. lockstep graph: bringup --mode lockstep --duration {duration:g}')
-    probe = Probe()
-    probe.follow_clock()
-    process = start(bringup_command('lockstep', duration), tmp / 'lockstep.log')
-    pids = []
+STARTED = re.compile(r'\[(\d+\.\d+)\] \[[^\]]*plant\]: started: publishing tick 0')
+
+
+def started_at(log_path):
+    """Return the wall time (time.time) of the plant's 'started: publishing tick 0', or None."""
     try:
-        # The children appear at once, long before the first tick (they import rclpy).
-        pids = list(node_pids(process).values())
-        deadline = time.monotonic() + 60.0 + 100.0 * duration
-        while process.poll() is None:
-            if time.monotonic() > deadline:
-                raise BenchError('the lockstep run did not finish')
-            probe.spin(0.05)
-    finally:
-        stop(process, pids)
-        probe.close()
+        match = STARTED.search(pathlib.Path(log_path).read_text(errors='replace'))
+    except OSError:
+        return None
+    return float(match.group(1)) if match else None
+
+
+def _number(values, key, default=math.nan):
+    try:
+        return float(values.get(key, default))
+    except (TypeError, ValueError):
+        return default
+
+
+def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node=False,
+              rate=200.0, sample=0.5):
+    """
+    Run one bringup to its end with a probe on its diagnostics (and /clock); return figures.
+
+    The window of the per-tick and CPU figures runs from the plant's first status after its
+    start (tick 0, sent at once on the change from waiting) to its 'finished' status (the
+    last tick answered), both seen at the probe; RSS is sampled every `sample` s wall.
+    """
+    probe = Probe(f'bench_{name}')
+    probe.follow_diagnostics()
+    if clock:
+        probe.follow_clock()
+    command = bringup_command(mode, duration, list(extra) + (
+        ['--processes', 'per-node'] if per_node else []))
+    log_path = tmp / f'{name}.log'
+    window = {}
+
+    def cpu_now():
+        return {n: cpu_seconds(p) for n, p in pids.items()}
+
+    def on_plant(now, values):
+        if 'start' not in window and not values['message'].startswith('waiting'):
+            window['start'] = (now, _number(values, 'time [s]'), cpu_now())
+        if values.get('finished') == 'true' and 'end' not in window:
+            window['end'] = (now, _number(values, 'time [s]'), cpu_now())
+    probe.on_plant = on_plant
+    pids = {}
+    rss = {}
+    with busy_processes(busy):
+        wall_start, perf_start = time.time(), time.perf_counter()
+        process = start(command, log_path)
+        pids['bringup'] = process.pid
+        try:
+            if per_node:
+                pids.update(node_pids(process))
+            deadline = time.monotonic() + 120.0 + 20.0 * duration
+            next_sample = 0.0
+            while process.poll() is None:
+                if time.monotonic() > deadline:
+                    raise BenchError(f'{name}: bringup did not finish:\n{tail(log_path)}')
+                probe.spin(0.02)
+                now = time.monotonic()
+                if now >= next_sample:
+                    for n, p in pids.items():
+                        value = rss_mb(p)
+                        if math.isfinite(value):
+                            rss[n] = max(rss.get(n, 0.0), value)
+                    next_sample = now + sample
+            wall = time.perf_counter() - perf_start
+            for _ in range(10):      # what is still on its way to the probe
+                probe.spin(0.02)
+        finally:
+            stop(process, [p for n, p in pids.items() if n != 'bringup'])
+            probe.close()
     if process.returncode != 0:
-        raise BenchError(f'lockstep bringup exited {process.returncode}:\n'
-                         f'{tail(tmp / "lockstep.log")}')
-    period_ns = round(1e9 / rate)
-    stepping = [(t, s) for t, s in probe.arrivals if s > 0]   # the first step answered
-    if len(stepping) < 2:
-        raise BenchError('the probe saw fewer than two clock ticks of the lockstep run')
-    (t0, s0), (t1, s1) = stepping[0], stepping[-1]
-    ticks = (s1 - s0) / period_ns
-    return (t1 - t0) / ticks, {'ticks': ticks, 'seen': len(stepping),
-                               'end_time_s': s1 * 1e-9}
+        raise BenchError(f'{name}: bringup exited {process.returncode}:\n{tail(log_path)}')
+    if 'start' not in window or 'end' not in window:
+        raise BenchError(f'{name}: the probe did not see the start and the end of the run '
+                         f'({len(probe.plant)} plant statuses)')
+    started = started_at(log_path)
+    (t0, s0, cpu0), (t1, s1, cpu1) = window['start'], window['end']
+    last = probe.plant[-1][1]
+    factors = [_number(v, 'achieved real time factor') for t, v in probe.plant
+               if t0 < t <= t1]
+    ticks = round((s1 - s0) * 1e9 / round(1e9 / rate))
+    figures = {
+        'wall_total_s': wall, 'startup_s': (started - wall_start) if started else math.nan,
+        'window_s': t1 - t0, 'simulated_s': s1 - s0, 'ticks': ticks,
+        'per_tick_s': (t1 - t0) / ticks if ticks else math.nan,
+        'factor': (s1 - s0) / (t1 - t0) if t1 > t0 else math.nan,
+        'reported_factors': factors,
+        'late_ticks': int(_number(last, 'late ticks', 0)),
+        'zero_torque_ticks': int(_number(last, 'zero-torque ticks', 0)),
+        'resent_states': int(_number(last, 're-sent states', 0)),
+        'fell': bool(last.get('fall_time [s]')), 'final_ticks': int(_number(last, 'ticks', 0)),
+        'cpu_s': {n: cpu1[n] - cpu0[n] for n in pids},
+        'cpu_per_simulated_s': {n: (cpu1[n] - cpu0[n]) / (s1 - s0) if s1 > s0 else math.nan
+                                for n in pids},
+        'rss_mb': rss, 'processes': sorted(pids), 'busy': busy, 'mode': mode,
+        'duration': duration,
+    }
+    if clock:
+        figures['arrivals'] = [a for a in probe.arrivals if a[1] > 0]
+    return figures
 
 
-# -- 5. and 6. realtime ----------------------------------------------------------------------
+def bench_lockstep(tmp, sizes, rate):
+    """Item 4: lockstep runs (one process on each executor, per-node) and the references."""
+    rows = []
+    floors = {kind: bench_round_trip(tmp, sizes['pings'], kind) for kind in ('events', 'single')}
+    floor = floors['events'][0]
+    short, long_ = sizes['lockstep'], sizes['lockstep_long']
+    runs = {}
+    for name, duration, extra, per_node in (
+            ('lockstep_events_one', short, (), False),
+            ('lockstep_events_one_long', long_, (), False),
+            ('lockstep_single_one', short, ('--executor', 'single'), False),
+            ('lockstep_events_per_node', short, (), True)):
+        log(f'4. {name}: bringup --mode lockstep --duration {duration:g} '
+            f'{" ".join(extra)}{" --processes per-node" if per_node else ""}')
+        runs[name] = run_graph(tmp, name, 'lockstep', duration, extra, per_node=per_node,
+                               rate=rate)
+    for kind, (median, trips) in floors.items():
+        rows.append(row('4', f'reference: bare rclpy JointState round trip between two '
+                        f'processes, {EXECUTOR_NAMES[kind]}', median * 1e3, 'ms',
+                        '(the reference of the lockstep tick)' if kind == 'events' else
+                        'the same on EventsExecutor', floor * 1e3 if kind != 'events'
+                        else math.nan,
+                        note=f'median of {len(trips)}; p10 {np.percentile(trips, 10) * 1e3:.3f}'
+                        f' ms, p90 {np.percentile(trips, 90) * 1e3:.3f} ms'))
+    long_run = runs['lockstep_events_one_long']
+    for name, label in (('lockstep_events_one_long', 'one process, EventsExecutor'),
+                        ('lockstep_events_one', 'one process, EventsExecutor'),
+                        ('lockstep_single_one', 'one process, SingleThreadedExecutor'),
+                        ('lockstep_events_per_node', 'a process per node, EventsExecutor')):
+        run = runs[name]
+        target = '; target <= 2x the EventsExecutor round trip' \
+            if name == 'lockstep_events_one_long' else ''
+        rows.append(row('4', f'lockstep tick: wall time per control tick ({run["duration"]:g} s'
+                        f' at {rate:g} Hz, {label})', run['per_tick_s'] * 1e3, 'ms',
+                        'bare EventsExecutor JointState round trip (above)', floor * 1e3,
+                        note=f'{run["ticks"]} ticks between the plant\'s tick-0 and finished '
+                        f'statuses at a probe; {run["resent_states"]} re-sent states{target}'))
+    for name, limit in (('lockstep_events_one', 3.0), ('lockstep_events_one_long', 8.0)):
+        run = runs[name]
+        rows.append(row('4', f'`bringup --mode lockstep --duration {run["duration"]:g}`, wall '
+                        'time from start to exit', run['wall_total_s'], 's',
+                        'real time (simulated time)', run['duration'],
+                        note=f'{run["duration"] / run["wall_total_s"]:.2f}x real time, start-up'
+                        f' and shut-down included; target >= {limit:g}x real time'))
+    run = runs['lockstep_events_one']
+    rows.append(row('4', "start-up: bringup start to the plant's first tick (one process)",
+                    run['startup_s'], 's', 'the same with a process per node',
+                    runs['lockstep_events_per_node']['startup_s'],
+                    note="from the plant's log line 'started: publishing tick 0'; "
+                    'target <= 1.5 s'))
+    raw = {'round_trips_s': {k: v[1] for k, v in floors.items()},
+           'runs': {n: _strip(r) for n, r in runs.items()}}
+    return rows, raw, long_run
+
+
+def _strip(run):
+    """Return a run's figures without the per-tick arrivals (too long for the JSON)."""
+    return {k: v for k, v in run.items() if k != 'arrivals'}
+
+
+# -- 5. paced and realtime -------------------------------------------------------------------
 def arrival_statistics(arrivals, period):
-    """Late share [%], jitter p50 and p99 [s] of arrivals (perf_counter, stamp ns)."""
-    times = np.array([t for t, _ in arrivals])
-    stamps = np.array([s for _, s in arrivals], dtype=np.int64)
+    """Late share [%], jitter p50 and p99 [s] of arrivals (perf_counter, stamp ns, ...)."""
+    times = np.array([a[0] for a in arrivals])
+    stamps = np.array([a[1] for a in arrivals], dtype=np.int64)
     gaps = np.diff(times)
     jitter = np.abs(gaps - period)
     lost = int(np.sum(np.diff(stamps) > round(period * 1.5e9)))
@@ -734,118 +948,132 @@ def arrival_statistics(arrivals, period):
             'max_gap': float(gaps.max())}
 
 
-def _follow_window(probe, process, pids, duration, period):
-    """Spin until `duration` [s] of clock after the first tick; CPU and RSS over it."""
-    deadline = time.monotonic() + 120.0 + 3.0 * duration
-    while not probe.arrivals:
-        if process.poll() is not None or time.monotonic() > deadline:
-            raise BenchError('no /clock seen')
-        probe.spin(0.05)
-    first_stamp = probe.arrivals[0][1]
-    wall0 = time.perf_counter()
-    cpu0 = {name: cpu_seconds(pid) for name, pid in pids.items()}
-    end_stamp = first_stamp + round(duration * 1e9) - round(period * 0.5e9)
-    while probe.arrivals[-1][1] < end_stamp:
-        if process.poll() is not None or time.monotonic() > deadline:
-            raise BenchError(f'the run ended before {duration:g} s of /clock')
-        probe.spin(0.05)
-    wall = time.perf_counter() - wall0
-    cpu = {name: 100.0 * (cpu_seconds(pid) - cpu0[name]) / wall for name, pid in pids.items()}
-    rss = {name: rss_mb(pid) for name, pid in pids.items()}
-    window = [a for a in probe.arrivals if a[1] <= end_stamp]
-    return window, cpu, rss
+def tick_statistics(arrivals, period):
+    """Arrival statistics at the probe, and of the publisher's own send times (source)."""
+    at_probe = arrival_statistics(arrivals, period)
+    sent = arrival_statistics([(a[2] * 1e-9, a[1]) for a in arrivals], period)
+    keys = ('late_percent', 'jitter_p50', 'jitter_p99', 'max_gap')
+    return dict(at_probe, source={k: sent[k] for k in keys})
 
 
 def bench_ticker(tmp, duration, rate):
-    """Measure item 5's reference: a bare rclpy wall timer at `rate` in its own process."""
-    log(f'5. reference: bare rclpy {rate:g} Hz timer process for {duration:g} s')
-    probe = Probe()
+    """Measure the realtime rows' reference: a bare rclpy wall timer at `rate`, own process."""
+    log(f'5. reference: bare rclpy {rate:g} Hz timer process (EventsExecutor) for '
+        f'{duration:g} s')
+    probe = Probe('bench_ticker_probe')
     probe.follow_clock('tick')
     process = start(helper_command('ticker', rate), tmp / 'ticker.log')
     try:
-        window, cpu, rss = _follow_window(probe, process, {'ticker': process.pid}, duration,
-                                          1.0 / rate)
+        deadline = time.monotonic() + 60.0 + 3.0 * duration
+        while not probe.arrivals:
+            if process.poll() is not None or time.monotonic() > deadline:
+                raise BenchError(f'no tick from the timer process:\n{tail(tmp / "ticker.log")}')
+            probe.spin(0.05)
+        end = probe.arrivals[0][1] + round(duration * 1e9)
+        cpu0, wall0 = cpu_seconds(process.pid), time.perf_counter()
+        while probe.arrivals[-1][1] < end:
+            if process.poll() is not None or time.monotonic() > deadline:
+                raise BenchError('the timer process stopped')
+            probe.spin(0.05)
+        cpu = 100.0 * (cpu_seconds(process.pid) - cpu0) / (time.perf_counter() - wall0)
+        rss = rss_mb(process.pid)
     finally:
         probe.close()
         stop(process)
-    stats = arrival_statistics(window, 1.0 / rate)
-    return dict(stats, cpu=cpu['ticker'], rss=rss['ticker'])
+    return dict(tick_statistics(probe.arrivals, 1.0 / rate), cpu=cpu, rss=rss)
 
 
-def bench_realtime(tmp, duration, rate):
-    """Item 5 and 6: a realtime bringup run, measured over `duration` [s] of /clock."""
-    log(f'5. realtime graph at {rate:g} Hz for {duration:g} s')
-    probe = Probe()
-    probe.follow_clock()
-    # A little longer than the window, so that every node is alive when it closes.
-    process = start(bringup_command('realtime', duration + 3.0), tmp / 'realtime.log')
-    pids = {}
-    try:
-        pids = node_pids(process)
-        pids['bringup'] = process.pid
-        window, cpu, rss = _follow_window(probe, process, pids, duration, 1.0 / rate)
-        while process.poll() is None:
-            probe.spin(0.05)
-    finally:
-        stop(process, [p for n, p in pids.items() if n != 'bringup'])
-        probe.close()
-    if process.returncode != 0:
-        raise BenchError(f'realtime bringup exited {process.returncode}:\n'
-                         f'{tail(tmp / "realtime.log")}')
-    return dict(arrival_statistics(window, 1.0 / rate), cpu=cpu, rss=rss)
+def bench_timing(tmp, sizes, rate):
+    """Item 5: paced quiet and beside busy processes, realtime quiet, the timer reference."""
+    runs = {}
+    for name, mode, duration, busy, clock in (
+            ('paced', 'paced', sizes['paced'], 0, False),
+            ('paced_busy', 'paced', sizes['paced'], BUSY, False),
+            ('realtime', 'realtime', sizes['realtime'], 0, True)):
+        log(f'5. {name}: bringup --mode {mode} --duration {duration:g}'
+            + (f' beside {busy} CPU-bound processes' if busy else ''))
+        runs[name] = run_graph(tmp, name, mode, duration, busy=busy, clock=clock,
+                               rate=rate)
+    ticker = bench_ticker(tmp, sizes['ticker'], rate)
+    rows = []
+    for name in ('paced', 'paced_busy'):
+        run = runs[name]
+        beside = f'beside {run["busy"]} CPU-bound processes' if run['busy'] else 'quiet'
+        reported = [f for f in run['reported_factors'] if math.isfinite(f)]
+        rows.append(row('5', f'paced {rate:g} Hz, {run["duration"]:g} s ({beside}): achieved '
+                        'real time factor', run['factor'], 'x real time',
+                        'real_time_factor asked for', 1.0,
+                        note=f"simulated / wall time between the plant's tick-0 and finished "
+                        f'statuses; the plant reported {min(reported, default=math.nan):.3f}..'
+                        f'{max(reported, default=math.nan):.3f} per second; falls '
+                        f'{int(run["fell"])}, zero-torque ticks {run["zero_torque_ticks"]}, '
+                        f'late ticks {run["late_ticks"]} of {run["final_ticks"]}'))
+    run = runs['realtime']
+    stats = tick_statistics(run['arrivals'], 1.0 / rate)
+    run['ticks_at_probe'] = stats
+    ref = f'bare rclpy {rate:g} Hz timer process, EventsExecutor ({sizes["ticker"]:g} s)'
+    source = stats['source']
+    rows += [
+        row('5', f'realtime {rate:g} Hz, {run["duration"]:g} s (quiet): late ticks (/clock '
+            f'inter-arrival at a probe > {LATE:g} periods)', stats['late_percent'], '%', ref,
+            ticker['late_percent'], note=f'{stats["intervals"]} intervals, longest '
+            f'{stats["max_gap"] * 1e3:.1f} ms, {stats["stamp_gaps"]} stamps missed at the '
+            f'probe; zero-torque ticks {run["zero_torque_ticks"]}, falls {int(run["fell"])}; '
+            'target < 0.5 %'),
+        row('5', 'realtime: /clock jitter p50 (|inter-arrival - 5 ms| at the probe)',
+            stats['jitter_p50'] * 1e3, 'ms', ref, ticker['jitter_p50'] * 1e3),
+        row('5', 'realtime: /clock jitter p99 (at the probe)', stats['jitter_p99'] * 1e3, 'ms',
+            ref, ticker['jitter_p99'] * 1e3, note='target < 1 ms'),
+        row('5', "realtime: late ticks by the plant's own send times (source timestamps)",
+            source['late_percent'], '%', ref + ', the same', ticker['source']['late_percent'],
+            note=f'longest {source["max_gap"] * 1e3:.1f} ms'),
+        row('5', 'realtime: jitter p50 of the send times', source['jitter_p50'] * 1e3, 'ms',
+            ref + ', the same', ticker['source']['jitter_p50'] * 1e3),
+        row('5', 'realtime: jitter p99 of the send times', source['jitter_p99'] * 1e3, 'ms',
+            ref + ', the same', ticker['source']['jitter_p99'] * 1e3),
+    ]
+    return rows, {'runs': {n: _strip(r) for n, r in runs.items()}, 'ticker': ticker}, runs
+
+
+# -- 6. memory and CPU -----------------------------------------------------------------------
+def bench_resources(tmp, sizes, rate, one, ticker_rss):
+    """Item 6: RSS of the graph, CPU per simulated second (one process, a process per node)."""
+    duration = sizes['per_node']
+    log(f'6. paced --processes per-node --duration {duration:g}: RSS and CPU per process')
+    per_node = run_graph(tmp, 'paced_per_node', 'paced', duration, per_node=True,
+                         rate=rate)
+    rows = [row('6', "resident memory of the whole graph, one process (bringup's peak VmRSS "
+                f'in the paced {one["duration"]:g} s run)', one['rss_mb']['bringup'], 'MB',
+                'bare rclpy timer process', ticker_rss, note='target <= 300 MB')]
+    total = sum(per_node['rss_mb'].values())
+    rows.append(row('6', 'resident memory of the whole graph, a process per node (sum of peaks)',
+                    total, 'MB', 'one process (above)', one['rss_mb']['bringup'],
+                    note=', '.join(f'{n} {v:.0f} MB' for n, v in sorted(
+                        per_node['rss_mb'].items()))))
+    rows.append(row('6', 'CPU per simulated second, one process (bringup: all three nodes and '
+                    'the monitor; paced)', one['cpu_per_simulated_s']['bringup'], 's/s',
+                    'real time (1 s of CPU per simulated second: one core)', 1.0,
+                    note=f'over {one["simulated_s"]:.1f} simulated s'))
+    for name in ('plant', 'controller', 'reference', 'bringup'):
+        label = 'bringup (its monitor node)' if name == 'bringup' else f'{name} node'
+        rows.append(row('6', f'CPU per simulated second, a process per node: {label} (paced)',
+                        per_node['cpu_per_simulated_s'][name], 's/s',
+                        'one process, all nodes (above)', one['cpu_per_simulated_s']['bringup'],
+                        note=f'over {per_node["simulated_s"]:.1f} simulated s; peak VmRSS '
+                        f'{per_node["rss_mb"][name]:.0f} MB'))
+    return rows, {'per_node': per_node}
 
 
 def ros_rows(tmp, sizes, model, settings, parameters):
-    """Items 4-6: rows of the lockstep and realtime graphs and their references."""
+    """Items 4-6: rows of the graph and their references."""
     rate = settings['rate']
-    floor, trips = bench_round_trip(tmp, sizes['pings'])
-    # The same ticks without ROS, right before the lockstep run (the load is the same).
-    duration = sizes['lockstep']
-    controller = modes.build(model, settings)
-    wall, result = _timed(lambda: sim.closed_loop(model, controller, paper_scenario(
-        parameters, duration), rate))
-    ros_free_tick = wall / (len(result.rows) - 1)
-    per_tick, lockstep = bench_lockstep(tmp, duration, rate)
-    rows = [
-        row('4', 'bare rclpy round trip of one JointState between two processes (the floor)',
-            floor * 1e3, 'ms', '(the reference of the next two rows)',
-            note=f'median of {len(trips)}; p10 {np.percentile(trips, 10) * 1e3:.3f} ms, '
-            f'p90 {np.percentile(trips, 90) * 1e3:.3f} ms'),
-        row('4', f'lockstep graph, wall time per control tick ({sizes["lockstep"]:g} s at '
-            f'{rate:g} Hz)', per_tick * 1e3, 'ms', 'the floor (round trip above)', floor * 1e3,
-            note=f'{lockstep["ticks"]:.0f} ticks between the first and last /clock seen; issue '
-            '4 target <= 1.5x the floor'),
-        row('4', 'lockstep overhead per tick over the same ticks without ROS',
-            (per_tick - ros_free_tick) * 1e3, 'ms', 'the floor (round trip above)',
-            floor * 1e3, note=f'ROS-free tick {ros_free_tick * 1e3:.3f} ms (integration, '
-            f'control law, outputs; the same {duration:g} s measured just before); '
-            'negative: the load changed between the two'),
-    ]
-    ticker = bench_ticker(tmp, sizes['ticker'], rate)
-    realtime = bench_realtime(tmp, sizes['realtime'], rate)
-    ref = f'bare rclpy {rate:g} Hz timer process ({sizes["ticker"]:g} s)'
-    rows += [
-        row('5', f'realtime graph ({sizes["realtime"]:g} s at {rate:g} Hz): late ticks '
-            f'(/clock inter-arrival > {LATE:g} periods)', realtime['late_percent'], '%', ref,
-            ticker['late_percent'], note=f'{realtime["intervals"]} intervals, longest '
-            f'{realtime["max_gap"] * 1e3:.1f} ms, {realtime["stamp_gaps"]} stamps missed at '
-            'the probe; issue 4 target < 1 %'),
-        row('5', 'realtime graph: jitter p50 (|inter-arrival - 5 ms|)',
-            realtime['jitter_p50'] * 1e3, 'ms', ref, ticker['jitter_p50'] * 1e3),
-        row('5', 'realtime graph: jitter p99', realtime['jitter_p99'] * 1e3, 'ms', ref,
-            ticker['jitter_p99'] * 1e3, note='issue 4 target < 1 ms'),
-    ]
-    for name, value in realtime['cpu'].items():
-        label = 'bringup (its monitor node)' if name == 'bringup' else f'{name} node'
-        rows.append(row('5', f'realtime graph: mean CPU of the {label}', value, '% of a core',
-                        ref, ticker['cpu'], note='utime + stime over the measured window'))
-    for name, value in realtime['rss'].items():
-        label = 'bringup (its monitor node)' if name == 'bringup' else f'{name} node'
-        rows.append(row('6', f'resident memory (VmRSS) of the {label} at the end of the '
-                        'realtime run', value, 'MB', 'bare rclpy timer process',
-                        ticker['rss']))
-    return rows, {'round_trips_s': trips, 'lockstep': lockstep, 'realtime': realtime,
-                  'ticker': ticker, 'floor_s': floor, 'lockstep_tick_s': per_tick}
+    rows, lockstep, _ = bench_lockstep(tmp, sizes, rate)
+    timing_rows, timing, runs = bench_timing(tmp, sizes, rate)
+    rows += timing_rows
+    resource_rows, resources = bench_resources(tmp, sizes, rate, runs['paced'],
+                                               timing['ticker']['rss'])
+    rows += resource_rows
+    return rows, {'lockstep': lockstep, 'timing': timing, 'resources': resources}
 
 
 # -- soak ------------------------------------------------------------------------------------
@@ -872,7 +1100,8 @@ def soak(tmp, duration=SOAK_DURATION, sample=SOAK_SAMPLE, seed=SOAK_SEED):
                     tmp / 'soak.log')
     pids, samples, died, commands = {}, [], set(), 0
     try:
-        pids = node_pids(process)
+        # One process for the graph (bringup's default) and the recorder's own.
+        pids = dict(node_pids(process, ('recorder',)), bringup=process.pid)
         while not probe.arrivals:
             if process.poll() is not None:
                 raise BenchError(f'soak bringup exited:\n{tail(tmp / "soak.log")}')
@@ -897,7 +1126,7 @@ def soak(tmp, duration=SOAK_DURATION, sample=SOAK_SAMPLE, seed=SOAK_SEED):
                 died |= {n for n, p in pids.items() if not alive(p)}
                 next_sample += sample
     finally:
-        stop(process, list(pids.values()))
+        stop(process, [p for n, p in pids.items() if n != 'bringup'])
         probe.close()
     text = pathlib.Path(tmp / 'soak.log').read_text(errors='replace')
     errors = sum(1 for line in text.splitlines() if any(
@@ -948,8 +1177,8 @@ def bag_row(bag, commands):
     if 'error' in bag:
         return row('soak', 'soak: the bag of the run', math.nan, 'missing ticks',
                    'ticks recorded', math.nan, note=bag['error'])
-    return row('soak', 'soak: the bag of the run, ticks missing in clock, joint_states, odom, '
-               'diagnostics', bag['missing'], 'ticks', 'ticks recorded', bag['ticks'],
+    return row('soak', 'soak: the bag of the run, ticks missing in clock, joint_states, odom',
+               bag['missing'], 'ticks', 'ticks recorded', bag['ticks'],
                note=f'{bag["messages"]} messages; cmd_vel recorded {bag["cmd_vel"]} of '
                f'{commands} published')
 
@@ -992,10 +1221,48 @@ def ros_free_rows(model, settings, parameters, sizes, grid):
     return rows, dict(ros_free, growth=measured, grid_note=grid_note)
 
 
-def run_bench(quick=False, out=None, soak_run=False, ros=True):
+def target_lines(ros):
+    """Return one line per target of the graph rows: the figure, the limit, met or not."""
+    lockstep = ros['lockstep']['runs']
+    floor = float(np.median(ros['lockstep']['round_trips_s']['events']))
+    timing = ros['timing']['runs']
+    realtime = timing['realtime']['ticks_at_probe']
+    one = timing['paced']
+    checks = [
+        ('lockstep tick <= 2x the bare EventsExecutor round trip',
+         lockstep['lockstep_events_one_long']['per_tick_s'] / floor, 2.0, 'x', True),
+        (f'`bringup --mode lockstep --duration {lockstep["lockstep_events_one"]["duration"]:g}` '
+         '>= 3x real time, start-up included',
+         lockstep['lockstep_events_one']['duration']
+         / lockstep['lockstep_events_one']['wall_total_s'], 3.0, 'x', False),
+        (f'{lockstep["lockstep_events_one_long"]["duration"]:g} s lockstep run >= 8x real time',
+         lockstep['lockstep_events_one_long']['duration']
+         / lockstep['lockstep_events_one_long']['wall_total_s'], 8.0, 'x', False),
+        ('start-up to the first tick <= 1.5 s', lockstep['lockstep_events_one']['startup_s'],
+         1.5, 's', True),
+        ('paced, quiet: falls 0', int(timing['paced']['fell']), 0, '', True),
+        ('paced, quiet: zero-torque ticks 0', timing['paced']['zero_torque_ticks'], 0, '', True),
+        ('paced, busy: falls 0', int(timing['paced_busy']['fell']), 0, '', True),
+        ('paced, busy: zero-torque ticks 0', timing['paced_busy']['zero_torque_ticks'], 0, '',
+         True),
+        ('realtime late ticks < 0.5 %', realtime['late_percent'], 0.5, '%', True),
+        ('realtime jitter p99 < 1 ms', realtime['jitter_p99'] * 1e3, 1.0, 'ms', True),
+        ('graph RSS (one process) <= 300 MB', one['rss_mb']['bringup'], 300.0, 'MB', True),
+    ]
+    lines = []
+    for text, value, limit, unit, at_most in checks:
+        met = value <= limit if at_most else value >= limit
+        lines.append(f'- target {text}: {fmt(value)}{" " + unit if unit else ""} '
+                     f'({"met" if met else "NOT met"})')
+    return lines
+
+
+def run_bench(quick=False, out=None, soak_run=False, ros=True, graph_seconds=None):
     """Run the benchmark; return (Markdown text, JSON-ready results)."""
     size = 'quick' if quick else 'full'
-    sizes, grid = SIZES[size], GROWTH_GRID[size]
+    sizes, grid = dict(SIZES[size]), GROWTH_GRID[size]
+    if graph_seconds is not None:
+        sizes.update(dict.fromkeys(GRAPH_RUNS, float(graph_seconds)))
     info = machine()
     model, settings, parameters = setup()
     started = time.monotonic()
@@ -1014,11 +1281,17 @@ def run_bench(quick=False, out=None, soak_run=False, ros=True):
                + (' with the soak' if soak_run else ''))
     notes = [f'- item 7 {raw["grid_note"]}.',
              '- timings are wall clock (time.perf_counter); ratio = value / reference.']
+    load = ', '.join(f'{v:.2f}' for v in info['load_average_end'])
+    notes.append(f'- load average at the end {load}.')
     if ros:
         notes.append(f'- ROS: ROS_DOMAIN_ID {os.environ.get("ROS_DOMAIN_ID")}, '
                      f'ROS_AUTOMATIC_DISCOVERY_RANGE '
-                     f'{os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")}; realtime figures '
-                     'from /clock arrival times at a probe node in the benchmark process.')
+                     f'{os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")}; a probe node in the '
+                     'benchmark process follows the diagnostics of every graph run (lockstep '
+                     "and paced windows: from the plant's tick-0 status to its finished one) "
+                     'and the realtime /clock (arrival times, and the source timestamps of the '
+                     "plant's own sends); CPU and VmRSS from /proc.")
+        notes += target_lines(raw['ros'])
     text = '\n'.join([f'## {heading}', ''] + machine_lines(info)
                      + [f'- benchmark wall time {info["bench_wall_s"]:.0f} s', '', table(rows),
                         ''] + notes) + '\n'
@@ -1048,7 +1321,8 @@ def _json_ready(value):
 def cmd_bench(args):
     """Run `bike-lean bench`; print the table."""
     try:
-        text, _ = run_bench(quick=args.quick, out=args.out, soak_run=args.soak)
+        text, _ = run_bench(quick=args.quick, out=args.out, soak_run=args.soak,
+                            graph_seconds=args.graph_seconds)
     except BenchError as error:
         print(f'bike-lean: error: bench: {error}', file=sys.stderr)
         return 1
@@ -1069,5 +1343,9 @@ def add_parser(subparsers):
     p.add_argument('--soak', action='store_true',
                    help=f'also run the {SOAK_DURATION / 60:g}-minute realtime soak (random '
                    'cmd_vel, memory growth, nodes that died)')
+    p.add_argument('--graph-seconds', type=float, metavar='S', default=None,
+                   help='simulated seconds of the long graph runs (lockstep, paced, realtime, '
+                   'the timer reference, per-node; default 60, 60, 60, 30, 20; the 8 s lockstep '
+                   'run of `bash scripts/main` stays 8 s)')
     p.set_defaults(func=cmd_bench)
     return p

@@ -2,20 +2,20 @@
 Recording (recorder node, bringup --record), replay, plot and compare of rosbag2 bags.
 
 Graph processes run with their own ROS_DOMAIN_ID (60-89) on localhost and are stopped by
-process id in a finally. Exact counts: the paper bag is recorded with a copy of the
-package config whose lockstep_resend_period is RESEND_PERIOD, longer than the graph takes
-to start, so the plant sends each tick once: its first state goes out while its publishers
-are microseconds old (no reader matched yet) and the re-send of it RESEND_PERIOD later is
-the first anyone receives; after the last tick bringup stops the graph before another
-re-send. Every per-tick topic then has exactly one message per tick, 1601 for 8 s at 200
-Hz, and the references as many as the reference node's rule gives (computed below).
+process id in a finally. Exact counts: the plant publishes tick 0 only once the controller
+and every state subscriber (with --record, the recorder's, which it opens after it has seen
+the graph's publishers) are matched, and the recorder writes each stamp of the per-tick
+topics once (a state the plant re-sends after resend_period, and the answer to it, are
+dropped). Every per-tick topic then has exactly one message per tick, 1601 for 8 s at 200
+Hz (the stamped reference one more: it goes out a tick ahead), the references as many as
+the reference node's rule gives (computed below) and diagnostics, which go out once a wall
+second and on a change, only a handful.
 """
 
 import itertools
 import math
 import os
 import pathlib
-import re
 import shutil
 import signal
 import subprocess
@@ -33,7 +33,6 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 DURATION = 8.0
 RATE = 200.0
 TICKS = round(DURATION * RATE) + 1
-RESEND_PERIOD = 6.0      # [s wall], see the module docstring
 TOLERANCE = 1e-9
 RUN_TIMEOUT = 300.0      # [s wall] for one lockstep run of the paper scenario
 _DOMAINS = itertools.count(os.getpid() % 30)
@@ -49,7 +48,9 @@ JAZZY_TYPES = {
     'cmd_vel': 'geometry_msgs/msg/Twist',
     'reference': 'geometry_msgs/msg/TwistStamped',
 }
-PER_TICK = ('clock', 'joint_states', 'odom', 'diagnostics', 'torque_cmd', 'reference')
+# One message per tick, each stamped with its tick (the stamped reference: a tick ahead).
+PER_TICK = ('clock', 'joint_states', 'odom', 'torque_cmd', 'reference')
+PERIOD_NS = round(1e9 / RATE)
 
 
 def graph_env():
@@ -113,17 +114,6 @@ def bike_lean(*args):
     return [sys.executable, '-m', 'bike_lean_ros', *args]
 
 
-def resend_params(directory):
-    """Copy the package config into `directory` with lockstep_resend_period RESEND_PERIOD."""
-    shutil.copytree(ROOT / 'config', directory)
-    plant = directory / 'plant.yaml'
-    text, count = re.subn(r'lockstep_resend_period: *[0-9.]+',
-                          f'lockstep_resend_period: {RESEND_PERIOD}', plant.read_text())
-    assert count == 1
-    plant.write_text(text)
-    return directory
-
-
 def run_to_end(process, timeout=RUN_TIMEOUT):
     out, err = process.communicate(timeout=timeout)
     assert process.returncode == 0, f'exit {process.returncode}\n{out}\n{err}'
@@ -131,19 +121,24 @@ def run_to_end(process, timeout=RUN_TIMEOUT):
 
 
 @pytest.fixture(scope='module')
-def paper_bag(tmp_path_factory):
+def paper_run(tmp_path_factory):
     """Record the paper scenario with `bringup --mode lockstep --duration 8 --record`."""
-    base = tmp_path_factory.mktemp('paper')
-    path = base / 'paper_bag'
+    path = tmp_path_factory.mktemp('paper') / 'paper_bag'
     started = Processes()
     try:
-        command = bringup('--mode', 'lockstep', '--duration', str(DURATION), '--record',
-                          str(path), '--params', str(resend_params(base / 'params')))
-        process = started.start(command, graph_env())
-        run_to_end(process)
+        process = started.start(bringup('--mode', 'lockstep', '--duration', str(DURATION),
+                                        '--record', str(path)), graph_env())
+        begin = time.monotonic()
+        _, err = run_to_end(process)
+        wall = time.monotonic() - begin
     finally:
         started.stop()
-    return path
+    return path, wall, err
+
+
+@pytest.fixture(scope='module')
+def paper_bag(paper_run):
+    return paper_run[0]
 
 
 @pytest.fixture(scope='module')
@@ -203,10 +198,11 @@ def test_each_connection_carries_the_qos_its_publisher_offered(recording):
         if name == 'cmd_vel':
             assert recording.qos[name] == []     # nobody published it
             continue
-        assert len(recording.qos[name]) == 1, name
-        qos = recording.qos[name][0]
-        assert qos.reliability == QosReliability.RELIABLE
-        assert qos.durability == QosDurability.VOLATILE
+        # diagnostics: the plant's and the controller's publishers.
+        assert len(recording.qos[name]) == (2 if name == 'diagnostics' else 1), name
+        for qos in recording.qos[name]:
+            assert qos.reliability == QosReliability.RELIABLE, name
+            assert qos.durability == QosDurability.VOLATILE, name
 
 
 @pytest.mark.graph
@@ -224,22 +220,74 @@ def test_every_recorded_message_deserializes_with_anyreader_and_the_jazzy_typest
     assert seen == set(JAZZY_TYPES.values()) - {'geometry_msgs/msg/Twist'}
 
 
+def tick_stamps(recording, name):
+    """Return the stamps [ns] of a per-tick topic's messages, in the order recorded."""
+    return [bags.nanoseconds(m.clock if name == 'clock' else m.header.stamp)
+            for _, m in recording.messages[name]]
+
+
+def assert_each_tick_once(recording, ticks):
+    """Assert that every per-tick topic holds each of `ticks` ticks once, and nothing else."""
+    for name in PER_TICK:
+        count = ticks + 1 if name == 'reference' else ticks   # the reference: a tick ahead
+        stamps = tick_stamps(recording, name)
+        assert len(stamps) == len(set(stamps)), f'{name}: a tick recorded twice'
+        assert sorted(stamps) == [k * PERIOD_NS for k in range(count)], name
+
+
 @pytest.mark.graph
-def test_count_of_each_topic_equals_the_count_published(recording):
+def test_count_of_each_topic_equals_the_count_published(recording, paper_run):
     counts = {name: recording.count(name) for name in JAZZY_TYPES}
     expected = dict.fromkeys(PER_TICK, TICKS)
     # The stamped reference goes out a tick ahead: also that of the tick after the last.
     expected.update(yaw_rate_ref=expected_reference_count(),
                     speed_ref=expected_reference_count(), cmd_vel=0, reference=TICKS + 1)
     assert expected['yaw_rate_ref'] == 9     # t = 0, 1 (the step), 2, ..., 8 s
+    diagnostics = counts.pop('diagnostics')
     assert counts == expected
-    for name in PER_TICK:
-        if name == 'clock':
-            stamps = [bags.nanoseconds(m.clock) for _, m in recording.messages[name]]
-        else:
-            stamps = [bags.nanoseconds(m.header.stamp) for _, m in recording.messages[name]]
-        ticks = TICKS + 1 if name == 'reference' else TICKS
-        assert sorted(stamps) == [k * 5_000_000 for k in range(ticks)], name
+    assert_each_tick_once(recording, TICKS)
+    # Diagnostics are not per tick: the plant's and the controller's, once a wall second
+    # each and on a change of the plant's status (waiting, OK, finished), a handful.
+    _, wall, _ = paper_run
+    assert 2 <= diagnostics <= 2 * math.ceil(wall) + 8, (diagnostics, wall)
+
+
+def _statuses(recording, suffix):
+    """Return the values (and 'message') of every recorded DiagnosticStatus named *suffix."""
+    return [dict({v.key: v.value for v in status.values}, message=status.message)
+            for _, m in recording.messages['diagnostics'] for status in m.status
+            if status.name.endswith(suffix)]
+
+
+@pytest.mark.graph
+def test_the_last_diagnostics_report_the_finished_run_and_its_tracking_figures(
+        recording, ros_free_run):
+    from bike_lean_ros.control import tracking
+    plant = _statuses(recording, '/plant: bicycle')
+    controller = _statuses(recording, '/controller: tracking')
+    assert plant and controller
+    last = plant[-1]
+    assert last['message'] == 'finished' and last['finished'] == 'true', last
+    assert int(last['ticks']) == TICKS - 1
+    assert float(last['time [s]']) == DURATION
+    assert last['fall_time [s]'] == '' and last['zero-torque ticks'] == '0'
+    assert last['rejected commands'] == '0'
+    # The controller's last report covers every tick it answered: 0 .. 8 s.
+    final = controller[-1]
+    assert int(final['ticks answered']) == TICKS
+    assert int(final['last stamp [ns]']) == round(DURATION * 1e9)
+    run, _ = ros_free_run
+    expected = tracking.of_run(run)
+    assert expected.ticks == TICKS
+    assert float(final['RMS yaw-rate error [rad/s]']) == pytest.approx(
+        expected.rms_yaw_rate_error, abs=TOLERANCE)
+    sign = conventions.YAW_SIGN
+    assert float(final['final yaw-rate error [rad/s]']) == pytest.approx(
+        sign * expected.final_yaw_rate_error, abs=TOLERANCE)
+    assert float(final['peak rider lean torque [N m]']) == pytest.approx(
+        expected.peak_rider_lean_torque, abs=1e-6)
+    assert float(final['peak rear wheel torque [N m]']) == pytest.approx(
+        expected.peak_rear_wheel_torque, abs=1e-6)
 
 
 @pytest.mark.graph
@@ -247,7 +295,7 @@ def test_receive_timestamps_are_simulation_time_in_nanoseconds(recording):
     clock = recording.messages['clock']
     assert [t for t, _ in clock] == [bags.nanoseconds(m.clock) for _, m in clock]
     end = round(DURATION * 1e9)
-    for name in PER_TICK[1:]:
+    for name in PER_TICK[1:] + ('diagnostics',):
         for timestamp, message in recording.messages[name]:
             stamp = bags.nanoseconds(message.header.stamp)
             # Sent after the /clock of its stamp (the stamped reference: of the tick
@@ -323,22 +371,111 @@ def test_existing_path_is_refused_with_exit_2_and_left_untouched(tmp_path, proce
     assert sorted(p.name for p in existing.iterdir()) == ['keep.txt']
 
 
+class ClockProbe:
+    """An rclpy node in a graph's domain that follows its /clock (simulation time)."""
+
+    def __init__(self, env):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rosgraph_msgs.msg import Clock
+        self.rclpy = rclpy
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=int(env['ROS_DOMAIN_ID']))
+        self.node = rclpy.create_node('test_clock_probe', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.latest = None    # [ns] the latest /clock
+        self.node.create_subscription(Clock, 'clock', self.on_clock, 100)
+
+    def on_clock(self, msg):
+        self.latest = bags.nanoseconds(msg.clock)
+
+    def spin_until(self, condition, timeout, process=None):
+        """Spin until condition() (True), `timeout` [s wall] or `process` ended (False)."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.05)
+            if condition():
+                return True
+            if process is not None and process.poll() is not None:
+                return False
+        return False
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.rclpy.try_shutdown(context=self.context)
+
+
 @pytest.mark.graph
 def test_sigint_to_bringup_during_a_realtime_run_leaves_a_readable_bag(tmp_path, processes):
+    # Judged on simulation time, not on wall time since the bag appeared: the recorder
+    # creates its bag before the nodes have even imported rclpy, and a loaded machine can
+    # take most of a fixed sleep to start the graph (the old 6 s sleep then ended before
+    # the reference node's first heartbeat reached the bag).
     path = tmp_path / 'realtime_bag'
-    process = processes.start(bringup('--mode', 'realtime', '--record', str(path)),
-                              graph_env())
-    deadline = time.monotonic() + 60
-    while not list(path.glob('*.mcap')) and time.monotonic() < deadline:
-        time.sleep(0.2)
-    time.sleep(6.0)     # a few simulated seconds
-    process.send_signal(signal.SIGINT)
-    _, err = process.communicate(timeout=30)
+    env = graph_env()
+    probe = ClockProbe(env)
+    try:
+        process = processes.start(bringup('--mode', 'realtime', '--record', str(path)), env)
+        seconds = 3.5     # heartbeats of the references at t = 0, 1, 2 and 3 s
+        reached = probe.spin_until(
+            lambda: probe.latest is not None and probe.latest >= seconds * 1e9, 120, process)
+        assert reached, process.poll()
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=30)
+    finally:
+        probe.close()
     assert process.returncode == 0, err
     recording = bags.read(path)     # every message deserializes
-    for name in ('clock', 'joint_states', 'odom', 'torque_cmd', 'yaw_rate_ref'):
+    for name in ('clock', 'joint_states', 'odom', 'torque_cmd', 'diagnostics'):
         assert recording.count(name) > 0, name
+    # The plant started only once the recorder's state subscriptions were matched (and
+    # those are opened after its others): the bag has every tick from tick 0 on.
+    period = round(1e9 / RATE)
+    assert all(not m for m in bags.gaps(recording, period).values()), \
+        bags.gaps(recording, period)
+    for name in ('clock', 'joint_states', 'odom'):
+        assert min(tick_stamps(recording, name)) == 0, name
+    last = max(tick_stamps(recording, 'clock'))
+    assert last >= seconds * 1e9
+    # The reference node sends its references on the first /clock and once a simulated
+    # second: every one of them is in the bag (but perhaps that of the last half second:
+    # SIGINT may stop the node between that /clock and its callback).
+    heartbeats = (last - 500_000_000) // 1_000_000_000 + 1
+    assert recording.count('yaw_rate_ref') >= heartbeats, recording.count('yaw_rate_ref')
+    assert recording.count('speed_ref') >= heartbeats
     assert 'closed' in err and 'messages' in err   # the recorder logged its counts
+
+
+@pytest.mark.graph
+def test_lockstep_bag_beside_two_busy_processes_holds_each_tick_once(tmp_path, processes,
+                                                                     ros_free_run):
+    duration = 3.0
+    ticks = round(duration * RATE) + 1
+    path = tmp_path / 'busy_bag'
+    busy = [subprocess.Popen([sys.executable, '-c', 'while True: pass'],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            for _ in range(2)]
+    try:
+        graph = processes.start(bringup('--mode', 'lockstep', '--duration', str(duration),
+                                        '--record', str(path)), graph_env())
+        run_to_end(graph)
+        assert all(b.poll() is None for b in busy)    # they were busy all along
+    finally:
+        for b in busy:
+            b.kill()
+            b.wait(10)
+    recording = bags.read(path)
+    assert_each_tick_once(recording, ticks)
+    # The load changes the wall time only: the run is the ROS-free one, tick for tick.
+    run, radius = ros_free_run
+    curves = bags.curves(recording, radius)
+    assert np.array_equal(curves['time'], run.column('time')[:ticks])
+    for name in ('lean', 'steer', 'rider_lean', 'yaw_rate', 'rear_wheel_rate',
+                 'yaw_rate_ref'):
+        assert np.max(np.abs(curves[name] - run.column(name)[:ticks])) < TOLERANCE, name
+    assert not curves['fell']
 
 
 # --- bad bags -------------------------------------------------------------------------------
@@ -465,13 +602,15 @@ def _fake_recording(ticks_by_topic):
 def test_gaps_finds_a_lost_tick_and_accepts_topics_that_start_late():
     period = 5_000_000
     run = [k * period for k in range(10, 100)]
+    assert bags.PER_TICK_TOPICS == ('clock', 'joint_states', 'odom')  # not diagnostics
     complete = _fake_recording({'clock': run, 'joint_states': run[3:], 'odom': run[1:],
-                                'diagnostics': run})
+                                'diagnostics': run[::200]})
     assert all(not m for m in bags.gaps(complete, period).values())
-    lost = _fake_recording({'clock': run, 'joint_states': run[:40] + run[41:], 'odom': run,
-                            'diagnostics': run[:-1]})
+    lost = _fake_recording({'clock': run, 'joint_states': run[:40] + run[41:],
+                            'odom': run[:-1]})
     missing = bags.gaps(lost, period)
     assert missing['joint_states'] == [run[40]]
-    assert missing['diagnostics'] == [run[-1]]     # the last tick went out in the others
-    assert missing['clock'] == missing['odom'] == []
+    assert missing['odom'] == [run[-1]]     # the last tick went out in the others
+    assert missing['clock'] == []
+    assert 'diagnostics' not in missing
     assert bags.gaps(_fake_recording({'clock': run}), period)['odom'] == ['no messages']

@@ -1,14 +1,19 @@
 """
-Smoke test of bike-lean bench: the ROS-free items at tiny sizes, no timing thresholds.
+Smoke test of bike-lean bench: every item at tiny sizes, no timing thresholds.
 
 Items 1-3 and 7 run through the functions of bench.py; the table must have every row, and
-every figure must be positive and finite (ratios too, where a reference exists).
+every figure must be positive and finite (ratios too, where a reference exists). The graph
+items 4-6 run their bringup runs and bare rclpy references for a fraction of a second each,
+in a ROS domain of their own, and leave no process behind.
 """
 
 import math
+import os
+import subprocess
 
 from bike_lean_ros import bench, cli
 from bike_lean_ros.model.bicycle import Bicycle
+import pytest
 
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 SIZES = {'calls': 20, 'repeats': 1, 'schedule': True, 'paper_duration': 0.2,
@@ -60,11 +65,56 @@ def test_lambdified_reference_evaluates_the_same_terms():
 
 
 def test_bench_subcommand_takes_its_options():
-    args = cli.build_parser().parse_args(['bench', '--quick', '--out', 'x', '--soak'])
+    args = cli.build_parser().parse_args(['bench', '--quick', '--out', 'x', '--soak',
+                                          '--graph-seconds', '2.5'])
     assert args.func is bench.cmd_bench
-    assert (args.quick, args.out, args.soak) == (True, 'x', True)
+    assert (args.quick, args.out, args.soak, args.graph_seconds) == (True, 'x', True, 2.5)
     args = cli.build_parser().parse_args(['bench'])
-    assert (args.quick, args.out, args.soak) == (False, None, False)
+    assert (args.quick, args.out, args.soak, args.graph_seconds) == (False, None, False, None)
+
+
+GRAPH_SIZES = {'pings': 20, 'lockstep': 0.2, 'lockstep_long': 0.3, 'paced': 0.3,
+               'realtime': 0.5, 'ticker': 0.3, 'per_node': 0.3}
+
+
+def _children():
+    out = subprocess.run(['ps', '-o', 'pid=,args=', '--ppid', str(os.getpid())],
+                         capture_output=True, text=True).stdout
+    return [line for line in out.splitlines() if 'ps -o' not in line]
+
+
+@pytest.mark.graph
+def test_graph_items_give_every_row_and_leave_no_process(tmp_path, monkeypatch):
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(50 + os.getpid() % 10))
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    model, settings, parameters = bench.setup()
+    try:
+        rows, raw = bench.ros_rows(tmp_path, GRAPH_SIZES, model, settings, parameters)
+    finally:
+        left = _children()
+    assert not left, left
+    labels = [r.label for r in rows]
+    assert [r.item for r in rows] == ['4'] * 9 + ['5'] * 8 + ['6'] * 7, labels
+    for r in rows:
+        assert math.isfinite(r.value) and r.value >= 0, r
+    # Every run reached its end, upright, on every tick asked for.
+    runs = dict(raw['lockstep']['runs'], **raw['timing']['runs'],
+                paced_per_node=raw['resources']['per_node'])
+    assert sorted(runs) == sorted([
+        'lockstep_events_one', 'lockstep_events_one_long', 'lockstep_single_one',
+        'lockstep_events_per_node', 'paced', 'paced_busy', 'realtime', 'paced_per_node'])
+    for name, run in runs.items():
+        assert run['final_ticks'] == round(run['duration'] * settings['rate']), name
+        assert not run['fell'] and run['zero_torque_ticks'] == 0, name
+        assert run['ticks'] > 0 and run['per_tick_s'] > 0 and run['startup_s'] > 0, name
+        assert run['rss_mb']['bringup'] > 0, name
+    assert runs['paced_busy']['busy'] == bench.BUSY
+    assert set(runs['paced_per_node']['rss_mb']) == {'bringup', 'plant', 'controller',
+                                                     'reference'}
+    for kind in ('events', 'single'):
+        assert len(raw['lockstep']['round_trips_s'][kind]) == GRAPH_SIZES['pings']
+    lines = bench.target_lines(raw)
+    assert len(lines) == 11 and all(('(met)' in x) != ('NOT met' in x) for x in lines)
 
 
 def test_arrival_statistics_count_late_ticks_and_jitter():

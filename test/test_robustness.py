@@ -26,6 +26,18 @@ pytestmark = pytest.mark.graph
 RATE = config.load(ROOT / 'config' / 'controller.yaml')['rate']   # [Hz]
 
 
+class PlantRecorder(Recorder):
+    """
+    Like test_graph's Recorder, but its status and values are the plant's only.
+
+    The controller publishes its own DiagnosticStatus ('<ns>/controller: tracking') on the
+    same diagnostics topic; the last message received may be either.
+    """
+
+    def on_diag(self, msg):
+        self.diagnostics += [s for s in msg.status if s.name.endswith(': bicycle')]
+
+
 def rss_kb(pid):
     """Return the resident memory of a process [kB]."""
     for line in open(f'/proc/{pid}/status'):
@@ -35,10 +47,11 @@ def rss_kb(pid):
 
 
 def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
-    recorder = Recorder(graph)
+    recorder = PlantRecorder(graph)
     bag = tmp_path / 'soak_bag'
     graph.start_node('recorder', '-p', f'path:={bag}')
-    graph.start_node('plant')
+    # The plant starts once the controller, this probe and the recorder all take the states.
+    graph.start_node('plant', '-p', 'start_subscribers:=3')
     graph.start_node('controller')
     publisher = graph.node.create_publisher(Twist, 'cmd_vel', 10)
     rng = random.Random(6)
@@ -67,6 +80,7 @@ def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
           f'{len(died)}, tracebacks: {len(errors)}, falls: {falls}, memory growth: '
           + ', '.join(f'{n} {g:+.1%}' for n, g in growth.items()))
     assert not died and not errors
+    assert falls == 0
     assert all(g < 0.10 for g in growth.values()), growth
     # The bag of the run is complete: every tick from the first recorded on, in each of
     # the plant's topics, and every cmd_vel published. The run ends with the plant; then
@@ -80,6 +94,11 @@ def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
     period = round(1e9 / RATE)
     assert all(not missing for missing in bags.gaps(recording, period).values()), \
         bags.gaps(recording, period)
+    # The plant waited for the recorder: its states are in the bag from tick 0 on, each
+    # tick once (the recorder drops re-sent duplicates).
+    for name in ('joint_states', 'odom'):
+        stamps = [bags.nanoseconds(m.header.stamp) for _, m in recording.messages[name]]
+        assert min(stamps) == 0 and len(stamps) == len(set(stamps)), name
     assert recording.count('joint_states') > 25 * RATE
     assert recording.count('cmd_vel') == changes
     print(f'robustness: 30 s soak bag: {recording.count("joint_states")} ticks, 0 missing, '
@@ -87,7 +106,7 @@ def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
 
 
 def test_fuzzed_references_and_commands_are_rejected_and_nothing_dies(graph):
-    recorder = Recorder(graph)
+    recorder = PlantRecorder(graph)
     graph.start_node('plant', '-p', 'real_time_factor:=0.5')
     graph.start_node('controller')
     yaw = graph.node.create_publisher(Float64, 'yaw_rate_ref', 10)
@@ -143,7 +162,7 @@ def test_fuzzed_references_and_commands_are_rejected_and_nothing_dies(graph):
 
 
 def test_each_node_killed_and_restarted_during_a_run_recovers(graph):
-    recorder = Recorder(graph)
+    recorder = PlantRecorder(graph)
     graph.start_node('plant')
     graph.start_node('controller')
     graph.start_node('reference')
