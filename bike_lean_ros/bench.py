@@ -836,6 +836,7 @@ def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node
                             rss[n] = max(rss.get(n, 0.0), value)
                     next_sample = now + sample
             wall = time.perf_counter() - perf_start
+            exited = time.perf_counter()
             for _ in range(10):      # what is still on its way to the probe
                 probe.spin(0.02)
         finally:
@@ -854,6 +855,7 @@ def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node
     ticks = round((s1 - s0) * 1e9 / round(1e9 / rate))
     figures = {
         'wall_total_s': wall, 'startup_s': (started - wall_start) if started else math.nan,
+        'shutdown_s': exited - t1,
         'window_s': t1 - t0, 'simulated_s': s1 - s0, 'ticks': ticks,
         'per_tick_s': (t1 - t0) / ticks if ticks else math.nan,
         'factor': (s1 - s0) / (t1 - t0) if t1 > t0 else math.nan,
@@ -916,7 +918,9 @@ def bench_lockstep(tmp, sizes, rate):
                         'time from start to exit', run['wall_total_s'], 's',
                         'real time (simulated time)', run['duration'],
                         note=f'{run["duration"] / run["wall_total_s"]:.2f}x real time, start-up'
-                        f' and shut-down included; target >= {limit:g}x real time'))
+                        f' ({run["startup_s"]:.2f} s to the first tick) and shut-down '
+                        f'({run["shutdown_s"]:.2f} s from the finished status to the exit) '
+                        f'included; target >= {limit:g}x real time'))
     run = runs['lockstep_events_one']
     rows.append(row('4', "start-up: bringup start to the plant's first tick (one process)",
                     run['startup_s'], 's', 'the same with a process per node',

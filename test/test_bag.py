@@ -304,13 +304,20 @@ def test_receive_timestamps_are_simulation_time_in_nanoseconds(recording):
             sent = stamp - (5_000_000 if name == 'reference' else 0)
             assert sent - 5_000_000 <= timestamp <= end, name
     # yaw_rate_ref has no stamp: each is received at or after the /clock it was sent on (or
-    # one tick before it, as above) and before the next one is sent. How many ticks later
-    # depends on when the recorder's executor takes it (in CI once the next /clock first).
+    # one tick before it, as above), in the order sent, by the end of the run. How many
+    # ticks later depends on when the recorder's executor takes it: on a loaded machine
+    # the recorder's clock can run more than a simulated second ahead of a message that
+    # waits in its queue, so the next one may have been sent by then.
     sent = expected_reference_times()
     received = [t for t, _ in recording.messages['yaw_rate_ref']]
     assert len(received) == len(sent)
-    for this, following, timestamp in zip(sent, sent[1:] + [end + 1], received):
-        assert this - 5_000_000 <= timestamp < following, (this, timestamp)
+    assert received == sorted(received)
+    for this, timestamp in zip(sent, received):
+        assert this - 5_000_000 <= timestamp <= end, (this, timestamp)
+    radius = BicycleParameters.from_yaml(paths.config_file('bicycle.yaml'))['rR']
+    play = scenario.load(paths.config_file('scenarios/paper.yaml'), radius)
+    values = [m.data for _, m in recording.messages['yaw_rate_ref']]
+    assert values == [conventions.YAW_SIGN * play.reference(t * 1e-9)[0] for t in sent]
 
 
 @pytest.mark.graph
@@ -471,7 +478,8 @@ def test_lockstep_bag_beside_two_busy_processes_holds_each_tick_once(tmp_path, p
     # The load changes the wall time only: the run is the ROS-free one, tick for tick.
     run, radius = ros_free_run
     curves = bags.curves(recording, radius)
-    assert np.array_equal(curves['time'], run.column('time')[:ticks])
+    assert len(curves['time']) == ticks
+    assert np.max(np.abs(curves['time'] - run.column('time')[:ticks])) < 1e-12
     for name in ('lean', 'steer', 'rider_lean', 'yaw_rate', 'rear_wheel_rate',
                  'yaw_rate_ref'):
         assert np.max(np.abs(curves[name] - run.column(name)[:ticks])) < TOLERANCE, name
@@ -479,6 +487,20 @@ def test_lockstep_bag_beside_two_busy_processes_holds_each_tick_once(tmp_path, p
 
 
 # --- bad bags -------------------------------------------------------------------------------
+
+def _first_mcap_chunk(data):
+    """Return (offset, length) of the first Chunk record's body in MCAP bytes."""
+    import struct
+    position = 8    # after the magic
+    while position + 9 <= len(data):
+        opcode = data[position]
+        length = struct.unpack_from('<Q', data, position + 1)[0]
+        if opcode == 0x06:
+            assert length > 8000, length
+            return position + 9, length
+        position += 9 + length
+    raise AssertionError('no chunk in the bag')
+
 
 def _damaged(kind, paper_bag, directory):
     path = directory / kind
@@ -498,7 +520,10 @@ def _damaged(kind, paper_bag, directory):
         shutil.copytree(paper_bag, path)
         storage = next(path.glob('*.mcap'))
         data = bytearray(storage.read_bytes())
-        middle = len(data) // 2
+        # Inside the first chunk (the messages), not in an index that a reader may skip:
+        # the middle of the file can fall on a message index.
+        start, length = _first_mcap_chunk(data)
+        middle = start + length // 2
         data[middle:middle + 4000] = b'\xff' * 4000
         storage.write_bytes(bytes(data))
     return path

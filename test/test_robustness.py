@@ -7,6 +7,7 @@ README quotes.
 
 import itertools
 import math
+import os
 import random
 import signal
 import time
@@ -68,7 +69,9 @@ def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
         changes += 1
         graph.spin(rng.uniform(2.0, 4.0))
         if recorder.status() == 'fallen':
-            # Counted, then started over (a loaded machine can starve the realtime loop).
+            # Counted (any fall fails the test below) and started over, so that the rest of
+            # the run is still tried; a machine too loaded for the realtime loop starves the
+            # plant of fresh commands (zero-torque ticks), which is what makes it fall.
             falls += 1
             future = reset.call_async(Trigger.Request())
             graph.spin(5.0, until=future.done)
@@ -76,11 +79,13 @@ def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
     growth = {n: rss_kb(graph.processes[n].pid) / memory_start[n] - 1 for n in memory_start
               if n not in died}
     errors = [n for n in graph.processes if 'Traceback' in graph.log(n)]
+    zero_torque = recorder.value('zero-torque ticks')
     print(f'robustness: 30 s realtime, {changes} random cmd_vel changes, nodes died: '
-          f'{len(died)}, tracebacks: {len(errors)}, falls: {falls}, memory growth: '
+          f'{len(died)}, tracebacks: {len(errors)}, falls: {falls} (zero-torque ticks '
+          f'{zero_torque}, load average {os.getloadavg()[0]:.1f}), memory growth: '
           + ', '.join(f'{n} {g:+.1%}' for n, g in growth.items()))
     assert not died and not errors
-    assert falls == 0
+    assert falls == 0, f'{falls} falls; zero-torque ticks {zero_torque}'
     assert all(g < 0.10 for g in growth.values()), growth
     # The bag of the run is complete: every tick from the first recorded on, in each of
     # the plant's topics, and every cmd_vel published. The run ends with the plant; then
