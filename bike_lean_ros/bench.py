@@ -808,10 +808,13 @@ def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node
         return {n: cpu_seconds(p) for n, p in pids.items()}
 
     def on_plant(now, values):
-        if 'start' not in window and not values['message'].startswith('waiting'):
-            window['start'] = (now, _number(values, 'time [s]'), cpu_now())
-        if values.get('finished') == 'true' and 'end' not in window:
-            window['end'] = (now, _number(values, 'time [s]'), cpu_now())
+        if values['message'].startswith('waiting') or 'end' in window:
+            return
+        seen = (now, _number(values, 'time [s]'), cpu_now())
+        window.setdefault('start', seen)
+        window['last'] = seen
+        if values.get('finished') == 'true':
+            window['end'] = seen
     probe.on_plant = on_plant
     pids = {}
     rss = {}
@@ -844,9 +847,13 @@ def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node
             probe.close()
     if process.returncode != 0:
         raise BenchError(f'{name}: bringup exited {process.returncode}:\n{tail(log_path)}')
-    if 'start' not in window or 'end' not in window:
-        raise BenchError(f'{name}: the probe did not see the start and the end of the run '
+    if 'start' not in window or window['last'] is window['start']:
+        raise BenchError(f'{name}: the probe saw no plant status after the start '
                          f'({len(probe.plant)} plant statuses)')
+    # The finished status can be lost with the graph that stops at once when it sees it:
+    # then the window ends at the last status seen (at most diagnostics_period before).
+    end_seen = 'end' in window
+    window.setdefault('end', window['last'])
     started = started_at(log_path)
     (t0, s0, cpu0), (t1, s1, cpu1) = window['start'], window['end']
     last = probe.plant[-1][1]
@@ -868,7 +875,7 @@ def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node
         'cpu_per_simulated_s': {n: (cpu1[n] - cpu0[n]) / (s1 - s0) if s1 > s0 else math.nan
                                 for n in pids},
         'rss_mb': rss, 'processes': sorted(pids), 'busy': busy, 'mode': mode,
-        'duration': duration,
+        'duration': duration, 'finished_seen': end_seen,
     }
     if clock:
         figures['arrivals'] = [a for a in probe.arrivals if a[1] > 0]
