@@ -917,8 +917,9 @@ def bench_lockstep(tmp, sizes, rate):
         rows.append(row('4', f'lockstep tick: wall time per control tick ({run["duration"]:g} s'
                         f' at {rate:g} Hz, {label})', run['per_tick_s'] * 1e3, 'ms',
                         'bare EventsExecutor JointState round trip (above)', floor * 1e3,
-                        note=f'{run["ticks"]} ticks between the plant\'s tick-0 and finished '
-                        f'statuses at a probe; {run["resent_states"]} re-sent states{target}'))
+                        note=f'{run["ticks"]} ticks between the first plant status after the '
+                        f'start and the finished one, at a probe; {run["resent_states"]} '
+                        f're-sent states{target}'))
     for name, limit in (('lockstep_events_one', 3.0), ('lockstep_events_one_long', 8.0)):
         run = runs[name]
         rows.append(row('4', f'`bringup --mode lockstep --duration {run["duration"]:g}`, wall '
@@ -1014,8 +1015,9 @@ def bench_timing(tmp, sizes, rate):
         rows.append(row('5', f'paced {rate:g} Hz, {run["duration"]:g} s ({beside}): achieved '
                         'real time factor', run['factor'], 'x real time',
                         'real_time_factor asked for', 1.0,
-                        note=f"simulated / wall time between the plant's tick-0 and finished "
-                        f'statuses; the plant reported {min(reported, default=math.nan):.3f}..'
+                        note=f"simulated / wall time between the plant's first status after the "
+                        f'start and its finished one; the plant reported '
+                        f'{min(reported, default=math.nan):.3f}..'
                         f'{max(reported, default=math.nan):.3f} per second; falls '
                         f'{int(run["fell"])}, zero-torque ticks {run["zero_torque_ticks"]}, '
                         f'late ticks {run["late_ticks"]} of {run["final_ticks"]}'))
@@ -1299,7 +1301,8 @@ def run_bench(quick=False, out=None, soak_run=False, ros=True, graph_seconds=Non
                      f'ROS_AUTOMATIC_DISCOVERY_RANGE '
                      f'{os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")}; a probe node in the '
                      'benchmark process follows the diagnostics of every graph run (lockstep '
-                     "and paced windows: from the plant's tick-0 status to its finished one) "
+                     'and paced windows: from the first plant status it sees after the start '
+                     'to the finished one) '
                      'and the realtime /clock (arrival times, and the source timestamps of the '
                      "plant's own sends); CPU and VmRSS from /proc.")
         notes += target_lines(raw['ros'])
