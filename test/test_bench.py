@@ -73,8 +73,10 @@ def test_bench_subcommand_takes_its_options():
     assert (args.quick, args.out, args.soak, args.graph_seconds) == (False, None, False, None)
 
 
-GRAPH_SIZES = {'pings': 20, 'lockstep': 0.2, 'lockstep_long': 0.3, 'paced': 0.3,
-               'realtime': 0.5, 'ticker': 0.3, 'per_node': 0.3}
+# Short, but long enough (about a second of wall time or more) for the probe's diagnostics
+# subscription to be matched while the run lasts: a lockstep tick takes about 2 ms.
+GRAPH_SIZES = {'pings': 20, 'lockstep': 4.0, 'lockstep_long': 4.0, 'paced': 1.0,
+               'realtime': 1.0, 'ticker': 0.3, 'per_node': 1.0}
 
 
 def _children():
