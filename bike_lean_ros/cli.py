@@ -535,6 +535,10 @@ def build_parser():
     p.add_argument('--soak', action='store_true',
                    help='also run the 10-minute realtime soak (random cmd_vel, memory growth, '
                    'nodes that died)')
+    p.add_argument('--graph-seconds', type=DURATION, metavar='S', default=None,
+                   help='simulated seconds of the long graph runs (lockstep, paced, realtime, '
+                   'the timer reference, per-node; default 60, 60, 60, 30, 20; the 8 s '
+                   'lockstep run of `bash scripts/main` stays 8 s)')
 
     p = command('replay', 'bike_lean_ros.replay:cmd_replay',
                 'publish the reference topics of a bag into a live graph, on /clock')

@@ -7,6 +7,7 @@ README quotes.
 
 import itertools
 import math
+import os
 import random
 import signal
 import time
@@ -26,6 +27,18 @@ pytestmark = pytest.mark.graph
 RATE = config.load(ROOT / 'config' / 'controller.yaml')['rate']   # [Hz]
 
 
+class PlantRecorder(Recorder):
+    """
+    Like test_graph's Recorder, but its status and values are the plant's only.
+
+    The controller publishes its own DiagnosticStatus ('<ns>/controller: tracking') on the
+    same diagnostics topic; the last message received may be either.
+    """
+
+    def on_diag(self, msg):
+        self.diagnostics += [s for s in msg.status if s.name.endswith(': bicycle')]
+
+
 def rss_kb(pid):
     """Return the resident memory of a process [kB]."""
     for line in open(f'/proc/{pid}/status'):
@@ -35,10 +48,11 @@ def rss_kb(pid):
 
 
 def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
-    recorder = Recorder(graph)
+    recorder = PlantRecorder(graph)
     bag = tmp_path / 'soak_bag'
     graph.start_node('recorder', '-p', f'path:={bag}')
-    graph.start_node('plant')
+    # The plant starts once the controller, this probe and the recorder all take the states.
+    graph.start_node('plant', '-p', 'start_subscribers:=3')
     graph.start_node('controller')
     publisher = graph.node.create_publisher(Twist, 'cmd_vel', 10)
     rng = random.Random(6)
@@ -55,7 +69,9 @@ def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
         changes += 1
         graph.spin(rng.uniform(2.0, 4.0))
         if recorder.status() == 'fallen':
-            # Counted, then started over (a loaded machine can starve the realtime loop).
+            # Counted (any fall fails the test below) and started over, so that the rest of
+            # the run is still tried; a machine too loaded for the realtime loop starves the
+            # plant of fresh commands (zero-torque ticks), which is what makes it fall.
             falls += 1
             future = reset.call_async(Trigger.Request())
             graph.spin(5.0, until=future.done)
@@ -63,10 +79,13 @@ def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
     growth = {n: rss_kb(graph.processes[n].pid) / memory_start[n] - 1 for n in memory_start
               if n not in died}
     errors = [n for n in graph.processes if 'Traceback' in graph.log(n)]
+    zero_torque = recorder.value('zero-torque ticks')
     print(f'robustness: 30 s realtime, {changes} random cmd_vel changes, nodes died: '
-          f'{len(died)}, tracebacks: {len(errors)}, falls: {falls}, memory growth: '
+          f'{len(died)}, tracebacks: {len(errors)}, falls: {falls} (zero-torque ticks '
+          f'{zero_torque}, load average {os.getloadavg()[0]:.1f}), memory growth: '
           + ', '.join(f'{n} {g:+.1%}' for n, g in growth.items()))
     assert not died and not errors
+    assert falls == 0, f'{falls} falls; zero-torque ticks {zero_torque}'
     assert all(g < 0.10 for g in growth.values()), growth
     # The bag of the run is complete: every tick from the first recorded on, in each of
     # the plant's topics, and every cmd_vel published. The run ends with the plant; then
@@ -80,6 +99,11 @@ def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
     period = round(1e9 / RATE)
     assert all(not missing for missing in bags.gaps(recording, period).values()), \
         bags.gaps(recording, period)
+    # The plant waited for the recorder: its states are in the bag from tick 0 on, each
+    # tick once (the recorder drops re-sent duplicates).
+    for name in ('joint_states', 'odom'):
+        stamps = [bags.nanoseconds(m.header.stamp) for _, m in recording.messages[name]]
+        assert min(stamps) == 0 and len(stamps) == len(set(stamps)), name
     assert recording.count('joint_states') > 25 * RATE
     assert recording.count('cmd_vel') == changes
     print(f'robustness: 30 s soak bag: {recording.count("joint_states")} ticks, 0 missing, '
@@ -87,7 +111,7 @@ def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
 
 
 def test_fuzzed_references_and_commands_are_rejected_and_nothing_dies(graph):
-    recorder = Recorder(graph)
+    recorder = PlantRecorder(graph)
     graph.start_node('plant', '-p', 'real_time_factor:=0.5')
     graph.start_node('controller')
     yaw = graph.node.create_publisher(Float64, 'yaw_rate_ref', 10)
@@ -143,7 +167,7 @@ def test_fuzzed_references_and_commands_are_rejected_and_nothing_dies(graph):
 
 
 def test_each_node_killed_and_restarted_during_a_run_recovers(graph):
-    recorder = Recorder(graph)
+    recorder = PlantRecorder(graph)
     graph.start_node('plant')
     graph.start_node('controller')
     graph.start_node('reference')
