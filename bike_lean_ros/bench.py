@@ -1080,6 +1080,7 @@ def bench_resources(tmp, sizes, rate, one, ticker_rss):
 
 def ros_rows(tmp, sizes, model, settings, parameters):
     """Items 4-6: rows of the graph and their references."""
+    ros_env()     # our own probes too: discovery on this machine, in the bench's domain
     rate = settings['rate']
     rows, lockstep, _ = bench_lockstep(tmp, sizes, rate)
     timing_rows, timing, runs = bench_timing(tmp, sizes, rate)

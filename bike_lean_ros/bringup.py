@@ -251,8 +251,11 @@ class Graph:
         """Arguments that bringup adds for `node`: what the plant's start waits for."""
         args = self.args
         if node == 'plant':
-            # The recorder has two clock subscriptions: its own and its use_sim_time's.
-            clocks = (0 if args.no_reference else 1) + (2 if args.record else 0)
+            # The reference node follows the clock; in lockstep without it, whoever sends
+            # the stamped references does (bike-lean replay). The recorder has two clock
+            # subscriptions: its own and its use_sim_time's.
+            references = not args.no_reference or args.mode == 'lockstep'
+            clocks = (1 if references else 0) + (2 if args.record else 0)
             extra = ['-p', f'start_subscribers:={1 + bool(args.record)}',
                      '-p', f'start_clock_subscribers:={clocks}']
             if args.duration is not None:

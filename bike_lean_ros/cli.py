@@ -295,8 +295,13 @@ class _Sink:
         self.index = {name: i for i, name in enumerate(columns)}
         self.energy = [math.inf, -math.inf, None]      # min, max, first
         self.peaks = [0.0, 0.0]
+        self.signals = []       # SIGINT sets it; the next row ends the run
 
     def __call__(self, row):
+        if self.signals:
+            # Raised here, between ticks: raised by the signal itself, a KeyboardInterrupt
+            # can land inside a compiled numba call, which then fails with a SystemError.
+            raise KeyboardInterrupt
         if self.out is not None:
             self.out.write(','.join('%.17g' % v for v in row) + '\n')
             if (self.rows + 1) % self.FLUSH_ROWS == 0:
@@ -389,6 +394,7 @@ def cmd_simulate(args):
         out.write(sim.csv_header() + '\n')
         out.flush()
     sink = _Sink(sim.CSV_COLUMNS, out)
+    signal.signal(signal.SIGINT, lambda number, frame: sink.signals.append(number))
     try:
         result = start(sink)
     except KeyboardInterrupt:

@@ -13,6 +13,7 @@ controller that joined late still gets it. The bytes published are the bag's, as
 serializes them. Exits when everything is published, or on Ctrl-C.
 """
 
+import signal
 import sys
 import time
 
@@ -42,7 +43,7 @@ def message_class(msgtype):
     return getattr(importlib.import_module(f'{package}.msg'), name)
 
 
-def play(events, namespace=''):
+def play(events, namespace='', state=None):
     """Publish `events` on /clock time in a ROS graph; return the number published."""
     import rclpy
     from rclpy.executors import ExternalShutdownException
@@ -55,7 +56,8 @@ def play(events, namespace=''):
     for _, topic, msgtype, _ in events:
         if topic not in publishers:
             publishers[topic] = node.create_publisher(message_class(msgtype), topic, QUEUE)
-    state = {'next': 0, 'done': None, 'clock': None, 'interrupted': False}
+    state = {} if state is None else state      # the caller's, to read after a Ctrl-C
+    state.update({'next': 0, 'done': None, 'clock': None, 'interrupted': False})
     stamped = {}    # stamp ns -> serialized `reference` of that tick, once published
 
     def on_clock(msg):
@@ -83,7 +85,7 @@ def play(events, namespace=''):
         node.destroy_node()
         rclpy.try_shutdown()
     if state['interrupted']:
-        raise KeyboardInterrupt(f'{state["next"]} of {len(events)} messages replayed')
+        raise KeyboardInterrupt
     return state['next']
 
 
@@ -102,11 +104,14 @@ def cmd_replay(args):
     namespace = args.namespace
     if namespace and not namespace.startswith('/'):
         namespace = '/' + namespace
+    progress = {}
     try:
-        sent = play(events, namespace)
-    except KeyboardInterrupt as interrupt:
-        done = f' ({interrupt.args[0]})' if interrupt.args else ''
-        print(f'bike-lean: replay interrupted{done}', file=sys.stderr)
+        sent = play(events, namespace, progress)
+    except KeyboardInterrupt:
+        # However many Ctrl-C came, and wherever they landed, say how far it got.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        print(f'bike-lean: replay interrupted ({progress.get("next", 0)} of {len(events)} '
+              'messages replayed)', file=sys.stderr)
         return EXIT_INTERRUPTED
     print(f'replayed {sent} of {len(events)} messages of {args.bag}')
     return 0

@@ -82,10 +82,10 @@ def test_bench_subcommand_takes_its_options():
     assert (args.quick, args.out, args.soak, args.graph_seconds) == (False, None, False, None)
 
 
-# Short, but long enough (about a second of wall time or more) for the probe's diagnostics
+# Short, but long enough (a few seconds of wall time) for the probe's diagnostics
 # subscription to be matched while the run lasts: a lockstep tick takes about 2 ms.
-GRAPH_SIZES = {'pings': 20, 'lockstep': 4.0, 'lockstep_long': 4.0, 'paced': 1.0,
-               'realtime': 1.0, 'ticker': 0.3, 'per_node': 1.0}
+GRAPH_SIZES = {'pings': 20, 'lockstep': 10.0, 'lockstep_long': 10.0, 'paced': 3.0,
+               'realtime': 4.0, 'ticker': 0.3, 'per_node': 4.0}
 
 
 def _children():
@@ -96,7 +96,8 @@ def _children():
 
 @pytest.mark.graph
 def test_graph_items_give_every_row_and_leave_no_process(tmp_path, monkeypatch):
-    monkeypatch.setenv('ROS_DOMAIN_ID', str(50 + os.getpid() % 10))
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(90 + os.getpid() % 10))   # 90..99: this test's
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     model, settings, parameters = bench.setup()
     try:

@@ -87,8 +87,9 @@ def test_install_contains_marker_package_xml_and_every_config_yaml(prefix):
 
 
 def test_every_node_module_and_bringup_is_an_executable():
-    nodes = {path.stem for path in (ROOT / PACKAGE / 'nodes').glob('*.py')} - {
-        '__init__', 'common'}
+    # A node module is one whose main() runs a node; common and runtime serve them.
+    nodes = {path.stem for path in (ROOT / PACKAGE / 'nodes').glob('*.py')
+             if 'runtime.run(' in path.read_text()}
     assert nodes == {'plant', 'controller', 'reference', 'recorder'}
     for name in nodes:
         assert EXECUTABLES[name] == f'{PACKAGE}.nodes.{name}:main'
