@@ -29,6 +29,7 @@ import signal
 import sys
 import time
 
+from bike_lean_ros.bags import EXPECTED_TYPES
 from bike_lean_ros.model.parameters import ParameterError
 from bike_lean_ros.nodes import common, runtime
 from diagnostic_msgs.msg import DiagnosticArray
@@ -46,18 +47,12 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-# Every topic of the graph (relative names), its rclpy type and its Jazzy type name.
-TOPICS = (
-    ('clock', Clock, 'rosgraph_msgs/msg/Clock'),
-    ('joint_states', JointState, 'sensor_msgs/msg/JointState'),
-    ('odom', Odometry, 'nav_msgs/msg/Odometry'),
-    ('diagnostics', DiagnosticArray, 'diagnostic_msgs/msg/DiagnosticArray'),
-    ('torque_cmd', JointState, 'sensor_msgs/msg/JointState'),
-    ('yaw_rate_ref', Float64, 'std_msgs/msg/Float64'),
-    ('speed_ref', Float64, 'std_msgs/msg/Float64'),
-    ('cmd_vel', Twist, 'geometry_msgs/msg/Twist'),
-    ('reference', TwistStamped, 'geometry_msgs/msg/TwistStamped'),
-)
+# Every topic of the graph (relative names), its rclpy type and its Jazzy type name (the
+# names, as bag readers expect them: bags.EXPECTED_TYPES).
+_CLASSES = {'clock': Clock, 'joint_states': JointState, 'odom': Odometry,
+            'diagnostics': DiagnosticArray, 'torque_cmd': JointState, 'yaw_rate_ref': Float64,
+            'speed_ref': Float64, 'cmd_vel': Twist, 'reference': TwistStamped}
+TOPICS = tuple((topic, _CLASSES[topic], msgtype) for topic, msgtype in EXPECTED_TYPES.items())
 # The topics the plant's lockstep start counts subscribers of: subscribed last (see wait_for).
 GATED = ('joint_states', 'odom')
 # Topics with one message a tick, each stamped first thing (Clock.clock, or Header.stamp):
