@@ -50,7 +50,11 @@ def play(events, namespace='', state=None):
     from rosbags.typesys import get_typestore, Stores
     from rosgraph_msgs.msg import Clock
     typestore = get_typestore(Stores.ROS2_JAZZY)
-    rclpy.init(args=['--ros-args'] + (['-r', f'__ns:={namespace}'] if namespace else []))
+    from rclpy.signals import SignalHandlerOptions
+    # Python's own SIGINT (a KeyboardInterrupt in the spin), not rclpy's, which shuts the
+    # context down under the node and makes rcl print about its logger on the way out.
+    rclpy.init(args=['--ros-args'] + (['-r', f'__ns:={namespace}'] if namespace else []),
+               signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node('replay')
     publishers = {}
     for _, topic, msgtype, _ in events:
