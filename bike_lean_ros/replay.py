@@ -51,8 +51,10 @@ def play(events, namespace='', state=None):
     from rosgraph_msgs.msg import Clock
     typestore = get_typestore(Stores.ROS2_JAZZY)
     from rclpy.signals import SignalHandlerOptions
-    # Python's own SIGINT (a KeyboardInterrupt in the spin), not rclpy's, which shuts the
-    # context down under the node and makes rcl print about its logger on the way out.
+    from bike_lean_ros.nodes.runtime import StopFlag
+    # SIGINT sets a flag the loop looks at: rclpy's handler would shut the context down
+    # under the node (rcl then prints about its logger), Python's raise anywhere.
+    stop = StopFlag()
     rclpy.init(args=['--ros-args'] + (['-r', f'__ns:={namespace}'] if namespace else []),
                signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node('replay')
@@ -82,9 +84,12 @@ def play(events, namespace='', state=None):
     node.get_logger().info(f'replaying {len(events)} messages on /clock time')
     try:
         while state['done'] is None or time.monotonic() - state['done'] < LINGER:
+            if stop:
+                state['interrupted'] = True
+                break
             rclpy.spin_once(node, timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
-        state['interrupted'] = True     # Ctrl-C (rclpy's handler shuts the context down)
+        state['interrupted'] = True
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

@@ -92,7 +92,9 @@ class PlantNode(Node):
         self.joint_pub = common.quiet_publisher(self, JointState, 'joint_states')
         self.odom_pub = common.quiet_publisher(self, common.Odometry, 'odom')
         self.diag_pub = common.quiet_publisher(self, DiagnosticArray, 'diagnostics', 100)
-        self.create_subscription(JointState, 'torque_cmd', self.on_command, 10)
+        # Deep: the controller's 200 Hz answers and anyone else's commands share the one
+        # reader history; none may be dropped unseen (each bad one is counted).
+        self.create_subscription(JointState, 'torque_cmd', self.on_command, 100)
         self.create_service(Trigger, '~/reset', self.on_reset)
         self.create_service(SetBool, '~/pause', self.on_pause)
         self.tick_timer = None
