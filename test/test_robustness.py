@@ -57,6 +57,9 @@ def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
     publisher = graph.node.create_publisher(Twist, 'cmd_vel', 10)
     rng = random.Random(6)
     assert graph.spin(30, until=lambda: len(recorder.torques) > 100)
+    # Every cmd_vel must reach the bag: the recorder's subscription (and the controller's)
+    # matched to this publisher before the first one goes out (volatile: none is re-sent).
+    assert graph.spin(30, until=lambda: publisher.get_subscription_count() >= 2)
     memory_start = {n: rss_kb(p.pid) for n, p in graph.processes.items()}
     reset = graph.node.create_client(Trigger, 'plant/reset')
     changes = falls = 0
