@@ -583,8 +583,34 @@ def _stdout_closed():
     return EXIT_FAILURE
 
 
+class _Interrupts:
+    """SIGINT as Python's default handler takes it (a KeyboardInterrupt), remembered.
+
+    A Ctrl-C that lands while an extension module loads does not always come out as a
+    KeyboardInterrupt: numpy's PyCapsule_Import turns it into an ImportError, with no
+    interrupt in the chain. Whatever fails after a SIGINT is the user's Ctrl-C.
+    """
+
+    def __init__(self):
+        self.count = 0
+
+    def __call__(self, number, frame):
+        self.count += 1
+        raise KeyboardInterrupt
+
+
+def _say_interrupted(error):
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    print(f'bike-lean: {error if isinstance(error, Interrupted) else "interrupted"}',
+          file=sys.stderr)
+    return EXIT_INTERRUPTED
+
+
 def main(argv=None):
     """Entry point of bike-lean; returns the exit status."""
+    interrupts = _Interrupts()
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, interrupts)
     try:
         args = build_parser().parse_args(argv)
         if getattr(args, 'out', None):
@@ -594,19 +620,21 @@ def main(argv=None):
         print(f'bike-lean: error: {errors.one_line(error)}', file=sys.stderr)
         return EXIT_BAD_INPUT
     except (KeyboardInterrupt, Interrupted) as error:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        print(f'bike-lean: {error if isinstance(error, Interrupted) else "interrupted"}',
-              file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return _say_interrupted(error)
     except BrokenPipeError:
         return _stdout_closed()
     except Exception as error:     # a bug, not bad input: still one line, unless asked
+        if interrupts.count:
+            return _say_interrupted(error)
         if os.environ.get(TRACEBACK_VARIABLE):
             raise
         print(f'bike-lean: internal error: {type(error).__name__}: '
               f'{errors.one_line(error, 400)} (set {TRACEBACK_VARIABLE}=1 for the traceback)',
               file=sys.stderr)
         return EXIT_FAILURE
+    finally:
+        if signal.getsignal(signal.SIGINT) is interrupts:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 if __name__ == '__main__':

@@ -437,6 +437,37 @@ def test_ctrl_c_in_any_subcommand_exits_130_in_one_line(tmp_path, args, ready):
     assert 'interrupted' in lines[0]
 
 
+def test_ctrl_c_turned_into_an_import_error_is_still_an_interrupt(monkeypatch, capsys):
+    # numpy's PyCapsule_Import turns a SIGINT that lands while its C extensions load into an
+    # ImportError with no KeyboardInterrupt in the chain (seen in CI: `figures` interrupted
+    # during `import numpy`).
+    from bike_lean_ros import cli
+
+    def handler(args):
+        try:
+            signal.raise_signal(signal.SIGINT)
+        except KeyboardInterrupt:
+            pass            # swallowed, as a C extension does
+        raise ImportError('PyCapsule_Import could not import module "datetime"')
+
+    monkeypatch.setattr(cli, 'resolve', lambda args: handler)
+    assert cli.main(['linearize', '--speed', '5']) == 130
+    assert capsys.readouterr().err == 'bike-lean: interrupted\n'
+    assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+def test_an_import_error_of_its_own_is_an_internal_error(monkeypatch, capsys):
+    from bike_lean_ros import cli
+
+    def handler(args):
+        raise ImportError('no module named nothing')
+
+    monkeypatch.setattr(cli, 'resolve', lambda args: handler)
+    assert cli.main(['linearize', '--speed', '5']) == 1
+    assert capsys.readouterr().err.startswith('bike-lean: internal error: ImportError: no module')
+
+
 def test_ctrl_c_during_replay_exits_130_in_one_line(tmp_path):
     from rosbags.typesys import get_typestore, Stores
     float64 = get_typestore(Stores.ROS2_JAZZY).types['std_msgs/msg/Float64']
