@@ -584,7 +584,8 @@ def _stdout_closed():
 
 
 class _Interrupts:
-    """SIGINT as Python's default handler takes it (a KeyboardInterrupt), remembered.
+    """
+    SIGINT as Python's default handler takes it (a KeyboardInterrupt), remembered.
 
     A Ctrl-C that lands while an extension module loads does not always come out as a
     KeyboardInterrupt: numpy's PyCapsule_Import turns it into an ImportError, with no

@@ -5,6 +5,7 @@ import pathlib
 
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
+import domains
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -38,6 +39,13 @@ def free(parameters):
 @pytest.fixture(scope='session')
 def whipple():
     return reference('whipple_benchmark.json')
+
+
+@pytest.fixture(autouse=True)
+def _domain_leases():
+    """End the ROS domain leases of each test with it (test/domains.py)."""
+    yield
+    domains.release_all()
 
 
 @pytest.fixture

@@ -1,11 +1,11 @@
 """
 Start graph processes for tests and talk to them from a probe node, as a user would.
 
-Every process gets its own ROS_DOMAIN_ID (one per test), discovery on localhost only, its
-own process group, and is stopped by its process id when the test ends.
+Every process gets its own ROS_DOMAIN_ID (one per test, leased: test/domains.py), discovery
+on localhost only, its own process group, and is stopped by its process id when the test
+ends.
 """
 
-import itertools
 import os
 import pathlib
 import signal
@@ -13,27 +13,20 @@ import subprocess
 import sys
 import time
 
+import domains
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-# Graph tests use domains 10..49, one per test, so that no two tests ever hear each other.
-_DOMAINS = itertools.count(10 + (os.getpid() % 4) * 10)
-
-
-def next_domain():
-    """Return a ROS_DOMAIN_ID not used by an earlier test of this session."""
-    return next(_DOMAINS) % 40 + 10
 
 
 class Graph:
     """Processes of one test, all in one ROS domain, and a probe node in that domain."""
 
     def __init__(self, tmp_path):
-        self.domain = next_domain()
-        self.env = dict(os.environ, ROS_DOMAIN_ID=str(self.domain),
-                        ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1',
-                        RCUTILS_LOGGING_BUFFERED_STREAM='0')
+        self.domain = domains.lease()
+        self.env = domains.ros_env(self.domain, PYTHONUNBUFFERED='1',
+                                   RCUTILS_LOGGING_BUFFERED_STREAM='0')
         self.tmp_path = tmp_path
         self.processes = {}
         self.logs = {}

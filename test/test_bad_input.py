@@ -21,6 +21,7 @@ import time
 
 from bike_lean_ros import sim
 from conftest import BICYCLE_YAML, ROOT
+import domains
 import pytest
 import yaml
 
@@ -37,7 +38,7 @@ def command(*args):
 
 def ros_env():
     # Only replay starts rclpy; it must stay on this machine and in its own domain.
-    return dict(os.environ, ROS_DOMAIN_ID='87', ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    return domains.ros_env()
 
 
 def run(args, **kwargs):

@@ -1,18 +1,17 @@
 """
 Recording (recorder node, bringup --record), replay, plot and compare of rosbag2 bags.
 
-Graph processes run with their own ROS_DOMAIN_ID (60-89) on localhost and are stopped by
-process id in a finally. Exact counts: the plant publishes tick 0 only once the controller
-and every state subscriber (with --record, the recorder's, which it opens after it has seen
-the graph's publishers) are matched, and the recorder writes each stamp of the per-tick
-topics once (a state the plant re-sends after resend_period, and the answer to it, are
-dropped). Every per-tick topic then has exactly one message per tick, 1601 for 8 s at 200
-Hz (the stamped reference one more: it goes out a tick ahead), the references as many as
-the reference node's rule gives (computed below) and diagnostics, which go out once a wall
-second and on a change, only a handful.
+Graph processes run with their own ROS_DOMAIN_ID (leased: test/domains.py) on localhost and
+are stopped by process id in a finally. Exact counts: the plant publishes tick 0 only once
+the controller and every state subscriber (with --record, the recorder's, which it opens
+after it has seen the graph's publishers) are matched, and the recorder writes each stamp of
+the per-tick topics once (a state the plant re-sends after resend_period, and the answer to
+it, are dropped). Every per-tick topic then has exactly one message per tick, 1601 for 8 s
+at 200 Hz (the stamped reference one more: it goes out a tick ahead), the references as many
+as the reference node's rule gives (computed below) and diagnostics, which go out once a
+wall second and on a change, only a handful.
 """
 
-import itertools
 import math
 import os
 import pathlib
@@ -26,6 +25,7 @@ from bike_lean_ros import bags, conventions, names, paths, sim
 from bike_lean_ros.control import config, modes, scenario
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
+import domains
 import numpy as np
 import pytest
 
@@ -35,7 +35,6 @@ RATE = 200.0
 TICKS = round(DURATION * RATE) + 1
 TOLERANCE = 1e-9
 RUN_TIMEOUT = 300.0      # [s wall] for one lockstep run of the paper scenario
-_DOMAINS = itertools.count(os.getpid() % 30)
 
 JAZZY_TYPES = {
     'clock': 'rosgraph_msgs/msg/Clock',
@@ -54,11 +53,8 @@ PERIOD_NS = round(1e9 / RATE)
 
 
 def graph_env():
-    """Return an environment for one graph: a fresh ROS_DOMAIN_ID, localhost only."""
-    domain = 60 + next(_DOMAINS) % 30
-    return dict(os.environ, ROS_DOMAIN_ID=str(domain),
-                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-                AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH', sys.prefix))
+    """Return an environment for one graph: a leased ROS_DOMAIN_ID, localhost only."""
+    return domains.ros_env(AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH', sys.prefix))
 
 
 def children_of(pid):
@@ -538,7 +534,7 @@ def test_bad_bag_gives_one_line_error_and_exit_2(command, kind, paper_bag, tmp_p
     args = {'plot': ['plot', str(path), '--out', str(tmp_path / 'out')],
             'compare': ['compare', str(paper_bag), str(path)],
             'replay': ['replay', str(path)]}[command]
-    env = dict(os.environ, ROS_DOMAIN_ID='89', ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    env = domains.ros_env()
     result = subprocess.run(bike_lean(*args), capture_output=True, text=True, timeout=60,
                             env=env)
     assert result.returncode == 2, result.stderr

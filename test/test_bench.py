@@ -13,6 +13,7 @@ import subprocess
 
 from bike_lean_ros import bench, cli
 from bike_lean_ros.model.bicycle import Bicycle
+import domains
 import pytest
 
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
@@ -96,8 +97,7 @@ def _children():
 
 @pytest.mark.graph
 def test_graph_items_give_every_row_and_leave_no_process(tmp_path, monkeypatch):
-    monkeypatch.setenv('ROS_DOMAIN_ID', str(90 + os.getpid() % 10))   # 90..99: this test's
-    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(domains.lease()))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     model, settings, parameters = bench.setup()
     try:

@@ -15,6 +15,7 @@ import textwrap
 import time
 import xml.etree.ElementTree as ET
 
+import domains
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -22,8 +23,6 @@ PACKAGE = 'bike_lean_ros'
 _EXECUTABLES_PY = runpy.run_path(str(ROOT / PACKAGE / 'executables.py'))
 EXECUTABLES = _EXECUTABLES_PY['EXECUTABLES']
 CONSOLE_SCRIPTS = _EXECUTABLES_PY['CONSOLE_SCRIPTS']
-# The colcon test's ROS domain: the graph tests use 10..49 (graph_util.next_domain).
-COLCON_DOMAIN = 53
 START_DEADLINE = 120.0   # [s] for a node to log its start line (numba, a loaded machine)
 # What of the checkout a colcon workspace's src/bike_lean_ros holds.
 SOURCE_FILES = ('setup.py', 'setup.cfg', 'package.xml')
@@ -278,7 +277,7 @@ def test_colcon_build_installs_nodes_that_ros2_run_finds_and_starts(tmp_path):
     assert Path(module).is_relative_to(prefix), module
     assert Path(executables['controller']) == prefix / 'lib' / PACKAGE / 'controller'
     config = prefix / 'share' / PACKAGE / 'config'
-    env.update(ROS_DOMAIN_ID=str(COLCON_DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+    env.update(ROS_DOMAIN_ID=str(domains.lease()), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                PYTHONUNBUFFERED='1', RCUTILS_LOGGING_BUFFERED_STREAM='0')
     log_path = tmp_path / 'controller.log'
     with open(log_path, 'w') as log:
@@ -315,7 +314,7 @@ def test_colcon_symlink_install_runs_the_nodes_from_the_workspace_source(tmp_pat
     assert Path(module).resolve() == source.resolve(), module
     # The node runs and checks its parameters (no ROS graph needed for that).
     result = subprocess.run([executables['plant'], '--ros-args', '-p', 'mR:=-2.0'],
-                            env=dict(env, ROS_DOMAIN_ID=str(COLCON_DOMAIN),
+                            env=dict(env, ROS_DOMAIN_ID=str(domains.lease()),
                                      ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST'),
                             cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert result.returncode == 2, result.stderr

@@ -1,0 +1,51 @@
+"""
+ROS domains for tests, leased machine-wide, so that no two tests ever hear each other.
+
+A test that starts ROS processes leases a ROS_DOMAIN_ID with `lease()` and the lease ends
+with the test (conftest's autouse fixture calls `release_all()`). A lease is an exclusive
+`flock` on a file in the temporary directory: two test sessions on one machine (two clones,
+a CI run beside a developer's run) never get the same domain, and a session that dies
+releases its leases with its file descriptors. Discovery stays on localhost.
+"""
+
+import fcntl
+import itertools
+import os
+import pathlib
+import tempfile
+
+# ROS 2 on Linux: domain ids 0..101 fit the DDS port ranges; 0 is every user's default.
+DOMAINS = range(1, 102)
+LEASES = pathlib.Path(tempfile.gettempdir()) / 'bike_lean_ros-test-domains'
+_next = itertools.count(os.getpid())      # where this session starts looking
+_held = {}                                 # domain -> file descriptor of its lock
+
+
+def lease():
+    """Return a ROS_DOMAIN_ID that no other test on this machine holds; hold it."""
+    LEASES.mkdir(mode=0o777, exist_ok=True)
+    start = next(_next)
+    for offset in range(len(DOMAINS)):
+        domain = DOMAINS[(start + offset) % len(DOMAINS)]
+        fd = os.open(LEASES / f'{domain}.lock', os.O_CREAT | os.O_RDWR, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            continue
+        _held[domain] = fd
+        return domain
+    raise RuntimeError(f'every ROS domain in {DOMAINS} is leased (see {LEASES})')
+
+
+def release_all():
+    """End this session's leases (the tests that held them have stopped their processes)."""
+    while _held:
+        _, fd = _held.popitem()
+        os.close(fd)
+
+
+def ros_env(domain=None, **extra):
+    """Return os.environ for processes of one test: its own domain, localhost only."""
+    return dict(os.environ, ROS_DOMAIN_ID=str(lease() if domain is None else domain),
+                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', **extra)
