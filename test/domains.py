@@ -1,11 +1,12 @@
 """
 ROS domains for tests, leased machine-wide, so that no two tests ever hear each other.
 
-A test that starts ROS processes leases a ROS_DOMAIN_ID with `lease()` and the lease ends
-with the test (conftest's autouse fixture calls `release_all()`). A lease is an exclusive
-`flock` on a file in the temporary directory: two test sessions on one machine (two clones,
-a CI run beside a developer's run) never get the same domain, and a session that dies
-releases its leases with its file descriptors. Discovery stays on localhost.
+A test that starts ROS processes leases a ROS_DOMAIN_ID with `lease()` (or `ros_env()`,
+which gives every process of a test the same one) and the lease ends with the test
+(conftest's autouse fixture calls `release_all()`). A lease is an exclusive `flock` on a
+file in the temporary directory: two test sessions on one machine (two clones, a CI run
+beside a developer's run) never get the same domain, and a session that dies releases its
+leases with its file descriptors. Discovery stays on localhost.
 """
 
 import fcntl
@@ -45,7 +46,13 @@ def release_all():
         os.close(fd)
 
 
+def of_this_test():
+    """Return the domain this test holds (its first lease), leasing one if it holds none."""
+    return next(iter(_held)) if _held else lease()
+
+
 def ros_env(domain=None, **extra):
-    """Return os.environ for processes of one test: its own domain, localhost only."""
-    return dict(os.environ, ROS_DOMAIN_ID=str(lease() if domain is None else domain),
+    """Return os.environ for processes of one test: its domain, localhost only."""
+    domain = of_this_test() if domain is None else domain
+    return dict(os.environ, ROS_DOMAIN_ID=str(domain),
                 ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', **extra)

@@ -97,7 +97,7 @@ def _children():
 
 @pytest.mark.graph
 def test_graph_items_give_every_row_and_leave_no_process(tmp_path, monkeypatch):
-    monkeypatch.setenv('ROS_DOMAIN_ID', str(domains.lease()))
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(domains.of_this_test()))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     model, settings, parameters = bench.setup()
     try:

@@ -277,8 +277,9 @@ def test_colcon_build_installs_nodes_that_ros2_run_finds_and_starts(tmp_path):
     assert Path(module).is_relative_to(prefix), module
     assert Path(executables['controller']) == prefix / 'lib' / PACKAGE / 'controller'
     config = prefix / 'share' / PACKAGE / 'config'
-    env.update(ROS_DOMAIN_ID=str(domains.lease()), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               PYTHONUNBUFFERED='1', RCUTILS_LOGGING_BUFFERED_STREAM='0')
+    env.update(ROS_DOMAIN_ID=str(domains.of_this_test()),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1',
+               RCUTILS_LOGGING_BUFFERED_STREAM='0')
     log_path = tmp_path / 'controller.log'
     with open(log_path, 'w') as log:
         process = subprocess.Popen(
@@ -314,7 +315,7 @@ def test_colcon_symlink_install_runs_the_nodes_from_the_workspace_source(tmp_pat
     assert Path(module).resolve() == source.resolve(), module
     # The node runs and checks its parameters (no ROS graph needed for that).
     result = subprocess.run([executables['plant'], '--ros-args', '-p', 'mR:=-2.0'],
-                            env=dict(env, ROS_DOMAIN_ID=str(domains.lease()),
+                            env=dict(env, ROS_DOMAIN_ID=str(domains.of_this_test()),
                                      ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST'),
                             cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert result.returncode == 2, result.stderr
