@@ -2,6 +2,7 @@
 
 import json
 import pathlib
+import signal
 
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
@@ -19,6 +20,15 @@ def reference(name):
     if not path.is_file():
         pytest.fail(f'reference data {path} is missing: the tests compare with it')
     return json.loads(path.read_text())
+
+
+def pytest_configure(config):
+    """Take Ctrl-C as Python does, however the suite was started."""
+    # Started in the background of a shell without job control, pytest inherits SIGINT
+    # ignored, and so would every command it starts: the tests that interrupt one would
+    # wait in vain for it to end.
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture(scope='session')

@@ -452,10 +452,12 @@ def test_ctrl_c_turned_into_an_import_error_is_still_an_interrupt(monkeypatch, c
         raise ImportError('PyCapsule_Import could not import module "datetime"')
 
     monkeypatch.setattr(cli, 'resolve', lambda args: handler)
-    assert cli.main(['linearize', '--speed', '5']) == 130
-    assert capsys.readouterr().err == 'bike-lean: interrupted\n'
-    assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        assert cli.main(['linearize', '--speed', '5']) == 130
+        assert capsys.readouterr().err == 'bike-lean: interrupted\n'
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN     # a second Ctrl-C: quiet
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def test_an_import_error_of_its_own_is_an_internal_error(monkeypatch, capsys):
