@@ -9,7 +9,7 @@ from setuptools import setup
 
 package_name = 'bike_lean_ros'
 
-_executables = runpy.run_path(os.path.join(package_name, 'executables.py'))
+_executables = runpy.run_path(os.path.join(package_name, 'ros', 'executables.py'))
 EXECUTABLES = _executables['EXECUTABLES']
 CONSOLE_SCRIPTS = _executables['CONSOLE_SCRIPTS']
 

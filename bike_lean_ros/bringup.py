@@ -4,7 +4,7 @@ Start the whole graph (plant, controller, reference) and follow it to a summary.
 `launch` is not on the package index, so this script does its job. By default the three
 nodes run in this one process on one executor, as an rclcpp component container runs its
 components (`--processes one`); `--processes per-node` starts each as `python -m
-bike_lean_ros.nodes.<node>`. Either way every node gets `--ros-args --params-file
+bike_lean_ros.ros.nodes.<node>`. Either way every node gets `--ros-args --params-file
 <params>/bicycle.yaml --params-file <params>/controller.yaml --params-file
 <params>/<node>.yaml -p time_mode:=<mode>`, under the namespace given.
 
@@ -26,8 +26,8 @@ import subprocess
 import sys
 import time
 
-from bike_lean_ros import blas, limits, paths
-from bike_lean_ros.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL
+from bike_lean_ros.core import blas, limits, paths
+from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL
 from bike_lean_ros.model.parameters import ParameterError, read_yaml, ros_parameters
 
 NODES = ('plant', 'controller', 'reference')
@@ -272,7 +272,7 @@ class Graph:
         """Start the recorder and the nodes; build the monitor (and the nodes, if here)."""
         import rclpy
         from rclpy.signals import SignalHandlerOptions
-        from bike_lean_ros.nodes import runtime
+        from bike_lean_ros.ros import runtime
         args = self.args
         if args.record:
             self.spawn('recorder')
@@ -292,7 +292,7 @@ class Graph:
     def build(self, node):
         """Build one node in this process, with its own arguments (a component)."""
         import importlib
-        module = importlib.import_module(f'bike_lean_ros.nodes.{node}')
+        module = importlib.import_module(f'bike_lean_ros.ros.nodes.{node}')
         node_class = {'plant': 'PlantNode', 'controller': 'ControllerNode',
                       'reference': 'ReferenceNode'}[node]
         built = getattr(module, node_class)(
@@ -304,7 +304,7 @@ class Graph:
     def spawn(self, node):
         """Start one node in a process of its own (own session: bringup stops it)."""
         args = self.args
-        command = [sys.executable, '-m', f'bike_lean_ros.nodes.{node}', '--executor',
+        command = [sys.executable, '-m', f'bike_lean_ros.ros.nodes.{node}', '--executor',
                    args.executor] + graph_arguments(args.namespace) + node_arguments(
                        node, self.params_dir, args.mode, args.scenario, self.extra(node))
         self.children[node] = subprocess.Popen(command, start_new_session=True,
@@ -370,7 +370,7 @@ def follow(graph, args, stop, start):
 def main(argv=None):
     """Run the graph; returns the exit status."""
     blas.single_threaded()   # before the nodes load numpy
-    from bike_lean_ros.nodes.runtime import StopFlag
+    from bike_lean_ros.ros.runtime import StopFlag
     stop = StopFlag()      # from here on a signal only asks the loops to stop
     start = time.monotonic()
     args = build_parser().parse_args(argv)
@@ -382,7 +382,7 @@ def main(argv=None):
     graph = Graph(args, params_dir)
     status = 0
     try:
-        from bike_lean_ros.nodes import runtime
+        from bike_lean_ros.ros import runtime
         try:
             graph.start()
         except (ParameterError, *runtime.rcl_errors()) as error:

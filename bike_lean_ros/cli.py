@@ -19,8 +19,8 @@ import re
 import signal
 import sys
 
-from bike_lean_ros import blas, errors, limits, paths
-from bike_lean_ros.errors import BadInput, EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL, \
+from bike_lean_ros.core import blas, errors, limits, paths
+from bike_lean_ros.core.errors import BadInput, EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL, \
     EXIT_INTERRUPTED, quote
 
 blas.single_threaded()     # before a subcommand loads numpy
@@ -526,13 +526,13 @@ def build_parser():
     with_params(command('demo', 'bike_lean_ros.cli:cmd_demo', 'the ROS-free demonstration'))
 
     p = with_controller(with_params(command(
-        'figures', 'bike_lean_ros.figures:cmd_figures',
+        'figures', 'bike_lean_ros.analysis.figures:cmd_figures',
         "write the paper's Figures 3-7, two extra figures and summary.md")))
     p.add_argument('--out', required=True, help='output directory (created if missing)')
     p.add_argument('--rate', type=RATE, default=200.0,
                    help=f'control and sampling rate, {RATE.bounds} (default 200)')
 
-    p = command('bench', 'bike_lean_ros.bench:cmd_bench',
+    p = command('bench', 'bike_lean_ros.bench.report:cmd_bench',
                 'measure speed, timing and memory; print one Markdown table')
     p.add_argument('--quick', action='store_true',
                    help='short versions of every measurement (a smoke test, a few minutes)')
@@ -546,19 +546,19 @@ def build_parser():
                    'the timer reference, per-node; default 60, 60, 60, 30, 20; the 8 s '
                    'lockstep run of `bash scripts/main` stays 8 s)')
 
-    p = command('replay', 'bike_lean_ros.replay:cmd_replay',
+    p = command('replay', 'bike_lean_ros.ros.replay:cmd_replay',
                 'publish the reference topics of a bag into a live graph, on /clock')
     p.add_argument('bag', help='rosbag2 bag directory (as bringup --record writes)')
     p.add_argument('--namespace', type=namespace, default='',
                    help='ROS namespace of the graph')
 
     bag_params = 'bicycle parameter file, for the rear wheel radius of the speed references'
-    p = with_params(command('plot', 'bike_lean_ros.bagplot:cmd_plot',
+    p = with_params(command('plot', 'bike_lean_ros.analysis.plots:cmd_plot',
                             "the paper's Figures 3 and 4 and the ground path from a bag "
                             '(PNG)'), bag_params)
     p.add_argument('bag', help='rosbag2 bag directory (as bringup --record writes)')
     p.add_argument('--out', required=True, help='output directory (created if missing)')
-    p = with_params(command('compare', 'bike_lean_ros.bagplot:cmd_compare',
+    p = with_params(command('compare', 'bike_lean_ros.analysis.plots:cmd_compare',
                             'one Markdown table of tracking, torque, energy and falls per '
                             'bag'), bag_params)
     p.add_argument('bags', nargs='+', help='rosbag2 bag directories')

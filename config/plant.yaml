@@ -1,4 +1,4 @@
-# The plant node (bike_lean_ros/nodes/plant.py). Its step rate is `rate` of controller.yaml,
+# The plant node (bike_lean_ros/ros/nodes/plant.py). Its step rate is `rate` of controller.yaml,
 # which bringup passes to every node, so the control period is stated in one place.
 /**:
   ros__parameters:

@@ -1,4 +1,4 @@
-# The reference node (bike_lean_ros/nodes/reference.py).
+# The reference node (bike_lean_ros/ros/nodes/reference.py).
 /**:
   ros__parameters:
     time_mode: realtime   # realtime | paced | lockstep (lockstep also publishes the stamped reference)

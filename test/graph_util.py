@@ -59,8 +59,9 @@ class Graph:
             path = ROOT / 'config' / name
             if path.is_file():
                 params += ['--params-file', str(path)]
-        return self.start(f'{node}{namespace.replace("/", "_")}', f'bike_lean_ros.nodes.{node}',
-                          *params, *ros_args, namespace=namespace,
+        return self.start(f'{node}{namespace.replace("/", "_")}',
+                          f'bike_lean_ros.ros.nodes.{node}', *params, *ros_args,
+                          namespace=namespace,
                           args=('--executor', executor))
 
     def log(self, name):

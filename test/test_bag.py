@@ -21,8 +21,10 @@ import subprocess
 import sys
 import time
 
-from bike_lean_ros import bags, conventions, names, paths, sim
+from bike_lean_ros import sim
+from bike_lean_ros.analysis import bags
 from bike_lean_ros.control import config, modes, scenario
+from bike_lean_ros.core import conventions, names, paths
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
 import domains
@@ -334,7 +336,7 @@ def test_bag_curves_equal_the_ros_free_closed_loop_within_1e9(recording, ros_fre
 # --- what rosbags accepts of rclpy's bytes --------------------------------------------------
 
 def test_rosbags_rejects_rclpy_serialized_bytes_that_the_recorder_makes_canonical():
-    from bike_lean_ros.nodes import recorder
+    from bike_lean_ros.ros.nodes import recorder
     from rclpy.serialization import serialize_message
     from rosbags.serde import SerdeError
     from sensor_msgs.msg import JointState
@@ -366,7 +368,7 @@ def test_existing_path_is_refused_with_exit_2_and_left_untouched(tmp_path, proce
     assert result.returncode == 2
     assert result.stderr.startswith('bringup: error: --record:')
     assert 'exists already' in result.stderr
-    node = processes.start([sys.executable, '-m', 'bike_lean_ros.nodes.recorder', '--ros-args',
+    node = processes.start([sys.executable, '-m', 'bike_lean_ros.ros.nodes.recorder', '--ros-args',
                             '-p', f'path:={existing}'], graph_env())
     _, err = node.communicate(timeout=60)
     assert node.returncode == 2

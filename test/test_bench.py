@@ -1,7 +1,7 @@
 """
 Smoke test of bike-lean bench: every item at tiny sizes, no timing thresholds.
 
-Items 1-3 and 7 run through the functions of bench.py; the table must have every row, and
+Items 1-3 and 7 run through the functions of bench/; the table must have every row, and
 every figure must be positive and finite (ratios too, where a reference exists). The graph
 items 4-6 run their bringup runs and bare rclpy references for a fraction of a second each,
 in a ROS domain of their own, and leave no process behind.
@@ -11,7 +11,8 @@ import math
 import os
 import subprocess
 
-from bike_lean_ros import bench, cli
+from bike_lean_ros import cli
+from bike_lean_ros.bench import common, graph, micro, report
 from bike_lean_ros.model.bicycle import Bicycle
 import domains
 import pytest
@@ -23,18 +24,18 @@ GRID = {'rates': (100.0, 200.0), 'durations': (0.1, 0.2)}
 
 
 def test_ros_free_items_give_every_row_with_positive_finite_figures(tmp_path):
-    model, settings, parameters = bench.setup()
-    rows, raw = bench.ros_free_rows(model, settings, parameters, SIZES, GRID)
+    model, settings, parameters = common.setup()
+    rows, raw = report.ros_free_rows(model, settings, parameters, SIZES, GRID)
 
     items = [r.item for r in rows]
-    points = bench.growth_points(GRID)
+    points = micro.growth_points(GRID)
     assert points == [(100.0, 0.1), (100.0, 0.2), (200.0, 0.1), (200.0, 0.2)]
     assert items == ['1'] * 2 + ['2'] * 4 + ['3'] + ['7'] * len(points)
-    text = bench.table(rows)
+    text = report.table(rows)
     lines = text.splitlines()
     assert len(lines) == 2 + len(rows)
     for r, line in zip(rows, lines[2:]):
-        assert line.startswith(f'| {r.item} | {r.label} | {bench.fmt(r.value)} |')
+        assert line.startswith(f'| {r.item} | {r.label} | {report.fmt(r.value)} |')
         assert math.isfinite(r.value) and r.value > 0, r
         assert math.isfinite(r.reference_value) and r.reference_value > 0, r
         assert math.isfinite(r.ratio) and r.ratio > 0, r
@@ -44,12 +45,12 @@ def test_ros_free_items_give_every_row_with_positive_finite_figures(tmp_path):
         assert not measured['fallen']
 
     png = tmp_path / 'growth.png'
-    bench.plot_growth(raw['growth'], png, title='smoke test')
+    micro.plot_growth(raw['growth'], png, title='smoke test')
     assert png.read_bytes().startswith(PNG_MAGIC)
 
 
 def test_cli_startup_row_times_help_against_importing_rclpy():
-    rows = bench.bench_cli_startup(repeats=1)
+    rows = report.bench_cli_startup(repeats=1)
     assert [r.item for r in rows] == ['8']
     r, = rows
     assert 'bike-lean --help' in r.label and 'import rclpy' in r.reference
@@ -58,12 +59,12 @@ def test_cli_startup_row_times_help_against_importing_rclpy():
 
 
 def test_lambdified_reference_evaluates_the_same_terms():
-    model, _, _ = bench.setup()
-    reference, derive_seconds, lambdify_seconds = bench.lambdified_terms()
-    state = bench.sample_state(model)
+    model, _, _ = common.setup()
+    reference, derive_seconds, lambdify_seconds = micro.lambdified_terms()
+    state = micro.sample_state(model)
     python_model = Bicycle(model.parameters, compiled=False)
     ours = python_model.state_derivative(state, (1.0, 0.5))
-    with bench.terms_of(reference):
+    with micro.terms_of(reference):
         theirs = python_model.state_derivative(state, (1.0, 0.5))
     assert max(abs(ours - theirs)) <= 1e-12 * max(abs(ours))
     assert derive_seconds > 0 and lambdify_seconds > 0
@@ -77,7 +78,7 @@ def test_lambdified_reference_evaluates_the_same_terms():
 def test_bench_subcommand_takes_its_options():
     args = cli.build_parser().parse_args(['bench', '--quick', '--out', 'x', '--soak',
                                           '--graph-seconds', '2.5'])
-    assert cli.resolve(args) is bench.cmd_bench
+    assert cli.resolve(args) is report.cmd_bench
     assert (args.quick, args.out, args.soak, args.graph_seconds) == (True, 'x', True, 2.5)
     args = cli.build_parser().parse_args(['bench'])
     assert (args.quick, args.out, args.soak, args.graph_seconds) == (False, None, False, None)
@@ -99,9 +100,9 @@ def _children():
 def test_graph_items_give_every_row_and_leave_no_process(tmp_path, monkeypatch):
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domains.of_this_test()))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    model, settings, parameters = bench.setup()
+    model, settings, parameters = common.setup()
     try:
-        rows, raw = bench.ros_rows(tmp_path, GRAPH_SIZES, model, settings, parameters)
+        rows, raw = graph.ros_rows(tmp_path, GRAPH_SIZES, model, settings, parameters)
     finally:
         left = _children()
     assert not left, left
@@ -120,12 +121,12 @@ def test_graph_items_give_every_row_and_leave_no_process(tmp_path, monkeypatch):
         assert not run['fell'] and run['zero_torque_ticks'] == 0, name
         assert run['ticks'] > 0 and run['per_tick_s'] > 0 and run['startup_s'] > 0, name
         assert run['rss_mb']['bringup'] > 0, name
-    assert runs['paced_busy']['busy'] == bench.BUSY
+    assert runs['paced_busy']['busy'] == common.BUSY
     assert set(runs['paced_per_node']['rss_mb']) == {'bringup', 'plant', 'controller',
                                                      'reference'}
     for kind in ('events', 'single'):
         assert len(raw['lockstep']['round_trips_s'][kind]) == GRAPH_SIZES['pings']
-    lines = bench.target_lines(raw)
+    lines = report.target_lines(raw)
     assert len(lines) == 11 and all(('(met)' in x) != ('NOT met' in x) for x in lines)
 
 
@@ -133,7 +134,7 @@ def test_arrival_statistics_count_late_ticks_and_jitter():
     period = 0.005
     stamps = [i * 5_000_000 for i in range(5)]
     times = [0.0, 0.005, 0.0101, 0.0185, 0.0235]   # one gap of 8.4 ms: late
-    stats = bench.arrival_statistics(list(zip(times, stamps)), period)
+    stats = graph.arrival_statistics(list(zip(times, stamps)), period)
     assert stats['intervals'] == 4
     assert stats['late_percent'] == 25.0
     assert stats['stamp_gaps'] == 0

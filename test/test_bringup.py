@@ -8,8 +8,9 @@ import subprocess
 import sys
 import time
 
-from bike_lean_ros import conventions, paths, sim
+from bike_lean_ros import sim
 from bike_lean_ros.control import config, modes, scenario, tracking
+from bike_lean_ros.core import conventions, paths
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
 from conftest import ROOT

@@ -5,7 +5,8 @@ import json
 import subprocess
 import sys
 
-from bike_lean_ros import names, sim
+from bike_lean_ros import sim
+from bike_lean_ros.core import names
 from conftest import reference, ROOT
 import numpy as np
 import pytest

@@ -4,8 +4,9 @@ import json
 import subprocess
 import sys
 
-from bike_lean_ros import names, sim
+from bike_lean_ros import sim
 from bike_lean_ros.control import config, lqr, modes, scenario
+from bike_lean_ros.core import names
 from bike_lean_ros.model import linear
 from bike_lean_ros.model.parameters import ParameterError
 from conftest import reference, ROOT

@@ -2,7 +2,7 @@
 
 import math
 
-from bike_lean_ros import conventions
+from bike_lean_ros.core import conventions
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation

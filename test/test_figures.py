@@ -1,6 +1,6 @@
 """figures.write_figures writes every figure as a PNG and a summary of what it measured."""
 
-from bike_lean_ros import figures
+from bike_lean_ros.analysis import figures
 
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 

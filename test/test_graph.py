@@ -6,9 +6,10 @@ import pathlib
 import subprocess
 import sys
 
-from bike_lean_ros import conventions, names, sim
+from bike_lean_ros import sim
 from bike_lean_ros.control import config, modes, scenario
-from bike_lean_ros.nodes import common
+from bike_lean_ros.core import conventions, names
+from bike_lean_ros.ros import common
 from conftest import ROOT
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist

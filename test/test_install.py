@@ -20,7 +20,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = 'bike_lean_ros'
-_EXECUTABLES_PY = runpy.run_path(str(ROOT / PACKAGE / 'executables.py'))
+_EXECUTABLES_PY = runpy.run_path(str(ROOT / PACKAGE / 'ros' / 'executables.py'))
 EXECUTABLES = _EXECUTABLES_PY['EXECUTABLES']
 CONSOLE_SCRIPTS = _EXECUTABLES_PY['CONSOLE_SCRIPTS']
 START_DEADLINE = 120.0   # [s] for a node to log its start line (numba, a loaded machine)
@@ -87,11 +87,11 @@ def test_install_contains_marker_package_xml_and_every_config_yaml(prefix):
 
 def test_every_node_module_and_bringup_is_an_executable():
     # A node module is one whose main() runs a node; common and runtime serve them.
-    nodes = {path.stem for path in (ROOT / PACKAGE / 'nodes').glob('*.py')
+    nodes = {path.stem for path in (ROOT / PACKAGE / 'ros' / 'nodes').glob('*.py')
              if 'runtime.run(' in path.read_text()}
     assert nodes == {'plant', 'controller', 'reference', 'recorder'}
     for name in nodes:
-        assert EXECUTABLES[name] == f'{PACKAGE}.nodes.{name}:main'
+        assert EXECUTABLES[name] == f'{PACKAGE}.ros.nodes.{name}:main'
     assert EXECUTABLES['bringup'] == f'{PACKAGE}.bringup:main'
     assert sorted(EXECUTABLES) == sorted(nodes | {'bringup'})
 

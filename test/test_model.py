@@ -2,8 +2,9 @@
 
 import json
 
-from bike_lean_ros import names, paths, sim
+from bike_lean_ros import sim
 from bike_lean_ros.control import config, modes, scenario
+from bike_lean_ros.core import names, paths
 from bike_lean_ros.model import linear
 from bike_lean_ros.model.bicycle import Bicycle, COORDINATE_INDEX, PitchError
 from conftest import reference

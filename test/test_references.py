@@ -5,8 +5,9 @@ import math
 import subprocess
 import sys
 
-from bike_lean_ros import conventions, paths, sim
+from bike_lean_ros import sim
 from bike_lean_ros.control import config, modes, references, scenario
+from bike_lean_ros.core import conventions, paths
 from bike_lean_ros.model import linear
 from conftest import ROOT
 import numpy as np

@@ -12,7 +12,8 @@ import random
 import signal
 import time
 
-from bike_lean_ros import bags, cli
+from bike_lean_ros import cli
+from bike_lean_ros.analysis import bags
 from bike_lean_ros.control import config
 from conftest import BICYCLE_YAML, ROOT
 from geometry_msgs.msg import Twist

@@ -7,8 +7,8 @@ node declares the same names from this table. The defaults are the paper's desig
 
 from dataclasses import dataclass
 
-from bike_lean_ros import limits
-from bike_lean_ros.errors import quote, quote_text
+from bike_lean_ros.core import limits
+from bike_lean_ros.core.errors import quote, quote_text
 from bike_lean_ros.model.parameters import check_number, ParameterError, read_yaml, \
     ros_parameters
 

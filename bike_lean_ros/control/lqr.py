@@ -15,7 +15,7 @@ at start and live, so it stays out of the node's start-up.
 
 from dataclasses import dataclass
 
-from bike_lean_ros import names
+from bike_lean_ros.core import names
 import numpy as np
 from scipy import linalg
 

@@ -14,8 +14,8 @@ An `Actuator` (saturation and a first-order lag) can follow any of them.
 
 import math
 
-from bike_lean_ros import names
 from bike_lean_ros.control.lqr import design_lqi, design_lqr
+from bike_lean_ros.core import names
 from bike_lean_ros.model import linear
 import numpy as np
 

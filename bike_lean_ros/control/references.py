@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 import math
 import time
 
-from bike_lean_ros import conventions
+from bike_lean_ros.core import conventions
 from bike_lean_ros.model import linear
 import numpy as np
 from scipy import linalg

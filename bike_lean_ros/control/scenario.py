@@ -23,9 +23,9 @@ import bisect
 from dataclasses import dataclass, field
 import math
 
-from bike_lean_ros import names
 from bike_lean_ros.control.config import MAX_DURATION, MAX_SPEED, MAX_YAW_RATE, MIN_SPEED
-from bike_lean_ros.errors import quote, quote_text
+from bike_lean_ros.core import names
+from bike_lean_ros.core.errors import quote, quote_text
 from bike_lean_ros.model.parameters import check_number, check_range, ParameterError, \
     read_yaml
 

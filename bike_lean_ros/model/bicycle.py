@@ -10,14 +10,14 @@ speeds (x, y, yaw, pitch and front wheel rates):
     (T' M T) du_ind/dt = T' (f - M w),  w_dep = -A_dep^-1 dA/dt u.
 
 Every function accepts complex input, so derivatives can be taken by complex step.
-States and units are those of `bike_lean_ros.names` (benchmark signs: x forward, y right,
+States and units are those of `bike_lean_ros.core.names` (benchmark signs: x forward, y right,
 z down, positive yaw turns right).
 """
 
 import cmath
 import math
 
-from bike_lean_ros import names
+from bike_lean_ros.core import names
 from bike_lean_ros.model import _generated_eom as eom
 from bike_lean_ros.model.layout import ANGLE_COORDINATES, ANGLE_STATES, \
     CONFIG_COORDINATES, CONFIGURATION_BLOCKS, CONFIGURATION_NONZERO, CONFIGURATION_SIZE, \

@@ -18,7 +18,7 @@ import importlib.util
 import math
 import pathlib
 
-from bike_lean_ros import names
+from bike_lean_ros.core import names
 from bike_lean_ros.model import _generated_eom as eom
 from bike_lean_ros.model import layout
 import numba
@@ -478,7 +478,7 @@ def warm_up():
     """
     import time
 
-    from bike_lean_ros import paths
+    from bike_lean_ros.core import paths
     from bike_lean_ros.model.bicycle import Bicycle
     from bike_lean_ros.model.parameters import BicycleParameters
 

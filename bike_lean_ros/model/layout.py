@@ -8,7 +8,7 @@ The one place for these index facts; `bicycle.py` (Python, any number type) and
 `compiled.py` (numba, real numbers) both read them.
 """
 
-from bike_lean_ros import names
+from bike_lean_ros.core import names
 from bike_lean_ros.model import _generated_eom as eom
 import numpy as np
 

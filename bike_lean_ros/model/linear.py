@@ -8,7 +8,7 @@ Meijaard 2007 come out to about 1e-15.
 
 from dataclasses import dataclass
 
-from bike_lean_ros import names
+from bike_lean_ros.core import names
 from bike_lean_ros.model.bicycle import COORDINATE_INDEX
 import numpy as np
 

@@ -14,7 +14,7 @@ import pathlib
 import re
 import stat
 
-from bike_lean_ros.errors import BadInput, quote, quote_text
+from bike_lean_ros.core.errors import BadInput, quote, quote_text
 from bike_lean_ros.model._generated_eom import PARAMETER_NAMES
 import yaml
 

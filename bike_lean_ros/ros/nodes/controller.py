@@ -21,12 +21,12 @@ import array
 import math
 import time
 
-from bike_lean_ros import conventions, names
 from bike_lean_ros.control import config, modes, references, tracking
 from bike_lean_ros.control.lqr import DesignError
+from bike_lean_ros.core import conventions, names
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.nodes import common, runtime
+from bike_lean_ros.ros import common, runtime
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist, TwistStamped
 import numpy as np

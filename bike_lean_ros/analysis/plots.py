@@ -16,8 +16,9 @@ import math
 import pathlib
 import sys
 
-from bike_lean_ros import bags, conventions
-from bike_lean_ros.errors import BadInput, EXIT_BAD_INPUT
+from bike_lean_ros.analysis import bags
+from bike_lean_ros.core import conventions
+from bike_lean_ros.core.errors import BadInput, EXIT_BAD_INPUT
 from bike_lean_ros.model.parameters import BicycleParameters
 import numpy as np
 

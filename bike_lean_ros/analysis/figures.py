@@ -22,10 +22,11 @@ SI units throughout: x forward, y right, z down, a positive yaw rate turns right
 import math
 import pathlib
 
-from bike_lean_ros import names, paths, sim
+from bike_lean_ros import sim
 from bike_lean_ros.control import config, modes
 from bike_lean_ros.control import scenario as scenarios
-from bike_lean_ros.errors import BadInput
+from bike_lean_ros.core import names, paths
+from bike_lean_ros.core.errors import BadInput
 from bike_lean_ros.model import linear
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters

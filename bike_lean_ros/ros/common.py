@@ -2,13 +2,13 @@
 What the nodes share: parameter declaration and messages to and from model states.
 
 Nodes only translate: messages, parameters and time to the ROS-free core. All sign and axis
-changes go through `bike_lean_ros.conventions`; how a node spins is `nodes/runtime.py`.
+changes go through `bike_lean_ros.core.conventions`; how a node spins is `ros/runtime.py`.
 """
 
 import math
 import time
 
-from bike_lean_ros import conventions, limits, names, paths
+from bike_lean_ros.core import conventions, limits, names, paths
 from bike_lean_ros.model.layout import COORDINATE_INDEX as C
 from bike_lean_ros.model.parameters import BicycleParameters, ParameterError, \
     ros_parameters

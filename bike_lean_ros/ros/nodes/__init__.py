@@ -1,5 +1,5 @@
 """The ROS 2 nodes: thin shells that translate messages, parameters and time to the core."""
 
-from bike_lean_ros import blas
+from bike_lean_ros.core import blas
 
 blas.single_threaded()     # before any node module loads numpy

@@ -1,17 +1,17 @@
 """
-The ROS-free simulation: the plant's step, and the closed loop that the ROS graph reproduces.
+The plant's step: the bicycle's state and simulation time, one control period at a time.
 
 The plant integrates the nonlinear model over one control period with the torques held
 (zero-order hold) with DOP853: compiled (`Bicycle.integrate`, carrying its step
 size from tick to tick), or scipy's `solve_ivp` for a model built with `compiled=False`.
-`Plant.step` is the one step function: the ROS plant node calls it every tick, and `run`
-calls it here, so the two agree step for step.
+`Plant.step` is the one step function: the ROS plant node calls it every tick, and
+`sim.loop.run` calls it, so the two agree step for step.
 """
 
 from dataclasses import dataclass, field
 import math
 
-from bike_lean_ros import names
+from bike_lean_ros.core import names
 from bike_lean_ros.model.bicycle import PitchError
 import numpy as np
 
@@ -172,139 +172,3 @@ def initial_state(model, values=None):
             raise ValueError(f'{name} must be zero for the rigid-rider model')
         state[names.FULL_STATE_INDEX[name]] = float(value)
     return state
-
-
-_WHEEL_RATE = names.FULL_STATE_INDEX['rear_wheel_rate']
-CSV_COLUMNS = (('time',) + names.FULL_STATES + ('pitch', 'yaw_rate', 'pitch_rate',
-               'front_wheel_rate') + names.INPUTS
-               + ('yaw_rate_ref', 'rear_wheel_rate_ref', 'speed', 'energy'))
-
-
-_NO_OUTPUTS = {name: math.nan for name in ('pitch', 'yaw_rate', 'pitch_rate',
-                                           'front_wheel_rate', 'energy')}
-
-
-def record(model, time, state, torques, reference, out=None):
-    """One row of the simulation output, in the order of CSV_COLUMNS (`out`: outputs)."""
-    if out is None:
-        try:
-            out = model.outputs(state)
-        except PitchError:
-            out = _NO_OUTPUTS      # a state that no pitch grounds: outputs unknown
-    speed = -state[_WHEEL_RATE] * model.parameters['rR']
-    return [time, *state.tolist(), out['pitch'], out['yaw_rate'], out['pitch_rate'],
-            out['front_wheel_rate'], *torques, *reference, speed, out['energy']]
-
-
-@dataclass
-class Run:
-    """The result of a simulation: rows of CSV_COLUMNS and whether and when it fell."""
-
-    rows: list
-    fallen: bool
-    fall_time: float
-    failure: str = None     # why the integration failed, if it did
-
-    @property
-    def table(self):
-        """Return the rows as a float array, columns as CSV_COLUMNS."""
-        return np.array(self.rows, dtype=float)
-
-    def column(self, name):
-        """One column by its name in CSV_COLUMNS."""
-        return self.table[:, CSV_COLUMNS.index(name)]
-
-    def write_csv(self, path):
-        """Write the run with a header naming each column and its unit."""
-        np.savetxt(path, self.table, delimiter=',', header=csv_header(), comments='',
-                   fmt='%.17g')
-
-
-def csv_header():
-    """Return the CSV header line (without newline): each column's name and unit."""
-    return ','.join(names.column(name) for name in CSV_COLUMNS)
-
-
-def csv_line(row):
-    """One CSV line of a row (with newline), formatted as `Run.write_csv` formats it."""
-    return ','.join('%.17g' % value for value in row) + '\n'
-
-
-def check_steps(duration, dt):
-    """Return the number of periods of `dt` in `duration`; ValueError if not whole."""
-    if not (math.isfinite(duration) and math.isfinite(dt) and duration > 0 and dt > 0):
-        raise ValueError(f'duration {duration} s and step {dt} s must be positive and finite')
-    steps = int(round(duration / dt))
-    if steps < 1 or abs(steps * dt - duration) > 1e-9 * max(1.0, duration):
-        raise ValueError(f'duration {duration} s is not a whole number of steps of {dt} s')
-    return steps
-
-
-def run(model, state, duration, dt, controller=None, reference=None, on_row=None,
-        keep_rows=True):
-    """
-    Simulate `duration` [s] in control periods of `dt` [s].
-
-    `controller(time, state, outputs) -> torques` (outputs: `model.outputs(state)`) is
-    evaluated at the start of every period and held (zero-order hold); without one the
-    torques are zero. `reference(time) -> (yaw rate,
-    rear wheel rate)` is only recorded here (the controller reads its own). Stops early if
-    the bicycle falls; a state that starts past the fall limit (or that no pitch grounds)
-    is fallen at t = 0, with its one row. `on_row(row)` sees each row as it is made (to
-    write it out as the run goes); with `keep_rows` False the Run keeps only the last row.
-    """
-    plant = Plant(model, state)
-    steps = check_steps(duration, dt)
-    rows = []
-    plant.check_start()
-    for k in range(steps + 1):
-        time = k * dt
-        if plant.fallen and k == 0:
-            out = None      # record() computes what it can (nan where no pitch exists)
-            torques = (0.0, 0.0)
-        else:
-            out = plant.outputs()
-            torques = ((0.0, 0.0) if controller is None
-                       else controller(time, plant.state, out))
-        ref = (math.nan, math.nan) if reference is None else reference(time)
-        row = record(model, time, plant.state, torques, ref, out)
-        if keep_rows or not rows:
-            rows.append(row)
-        else:
-            rows[0] = row
-        if on_row is not None:
-            on_row(row)
-        if k == steps or plant.fallen:
-            break
-        plant.step(torques, dt)
-        plant.time = (k + 1) * dt  # no accumulated rounding in the clock
-    return Run(rows, plant.fallen, plant.fall_time, plant.failure)
-
-
-def measured_outputs(state, outputs):
-    """Return the controlled outputs z = (yaw rate, rear wheel rate) [rad/s] of a state."""
-    return (outputs['yaw_rate'], state[names.FULL_STATE_INDEX['rear_wheel_rate']])
-
-
-def paper_states(state):
-    """Return the paper's seven states (names.STATES) of a full state vector."""
-    return state[:len(names.STATES)]
-
-
-def closed_loop(model, controller, scenario, rate, on_row=None, keep_rows=True):
-    """
-    Run a scenario with a controller at `rate` [Hz], zero-order hold on the torques.
-
-    The controller sees the state and outputs at the start of each tick and the reference
-    in force then; this is what the ROS graph does in lockstep. `on_row`, `keep_rows`: as
-    in `run`.
-    """
-    controller.reset()
-    dt = 1.0 / rate
-
-    def law(time, state, outputs):
-        return controller(paper_states(state), measured_outputs(state, outputs),
-                          scenario.reference(time))
-    return run(model, initial_state(model, scenario.initial), scenario.duration, dt,
-               controller=law, reference=scenario.reference, on_row=on_row,
-               keep_rows=keep_rows)

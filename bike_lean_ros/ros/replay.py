@@ -17,8 +17,8 @@ import signal
 import sys
 import time
 
-from bike_lean_ros import bags
-from bike_lean_ros.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED
+from bike_lean_ros.analysis import bags
+from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED
 LINGER = 1.0     # [s wall] after the last message, so that it is delivered before exiting
 QUEUE = 1000
 
@@ -51,7 +51,7 @@ def play(events, namespace='', state=None):
     from rosgraph_msgs.msg import Clock
     typestore = get_typestore(Stores.ROS2_JAZZY)
     from rclpy.signals import SignalHandlerOptions
-    from bike_lean_ros.nodes.runtime import StopFlag
+    from bike_lean_ros.ros.runtime import StopFlag
     # SIGINT sets a flag the loop looks at: rclpy's handler would shut the context down
     # under the node (rcl then prints about its logger), Python's raise anywhere.
     stop = StopFlag()

@@ -6,8 +6,8 @@ PACKAGE = 'bike_lean_ros'
 
 
 def config_dir():
-    """Return config/: next to the package in a checkout, else share/bike_lean_ros/config."""
-    source = pathlib.Path(__file__).resolve().parent.parent / 'config'
+    """Return config/: beside the package in a checkout, else share/bike_lean_ros/config."""
+    source = pathlib.Path(__file__).resolve().parents[2] / 'config'
     if (source / 'bicycle.yaml').is_file():
         return source
     from ament_index_python.packages import get_package_share_directory

@@ -29,9 +29,9 @@ import signal
 import sys
 import time
 
-from bike_lean_ros.bags import EXPECTED_TYPES
+from bike_lean_ros.analysis.bags import EXPECTED_TYPES
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.nodes import common, runtime
+from bike_lean_ros.ros import common, runtime
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry

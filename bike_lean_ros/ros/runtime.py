@@ -4,7 +4,7 @@ How the nodes run: the executor, signals, and main() of one node alone.
 Every node spins on rclpy's C++ `EventsExecutor` (dispatch from the middleware's callbacks,
 no wait sets rebuilt each spin: a fraction of the CPU of `SingleThreadedExecutor`), or on
 `SingleThreadedExecutor` with `--executor single`. A node runs alone (`ros2 run`, `python -m
-bike_lean_ros.nodes.<node>`) through `run`, or with the others in one process and one
+bike_lean_ros.ros.nodes.<node>`) through `run`, or with the others in one process and one
 executor (bringup's default), where bringup builds the nodes with their own `cli_args`, as
 an rclcpp component container does.
 
@@ -17,7 +17,7 @@ import signal
 import sys
 import time
 
-from bike_lean_ros.errors import EXIT_BAD_INPUT
+from bike_lean_ros.core.errors import EXIT_BAD_INPUT
 from bike_lean_ros.model.parameters import ParameterError
 
 EXECUTORS = ('events', 'single')

@@ -15,9 +15,9 @@ own (use_sim_time stays false): the plant's `clock` messages are its time.
 """
 
 
-from bike_lean_ros import conventions
 from bike_lean_ros.control import scenario
-from bike_lean_ros.nodes import common, runtime
+from bike_lean_ros.core import conventions
+from bike_lean_ros.ros import common, runtime
 from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import math
 import pathlib
 
-from bike_lean_ros import conventions
-from bike_lean_ros.errors import BadInput, quote_text
+from bike_lean_ros.core import conventions
+from bike_lean_ros.core.errors import BadInput, quote_text
 import numpy as np
 
 REFERENCE_TOPICS = ('yaw_rate_ref', 'speed_ref', 'cmd_vel', 'reference')

@@ -25,13 +25,14 @@ the initial state, time runs on) and ~/pause.
 import math
 import time
 
-from bike_lean_ros import conventions, sim
+from bike_lean_ros import sim
 from bike_lean_ros.control import scenario
-from bike_lean_ros.errors import EXIT_FAILURE
+from bike_lean_ros.core import conventions
+from bike_lean_ros.core.errors import EXIT_FAILURE
 from bike_lean_ros.model.bicycle import Bicycle, PitchError
 from bike_lean_ros.model.layout import COORDINATE_INDEX
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.nodes import common, runtime
+from bike_lean_ros.ros import common, runtime
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult

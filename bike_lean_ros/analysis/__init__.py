@@ -1,0 +1,1 @@
+"""Reading runs back: bags, plots, the figures and their summary."""

@@ -1,0 +1,35 @@
+"""
+`bike-lean bench`: one table of how fast and how steady the simulator is on this machine.
+
+Every figure is measured in the same run, each timing beside a reference measured alongside
+it (or, where the reference is a definition such as real time, that definition), and the
+ratio of the two:
+
+1. the state derivative against a `sympy.lambdify(..., cse=True)` evaluation of the same
+   equations of motion, freshly derived with `codegen.generate_eom.derive()` (nothing is
+   cached across runs), both through the same numeric elimination;
+2. the 8 s paper scenario without ROS (lqr at 200 Hz), one LQR design, the 91-point
+   gain schedule;
+3. the 10 s torque-free simulation of the rigid-rider bicycle at 5 m/s;
+4. the lockstep graph (bringup, one process on EventsExecutor, the default): wall time per
+   control tick against the bare rclpy round trip of one JointState between two processes
+   on EventsExecutor (and on SingleThreadedExecutor, for context; the graph on that
+   executor and with a process per node too); the wall time of `bash scripts/main`
+   (`bringup --mode lockstep --duration 8`) and of a 60 s run, start-up included, against
+   real time; the start-up, bringup's start to the plant's first tick;
+5. the paced graph at 200 Hz, quiet and beside two CPU-bound processes (the achieved real
+   time factor, falls, zero-torque and late ticks), and the realtime graph: late ticks and
+   jitter of its /clock against a bare rclpy 200 Hz wall timer in its own process,
+   measured the same way;
+6. the whole graph's resident memory (one process: bringup's; a process per node for
+   comparison) and CPU per simulated second, of the one process and of each node's own;
+7. how cost grows with control rate and duration (and a log-log PNG with --out);
+8. the start of the command line: `bike-lean --help` against `python -c 'import rclpy'`.
+
+`--soak` adds the 10-minute realtime soak of issue 6 (random seeded cmd_vel references,
+memory sampled every 10 s). ROS processes run with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+(unless set) in the ROS_DOMAIN_ID of the environment (default 0), and are always stopped
+by their process ids. The references of items 4-6 are bare rclpy processes (HELPER: rclpy
+and the message packages only, none of this package). `--quick` and `--graph-seconds`
+shorten the graph runs.
+"""

@@ -1,0 +1,163 @@
+"""Constants, the table's rows, the machine and the set-up that every benchmark item uses."""
+
+from dataclasses import dataclass
+import math
+import os
+import pathlib
+import platform
+import sys
+import time
+
+from bike_lean_ros.control import config
+from bike_lean_ros.control import scenario as scenarios
+from bike_lean_ros.core import paths
+from bike_lean_ros.model.bicycle import Bicycle, kernels
+from bike_lean_ros.model.parameters import BicycleParameters
+import numpy as np
+
+PAPER_DURATION = 8.0        # [s] the paper scenario
+FREE_DURATION = 10.0        # [s] torque-free run of issue 2
+FREE_SPEED = 5.0            # [m/s]
+FREE_DT = 0.01              # [s]
+DESIGN_SPEED = 7.0          # [m/s]
+PING_COUNT = 2000
+LATE = 1.5                  # an inter-arrival above LATE periods is a late tick
+SOAK_DURATION = 600.0       # [s]
+SOAK_SAMPLE = 10.0          # [s wall] between memory samples
+SOAK_SEED = 6
+SOAK_INTERVAL = (2.0, 5.0)  # [s wall] between cmd_vel changes
+SOAK_SPEEDS = (4.0, 8.0)    # [m/s]
+SOAK_YAW_RATES = (-0.2, 0.2)  # [rad/s] REP 103
+JOINT_NAMES = ('steer', 'rider_lean', 'rear_wheel', 'front_wheel')
+GRAPH_NODES = ('plant', 'controller', 'reference')
+PAPER_REPEATS = 5
+BUSY = 2                    # CPU-bound processes beside the loaded paced run
+EXECUTOR_NAMES = {'events': 'EventsExecutor', 'single': 'SingleThreadedExecutor'}
+
+# Item 7: every control rate at every duration (the --quick grid is a corner of it).
+GROWTH_GRID = {
+    'full': {'rates': (100.0, 200.0, 500.0, 1000.0), 'durations': (8.0, 80.0, 800.0)},
+    'quick': {'rates': (100.0, 200.0), 'durations': (8.0,)},
+}
+# Durations [s simulated] of the graph runs: lockstep (the 8 s of `bash scripts/main`) and
+# lockstep_long, paced (quiet, and beside BUSY busy processes), realtime and its reference
+# timer (ticker), per_node (the paced run with a process per node, for RSS and CPU).
+SIZES = {
+    'full': {'calls': 2000, 'repeats': 7, 'pings': PING_COUNT, 'schedule': True,
+             'lockstep': 8.0, 'lockstep_long': 60.0, 'paced': 60.0, 'realtime': 60.0,
+             'ticker': 30.0, 'per_node': 20.0},
+    'quick': {'calls': 300, 'repeats': 3, 'pings': 300, 'schedule': True,
+              'lockstep': 8.0, 'lockstep_long': 10.0, 'paced': 10.0, 'realtime': 10.0,
+              'ticker': 5.0, 'per_node': 5.0},
+}
+GRAPH_RUNS = ('lockstep_long', 'paced', 'realtime', 'ticker', 'per_node')
+
+
+class BenchError(RuntimeError):
+    """A benchmark step that could not be measured (a process failed); the message says why."""
+
+
+@dataclass
+class Row:
+    """One line of the table: a measured value beside its reference and their ratio."""
+
+    item: str
+    label: str
+    value: float
+    unit: str
+    reference: str = ''
+    reference_value: float = math.nan
+    ratio: float = math.nan
+    note: str = ''
+
+    def as_dict(self):
+        """Return the row as a JSON-ready dict (NaN as None)."""
+        out = dict(self.__dict__)
+        for key in ('value', 'reference_value', 'ratio'):
+            out[key] = None if not math.isfinite(out[key]) else float(out[key])
+        return out
+
+
+def row(item, label, value, unit, reference='', reference_value=math.nan, note=''):
+    """Build a Row whose ratio is value / reference_value."""
+    ratio = value / reference_value if reference_value and math.isfinite(
+        reference_value) else math.nan
+    return Row(item, label, float(value), unit, reference, float(reference_value), ratio, note)
+
+
+def log(message):
+    """Progress on stderr (the table goes to stdout)."""
+    print(f'bench: {message}', file=sys.stderr, flush=True)
+
+
+# -- the machine ---------------------------------------------------------------------------
+def machine():
+    """Return CPU model, core counts, load and the versions that the figures depend on."""
+    import scipy
+    cpu = platform.processor() or 'unknown'
+    try:
+        for line in pathlib.Path('/proc/cpuinfo').read_text().splitlines():
+            if line.startswith('model name'):
+                cpu = line.split(':', 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        usable = len(os.sched_getaffinity(0))
+    except AttributeError:
+        usable = os.cpu_count()
+    return {
+        'cpu': cpu, 'cores': os.cpu_count(), 'usable_cores': usable,
+        'load_average': list(os.getloadavg()),
+        'python': platform.python_version(), 'numpy': np.__version__,
+        'scipy': scipy.__version__, 'platform': platform.platform(),
+    }
+
+
+def machine_lines(info):
+    """Return the lines printed above the table."""
+    load = ', '.join(f'{v:.2f}' for v in info['load_average'])
+    return [f'- CPU: {info["cpu"]}',
+            f'- cores: {info["cores"]} ({info["usable_cores"]} usable by this process); '
+            f'load average at start {load}',
+            f'- Python {info["python"]}, numpy {info["numpy"]}, scipy {info["scipy"]}; '
+            f'{info["platform"]}']
+
+
+# -- setup ---------------------------------------------------------------------------------
+def setup():
+    """
+    Return the paper's model (leaning rider), the default controller settings, params.
+
+    Loads the compiled kernels first (numba's cache), so that no timing includes that.
+    """
+    seconds = kernels().warm_up()
+    log(f'compiled kernels ready in {seconds:.1f} s')
+    parameters = BicycleParameters.from_yaml(paths.config_file('bicycle.yaml'))
+    settings = config.load(paths.config_file('controller.yaml'))
+    return Bicycle(parameters), dict(settings, mode='lqr'), parameters
+
+
+def paper_scenario(parameters, duration=PAPER_DURATION):
+    """Return the paper scenario, run for `duration` [s]."""
+    play = scenarios.load(paths.config_file('scenarios/paper.yaml'), parameters['rR'])
+    play.duration = duration
+    return play
+
+
+def best_per_call(functions, number, repeats):
+    """Seconds per call of each function: best of `repeats` runs of `number`, interleaved."""
+    best = [math.inf] * len(functions)
+    for _ in range(repeats):
+        for i, function in enumerate(functions):
+            start = time.perf_counter()
+            for _ in range(number):
+                function()
+            best[i] = min(best[i], (time.perf_counter() - start) / number)
+    return best
+
+
+def timed(function):
+    start = time.perf_counter()
+    result = function()
+    return time.perf_counter() - start, result

@@ -1,0 +1,367 @@
+"""Items 4-6: the lockstep, paced and realtime graph, memory and CPU, against bare rclpy."""
+
+import json
+import math
+import pathlib
+import re
+import subprocess
+import time
+
+from bike_lean_ros.bench.common import BenchError, BUSY, EXECUTOR_NAMES, LATE, log, PING_COUNT, row
+from bike_lean_ros.bench.processes import bringup_command, busy_processes, cpu_seconds, \
+    helper_command, node_pids, Probe, ros_env, rss_mb, start, stop, tail
+import numpy as np
+
+
+# -- 4. lockstep and start-up --------------------------------------------------------------
+def bench_round_trip(tmp, count=PING_COUNT, executor='events'):
+    """Median [s] of `count` JointState round trips between two bare rclpy processes."""
+    log(f'4. reference: {count} JointState round trips between two bare rclpy processes '
+        f'({EXECUTOR_NAMES[executor]})')
+    echo = start(helper_command('echo', executor=executor), tmp / f'echo_{executor}.log')
+    out_path = tmp / f'ping_{executor}.json'
+    try:
+        with open(out_path, 'wb') as out, open(tmp / f'ping_{executor}.log', 'ab') as err:
+            ping = subprocess.Popen(helper_command('ping', executor=executor, count=count),
+                                    stdout=out, stderr=err, env=ros_env(),
+                                    start_new_session=True)
+        try:
+            ping.wait(120.0 + count * 0.05)
+        except subprocess.TimeoutExpired:
+            raise BenchError(f'the ping process did not finish {count} round trips:\n'
+                             f'{tail(tmp / f"ping_{executor}.log")}') from None
+        finally:
+            stop(ping)
+    finally:
+        stop(echo)
+    try:
+        trips = json.loads(out_path.read_text())
+    except ValueError:
+        trips = []
+    if len(trips) != count:
+        raise BenchError(f'the ping process exited {ping.returncode} after {len(trips)} '
+                         f'round trips:\n{tail(tmp / f"ping_{executor}.log")}')
+    return float(np.median(trips)), trips
+
+
+STARTED = re.compile(r'\[(\d+\.\d+)\] \[[^\]]*plant\]: started: publishing tick 0')
+
+
+def started_at(log_path):
+    """Return the wall time (time.time) of the plant's 'started: publishing tick 0', or None."""
+    try:
+        match = STARTED.search(pathlib.Path(log_path).read_text(errors='replace'))
+    except OSError:
+        return None
+    return float(match.group(1)) if match else None
+
+
+def _number(values, key, default=math.nan):
+    try:
+        return float(values.get(key, default))
+    except (TypeError, ValueError):
+        return default
+
+
+def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node=False,
+              rate=200.0, sample=0.5):
+    """
+    Run one bringup to its end with a probe on its diagnostics (and /clock); return figures.
+
+    The window of the per-tick and CPU figures runs from the plant's first status after its
+    start (tick 0, sent at once on the change from waiting) to its 'finished' status (the
+    last tick answered), both seen at the probe; RSS is sampled every `sample` s wall.
+    """
+    probe = Probe(f'bench_{name}')
+    probe.follow_diagnostics()
+    if clock:
+        probe.follow_clock()
+    command = bringup_command(mode, duration, list(extra) + (
+        ['--processes', 'per-node'] if per_node else []))
+    log_path = tmp / f'{name}.log'
+    window = {}
+
+    def cpu_now():
+        return {n: cpu_seconds(p) for n, p in pids.items()}
+
+    def on_plant(now, values):
+        if values['message'].startswith('waiting') or 'end' in window:
+            return
+        seen = (now, _number(values, 'time [s]'), cpu_now())
+        window.setdefault('start', seen)
+        window['last'] = seen
+        if values.get('finished') == 'true':
+            window['end'] = seen
+    probe.on_plant = on_plant
+    pids = {}
+    rss = {}
+    with busy_processes(busy):
+        wall_start, perf_start = time.time(), time.perf_counter()
+        process = start(command, log_path)
+        pids['bringup'] = process.pid
+        try:
+            if per_node:
+                pids.update(node_pids(process))
+            deadline = time.monotonic() + 120.0 + 20.0 * duration
+            next_sample = 0.0
+            while process.poll() is None:
+                if time.monotonic() > deadline:
+                    raise BenchError(f'{name}: bringup did not finish:\n{tail(log_path)}')
+                probe.spin(0.02)
+                now = time.monotonic()
+                if now >= next_sample:
+                    for n, p in pids.items():
+                        value = rss_mb(p)
+                        if math.isfinite(value):
+                            rss[n] = max(rss.get(n, 0.0), value)
+                    next_sample = now + sample
+            wall = time.perf_counter() - perf_start
+            exited = time.perf_counter()
+            for _ in range(10):      # what is still on its way to the probe
+                probe.spin(0.02)
+        finally:
+            stop(process, [p for n, p in pids.items() if n != 'bringup'])
+            probe.close()
+    if process.returncode != 0:
+        raise BenchError(f'{name}: bringup exited {process.returncode}:\n{tail(log_path)}')
+    if 'start' not in window or window['last'] is window['start']:
+        raise BenchError(f'{name}: the probe saw no plant status after the start '
+                         f'({len(probe.plant)} plant statuses)')
+    # The finished status can be lost with the graph that stops at once when it sees it:
+    # then the window ends at the last status seen (at most diagnostics_period before).
+    end_seen = 'end' in window
+    window.setdefault('end', window['last'])
+    started = started_at(log_path)
+    (t0, s0, cpu0), (t1, s1, cpu1) = window['start'], window['end']
+    last = probe.plant[-1][1]
+    factors = [_number(v, 'achieved real time factor') for t, v in probe.plant
+               if t0 < t <= t1]
+    ticks = round((s1 - s0) * 1e9 / round(1e9 / rate))
+    figures = {
+        'wall_total_s': wall, 'startup_s': (started - wall_start) if started else math.nan,
+        'shutdown_s': exited - t1,
+        'window_s': t1 - t0, 'simulated_s': s1 - s0, 'ticks': ticks,
+        'per_tick_s': (t1 - t0) / ticks if ticks else math.nan,
+        'factor': (s1 - s0) / (t1 - t0) if t1 > t0 else math.nan,
+        'reported_factors': factors,
+        'late_ticks': int(_number(last, 'late ticks', 0)),
+        'zero_torque_ticks': int(_number(last, 'zero-torque ticks', 0)),
+        'resent_states': int(_number(last, 're-sent states', 0)),
+        'fell': bool(last.get('fall_time [s]')), 'final_ticks': int(_number(last, 'ticks', 0)),
+        'cpu_s': {n: cpu1[n] - cpu0[n] for n in pids},
+        'cpu_per_simulated_s': {n: (cpu1[n] - cpu0[n]) / (s1 - s0) if s1 > s0 else math.nan
+                                for n in pids},
+        'rss_mb': rss, 'processes': sorted(pids), 'busy': busy, 'mode': mode,
+        'duration': duration, 'finished_seen': end_seen,
+    }
+    if clock:
+        figures['arrivals'] = [a for a in probe.arrivals if a[1] > 0]
+    return figures
+
+
+def bench_lockstep(tmp, sizes, rate):
+    """Item 4: lockstep runs (one process on each executor, per-node) and the references."""
+    rows = []
+    floors = {kind: bench_round_trip(tmp, sizes['pings'], kind) for kind in ('events', 'single')}
+    floor = floors['events'][0]
+    short, long_ = sizes['lockstep'], sizes['lockstep_long']
+    runs = {}
+    for name, duration, extra, per_node in (
+            ('lockstep_events_one', short, (), False),
+            ('lockstep_events_one_long', long_, (), False),
+            ('lockstep_single_one', short, ('--executor', 'single'), False),
+            ('lockstep_events_per_node', short, (), True)):
+        log(f'4. {name}: bringup --mode lockstep --duration {duration:g} '
+            f'{" ".join(extra)}{" --processes per-node" if per_node else ""}')
+        runs[name] = run_graph(tmp, name, 'lockstep', duration, extra, per_node=per_node,
+                               rate=rate)
+    for kind, (median, trips) in floors.items():
+        rows.append(row('4', f'reference: bare rclpy JointState round trip between two '
+                        f'processes, {EXECUTOR_NAMES[kind]}', median * 1e3, 'ms',
+                        '(the reference of the lockstep tick)' if kind == 'events' else
+                        'the same on EventsExecutor', floor * 1e3 if kind != 'events'
+                        else math.nan,
+                        note=f'median of {len(trips)}; p10 {np.percentile(trips, 10) * 1e3:.3f}'
+                        f' ms, p90 {np.percentile(trips, 90) * 1e3:.3f} ms'))
+    long_run = runs['lockstep_events_one_long']
+    for name, label in (('lockstep_events_one_long', 'one process, EventsExecutor'),
+                        ('lockstep_events_one', 'one process, EventsExecutor'),
+                        ('lockstep_single_one', 'one process, SingleThreadedExecutor'),
+                        ('lockstep_events_per_node', 'a process per node, EventsExecutor')):
+        run = runs[name]
+        target = '; target <= 2x the EventsExecutor round trip' \
+            if name == 'lockstep_events_one_long' else ''
+        rows.append(row('4', f'lockstep tick: wall time per control tick ({run["duration"]:g} s'
+                        f' at {rate:g} Hz, {label})', run['per_tick_s'] * 1e3, 'ms',
+                        'bare EventsExecutor JointState round trip (above)', floor * 1e3,
+                        note=f'{run["ticks"]} ticks between the first plant status after the '
+                        f'start and the finished one, at a probe; {run["resent_states"]} '
+                        f're-sent states{target}'))
+    for name, limit in (('lockstep_events_one', 3.0), ('lockstep_events_one_long', 8.0)):
+        run = runs[name]
+        rows.append(row('4', f'`bringup --mode lockstep --duration {run["duration"]:g}`, wall '
+                        'time from start to exit', run['wall_total_s'], 's',
+                        'real time (simulated time)', run['duration'],
+                        note=f'{run["duration"] / run["wall_total_s"]:.2f}x real time, start-up'
+                        f' ({run["startup_s"]:.2f} s to the first tick) and shut-down '
+                        f'({run["shutdown_s"]:.2f} s from the finished status to the exit) '
+                        f'included; target >= {limit:g}x real time'))
+    run = runs['lockstep_events_one']
+    rows.append(row('4', "start-up: bringup start to the plant's first tick (one process)",
+                    run['startup_s'], 's', 'the same with a process per node',
+                    runs['lockstep_events_per_node']['startup_s'],
+                    note="from the plant's log line 'started: publishing tick 0'; "
+                    'target <= 1.5 s'))
+    raw = {'round_trips_s': {k: v[1] for k, v in floors.items()},
+           'runs': {n: _strip(r) for n, r in runs.items()}}
+    return rows, raw, long_run
+
+
+def _strip(run):
+    """Return a run's figures without the per-tick arrivals (too long for the JSON)."""
+    return {k: v for k, v in run.items() if k != 'arrivals'}
+
+
+# -- 5. paced and realtime -------------------------------------------------------------------
+def arrival_statistics(arrivals, period):
+    """Late share [%], jitter p50 and p99 [s] of arrivals (perf_counter, stamp ns, ...)."""
+    times = np.array([a[0] for a in arrivals])
+    stamps = np.array([a[1] for a in arrivals], dtype=np.int64)
+    gaps = np.diff(times)
+    jitter = np.abs(gaps - period)
+    lost = int(np.sum(np.diff(stamps) > round(period * 1.5e9)))
+    return {'late_percent': float(100.0 * np.mean(gaps > LATE * period)),
+            'jitter_p50': float(np.percentile(jitter, 50)),
+            'jitter_p99': float(np.percentile(jitter, 99)),
+            'intervals': int(gaps.size), 'stamp_gaps': lost,
+            'max_gap': float(gaps.max())}
+
+
+def tick_statistics(arrivals, period):
+    """Arrival statistics at the probe, and of the publisher's own send times (source)."""
+    at_probe = arrival_statistics(arrivals, period)
+    sent = arrival_statistics([(a[2] * 1e-9, a[1]) for a in arrivals], period)
+    keys = ('late_percent', 'jitter_p50', 'jitter_p99', 'max_gap')
+    return dict(at_probe, source={k: sent[k] for k in keys})
+
+
+def bench_ticker(tmp, duration, rate):
+    """Measure the realtime rows' reference: a bare rclpy wall timer at `rate`, own process."""
+    log(f'5. reference: bare rclpy {rate:g} Hz timer process (EventsExecutor) for '
+        f'{duration:g} s')
+    probe = Probe('bench_ticker_probe')
+    probe.follow_clock('tick')
+    process = start(helper_command('ticker', rate), tmp / 'ticker.log')
+    try:
+        deadline = time.monotonic() + 60.0 + 3.0 * duration
+        while not probe.arrivals:
+            if process.poll() is not None or time.monotonic() > deadline:
+                raise BenchError(f'no tick from the timer process:\n{tail(tmp / "ticker.log")}')
+            probe.spin(0.05)
+        end = probe.arrivals[0][1] + round(duration * 1e9)
+        cpu0, wall0 = cpu_seconds(process.pid), time.perf_counter()
+        while probe.arrivals[-1][1] < end:
+            if process.poll() is not None or time.monotonic() > deadline:
+                raise BenchError('the timer process stopped')
+            probe.spin(0.05)
+        cpu = 100.0 * (cpu_seconds(process.pid) - cpu0) / (time.perf_counter() - wall0)
+        rss = rss_mb(process.pid)
+    finally:
+        probe.close()
+        stop(process)
+    return dict(tick_statistics(probe.arrivals, 1.0 / rate), cpu=cpu, rss=rss)
+
+
+def bench_timing(tmp, sizes, rate):
+    """Item 5: paced quiet and beside busy processes, realtime quiet, the timer reference."""
+    runs = {}
+    for name, mode, duration, busy, clock in (
+            ('paced', 'paced', sizes['paced'], 0, False),
+            ('paced_busy', 'paced', sizes['paced'], BUSY, False),
+            ('realtime', 'realtime', sizes['realtime'], 0, True)):
+        log(f'5. {name}: bringup --mode {mode} --duration {duration:g}'
+            + (f' beside {busy} CPU-bound processes' if busy else ''))
+        runs[name] = run_graph(tmp, name, mode, duration, busy=busy, clock=clock,
+                               rate=rate)
+    ticker = bench_ticker(tmp, sizes['ticker'], rate)
+    rows = []
+    for name in ('paced', 'paced_busy'):
+        run = runs[name]
+        beside = f'beside {run["busy"]} CPU-bound processes' if run['busy'] else 'quiet'
+        reported = [f for f in run['reported_factors'] if math.isfinite(f)]
+        rows.append(row('5', f'paced {rate:g} Hz, {run["duration"]:g} s ({beside}): achieved '
+                        'real time factor', run['factor'], 'x real time',
+                        'real_time_factor asked for', 1.0,
+                        note=f"simulated / wall time between the plant's first status after the "
+                        f'start and its finished one; the plant reported '
+                        f'{min(reported, default=math.nan):.3f}..'
+                        f'{max(reported, default=math.nan):.3f} per second; falls '
+                        f'{int(run["fell"])}, zero-torque ticks {run["zero_torque_ticks"]}, '
+                        f'late ticks {run["late_ticks"]} of {run["final_ticks"]}'))
+    run = runs['realtime']
+    stats = tick_statistics(run['arrivals'], 1.0 / rate)
+    run['ticks_at_probe'] = stats
+    ref = f'bare rclpy {rate:g} Hz timer process, EventsExecutor ({sizes["ticker"]:g} s)'
+    source = stats['source']
+    rows += [
+        row('5', f'realtime {rate:g} Hz, {run["duration"]:g} s (quiet): late ticks (/clock '
+            f'inter-arrival at a probe > {LATE:g} periods)', stats['late_percent'], '%', ref,
+            ticker['late_percent'], note=f'{stats["intervals"]} intervals, longest '
+            f'{stats["max_gap"] * 1e3:.1f} ms, {stats["stamp_gaps"]} stamps missed at the '
+            f'probe; zero-torque ticks {run["zero_torque_ticks"]}, falls {int(run["fell"])}; '
+            'target < 0.5 %'),
+        row('5', 'realtime: /clock jitter p50 (|inter-arrival - 5 ms| at the probe)',
+            stats['jitter_p50'] * 1e3, 'ms', ref, ticker['jitter_p50'] * 1e3),
+        row('5', 'realtime: /clock jitter p99 (at the probe)', stats['jitter_p99'] * 1e3, 'ms',
+            ref, ticker['jitter_p99'] * 1e3, note='target < 1 ms'),
+        row('5', "realtime: late ticks by the plant's own send times (source timestamps)",
+            source['late_percent'], '%', ref + ', the same', ticker['source']['late_percent'],
+            note=f'longest {source["max_gap"] * 1e3:.1f} ms'),
+        row('5', 'realtime: jitter p50 of the send times', source['jitter_p50'] * 1e3, 'ms',
+            ref + ', the same', ticker['source']['jitter_p50'] * 1e3),
+        row('5', 'realtime: jitter p99 of the send times', source['jitter_p99'] * 1e3, 'ms',
+            ref + ', the same', ticker['source']['jitter_p99'] * 1e3),
+    ]
+    return rows, {'runs': {n: _strip(r) for n, r in runs.items()}, 'ticker': ticker}, runs
+
+
+# -- 6. memory and CPU -----------------------------------------------------------------------
+def bench_resources(tmp, sizes, rate, one, ticker_rss):
+    """Item 6: RSS of the graph, CPU per simulated second (one process, a process per node)."""
+    duration = sizes['per_node']
+    log(f'6. paced --processes per-node --duration {duration:g}: RSS and CPU per process')
+    per_node = run_graph(tmp, 'paced_per_node', 'paced', duration, per_node=True,
+                         rate=rate)
+    rows = [row('6', "resident memory of the whole graph, one process (bringup's peak VmRSS "
+                f'in the paced {one["duration"]:g} s run)', one['rss_mb']['bringup'], 'MB',
+                'bare rclpy timer process', ticker_rss, note='target <= 300 MB')]
+    total = sum(per_node['rss_mb'].values())
+    rows.append(row('6', 'resident memory of the whole graph, a process per node (sum of peaks)',
+                    total, 'MB', 'one process (above)', one['rss_mb']['bringup'],
+                    note=', '.join(f'{n} {v:.0f} MB' for n, v in sorted(
+                        per_node['rss_mb'].items()))))
+    rows.append(row('6', 'CPU per simulated second, one process (bringup: all three nodes and '
+                    'the monitor; paced)', one['cpu_per_simulated_s']['bringup'], 's/s',
+                    'real time (1 s of CPU per simulated second: one core)', 1.0,
+                    note=f'over {one["simulated_s"]:.1f} simulated s'))
+    for name in ('plant', 'controller', 'reference', 'bringup'):
+        label = 'bringup (its monitor node)' if name == 'bringup' else f'{name} node'
+        rows.append(row('6', f'CPU per simulated second, a process per node: {label} (paced)',
+                        per_node['cpu_per_simulated_s'][name], 's/s',
+                        'one process, all nodes (above)', one['cpu_per_simulated_s']['bringup'],
+                        note=f'over {per_node["simulated_s"]:.1f} simulated s; peak VmRSS '
+                        f'{per_node["rss_mb"][name]:.0f} MB'))
+    return rows, {'per_node': per_node}
+
+
+def ros_rows(tmp, sizes, model, settings, parameters):
+    """Items 4-6: rows of the graph and their references."""
+    ros_env()     # our own probes too: discovery on this machine, in the bench's domain
+    rate = settings['rate']
+    rows, lockstep, _ = bench_lockstep(tmp, sizes, rate)
+    timing_rows, timing, runs = bench_timing(tmp, sizes, rate)
+    rows += timing_rows
+    resource_rows, resources = bench_resources(tmp, sizes, rate, runs['paced'],
+                                               timing['ticker']['rss'])
+    rows += resource_rows
+    return rows, {'lockstep': lockstep, 'timing': timing, 'resources': resources}

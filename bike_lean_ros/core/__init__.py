@@ -1,0 +1,1 @@
+"""ROS-free basics every layer uses: names, conventions, paths, errors, limits."""

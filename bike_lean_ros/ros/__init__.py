@@ -1,0 +1,1 @@
+"""The ROS 2 layer: the spin loop, messages, parameters, the nodes, replay."""
