@@ -182,10 +182,30 @@ def curves(recording, radius):
     diagnostics (sent at once when the status changes, so a fall is in the bag even though
     diagnostics are not per tick).
     """
+    stamps, out = _state_curves(recording)
+    yaw_events, wheel_events = _reference_events(recording, radius)
+    out['yaw_rate_ref'] = _hold(stamps, yaw_events)
+    out['rear_wheel_rate_ref'] = _hold(stamps, wheel_events)
+    out.update(_torque_curves(recording))
+    fall_times = [fall_time(status, m.header.stamp)
+                  for _, m in recording.messages.get('diagnostics', ())
+                  for status in m.status if is_plant(status) and status.message == 'fallen']
+    out['fell'] = bool(fall_times)
+    out['fall_time'] = min(fall_times) if fall_times else math.nan
+    return out
+
+
+_STATE_KEYS = (['lean', 'steer', 'rider_lean', 'lean_rate', 'rear_wheel_rate', 'steer_rate',
+                'rider_lean_rate', 'yaw_rate', 'x', 'y']
+               + [f'effort_{j}' for j in conventions.JOINTS]
+               + [f'velocity_{j}' for j in conventions.JOINTS])
+
+
+def _state_curves(recording):
+    """Return the stamps [ns] with both joint_states and odom, and their curves (`curves`)."""
     joints = _by_stamp(recording.messages.get('joint_states', ()))
     odometry = _by_stamp(recording.messages.get('odom', ()))
     stamps = sorted(set(joints) & set(odometry))
-    out = {'time': np.array(stamps, dtype=float) * 1e-9}
     rows = []
     for stamp in stamps:
         js, od = joints[stamp], odometry[stamp]
@@ -200,43 +220,38 @@ def curves(recording, radius):
                      yaw_rate, od.pose.pose.position.x, od.pose.pose.position.y]
                     + [_joint(js, j, 'effort') for j in conventions.JOINTS]
                     + [_joint(js, j, 'velocity') for j in conventions.JOINTS])
-    keys = (['lean', 'steer', 'rider_lean', 'lean_rate', 'rear_wheel_rate', 'steer_rate',
-             'rider_lean_rate', 'yaw_rate', 'x', 'y']
-            + [f'effort_{j}' for j in conventions.JOINTS]
-            + [f'velocity_{j}' for j in conventions.JOINTS])
-    table = np.array(rows, dtype=float).reshape(len(stamps), len(keys))
-    for i, key in enumerate(keys):
-        out[key] = table[:, i]
+    table = np.array(rows, dtype=float).reshape(len(stamps), len(_STATE_KEYS))
+    out = {'time': np.array(stamps, dtype=float) * 1e-9}
+    out.update((key, table[:, i]) for i, key in enumerate(_STATE_KEYS))
+    return stamps, out
 
-    # References, model signs.
+
+def _reference_events(recording, radius):
+    """Return the (time [ns], value) events of the yaw-rate and wheel-rate references."""
     if recording.count('reference'):
         refs = _by_stamp(recording.messages['reference'])
         yaw_events = [(s, conventions.YAW_SIGN * m.twist.angular.z) for s, m in refs.items()]
         wheel_events = [(s, conventions.speed_to_rear_wheel_rate(m.twist.linear.x, radius))
                         for s, m in refs.items()]
-    else:
-        yaw_events = [(t, conventions.YAW_SIGN * m.data)
-                      for t, m in recording.messages.get('yaw_rate_ref', ())]
-        wheel_events = [(t, conventions.speed_to_rear_wheel_rate(m.data, radius))
-                        for t, m in recording.messages.get('speed_ref', ())]
-        for t, m in recording.messages.get('cmd_vel', ()):
-            yaw_events.append((t, conventions.YAW_SIGN * m.angular.z))
-            wheel_events.append((t, conventions.speed_to_rear_wheel_rate(m.linear.x, radius)))
-    out['yaw_rate_ref'] = _hold(stamps, yaw_events)
-    out['rear_wheel_rate_ref'] = _hold(stamps, wheel_events)
+        return yaw_events, wheel_events
+    yaw_events = [(t, conventions.YAW_SIGN * m.data)
+                  for t, m in recording.messages.get('yaw_rate_ref', ())]
+    wheel_events = [(t, conventions.speed_to_rear_wheel_rate(m.data, radius))
+                    for t, m in recording.messages.get('speed_ref', ())]
+    for t, m in recording.messages.get('cmd_vel', ()):
+        yaw_events.append((t, conventions.YAW_SIGN * m.angular.z))
+        wheel_events.append((t, conventions.speed_to_rear_wheel_rate(m.linear.x, radius)))
+    return yaw_events, wheel_events
 
+
+def _torque_curves(recording):
+    """Return torque_time [s] and the commanded torques [N m] of torque_cmd."""
     torques = _by_stamp(recording.messages.get('torque_cmd', ()))
     torque_stamps = sorted(torques)
-    out['torque_time'] = np.array(torque_stamps, dtype=float) * 1e-9
+    out = {'torque_time': np.array(torque_stamps, dtype=float) * 1e-9}
     for name, joint in zip(('rider_lean_torque', 'rear_wheel_torque'),
                            conventions.TORQUE_JOINTS):
         out[name] = np.array([_joint(torques[s], joint, 'effort') for s in torque_stamps])
-
-    fall_times = [fall_time(status, m.header.stamp)
-                  for _, m in recording.messages.get('diagnostics', ())
-                  for status in m.status if is_plant(status) and status.message == 'fallen']
-    out['fell'] = bool(fall_times)
-    out['fall_time'] = min(fall_times) if fall_times else math.nan
     return out
 
 

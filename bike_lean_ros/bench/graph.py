@@ -79,46 +79,26 @@ def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node
     command = bringup_command(mode, duration, list(extra) + (
         ['--processes', 'per-node'] if per_node else []))
     log_path = tmp / f'{name}.log'
-    window = {}
-
-    def cpu_now():
-        return {n: cpu_seconds(p) for n, p in pids.items()}
+    window, pids = {}, {}
 
     def on_plant(now, values):
         if values['message'].startswith('waiting') or 'end' in window:
             return
-        seen = (now, _number(values, 'time [s]'), cpu_now())
+        seen = (now, _number(values, 'time [s]'), {n: cpu_seconds(p) for n, p in pids.items()})
         window.setdefault('start', seen)
         window['last'] = seen
         if values.get('finished') == 'true':
             window['end'] = seen
     probe.on_plant = on_plant
-    pids = {}
-    rss = {}
     with busy_processes(busy):
-        wall_start, perf_start = time.time(), time.perf_counter()
+        wall_start = time.time()
         process = start(command, log_path)
         pids['bringup'] = process.pid
         try:
             if per_node:
                 pids.update(node_pids(process))
-            deadline = time.monotonic() + 120.0 + 20.0 * duration
-            next_sample = 0.0
-            while process.poll() is None:
-                if time.monotonic() > deadline:
-                    raise BenchError(f'{name}: bringup did not finish:\n{tail(log_path)}')
-                probe.spin(0.02)
-                now = time.monotonic()
-                if now >= next_sample:
-                    for n, p in pids.items():
-                        value = rss_mb(p)
-                        if math.isfinite(value):
-                            rss[n] = max(rss.get(n, 0.0), value)
-                    next_sample = now + sample
-            wall = time.perf_counter() - perf_start
-            exited = time.perf_counter()
-            for _ in range(10):      # what is still on its way to the probe
-                probe.spin(0.02)
+            wall, exited, rss = _watch(process, probe, pids, name, log_path,
+                                       120.0 + 20.0 * duration, sample)
         finally:
             stop(process, [p for n, p in pids.items() if n != 'bringup'])
             probe.close()
@@ -127,19 +107,53 @@ def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node
     if 'start' not in window or window['last'] is window['start']:
         raise BenchError(f'{name}: the probe saw no plant status after the start '
                          f'({len(probe.plant)} plant statuses)')
+    started = started_at(log_path)
+    figures = _window_figures(window, probe, pids, rate)
+    figures.update({
+        'wall_total_s': wall, 'startup_s': (started - wall_start) if started else math.nan,
+        'shutdown_s': exited - window['end'][0], 'rss_mb': rss, 'processes': sorted(pids),
+        'busy': busy, 'mode': mode, 'duration': duration})
+    if clock:
+        figures['arrivals'] = [a for a in probe.arrivals if a[1] > 0]
+    return figures
+
+
+def _watch(process, probe, pids, name, log_path, timeout, sample):
+    """Spin the probe until bringup exits; return its wall time, exit time and peak RSS."""
+    perf_start = time.perf_counter()
+    deadline = time.monotonic() + timeout
+    next_sample = 0.0
+    rss = {}
+    while process.poll() is None:
+        if time.monotonic() > deadline:
+            raise BenchError(f'{name}: bringup did not finish:\n{tail(log_path)}')
+        probe.spin(0.02)
+        now = time.monotonic()
+        if now >= next_sample:
+            for n, p in pids.items():
+                value = rss_mb(p)
+                if math.isfinite(value):
+                    rss[n] = max(rss.get(n, 0.0), value)
+            next_sample = now + sample
+    wall = time.perf_counter() - perf_start
+    exited = time.perf_counter()
+    for _ in range(10):      # what is still on its way to the probe
+        probe.spin(0.02)
+    return wall, exited, rss
+
+
+def _window_figures(window, probe, pids, rate):
+    """Return the figures of the window from the plant's first status to its last tick."""
     # The finished status can be lost with the graph that stops at once when it sees it:
     # then the window ends at the last status seen (at most diagnostics_period before).
     end_seen = 'end' in window
     window.setdefault('end', window['last'])
-    started = started_at(log_path)
     (t0, s0, cpu0), (t1, s1, cpu1) = window['start'], window['end']
     last = probe.plant[-1][1]
     factors = [_number(v, 'achieved real time factor') for t, v in probe.plant
                if t0 < t <= t1]
     ticks = round((s1 - s0) * 1e9 / round(1e9 / rate))
-    figures = {
-        'wall_total_s': wall, 'startup_s': (started - wall_start) if started else math.nan,
-        'shutdown_s': exited - t1,
+    return {
         'window_s': t1 - t0, 'simulated_s': s1 - s0, 'ticks': ticks,
         'per_tick_s': (t1 - t0) / ticks if ticks else math.nan,
         'factor': (s1 - s0) / (t1 - t0) if t1 > t0 else math.nan,
@@ -151,12 +165,8 @@ def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node
         'cpu_s': {n: cpu1[n] - cpu0[n] for n in pids},
         'cpu_per_simulated_s': {n: (cpu1[n] - cpu0[n]) / (s1 - s0) if s1 > s0 else math.nan
                                 for n in pids},
-        'rss_mb': rss, 'processes': sorted(pids), 'busy': busy, 'mode': mode,
-        'duration': duration, 'finished_seen': end_seen,
+        'finished_seen': end_seen,
     }
-    if clock:
-        figures['arrivals'] = [a for a in probe.arrivals if a[1] > 0]
-    return figures
 
 
 def bench_lockstep(tmp, sizes, rate):

@@ -66,29 +66,41 @@ def soak(tmp, duration=SOAK_DURATION, sample=SOAK_SAMPLE, seed=SOAK_SEED):
     finally:
         stop(process, [p for n, p in pids.items() if n != 'bringup'])
         probe.close()
-    text = pathlib.Path(tmp / 'soak.log').read_text(errors='replace')
-    errors = sum(1 for line in text.splitlines() if any(
+    return {'died': sorted(died), 'status': process.returncode, 'commands': commands,
+            'nodes': sorted(pids), 'bag': _bag_figures(bag_path),
+            'samples': samples, 'growth_percent': _growth(samples, pids),
+            'error_lines': _error_lines(tmp / 'soak.log'),
+            'fell_at': fallen[0] if fallen else None,
+            'simulated': probe.arrivals[-1][1] * 1e-9 if probe.arrivals else 0.0}
+
+
+def _error_lines(log_path):
+    """Count the lines of a log that report an error or a traceback."""
+    text = pathlib.Path(log_path).read_text(errors='replace')
+    return sum(1 for line in text.splitlines() if any(
         mark in line for mark in ('Traceback', '[ERROR]', 'error:')))
-    growth = {}
-    if len(samples) >= 2:
-        for name in pids:
-            first, last = samples[0][name], samples[-1][name]
-            growth[name] = 100.0 * (last - first) / first
+
+
+def _growth(samples, pids):
+    """Growth [%] of each process's RSS from the first sample to the last."""
+    if len(samples) < 2:
+        return {}
+    return {name: 100.0 * (samples[-1][name] - samples[0][name]) / samples[0][name]
+            for name in pids}
+
+
+def _bag_figures(bag_path):
+    """Messages, ticks, missing ticks and cmd_vel count of the soak's bag."""
     try:
         recording = bags.read(bag_path)
         rate = config.load(paths.config_file('controller.yaml'))['rate']
         missing = bags.gaps(recording, round(1e9 / rate))
-        bag = {'messages': sum(recording.count(t) for t in recording.messages),
-               'ticks': recording.count('joint_states'),
-               'missing': sum(len(m) for m in missing.values()),
-               'cmd_vel': recording.count('cmd_vel')}
+        return {'messages': sum(recording.count(t) for t in recording.messages),
+                'ticks': recording.count('joint_states'),
+                'missing': sum(len(m) for m in missing.values()),
+                'cmd_vel': recording.count('cmd_vel')}
     except bags.BagError as error:
-        bag = {'error': str(error)}
-    return {'died': sorted(died), 'status': process.returncode, 'commands': commands,
-            'nodes': sorted(pids), 'bag': bag,
-            'samples': samples, 'growth_percent': growth, 'error_lines': errors,
-            'fell_at': fallen[0] if fallen else None,
-            'simulated': probe.arrivals[-1][1] * 1e-9 if probe.arrivals else 0.0}
+        return {'error': str(error)}
 
 
 def soak_rows(result, duration):

@@ -220,33 +220,13 @@ def envelope(model, controller, settings, margin=DECAY_MARGIN, step=GRID_STEP,
     count = max(2, int(math.ceil((high - low) / step)) + 1)
     grid = np.linspace(low, high, count)
     stable = [decay_rate(plant, law, v, period) >= margin for v in grid]
-    points = len(grid)
+    points = [len(grid)]
 
-    def edge(inside, outside):
-        """Bisect between a stable and an unstable speed; return the last stable one."""
-        nonlocal points
-        while abs(outside - inside) > tolerance:
-            middle = 0.5 * (inside + outside)
-            points += 1
-            if decay_rate(plant, law, middle, period) >= margin:
-                inside = middle
-            else:
-                outside = middle
-        return inside
-
-    intervals = []
-    i = 0
-    while i < len(grid):
-        if not stable[i]:
-            i += 1
-            continue
-        j = i
-        while j + 1 < len(grid) and stable[j + 1]:
-            j += 1
-        start = grid[i] if i == 0 else edge(grid[i], grid[i - 1])
-        stop = grid[j] if j == len(grid) - 1 else edge(grid[j], grid[j + 1])
-        intervals.append((float(start), float(stop)))
-        i = j + 1
+    def is_stable(speed):
+        points[0] += 1
+        return decay_rate(plant, law, speed, period) >= margin
+    intervals = _stable_intervals(grid, stable, is_stable, tolerance)
+    points = points[0]
     mode = getattr(controller, 'mode', settings.get('mode', ''))
     if not intervals:
         worst = max(grid, key=lambda v: decay_rate(plant, law, v, period))
@@ -265,6 +245,38 @@ def envelope(model, controller, settings, margin=DECAY_MARGIN, step=GRID_STEP,
                     intervals=tuple(intervals), decay_margin=margin,
                     points=points + plant.evaluations,
                     seconds=time.perf_counter() - started)
+
+
+def _stable_intervals(grid, stable, is_stable, tolerance):
+    """
+    Return the (low, high) speed intervals where `stable` holds on the grid.
+
+    Each edge inside the grid is bisected with `is_stable(speed)` to `tolerance`: the
+    interval ends at the last stable speed found.
+    """
+    def edge(inside, outside):
+        while abs(outside - inside) > tolerance:
+            middle = 0.5 * (inside + outside)
+            if is_stable(middle):
+                inside = middle
+            else:
+                outside = middle
+        return inside
+
+    intervals = []
+    i = 0
+    while i < len(grid):
+        if not stable[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < len(grid) and stable[j + 1]:
+            j += 1
+        start = grid[i] if i == 0 else edge(grid[i], grid[i - 1])
+        stop = grid[j] if j == len(grid) - 1 else edge(grid[j], grid[j + 1])
+        intervals.append((float(start), float(stop)))
+        i = j + 1
+    return intervals
 
 
 @dataclass

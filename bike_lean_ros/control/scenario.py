@@ -126,40 +126,46 @@ def parse(data, rear_wheel_radius, source='<scenario>'):
     wheel = initial.get('rear_wheel_rate', 0.0)
     steps, last_time = [], -math.inf
     for i, step in enumerate(raw_steps):
-        where = f'steps[{i}]'
-        if not isinstance(step, dict):
-            raise ParameterError(f'{source}: {where}: expected a mapping')
-        bad = sorted(str(k) for k in set(step) - set(STEP_KEYS))
-        if bad:
-            raise ParameterError(f'{source}: {where}.{quote_text(bad[0], 80)}: '
-                                 f'unknown key (expected {", ".join(STEP_KEYS)})')
-        if 'time' not in step:
-            raise ParameterError(f'{source}: {where}.time: missing')
-        time = check_number(step['time'], source, f'{where}.time')
-        if time < 0 or time <= last_time:
-            raise ParameterError(f'{source}: {where}.time: steps must start at or after 0 s '
-                                 f'and increase, got {time!r} after {last_time!r}')
-        time = check_range(time, source, f'{where}.time', 0.0, MAX_DURATION, 's')
-        if 'speed' in step and 'rear_wheel_rate' in step:
-            raise ParameterError(f'{source}: {where}: give speed or rear_wheel_rate, not both')
-        if 'yaw_rate' in step:
-            yaw_rate = check_range(step['yaw_rate'], source, f'{where}.yaw_rate',
-                                   -MAX_YAW_RATE, MAX_YAW_RATE, 'rad/s')
-        if 'rear_wheel_rate' in step:
-            wheel = check_wheel_rate(step['rear_wheel_rate'], rear_wheel_radius, source,
-                                     f'{where}.rear_wheel_rate')
-        if 'speed' in step:
-            speed = check_number(step['speed'], source, f'{where}.speed')
-            if speed <= 0:
-                raise ParameterError(f'{source}: {where}.speed: must be positive (forward), '
-                                     f'got {speed!r}')
-            speed = check_range(speed, source, f'{where}.speed', MIN_SPEED, MAX_SPEED, 'm/s')
-            wheel = -speed / rear_wheel_radius
+        time, yaw_rate, wheel = _parse_step(step, f'steps[{i}]', last_time, yaw_rate, wheel,
+                                            rear_wheel_radius, source)
         steps.append((time, yaw_rate, wheel))
         last_time = time
     if steps[0][0] > 0:
         steps.insert(0, (0.0, 0.0, initial.get('rear_wheel_rate', 0.0)))
     return Scenario(duration, initial, steps, source=str(source))
+
+
+def _parse_step(step, where, last_time, yaw_rate, wheel, rear_wheel_radius, source):
+    """Return (time, yaw rate, rear wheel rate) of one step; what it omits holds."""
+    if not isinstance(step, dict):
+        raise ParameterError(f'{source}: {where}: expected a mapping')
+    bad = sorted(str(k) for k in set(step) - set(STEP_KEYS))
+    if bad:
+        raise ParameterError(f'{source}: {where}.{quote_text(bad[0], 80)}: '
+                             f'unknown key (expected {", ".join(STEP_KEYS)})')
+    if 'time' not in step:
+        raise ParameterError(f'{source}: {where}.time: missing')
+    time = check_number(step['time'], source, f'{where}.time')
+    if time < 0 or time <= last_time:
+        raise ParameterError(f'{source}: {where}.time: steps must start at or after 0 s '
+                             f'and increase, got {time!r} after {last_time!r}')
+    time = check_range(time, source, f'{where}.time', 0.0, MAX_DURATION, 's')
+    if 'speed' in step and 'rear_wheel_rate' in step:
+        raise ParameterError(f'{source}: {where}: give speed or rear_wheel_rate, not both')
+    if 'yaw_rate' in step:
+        yaw_rate = check_range(step['yaw_rate'], source, f'{where}.yaw_rate',
+                               -MAX_YAW_RATE, MAX_YAW_RATE, 'rad/s')
+    if 'rear_wheel_rate' in step:
+        wheel = check_wheel_rate(step['rear_wheel_rate'], rear_wheel_radius, source,
+                                 f'{where}.rear_wheel_rate')
+    if 'speed' in step:
+        speed = check_number(step['speed'], source, f'{where}.speed')
+        if speed <= 0:
+            raise ParameterError(f'{source}: {where}.speed: must be positive (forward), '
+                                 f'got {speed!r}')
+        speed = check_range(speed, source, f'{where}.speed', MIN_SPEED, MAX_SPEED, 'm/s')
+        wheel = -speed / rear_wheel_radius
+    return time, yaw_rate, wheel
 
 
 def load(path, rear_wheel_radius):
