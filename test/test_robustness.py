@@ -92,8 +92,8 @@ def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
     zero_torque = recorder.value('zero-torque ticks')
     print(f'robustness: 30 s realtime (x{REAL_TIME_FACTOR}), {changes} random cmd_vel '
           f'changes, nodes died: {len(died)}, tracebacks: {len(errors)}, falls: {falls} '
-          f'(zero-torque ticks {zero_torque}, load average {os.getloadavg()[0]:.1f}), memory growth: '
-          + ', '.join(f'{n} {g:+.1%}' for n, g in growth.items()))
+          f'(zero-torque ticks {zero_torque}, load average {os.getloadavg()[0]:.1f}), '
+          'memory growth: ' + ', '.join(f'{n} {g:+.1%}' for n, g in growth.items()))
     assert not died and not errors
     assert falls == 0, f'{falls} falls; zero-torque ticks {zero_torque}'
     assert all(g < 0.10 for g in growth.values()), growth
