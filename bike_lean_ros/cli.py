@@ -432,28 +432,6 @@ def cmd_simulate(args):
     return 0
 
 
-def cmd_demo(args):
-    """Print the paper's linear analysis (critical speeds, RHP zeros) without ROS."""
-    parameters = load_parameters(args)
-    from bike_lean_ros.model import linear
-    from bike_lean_ros.model.bicycle import Bicycle
-    rigid = Bicycle(parameters, rigid_rider=True)
-    free = Bicycle(parameters)
-    speeds_rigid = linear.critical_speeds(rigid)
-    speeds_free = linear.critical_speeds(free)
-    print(f'parameters: {args.params}')
-    print(f'rigid rider (Whipple): weave {speeds_rigid["weave"]:.10f} m/s, '
-          f'capsize {speeds_rigid["capsize"]:.10f} m/s')
-    print(f'leaning rider:         weave {speeds_free["weave"]:.4f} m/s, '
-          f'capsize {speeds_free["capsize"]:.4f} m/s (paper: 4.53, 6.4 as printed)')
-    tf = linear.lean_torque_to_yaw_rate(free, 7.0)
-    print('tau_phi_r -> yaw rate at 7 m/s: zeros '
-          + ', '.join(f'{z.real:.4f}' if abs(z.imag) < 1e-9 else f'{z:.4f}'
-                      for z in tf['zeros']))
-    return 0
-
-
-# -- the parser ------------------------------------------------------------------------------
 def build_parser():
     """Return the argument parser of bike-lean (imports nothing heavy)."""
     default_params = str(paths.config_file('bicycle.yaml'))
@@ -522,8 +500,6 @@ def build_parser():
                    help=f'control rate, {RATE.bounds} (default: rate of the settings, 200)')
     p.add_argument('--fail-on-fall', action='store_true',
                    help=f'exit {EXIT_FELL} if the bicycle falls')
-
-    with_params(command('demo', 'bike_lean_ros.cli:cmd_demo', 'the ROS-free demonstration'))
 
     p = with_controller(with_params(command(
         'figures', 'bike_lean_ros.analysis.figures:cmd_figures',

@@ -335,7 +335,7 @@ def test_force_replaces_an_existing_output(tmp_path):
     assert len(rows) == 1 + 11 and rows[0][0] == 'time [s]'
 
 
-SUBCOMMANDS = ('linearize', 'design', 'envelope', 'simulate', 'demo', 'figures', 'bench',
+SUBCOMMANDS = ('linearize', 'design', 'envelope', 'simulate', 'figures', 'bench',
                'replay', 'plot', 'compare')
 
 

@@ -31,8 +31,9 @@ Fr* + Fr = 0 from them and eliminates the dependent speeds of the constraints nu
 the small linear solves exact rather than expanded symbolically.
 
 All vectors are expressed in the yaw frame A, so no generated expression depends on x, y or
-the wheel angles, and the yaw only through the contact velocity (dx/dt, dy/dt along N); and the wheels' inertias are written in
-the frames that do not spin with the wheels (they are symmetric about their axles).
+the wheel angles, and the yaw only through the contact velocity (dx/dt, dy/dt along N); and
+the wheels' inertias are written in the frames that do not spin with the wheels (they are
+symmetric about their axles).
 
 Run `python -m bike_lean_ros.codegen.generate_eom` to rewrite
 `bike_lean_ros/model/_generated_eom.py`; `--check` exits 1 if the committed file differs.
@@ -45,6 +46,9 @@ import pathlib
 import subprocess
 import sys
 
+# The generated module is not linted (one long expression a line). Spelled in two parts,
+# so that flake8 does not take it as a directive for this file, which it lints.
+NO_LINT = '# flake8' + ': noqa'
 TARGET = pathlib.Path(__file__).resolve().parent.parent / 'model' / '_generated_eom.py'
 
 # Parameter names in the order the generated functions receive them (config/bicycle.yaml).
@@ -87,8 +91,8 @@ def derive():
     BRf = C.orientnew('BRf', 'Axis', [rider_lean, C.x])
 
     # Points. Positions in the upright state follow Meijaard 2007 (from the rear contact).
-    O = me.Point('O')
-    P = O.locatenew('P', x * N.x + y * N.y)          # rear contact point
+    origin = me.Point('O')
+    P = origin.locatenew('P', x * N.x + y * N.y)          # rear contact point
     Ro = P.locatenew('Ro', -rR * L.z)                 # rear wheel centre
     # Steer axis: d1 from the rear wheel centre at right angles to it, d2 along it,
     # d3 the fork offset (Moore 2012, from w, c, lam, rR, rF).
@@ -125,7 +129,7 @@ def derive():
     zero_qdd = {qddi: 0 for qddi in qdd}
 
     def velocity(point):
-        return point.pos_from(O).dt(N)
+        return point.pos_from(origin).dt(N)
 
     def jacobian(vector):
         return vector.to_matrix(A).jacobian(qd)
@@ -178,9 +182,9 @@ def derive():
 
     # Holonomic constraint: the height of the front contact, zero on the ground.
     front_contact_point = Fo.locatenew('Fc', rF * down_in_wheel_plane)
-    holonomic = front_contact_point.pos_from(O).dot(N.z)
+    holonomic = front_contact_point.pos_from(origin).dot(N.z)
     # Heights of the mass centres above the ground (for the potential energy).
-    heights = sm.Matrix([-mass_centres[name].pos_from(O).dot(N.z) for name in BODIES])
+    heights = sm.Matrix([-mass_centres[name].pos_from(origin).dot(N.z) for name in BODIES])
 
     # Generalized active forces of the two input torques, one column per input.
     def torque_column(body_frame, axis):
@@ -258,7 +262,7 @@ def generate():
     matrices = dict(zip(model['keys'], model['dynamics']))
     input_forces = model['input_forces']
     if input_forces.free_symbols:
-        raise RuntimeError('the input torques\' generalized forces depend on the state')
+        raise RuntimeError("the input torques' generalized forces depend on the state")
     layouts = {kind: tuple((k, matrices[k].shape) for k in names)
                for kind, names in by_kind.items()}
     functions = [
@@ -287,7 +291,7 @@ def generate():
 # Written by `python -m bike_lean_ros.codegen.generate_eom` (sympy {sm.__version__}) from the
 # derivation in bike_lean_ros/codegen/generate_eom.py; run it again to regenerate, and
 # `python -m bike_lean_ros.codegen.generate_eom --check` to check this file is up to date.
-# flake8: noqa
+{NO_LINT}
 """
 Generated equations of motion of the bicycle with a leaning rider (see generate_eom.py).
 

@@ -288,10 +288,6 @@ class Bicycle:
             potential = self.parameters['g'] * self._masses @ heights
         return _outputs(q, rates, kinetic, potential)
 
-    def yaw_rate(self, state):
-        """Yaw rate [rad/s] (positive turns right) from the nonholonomic constraints."""
-        return self.rates(state)[1][COORDINATE_INDEX['yaw']]
-
     def upright_state(self, speed):
         """Return the upright, straight-running state at `speed` [m/s] (wheel rate -v/rR)."""
         state = np.zeros(len(names.FULL_STATES))

@@ -20,7 +20,6 @@ DEPENDENT = tuple(COORDINATE_INDEX[n] for n in ('x', 'y', 'yaw', 'pitch', 'front
 # the rigid-rider model uses the first three.
 INDEPENDENT = tuple(COORDINATE_INDEX[n] for n in ('lean', 'rear_wheel_angle', 'steer',
                                                   'rider_lean'))
-RIGID_RIDER_INDEPENDENT = INDEPENDENT[:3]
 # The state's entries of the independent speeds, in the order of INDEPENDENT.
 SPEED_STATES = tuple(names.FULL_STATE_INDEX[n] for n in (
     'lean_rate', 'rear_wheel_rate', 'steer_rate', 'rider_lean_rate'))

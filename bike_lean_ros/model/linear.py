@@ -124,11 +124,6 @@ def canonical_form(model):
     return {'M': mass, 'C1': c_at_one, 'K0': k_at_zero / g, 'K2': k_at_one - k_at_zero}
 
 
-def eigenvalues_over_speed(model, speeds):
-    """Eigenvalues of A at each speed: array (len(speeds), n), each row sorted."""
-    return np.array([linearize(model, v).eigenvalues for v in speeds])
-
-
 def _weave_real_part(model, speed):
     values = linearize(model, speed).eigenvalues
     oscillatory = values[np.abs(values.imag) > 1e-9]

@@ -46,11 +46,6 @@ class Plant:
         self.state = np.array(self.state, dtype=float)
         self.initial = self.state.copy()
 
-    def reset(self):
-        """Back to the initial state at time zero, upright again."""
-        self.restore_initial_state()
-        self.time = 0.0
-
     def restore_initial_state(self):
         """Back to the initial state, upright again; the time runs on."""
         self.state = self.initial.copy()
