@@ -245,3 +245,16 @@ def test_schedule_interpolates_between_its_design_speeds(free, settings):
     np.testing.assert_allclose(k_mid, 0.5 * (lo + hi), rtol=1e-9, atol=1e-9)
     k_low, _ = controller.gains_at(0.2)   # held at the grid's first speed
     np.testing.assert_allclose(k_low, controller.k[0])
+
+
+def test_decoupled_blocks_follow_every_coupling_of_a_b_q_r():
+    from bike_lean_ros.control.lqr import decoupled_blocks
+    a = np.zeros((4, 4))
+    a[0, 2] = 1.0                   # states 0 and 2 coupled by A
+    q = np.diag([1.0, 1.0, 1.0, 1.0])
+    q[1, 3] = q[3, 1] = 0.5         # states 1 and 3 by Q
+    b = np.zeros((4, 3))
+    b[3, 0] = 1.0                   # input 0 drives state 3
+    r = np.eye(3)
+    r[1, 2] = r[2, 1] = 0.1         # inputs 1 and 2 by R, no state: a block of their own
+    assert decoupled_blocks(a, b, q, r) == [([0, 2], []), ([1, 3], [0]), ([], [1, 2])]

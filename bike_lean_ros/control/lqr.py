@@ -105,34 +105,16 @@ def decoupled_blocks(a, b, q, r):
     Returns a list of (state indices, input indices). Upright, the paper's model falls into
     the lateral block and the rear wheel block (the decoupling its Eqn 13-15 point out).
     """
+    from scipy.sparse.csgraph import connected_components
     n, m = b.shape
-    parent = list(range(n + m))
-
-    def find(i):
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    def join(i, j):
-        parent[find(i)] = find(j)
-
-    for i, j in zip(*np.nonzero(a)):
-        join(i, j)
-    for i, j in zip(*np.nonzero(q)):
-        join(i, j)
-    for i, k in zip(*np.nonzero(b)):
-        join(i, n + k)
-    for k, j in zip(*np.nonzero(r)):
-        join(n + k, n + j)
-    groups = {}
-    for i in range(n + m):
-        groups.setdefault(find(i), []).append(i)
+    coupled = np.block([[(a != 0) | (q != 0), b != 0], [(b != 0).T, r != 0]])
+    _, labels = connected_components(coupled, directed=False)
+    # Labels come in the order of each group's first member, members in ascending order.
     blocks = []
-    for members in groups.values():
-        states = [i for i in members if i < n]
-        inputs = [i - n for i in members if i >= n]
-        blocks.append((states, inputs))
+    for label in range(labels.max() + 1):
+        members = np.flatnonzero(labels == label)
+        blocks.append(([int(i) for i in members if i < n],
+                       [int(i) - n for i in members if i >= n]))
     return blocks
 
 
