@@ -9,7 +9,7 @@ import sys
 from bike_lean_ros import sim
 from bike_lean_ros.control import config, modes, scenario
 from bike_lean_ros.core import conventions, names
-from bike_lean_ros.ros import common
+from bike_lean_ros.ros import messages
 from conftest import ROOT
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist
@@ -42,10 +42,10 @@ class Recorder:
         node.create_subscription(JointState, prefix + 'torque_cmd', self.torques.append, 1000)
 
     def on_joint(self, msg):
-        self.joint_states[common.nanoseconds_of(msg.header.stamp)] = msg
+        self.joint_states[messages.nanoseconds_of(msg.header.stamp)] = msg
 
     def on_odom(self, msg):
-        self.odometry[common.nanoseconds_of(msg.header.stamp)] = msg
+        self.odometry[messages.nanoseconds_of(msg.header.stamp)] = msg
 
     def on_diag(self, msg):
         # The plant's status (the controller reports its own on the same topic).
@@ -63,7 +63,7 @@ class Recorder:
     def full_state(self, stamp):
         """Rebuild the model's full state vector from the messages of one stamp."""
         js, od = self.joint_states[stamp], self.odometry[stamp]
-        x7, _ = common.model_state_from_messages(js, od)
+        x7, _ = messages.model_state_from_messages(js, od)
         o = od.pose.pose.orientation
         yaw, _, _ = conventions.model_angles_from_quaternion((o.x, o.y, o.z, o.w))
         joint = dict(zip(js.name, js.position))
@@ -199,13 +199,13 @@ class StandIn:
 
     def send(self, names_, efforts, stamp):
         msg = JointState(name=names_, effort=efforts)
-        msg.header.stamp = common.stamp_from_nanoseconds(stamp)
+        msg.header.stamp = messages.stamp_from_nanoseconds(stamp)
         self.publisher.publish(msg)
 
     def on_odom(self, msg):
         if self.answering:
             self.send(['rider_lean', 'rear_wheel'], self.efforts,
-                      common.nanoseconds_of(msg.header.stamp))
+                      messages.nanoseconds_of(msg.header.stamp))
 
 
 def test_bad_torque_commands_are_ignored_and_stale_commands_give_zero_torque(graph):
@@ -300,7 +300,7 @@ def test_killed_nodes_rejoin_the_running_graph(graph):
     # answers to the old plant's last second: those are > 2 s).
     assert graph.spin(30, until=lambda: 'simulation time went back: controller state reset'
                       in graph.log('controller'))
-    assert graph.spin(30, until=lambda: any(common.nanoseconds_of(m.header.stamp) < 1e9
+    assert graph.spin(30, until=lambda: any(messages.nanoseconds_of(m.header.stamp) < 1e9
                                             for m in recorder.torques[-100:]))
 
 

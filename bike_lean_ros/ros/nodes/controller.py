@@ -26,9 +26,10 @@ from bike_lean_ros.control.lqr import DesignError
 from bike_lean_ros.core import conventions, names
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import common, runtime
+from bike_lean_ros.ros import messages, node_parameters, runtime
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist, TwistStamped
+from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
@@ -49,10 +50,10 @@ class ControllerNode(Node):
     def __init__(self, **node_options):
         super().__init__(self.NAME, **node_options)
         self.exit_status = None
-        parameters = common.declare_bicycle_parameters(self)
-        self.time_mode = common.declare_time_mode(self)
-        values = {s.name: common.declare(self, s.name, s.default, s.description,
-                                         read_only=s.name in READ_ONLY)
+        parameters = node_parameters.declare_bicycle_parameters(self)
+        self.time_mode = node_parameters.declare_time_mode(self)
+        values = {s.name: node_parameters.declare(self, s.name, s.default, s.description,
+                                                  read_only=s.name in READ_ONLY)
                   for s in config.SETTINGS}
         self.model = Bicycle(parameters)
         self.radius = parameters['rR']
@@ -60,7 +61,7 @@ class ControllerNode(Node):
         # Acceptance and clamping of references (ROS-free): into the speeds at which the
         # closed loop of these gains is stable, and the yaw rate the rule allows there.
         self.references = references.References(self.settings, self.radius, envelope)
-        self.warn = common.Warnings(self.get_logger())
+        self.warn = node_parameters.Warnings(self.get_logger())
         self.joint_state = None
         self.odometry = None
         self.reference = None           # (yaw rate, wheel rate), model signs
@@ -74,17 +75,17 @@ class ControllerNode(Node):
         self.last_diagnostics = -math.inf
         self.redesigned = None          # (settings, law) checked, waiting to be applied
 
-        self.torque_pub = common.quiet_publisher(self, JointState, 'torque_cmd')
-        self.diag_pub = common.quiet_publisher(self, DiagnosticArray, 'diagnostics', 100)
-        common.quiet_subscription(self, JointState, 'joint_states', self.on_joint_state, 10)
-        common.quiet_subscription(self, common.Odometry, 'odom', self.on_odometry, 10)
+        self.torque_pub = messages.quiet_publisher(self, JointState, 'torque_cmd')
+        self.diag_pub = messages.quiet_publisher(self, DiagnosticArray, 'diagnostics', 100)
+        messages.quiet_subscription(self, JointState, 'joint_states', self.on_joint_state, 10)
+        messages.quiet_subscription(self, Odometry, 'odom', self.on_odometry, 10)
         self.create_subscription(Float64, 'yaw_rate_ref', self.on_yaw_rate_ref, 10)
         self.create_subscription(Float64, 'speed_ref', self.on_speed_ref, 10)
         self.create_subscription(Twist, 'cmd_vel', self.on_cmd_vel, 10)
         if self.time_mode == 'lockstep':
-            common.quiet_subscription(self, TwistStamped, 'reference',
-                                      self.on_stamped_reference, 100)
-        common.quiet_subscription(self, DiagnosticArray, 'diagnostics', self.on_diagnostics, 10)
+            messages.quiet_subscription(self, TwistStamped, 'reference',
+                                        self.on_stamped_reference, 100)
+        messages.quiet_subscription(self, DiagnosticArray, 'diagnostics', self.on_diagnostics, 10)
         self.create_timer(DIAGNOSTICS_PERIOD, self.publish_diagnostics)
         self.add_on_set_parameters_callback(self.check_parameters)
         self.add_post_set_parameters_callback(self.apply_parameters)
@@ -102,12 +103,12 @@ class ControllerNode(Node):
     # -- design and live parameters -------------------------------------------------------------
     def design(self, values):
         """Return (settings, law, envelope); ParameterError says what is wrong."""
-        settings = config.validate(values, common.where(self))
+        settings = config.validate(values, node_parameters.where(self))
         try:
             law = modes.build(self.model, settings)
             return settings, law, references.envelope(self.model, law, settings)
         except (DesignError, references.EnvelopeError) as error:
-            raise ParameterError(f'{common.where(self)}: {error}') from None
+            raise ParameterError(f'{node_parameters.where(self)}: {error}') from None
 
     def check_parameters(self, parameters):
         """Validate and design a live change; refuse it with the reason if it fails."""
@@ -119,7 +120,8 @@ class ControllerNode(Node):
         try:
             for name, value in changes.items():
                 if isinstance(config.BY_NAME[name].default, float):
-                    values[name] = common.as_float(value, common.where(self), name)
+                    values[name] = node_parameters.as_float(value, node_parameters.where(self),
+                                                            name)
             self.redesigned = self.design(values)
         except ParameterError as error:
             return SetParametersResult(successful=False, reason=str(error))
@@ -164,7 +166,7 @@ class ControllerNode(Node):
         self.reference = self._set_reference(yaw_rate=msg.angular.z, speed=msg.linear.x)
 
     def on_stamped_reference(self, msg):
-        stamp = common.nanoseconds_of(msg.header.stamp)
+        stamp = messages.nanoseconds_of(msg.header.stamp)
         self.stamped_references[stamp] = self._set_reference(yaw_rate=msg.twist.angular.z,
                                                              speed=msg.twist.linear.x)
         while len(self.stamped_references) > 50:
@@ -212,11 +214,11 @@ class ControllerNode(Node):
         """Return (stamp ns, x, z) when joint_states and odom carry one stamp, else None."""
         if self.joint_state is None or self.odometry is None:
             return None
-        stamp = common.nanoseconds_of(self.joint_state.header.stamp)
-        if stamp != common.nanoseconds_of(self.odometry.header.stamp):
+        stamp = messages.nanoseconds_of(self.joint_state.header.stamp)
+        if stamp != messages.nanoseconds_of(self.odometry.header.stamp):
             return None
         try:
-            x, z = common.model_state_from_messages(self.joint_state, self.odometry)
+            x, z = messages.model_state_from_messages(self.joint_state, self.odometry)
         except ValueError as error:
             self.warn('state', f'state ignored: {error}')
             return None
@@ -259,8 +261,8 @@ class ControllerNode(Node):
         torques = self.law(x, z, np.asarray(reference))
         self.last_stamp = stamp
         self.pending = None
-        self.last_command = common.torque_message(common.stamp_from_nanoseconds(stamp),
-                                                  torques)
+        self.last_command = messages.torque_message(messages.stamp_from_nanoseconds(stamp),
+                                                    torques)
         self.torque_pub.publish(self.last_command)
         self.tracking.update(float(z[0]), float(z[1]), reference, torques)
 
@@ -291,7 +293,7 @@ class ControllerNode(Node):
             ('peak rear wheel torque [N m]', f'{t.peak_rear_wheel_torque:.6f}'))]
         msg = DiagnosticArray(status=[status])
         if self.last_stamp is not None:
-            msg.header.stamp = common.stamp_from_nanoseconds(self.last_stamp)
+            msg.header.stamp = messages.stamp_from_nanoseconds(self.last_stamp)
         self.diag_pub.publish(msg)
 
 

@@ -27,13 +27,14 @@ import time
 
 from bike_lean_ros import sim
 from bike_lean_ros.control import scenario
-from bike_lean_ros.core import conventions
+from bike_lean_ros.core import conventions, names, paths
 from bike_lean_ros.core.errors import EXIT_FAILURE
 from bike_lean_ros.model.bicycle import Bicycle, PitchError
 from bike_lean_ros.model.layout import COORDINATE_INDEX
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import common, runtime
+from bike_lean_ros.ros import messages, node_parameters, runtime
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
@@ -54,16 +55,17 @@ class PlantNode(Node):
 
     def __init__(self, **node_options):
         super().__init__(self.NAME, **node_options)
-        common.refuse_sim_time(self, 'the plant publishes the clock; it cannot run on one')
+        node_parameters.refuse_sim_time(self, 'the plant publishes the clock; it cannot run '
+                                        'on one')
         self.exit_status = None
-        parameters = common.declare_bicycle_parameters(self)
-        self.time_mode = common.declare_time_mode(self)
-        rate = common.declare_rate(self, 'the plant steps once a control period')
+        parameters = node_parameters.declare_bicycle_parameters(self)
+        self.time_mode = node_parameters.declare_time_mode(self)
+        rate = node_parameters.declare_rate(self, 'the plant steps once a control period')
         self.settings = self._declare_settings()
         self.model = Bicycle(parameters)
-        self.warn = common.Warnings(self.get_logger())
+        self.warn = node_parameters.Warnings(self.get_logger())
         play = scenario.load(self.settings['scenario']
-                             or common.paths.config_file('scenarios/paper.yaml'),
+                             or paths.config_file('scenarios/paper.yaml'),
                              parameters['rR'])
         self.plant = sim.Plant(self.model, sim.initial_state(self.model, play.initial),
                                lean_limit=self.settings['lean_limit'],
@@ -87,12 +89,12 @@ class PlantNode(Node):
         self.last_diagnostics = (-math.inf, None)   # (wall time, what it said)
         self.factor = (time.monotonic(), 0, math.nan)  # (wall, tick, achieved factor)
 
-        self.clock_msg, self.joint_msg = Clock(), common.new_joint_state()
-        self.odom_msg = common.new_odometry()
-        self.clock_pub = common.quiet_publisher(self, Clock, 'clock')
-        self.joint_pub = common.quiet_publisher(self, JointState, 'joint_states')
-        self.odom_pub = common.quiet_publisher(self, common.Odometry, 'odom')
-        self.diag_pub = common.quiet_publisher(self, DiagnosticArray, 'diagnostics', 100)
+        self.clock_msg, self.joint_msg = Clock(), messages.new_joint_state()
+        self.odom_msg = messages.new_odometry()
+        self.clock_pub = messages.quiet_publisher(self, Clock, 'clock')
+        self.joint_pub = messages.quiet_publisher(self, JointState, 'joint_states')
+        self.odom_pub = messages.quiet_publisher(self, Odometry, 'odom')
+        self.diag_pub = messages.quiet_publisher(self, DiagnosticArray, 'diagnostics', 100)
         # Deep: the controller's 200 Hz answers and anyone else's commands share the one
         # reader history; none may be dropped unseen (each bad one is counted).
         self.create_subscription(JointState, 'torque_cmd', self.on_command, 100)
@@ -108,7 +110,7 @@ class PlantNode(Node):
             self.report_fall()
 
     def _declare_settings(self):
-        d = common.declare
+        d = node_parameters.declare
         values = {
             'real_time_factor': d(self, 'real_time_factor', 1.0, 'realtime and paced: '
                                   'simulated seconds per wall second (live)'),
@@ -137,7 +139,7 @@ class PlantNode(Node):
             'diagnostics_period': d(self, 'diagnostics_period', 1.0, 'wall seconds between '
                                     'diagnostics (also sent at once on a change; live)'),
         }
-        source = common.where(self)
+        source = node_parameters.where(self)
         for name in LIVE_POSITIVE:
             check_positive(source, name, values[name])
         for name in ('watchdog_ticks', 'start_subscribers'):
@@ -157,7 +159,7 @@ class PlantNode(Node):
                 value = parameter.value
                 if parameter.name in LIVE_POSITIVE:
                     check_positive(parameter.name, parameter.name,
-                                   common.as_float(value, parameter.name, parameter.name))
+                                   node_parameters.as_float(value, parameter.name, parameter.name))
                 elif parameter.name == 'watchdog_ticks':
                     check_count(parameter.name, parameter.name, value, 1)
             except ParameterError as error:
@@ -244,7 +246,8 @@ class PlantNode(Node):
         """Log the fall once, at error level, with its time and angles."""
         self.fall_reported = True
         state = self.plant.state
-        lean, rider = state[common.S['lean']], state[common.S['rider_lean']]
+        lean = state[names.FULL_STATE_INDEX['lean']]
+        rider = state[names.FULL_STATE_INDEX['rider_lean']]
         why = self.plant.failure or (
             f'lean {lean:+.4f} rad ({math.degrees(lean):+.1f} deg), rider lean '
             f'{rider:+.4f} rad ({math.degrees(rider):+.1f} deg); limits '
@@ -285,12 +288,12 @@ class PlantNode(Node):
     def on_command(self, msg):
         """Check a torque_cmd; in lockstep (and paced, when due) it advances time."""
         try:
-            torques = common.torques_from_message(msg)
-        except common.BadMessage as error:
+            torques = messages.torques_from_message(msg)
+        except messages.BadMessage as error:
             self.counts['rejected'] += 1
             self.warn(error.kind, f'torque_cmd ignored: {error}')
             return
-        stamp = common.nanoseconds_of(msg.header.stamp)
+        stamp = messages.nanoseconds_of(msg.header.stamp)
         if self.command is not None and stamp < self.command[0] and self.commanded:
             return    # an answer to an older state (a re-send, or a controller restarting)
         self.command = (stamp, torques)
@@ -346,13 +349,13 @@ class PlantNode(Node):
     # -- output ---------------------------------------------------------------------------------
     def publish(self):
         """Publish clock, joint_states and odom of the current state, with one stamp."""
-        stamp = common.stamp_from_nanoseconds(self.now_ns)
+        stamp = messages.stamp_from_nanoseconds(self.now_ns)
         q, rates = self.state_kinematics()
         self.clock_msg.clock = stamp
         self.clock_pub.publish(self.clock_msg)
-        self.joint_pub.publish(common.fill_joint_state(self.joint_msg, stamp,
-                                                       self.plant.state, rates, self.applied))
-        self.odom_pub.publish(common.fill_odometry(self.odom_msg, stamp, q, rates))
+        self.joint_pub.publish(messages.fill_joint_state(self.joint_msg, stamp,
+                                                         self.plant.state, rates, self.applied))
+        self.odom_pub.publish(messages.fill_odometry(self.odom_msg, stamp, q, rates))
         self.last_publish = time.monotonic()
         self.publish_diagnostics()
 
@@ -370,8 +373,8 @@ class PlantNode(Node):
             if self.kinematics is None:
                 q = np.zeros(len(COORDINATE_INDEX))
                 for name, i in COORDINATE_INDEX.items():
-                    if name in common.S:
-                        q[i] = self.plant.state[common.S[name]]
+                    if name in names.FULL_STATE_INDEX:
+                        q[i] = self.plant.state[names.FULL_STATE_INDEX[name]]
                 self.kinematics = (q, np.zeros(len(COORDINATE_INDEX)))
         return self.kinematics
 
@@ -402,7 +405,7 @@ class PlantNode(Node):
                 factor = (self.tick - tick) * self.dt / (now - wall)
             self.factor = (now, self.tick, factor)
         self.last_diagnostics = (now, said)
-        stamp = common.stamp_from_nanoseconds(self.now_ns)
+        stamp = messages.stamp_from_nanoseconds(self.now_ns)
         msg = DiagnosticArray(status=[self.diagnostic_status(factor)])
         msg.header.stamp = stamp
         self.diag_pub.publish(msg)
@@ -415,16 +418,16 @@ class PlantNode(Node):
         status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: bicycle',
                                   hardware_id='bike_lean_ros', level=level, message=message)
         state = self.plant.state
-        speed = conventions.rear_wheel_rate_to_speed(state[common.S['rear_wheel_rate']],
-                                                     self.model.parameters['rR'])
+        speed = conventions.rear_wheel_rate_to_speed(
+            state[names.FULL_STATE_INDEX['rear_wheel_rate']], self.model.parameters['rR'])
         status.values = [KeyValue(key=k, value=v) for k, v in (
             ('time_mode', self.time_mode),
             ('time [s]', f'{self.now_ns * 1e-9:.6f}'),
             ('ticks', str(self.tick)),
             ('finished', str(self.finished()).lower()),
             ('achieved real time factor', f'{factor:.4f}'),
-            ('lean [rad]', f'{state[common.S["lean"]]:.6f}'),
-            ('rider_lean [rad]', f'{state[common.S["rider_lean"]]:.6f}'),
+            ('lean [rad]', f'{state[names.FULL_STATE_INDEX["lean"]]:.6f}'),
+            ('rider_lean [rad]', f'{state[names.FULL_STATE_INDEX["rider_lean"]]:.6f}'),
             ('speed [m/s]', f'{speed:.6f}'),
             ('fall_time [s]', '' if self.plant.fall_time is None
              else f'{self.plant.fall_time:.6f}'),

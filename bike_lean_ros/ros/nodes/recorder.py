@@ -31,7 +31,7 @@ import time
 
 from bike_lean_ros.analysis.bags import EXPECTED_TYPES
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import common, runtime
+from bike_lean_ros.ros import node_parameters, runtime
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
@@ -157,9 +157,11 @@ class RecorderNode(Node):
         super().__init__(self.NAME, parameter_overrides=[
             Parameter('use_sim_time', Parameter.Type.BOOL, True)], **node_options)
         self.exit_status = None
-        path = common.declare(self, 'path', '', 'bag directory to create (must not exist)')
-        storage = common.declare(self, 'storage', 'mcap', 'storage plugin: mcap or sqlite3')
-        wait_for = common.declare(
+        path = node_parameters.declare(self, 'path', '',
+                                       'bag directory to create (must not exist)')
+        storage = node_parameters.declare(self, 'storage', 'mcap',
+                                          'storage plugin: mcap or sqlite3')
+        wait_for = node_parameters.declare(
             self, 'wait_for', '', 'comma-separated topics whose publishers must be seen '
             'before joint_states and odom are subscribed (the lockstep start of the plant waits '
             'for those subscribers; empty: subscribe at once)')

@@ -16,8 +16,8 @@ own (use_sim_time stays false): the plant's `clock` messages are its time.
 
 
 from bike_lean_ros.control import scenario
-from bike_lean_ros.core import conventions
-from bike_lean_ros.ros import common, runtime
+from bike_lean_ros.core import conventions, paths
+from bike_lean_ros.ros import messages, node_parameters, runtime
 from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -32,23 +32,23 @@ class ReferenceNode(Node):
     def __init__(self, **node_options):
         super().__init__(self.NAME, **node_options)
         self.exit_status = None
-        parameters = common.declare_bicycle_parameters(self)
-        self.time_mode = common.declare_time_mode(self)
-        path = common.declare(self, 'scenario', '',
-                              'scenario file (empty: config/scenarios/paper.yaml)',
-                              read_only=True)
+        parameters = node_parameters.declare_bicycle_parameters(self)
+        self.time_mode = node_parameters.declare_time_mode(self)
+        path = node_parameters.declare(self, 'scenario', '',
+                                       'scenario file (empty: config/scenarios/paper.yaml)',
+                                       read_only=True)
         self.radius = parameters['rR']
-        rate = common.declare_rate(self, 'lockstep sends the stamped reference of each tick '
-                                   'one tick ahead')
+        rate = node_parameters.declare_rate(
+            self, 'lockstep sends the stamped reference of each tick one tick ahead')
         self.period_ns = round(1e9 / rate)
         self.sent_ahead = None    # [ns] stamp of the last reference sent a tick ahead
-        self.scenario = scenario.load(path or common.paths.config_file('scenarios/paper.yaml'),
+        self.scenario = scenario.load(path or paths.config_file('scenarios/paper.yaml'),
                                       self.radius)
-        self.yaw_pub = common.quiet_publisher(self, Float64, 'yaw_rate_ref', 10)
-        self.speed_pub = common.quiet_publisher(self, Float64, 'speed_ref', 10)
+        self.yaw_pub = messages.quiet_publisher(self, Float64, 'yaw_rate_ref', 10)
+        self.speed_pub = messages.quiet_publisher(self, Float64, 'speed_ref', 10)
         if self.time_mode == 'lockstep':
-            self.stamped_pub = common.quiet_publisher(self, TwistStamped, 'reference')
-        common.quiet_subscription(self, Clock, 'clock', self.on_clock, 100)
+            self.stamped_pub = messages.quiet_publisher(self, TwistStamped, 'reference')
+        messages.quiet_subscription(self, Clock, 'clock', self.on_clock, 100)
         self.last = None
         self.last_heartbeat = None
         self.first_clock = None
@@ -62,7 +62,7 @@ class ReferenceNode(Node):
                 conventions.rear_wheel_rate_to_speed(wheel, self.radius))
 
     def on_clock(self, msg):
-        nanoseconds = common.nanoseconds_of(msg.clock)
+        nanoseconds = messages.nanoseconds_of(msg.clock)
         yaw_rate, speed = self.ros_reference(nanoseconds * 1e-9)
         heartbeat = nanoseconds // 1_000_000_000
         if self.first_clock is None:
@@ -86,7 +86,7 @@ class ReferenceNode(Node):
     def publish_stamped(self, nanoseconds, yaw_rate, speed):
         """Publish the stamped reference of the tick at `nanoseconds`."""
         stamped = TwistStamped()
-        stamped.header.stamp = common.stamp_from_nanoseconds(nanoseconds)
+        stamped.header.stamp = messages.stamp_from_nanoseconds(nanoseconds)
         stamped.twist.linear.x = speed
         stamped.twist.angular.z = yaw_rate
         self.stamped_pub.publish(stamped)

@@ -1,42 +1,41 @@
 """
-What the nodes share: parameter declaration and messages to and from model states.
+Messages to and from model states: joint states, odometry, torques, stamps.
 
 Nodes only translate: messages, parameters and time to the ROS-free core. All sign and axis
 changes go through `bike_lean_ros.core.conventions`; how a node spins is `ros/runtime.py`.
 """
 
 import math
-import time
 
-from bike_lean_ros.core import conventions, limits, names, paths
+from bike_lean_ros.core import conventions, names
 from bike_lean_ros.model.layout import COORDINATE_INDEX as C
-from bike_lean_ros.model.parameters import BicycleParameters, ParameterError, \
-    ros_parameters
-from bike_lean_ros.model.parameters import read_yaml
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
-from rclpy.exceptions import InvalidParameterTypeException
 from sensor_msgs.msg import JointState
 
-# realtime: paced by the wall clock, the latest command (lateness is the experiment);
-# lockstep: one control period per command, as fast as the machine allows; paced: lockstep
-# paced to the wall clock (load slows the run, never drops the bicycle).
-TIME_MODES = ('realtime', 'lockstep', 'paced')
+
 # Without rclpy's default QoS event handlers (two per publisher and subscription, each in
 # every wait of the executor: a fifth of a node's CPU at 200 Hz). Used for the graph's own
 # per-tick topics; the subscriptions of user inputs (torque_cmd, yaw_rate_ref, speed_ref,
 # cmd_vel) keep them, so that an incompatible QoS of a publisher there is reported.
 QUIET_PUBLISHER = PublisherEventCallbacks(use_default_callbacks=False)
+
+
 # History depth of the per-tick publishers: a reliable writer keeps this many messages for a
 # subscriber that falls behind (a recorder, a test) before it drops the oldest; 1000 ticks
 # is 5 s at 200 Hz (a lockstep run goes as fast as the controller answers, not as the
 # slowest subscriber reads).
 TICK_QUEUE = 1000
+
+
 QUIET_SUBSCRIPTION = SubscriptionEventCallbacks(use_default_callbacks=False)
+
+
 FRAME_ID = 'odom'
+
+
 CHILD_FRAME_ID = 'base_link'
 
 
@@ -51,108 +50,12 @@ def quiet_subscription(node, message_type, topic, callback, depth):
                                     event_callbacks=QUIET_SUBSCRIPTION)
 
 
-def where(node):
-    """Return how errors name a node's parameters: 'ROS parameters of /ns/node'."""
-    return f'ROS parameters of {node.get_fully_qualified_name()}'
-
-
-def declare(node, name, default, description, read_only=False):
-    """
-    Declare a parameter with its description and return its value.
-
-    A float parameter also takes an integer (`rate: 100` in a params file, `ros2 param set
-    rate 100`), returned as a float; read-only ones refuse `ros2 param set` with a reason.
-    """
-    numeric = isinstance(default, float)
-    descriptor = ParameterDescriptor(description=description, read_only=read_only,
-                                     dynamic_typing=numeric)
-    try:
-        node.declare_parameter(name, default, descriptor)
-    except InvalidParameterTypeException as error:
-        raise ParameterError(f'{where(node)}: {name}: expected the type of {default!r} '
-                             f'({error})') from None
-    value = node.get_parameter(name).value
-    if numeric:
-        return as_float(value, where(node), name)
-    return value
-
-
-def as_float(value, source, name):
-    """Return an int or float parameter value as a float; ParameterError otherwise."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f'{source}: {name}: expected a number, got {value!r:.200}')
-    return float(value)
-
-
-def declare_bicycle_parameters(node):
-    """Declare the bicycle's parameters (read-only; defaults: config/bicycle.yaml)."""
-    defaults = ros_parameters(read_yaml(paths.config_file('bicycle.yaml')), 'bicycle.yaml')
-    values = {name: declare(node, name, float(value), f'bicycle parameter {name} (SI units, '
-                            'Meijaard 2007 / Peterson & Hubbard 2008 Table 2)',
-                            read_only=True)
-              for name, value in defaults.items()}
-    return BicycleParameters(values, source=where(node))
-
-
-def declare_rate(node, use):
-    """Declare `rate`, the control rate [Hz] of controller.yaml (read-only), and check it."""
-    rate = declare(node, 'rate', 200.0, f'control rate [Hz] (from controller.yaml): {use}',
-                   read_only=True)
-    if not (math.isfinite(rate) and limits.MIN_RATE <= rate <= limits.MAX_RATE):
-        raise ParameterError(f'{where(node)}: rate: must be a number in [{limits.MIN_RATE:g}, '
-                             f'{limits.MAX_RATE:g}] Hz, got {rate!r}')
-    return rate
-
-
-def declare_time_mode(node):
-    """Declare time_mode (realtime, lockstep or paced; read-only) and check it."""
-    mode = declare(node, 'time_mode', 'realtime',
-                   'realtime: paced to the wall clock, the latest command; lockstep: one '
-                   'control period per command, as fast as the machine allows; paced: '
-                   'lockstep paced to the wall clock', read_only=True)
-    if mode not in TIME_MODES:
-        raise ParameterError(f'{where(node)}: time_mode: expected one of '
-                             f'{", ".join(TIME_MODES)}, got {mode!r:.200}')
-    return mode
-
-
-def refuse_sim_time(node, why):
-    """Raise ParameterError if use_sim_time is set on a node that owns or ignores /clock."""
-    if node.get_parameter('use_sim_time').value:
-        raise ParameterError(f'{where(node)}: use_sim_time: must be false: {why}')
-
-
 class BadMessage(ValueError):
     """A message that cannot be used; `kind` groups it for throttled warnings."""
 
     def __init__(self, kind, message):
         super().__init__(message)
         self.kind = kind
-
-
-class Warnings:
-    """
-    Warnings throttled per kind: each kind at most once per `period` wall seconds.
-
-    rclpy's throttling is per call site, which would hide a second kind of bad input behind
-    the first; here each kind (e.g. 'speed clamped') has its own clock, and the count of
-    the warnings held back is told with the next one.
-    """
-
-    def __init__(self, logger, period=1.0):
-        self.logger = logger
-        self.period = period
-        self.last = {}
-        self.held = {}
-
-    def __call__(self, kind, message):
-        now = time.monotonic()
-        if now - self.last.get(kind, -math.inf) >= self.period:
-            held = self.held.pop(kind, 0)
-            self.logger.warning(message + (f' ({held} more like it held back)' if held else ''))
-            self.last[kind] = now
-        else:
-            self.held[kind] = self.held.get(kind, 0) + 1
 
 
 def stamp_from_nanoseconds(nanoseconds):
