@@ -6,7 +6,6 @@ on localhost only, its own process group, and is stopped by its process id when 
 ends.
 """
 
-import os
 import pathlib
 import signal
 import subprocess
@@ -14,6 +13,7 @@ import sys
 import time
 
 import domains
+import pids
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
@@ -87,14 +87,9 @@ class Graph:
         """Stop every process by its id (SIGINT, then SIGKILL) and the probe."""
         for process in self.processes.values():
             if process.poll() is None:
-                process.send_signal(signal.SIGINT)
-        deadline = time.monotonic() + 10
+                process.send_signal(signal.SIGINT)     # all at once; then wait for each
         for process in self.processes.values():
-            try:
-                process.wait(max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                os.killpg(process.pid, signal.SIGKILL)
-                process.wait(5)
+            pids.stop(process)
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)

@@ -29,6 +29,7 @@ from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
 import domains
 import numpy as np
+import pids
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -59,13 +60,6 @@ def graph_env():
     return domains.ros_env(AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH', sys.prefix))
 
 
-def children_of(pid):
-    """Return the process ids whose parent is `pid`."""
-    out = subprocess.run(['ps', '-o', 'pid=', '--ppid', str(pid)], capture_output=True,
-                         text=True).stdout
-    return [int(p) for p in out.split()]
-
-
 class Processes:
     """Processes started for one test; stop() ends them (and their children) by pid."""
 
@@ -81,18 +75,7 @@ class Processes:
     def stop(self):
         for process in reversed(self.started):
             if process.poll() is None:
-                children = children_of(process.pid)
-                process.send_signal(signal.SIGINT)
-                try:
-                    process.communicate(timeout=20)
-                except subprocess.TimeoutExpired:
-                    process.kill()
-                    process.communicate()
-                for child in children:
-                    try:
-                        os.kill(child, signal.SIGKILL)
-                    except ProcessLookupError:
-                        pass
+                pids.stop(process, grace=20)
 
 
 @pytest.fixture

@@ -17,20 +17,11 @@ from conftest import ROOT
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from graph_util import Graph
 from nav_msgs.msg import Odometry
+import pids
 import pytest
 
 pytestmark = pytest.mark.graph
 STARTED = 'started: publishing tick 0'
-
-
-def _children(pid):
-    out = subprocess.run(['ps', '-o', 'pid=', '--ppid', str(pid)], capture_output=True,
-                         text=True).stdout
-    return [int(p) for p in out.split()]
-
-
-def _alive(pid):
-    return subprocess.run(['ps', '-p', str(pid)], capture_output=True).returncode == 0
 
 
 def wait_for(condition, timeout, what):
@@ -58,10 +49,8 @@ def running_bringup(tmp_path, *args, graph=None):
     try:
         yield process, log, children
     finally:
-        children += _children(process.pid)
-        for pid in [process.pid] + children:
-            if _alive(pid):
-                subprocess.run(['kill', '-KILL', str(pid)])
+        children += pids.children(process.pid)
+        pids.kill([process.pid] + children)
         process.wait(10)
 
 
@@ -86,11 +75,11 @@ def summary_values(text):
 def test_bringup_stops_every_node_on_a_signal_and_exits_0(tmp_path, sig, processes):
     with running_bringup(tmp_path, '--processes', processes) as (process, log, children):
         wait_for(lambda: STARTED in log.read_text(), 120, 'the first tick')
-        children += _children(process.pid)
+        children += pids.children(process.pid)
         assert len(children) == (3 if processes == 'per-node' else 0), children
         process.send_signal(sig)
         assert process.wait(30) == 0, log.read_text()
-        assert not [c for c in children if _alive(c)]
+        assert not [c for c in children if pids.alive(c)]
         text = log.read_text()
         assert 'bike_lean_ros run summary' in text and 'Traceback' not in text
 
@@ -98,12 +87,12 @@ def test_bringup_stops_every_node_on_a_signal_and_exits_0(tmp_path, sig, process
 def test_bringup_exits_1_naming_a_node_that_died(tmp_path):
     with running_bringup(tmp_path, '--processes', 'per-node') as (process, log, children):
         wait_for(lambda: STARTED in log.read_text(), 120, 'the first tick')
-        children += _children(process.pid)
+        children += pids.children(process.pid)
         plant = [c for c in children if 'nodes.plant' in open(f'/proc/{c}/cmdline').read()]
         subprocess.run(['kill', '-KILL', str(plant[0])])
         assert process.wait(30) == 1
         assert 'node plant exited with status -9' in log.read_text()
-        assert not [c for c in children if _alive(c)]
+        assert not [c for c in children if pids.alive(c)]
 
 
 def paper_tracking():
