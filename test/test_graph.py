@@ -103,6 +103,9 @@ def assert_states_match(recorder, run, rate, duration):
     assert worst < 1e-9, worst
 
 
+RESTART_TIMEOUT = 120.0   # [s] for a restarted node to answer again
+
+
 @pytest.mark.parametrize('executor', ['events', 'single'])
 def test_lockstep_run_matches_the_ros_free_loop_within_1e_9_at_every_tick(graph, free,
                                                                           executor):
@@ -278,30 +281,41 @@ def test_a_fallen_bicycle_freezes_is_logged_once_and_reset_recovers_it(graph):
 
 
 def test_killed_nodes_rejoin_the_running_graph(graph):
+    # Bounded waits on conditions: a node restarted on a loaded machine takes its time to
+    # import, start and match (the reference node's first answer can go out before the
+    # probe matches it; its 1 Hz heartbeat follows).
     recorder = Recorder(graph)
-    graph.start_node('plant')
+    # A scenario that lasts the whole test: the reference node repeats its references once
+    # a simulated second while its scenario plays (after it, only for 3 s after its own
+    # start), so a restarted one is heard however long it took to start.
+    long_scenario = graph.tmp_path / 'long.yaml'
+    long_scenario.write_text('duration: 3600.0\ninitial: {rear_wheel_rate: -21.3}\n'
+                             'steps:\n  - {time: 0.0, yaw_rate: 0.0, rear_wheel_rate: -21.3}\n')
+    scenario = ('-p', f'scenario:={long_scenario}')
+    graph.start_node('plant', *scenario)
     graph.start_node('controller')
     refs = []
     graph.node.create_subscription(Float64, 'speed_ref', refs.append, 10)
-    graph.start_node('reference')
-    assert graph.spin(30, until=lambda: len(recorder.torques) > 100 and refs
+    graph.start_node('reference', *scenario)
+    assert graph.spin(RESTART_TIMEOUT, until=lambda: len(recorder.torques) > 100 and refs
                       and recorder.odometry and max(recorder.odometry) > 3e9)
     for name in ('controller', 'reference'):
         graph.kill(name)
-        graph.start_node(name)
+        graph.start_node(name, *(scenario if name == 'reference' else ()))
         count_torques, count_refs = len(recorder.torques), len(refs)
-        assert graph.spin(30, until=lambda: len(recorder.torques) > count_torques + 50
+        assert graph.spin(RESTART_TIMEOUT,
+                          until=lambda: len(recorder.torques) > count_torques + 50
                           and len(refs) > count_refs), name
     # The plant too: the controller follows the new clock, which starts again at zero.
     assert max(recorder.odometry) > 3e9
     graph.kill('plant')
-    graph.start_node('plant')
+    graph.start_node('plant', *scenario)
     # Answers to the new plant's first second (a probe that lags behind may still take
     # answers to the old plant's last second: those are > 2 s).
-    assert graph.spin(30, until=lambda: 'simulation time went back: controller state reset'
-                      in graph.log('controller'))
-    assert graph.spin(30, until=lambda: any(messages.nanoseconds_of(m.header.stamp) < 1e9
-                                            for m in recorder.torques[-100:]))
+    reset_line = 'simulation time went back: controller state reset'
+    assert graph.spin(RESTART_TIMEOUT, until=lambda: reset_line in graph.log('controller'))
+    assert graph.spin(RESTART_TIMEOUT, until=lambda: any(
+        messages.nanoseconds_of(m.header.stamp) < 1e9 for m in recorder.torques[-100:]))
 
 
 def test_bad_parameters_stop_a_node_with_exit_2_naming_the_key(tmp_path):
