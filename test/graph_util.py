@@ -15,7 +15,7 @@ import time
 import domains
 import pids
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -33,7 +33,10 @@ class Graph:
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=self.domain)
         self.node = rclpy.create_node('test_probe', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        # The nodes' executor (C++): a probe on rclpy's Python executor took a third of the
+        # graph's CPU to keep up with three per-tick topics, and on a loaded machine fell
+        # behind a lockstep run by more than the publishers' history (ticks lost to it).
+        self.executor = EventsExecutor(context=self.context)
         self.executor.add_node(self.node)
 
     def start(self, name, module, *ros_args, namespace='', args=()):

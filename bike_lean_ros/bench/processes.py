@@ -81,7 +81,7 @@ def rss_mb(pid):
     return math.nan
 
 
-def node_pids(bringup, names=GRAPH_NODES, timeout=60.0):
+def node_pids(bringup, names=GRAPH_NODES, timeout=180.0):
     """Node name -> pid of the node processes that bringup started (its children)."""
     deadline = time.monotonic() + timeout
     found = {}
