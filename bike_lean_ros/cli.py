@@ -164,14 +164,15 @@ def cmd_linearize(args):
     from bike_lean_ros.model import linear
     import numpy as np
     model = load_model(args)
-    result = linear.linearize(model, args.speed).as_dict()
+    result = linear.linearize(model, args.speed, steer_torque=args.steer_torque).as_dict()
     if model.rigid_rider:
         result.update({k: _matrix(v) for k, v in linear.canonical_form(model).items()})
     if args.json:
         print(json.dumps(result, indent=1))
         return 0
     np.set_printoptions(precision=6, suppress=True, linewidth=120)
-    print(f'speed {args.speed} m/s, states {", ".join(result["states"])}')
+    print(f'speed {args.speed} m/s, states {", ".join(result["states"])}; inputs '
+          f'{", ".join(result["inputs"])}')
     for key in ('A', 'B', 'G', 'M', 'C1', 'K0', 'K2'):
         if key in result:
             print(f'{key} =\n{np.array(result[key])}')
@@ -482,6 +483,9 @@ def build_parser():
                    help=f'forward speed, {SPEED.bounds}')
     p.add_argument('--rigid-rider', action='store_true',
                    help='lock the rider lean (the Whipple bicycle); adds M, C1, K0, K2')
+    p.add_argument('--steer-torque', action='store_true',
+                   help='add the steer torque input: B gets the columns rider_lean_torque, '
+                   'rear_wheel_torque, steer_torque')
     p.add_argument('--json', action='store_true', help='print one JSON object')
 
     p = with_controller(with_params(command('design', 'bike_lean_ros.cli:cmd_design',

@@ -35,6 +35,14 @@ INPUTS = (
     'rear_wheel_torque',  # tau_theta_r: on the rear wheel, reaction on the frame [N m]
 )
 
+# Every input the model takes: the paper's two, then the steer torque of its future work
+# (issue 12), which the lean-only controllers leave at zero.
+ALL_INPUTS = INPUTS + (
+    'steer_torque',       # tau_delta: on the fork and handlebar about the steer axis,
+                          # reaction on the frame, positive in the benchmark's positive
+                          # steer direction [N m]
+)
+
 OUTPUTS = (
     'yaw_rate',         # psi_dot [rad/s]
     'rear_wheel_rate',  # theta_R_dot [rad/s]
@@ -48,7 +56,7 @@ UNITS = {
     'x': 'm', 'y': 'm', 'yaw': 'rad', 'pitch': 'rad',
     'rear_wheel_angle': 'rad', 'front_wheel_angle': 'rad',
     'yaw_rate': 'rad/s', 'pitch_rate': 'rad/s', 'front_wheel_rate': 'rad/s',
-    'rider_lean_torque': 'N m', 'rear_wheel_torque': 'N m',
+    'rider_lean_torque': 'N m', 'rear_wheel_torque': 'N m', 'steer_torque': 'N m',
     'yaw_rate_ref': 'rad/s', 'rear_wheel_rate_ref': 'rad/s',
     'speed': 'm/s', 'energy': 'J',
 }
@@ -56,7 +64,7 @@ UNITS = {
 # Index of each name in its tuple, so that nothing indexes a state by a bare number.
 STATE_INDEX = {name: i for i, name in enumerate(STATES)}
 FULL_STATE_INDEX = {name: i for i, name in enumerate(FULL_STATES)}
-INPUT_INDEX = {name: i for i, name in enumerate(INPUTS)}
+INPUT_INDEX = {name: i for i, name in enumerate(ALL_INPUTS)}
 OUTPUT_INDEX = {name: i for i, name in enumerate(OUTPUTS)}
 
 

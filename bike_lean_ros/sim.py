@@ -71,7 +71,8 @@ class Plant:
         if self.fallen:
             self.time += dt
             return self.state
-        torques = (float(torques[0]), float(torques[1]))
+        # Two torques (names.INPUTS) or three (names.ALL_INPUTS: the steer torque too).
+        torques = tuple(float(torque) for torque in torques)
         if self.model.compiled:
             return self._compiled_step(torques, dt)
         lean = names.FULL_STATE_INDEX['lean']
@@ -176,16 +177,21 @@ def initial_state(model, values=None):
 
 _WHEEL_RATE = names.FULL_STATE_INDEX['rear_wheel_rate']
 CSV_COLUMNS = (('time',) + names.FULL_STATES + ('pitch', 'yaw_rate', 'pitch_rate',
-               'front_wheel_rate') + names.INPUTS
+               'front_wheel_rate') + names.ALL_INPUTS
                + ('yaw_rate_ref', 'rear_wheel_rate_ref', 'speed', 'energy'))
 
 
+_NO_STEER_TORQUE = (0.0,) * len(names.ALL_INPUTS)
 _NO_OUTPUTS = {name: math.nan for name in ('pitch', 'yaw_rate', 'pitch_rate',
                                            'front_wheel_rate', 'energy')}
 
 
 def record(model, time, state, torques, reference, out=None):
-    """One row of the simulation output, in the order of CSV_COLUMNS (`out`: outputs)."""
+    """
+    One row of the simulation output, in the order of CSV_COLUMNS (`out`: outputs).
+
+    `torques` are two (no steer torque: its column is zero) or three (names.ALL_INPUTS).
+    """
     if out is None:
         try:
             out = model.outputs(state)
@@ -193,7 +199,8 @@ def record(model, time, state, torques, reference, out=None):
             out = _NO_OUTPUTS      # a state that no pitch grounds: outputs unknown
     speed = -state[_WHEEL_RATE] * model.parameters['rR']
     return [time, *state.tolist(), out['pitch'], out['yaw_rate'], out['pitch_rate'],
-            out['front_wheel_rate'], *torques, *reference, speed, out['energy']]
+            out['front_wheel_rate'], *torques, *_NO_STEER_TORQUE[len(torques):], *reference,
+            speed, out['energy']]
 
 
 @dataclass

@@ -35,6 +35,20 @@ def test_linearize_json_free_rider_uses_the_papers_state_order():
     assert 'M' not in data
 
 
+def test_linearize_steer_torque_gives_b_with_three_named_columns():
+    data = json.loads(bike_lean('linearize', '--speed', '5', '--steer-torque', '--json').stdout)
+    assert data['inputs'] == ['rider_lean_torque', 'rear_wheel_torque', 'steer_torque']
+    assert np.array(data['B']).shape == (7, 3)
+    rigid = json.loads(bike_lean('linearize', '--speed', '5', '--steer-torque',
+                                 '--rigid-rider', '--json').stdout)
+    assert rigid['inputs'] == ['rear_wheel_torque', 'steer_torque']
+    # With the rider locked, the steer column is the benchmark's M^-1 [0, 1]'.
+    published = np.linalg.inv(reference('whipple_benchmark.json')['M'])[:, 1]
+    b = np.array(rigid['B'])
+    rows = [rigid['states'].index(n) for n in ('lean_rate', 'steer_rate')]
+    np.testing.assert_allclose(b[rows, 1], published, rtol=1e-11)
+
+
 def test_simulate_writes_a_csv_with_named_columns_and_units(tmp_path):
     out = tmp_path / 'run.csv'
     result = bike_lean('simulate', '--duration', '0.5', '--dt', '0.01', '--initial',

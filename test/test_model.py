@@ -352,3 +352,109 @@ def test_the_compiled_integrators_tables_are_scipys_dop853():
     for ours, theirs in ((compiled._A, DOP853.A), (compiled._B, DOP853.B),
                          (compiled._E3, DOP853.E3), (compiled._E5, DOP853.E5)):
         assert np.array_equal(ours, theirs)
+
+
+# -- the steer torque (issue 12) -------------------------------------------------------------
+@pytest.mark.parametrize('speed', [0.0, 2.0, 5.0, 10.0])
+def test_rigid_rider_steer_torque_column_is_meijaard_2007s_inverse_mass_column(
+        rigid, whipple, speed):
+    """
+    With the rider locked, B's steer column is M^-1 [0, 1]' of Meijaard 2007 (Eqn 1).
+
+    M q'' + v C1 q' + (g K0 + v^2 K2) q = [T_phi, T_delta]: a unit steer torque adds the
+    steer column of M^-1 to the lean and steer accelerations at any speed, and nothing else.
+    """
+    lm = linear.linearize(rigid, speed, steer_torque=True)
+    assert lm.inputs == ('rear_wheel_torque', 'steer_torque')
+    assert lm.B.shape == (5, 2)
+    steer_column = lm.B[:, lm.inputs.index('steer_torque')]
+    published = np.linalg.inv(np.array(whipple['M']))[:, 1]
+    rows = [lm.states.index('lean_rate'), lm.states.index('steer_rate')]
+    # M is published to 14 digits and ours matches it to 1.2e-15; its inverse is no worse
+    # than cond(M) = 1.6e3 times that: 1e-11 relative to the column's largest entry.
+    assert np.abs(steer_column[rows] - published).max() <= 1e-11 * np.abs(published).max()
+    # Upright the steer torque neither turns the rear wheel nor moves an angle directly.
+    np.testing.assert_array_equal(np.delete(steer_column, rows), 0.0)
+
+
+def test_steer_torque_linearization_keeps_the_two_input_columns(free):
+    two = linear.linearize(free, 7.0)
+    three = linear.linearize(free, 7.0, steer_torque=True)
+    assert three.inputs == names.ALL_INPUTS and three.B.shape == (7, 3)
+    assert three.inputs[:2] == two.inputs
+    np.testing.assert_allclose(three.B[:, :2], two.B, rtol=1e-14, atol=1e-15)
+    np.testing.assert_array_equal(three.A, two.A)
+    np.testing.assert_array_equal(three.G, two.G)
+    # The leaning rider does not change what a steer torque does at first: same lean and
+    # steer accelerations per N m as the rigid-rider column has, within the coupling of the
+    # rider's inertia (nonzero rider lean acceleration).
+    assert three.B[names.STATE_INDEX['rider_lean_rate'], 2] != 0.0
+    assert three.B[names.STATE_INDEX['rear_wheel_rate'], 2] == 0.0
+
+
+@pytest.mark.parametrize('rigid_rider', [False, True])
+def test_compiled_kernels_take_the_steer_torque_like_the_python_path(parameters, rigid_rider):
+    compiled = Bicycle(parameters, rigid_rider=rigid_rider)
+    python = Bicycle(parameters, rigid_rider=rigid_rider, compiled=False)
+    rng = np.random.default_rng(12)
+    for _ in range(50):
+        state = np.zeros(len(names.FULL_STATES))
+        for name in names.STATES + names.KINEMATIC_STATES:
+            if not (rigid_rider and name.startswith('rider_lean')):
+                state[names.FULL_STATE_INDEX[name]] = rng.uniform(-0.5, 0.5)
+        state[names.FULL_STATE_INDEX['rear_wheel_rate']] = rng.uniform(-40.0, 0.0)
+        torques = rng.uniform(-20.0, 20.0, size=3)
+        ours, theirs = compiled.state_derivative(state, torques), python.state_derivative(
+            state, torques)
+        assert np.abs(ours - theirs).max() <= 1e-12 * np.abs(theirs).max()
+        # A zero steer torque is the two-input model (to rounding: the compiled sums run
+        # over another number of terms).
+        two = compiled.state_derivative(state, torques[:2])
+        assert np.abs(compiled.state_derivative(state, np.append(torques[:2], 0.0))
+                      - two).max() <= 1e-14 * np.abs(two).max()
+
+
+def _power_balance(model, initial, torque_of_tick, duration, dt=0.01):
+    """
+    Energy gained over a run against the work of the held torques, tick by tick.
+
+    Each torque acts on its joint's coordinate (rider lean, rear wheel angle, steer: the
+    generalized forces of the generated INPUT_FORCES are unit vectors), and is held over a
+    tick, so its work in the tick is exactly torque x the joint's angle change.
+    """
+    plant = sim.Plant(model, sim.initial_state(model, initial))
+    joints = [names.FULL_STATE_INDEX[n] for n in ('rider_lean', 'rear_wheel_angle', 'steer')]
+    energy0 = model.outputs(plant.state)['energy']
+    work, worst, scale = 0.0, 0.0, abs(energy0)
+    for k in range(int(round(duration / dt))):
+        torques = np.asarray(torque_of_tick(k), dtype=float)
+        before = plant.state[joints].copy()
+        plant.step(torques, dt)
+        assert not plant.fallen
+        work += torques @ (plant.state[joints] - before)
+        gained = model.outputs(plant.state)['energy'] - energy0
+        worst = max(worst, abs(gained - work))
+    # Relative to the energy, as the torque-free drift tests measure it.
+    return worst / scale, abs(work) / scale
+
+
+def test_steer_torque_power_balance_rigid_rider(rigid):
+    """Steer torque x steer rate is dE/dt: E(t) - E(0) equals the steer torque's work."""
+    rng = np.random.default_rng(3)
+    steer = rng.uniform(-2.0, 2.0, size=500)
+    error, work = _power_balance(rigid, {'rear_wheel_rate': -5.0 / 0.3},
+                                 lambda k: (0.0, 0.0, steer[k]), 5.0)
+    # The torque's work is over 1000 times the tolerance: a steer torque that did no work, or
+    # the wrong work, fails.
+    assert work > 1e3 * 1e-8
+    assert error < 1e-8
+
+
+def test_three_torque_power_balance_free_rider(free):
+    """All three torques on the leaning rider: dE/dt = sum of torque x joint rate."""
+    rng = np.random.default_rng(4)
+    torques = rng.uniform([-5.0, -2.0, -2.0], [5.0, 2.0, 2.0], size=(100, 3))
+    error, work = _power_balance(free, {'rear_wheel_rate': -5.0 / 0.3},
+                                 lambda k: torques[k], 1.0)
+    assert work > 1e3 * 1e-8
+    assert error < 1e-8

@@ -20,7 +20,9 @@ benchmark bicycle of Meijaard et al. 2007), derived with sympy.physics.mechanics
   three for the front wheel: its vertical row is the time derivative of the holonomic
   constraint), five velocity constraints A(q) u = 0 in all.
 * Loads: gravity on every body; tau_phi_r on BR about c1 with its reaction on BF;
-  tau_theta_r on R about c2 with its reaction on BF.
+  tau_theta_r on R about c2 with its reaction on BF; the steer torque tau_delta on the
+  fork and handlebar H about the steer axis (positive in the benchmark's positive steer
+  direction, d3 of frame D) with its reaction on the rear frame BF (Meijaard 2007's T_delta).
 
 Kane's method: for each body the generator emits the partial velocities of its mass centre
 and its partial angular velocities (the Jacobians Jv, Jw with respect to u), the parts of
@@ -182,11 +184,15 @@ def derive():
     # Heights of the mass centres above the ground (for the potential energy).
     heights = sm.Matrix([-mass_centres[name].pos_from(O).dot(N.z) for name in BODIES])
 
-    # Generalized active forces of the two input torques, one column per input.
+    # Generalized active forces of the input torques, one column per input: each torque acts
+    # on a body about an axis, with its reaction on the rear frame C, so its generalized
+    # force is the partial angular velocity of the body relative to C along the axis.
     def torque_column(body_frame, axis):
         return (body_frame.ang_vel_in(N) - C.ang_vel_in(N)).to_matrix(A).jacobian(
             qd).T * axis.to_matrix(A)
-    input_forces = torque_column(BRf, C.x).row_join(torque_column(Rf, C.y))
+    input_forces = sm.Matrix.hstack(torque_column(BRf, C.x),   # rider lean torque
+                                    torque_column(Rf, C.y),    # rear wheel torque
+                                    torque_column(E, D.z))     # steer torque
 
     plain = {qi: sm.Symbol(name) for qi, name in zip(q, COORDINATES)}
     plain_rates = {qdi: sm.Symbol(name + '_d') for qdi, name in zip(qd, COORDINATES)}
@@ -304,7 +310,8 @@ CONFIGURATION_LAYOUT = {layouts['configuration_terms']!r}
 VELOCITY_LAYOUT = {layouts['velocity_terms']!r}
 CONFIGURATION_NONZERO = {functions[0][1]!r}
 VELOCITY_NONZERO = {functions[1][1]!r}
-# Generalized forces of unit input torques: rows COORDINATES, columns the two inputs.
+# Generalized forces of unit input torques: rows COORDINATES, columns the inputs (rider
+# lean, rear wheel, steer torque).
 INPUT_FORCES = {tuple(tuple(float(v) for v in input_forces.row(i)) for i in range(9))!r}
 
 

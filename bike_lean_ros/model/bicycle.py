@@ -47,9 +47,13 @@ def kernels():
     return _KERNELS[0]
 
 
-_UNKNOWN = (np.full(len(names.FULL_STATES), math.nan),
-            np.full((len(names.FULL_STATES), len(names.INPUTS)), math.nan),
-            np.zeros(len(names.INPUTS)))
+def _unknown(inputs):
+    """Return the stand-in of `integrate`'s `known` when there is none, for `inputs` torques."""
+    return (np.full(len(names.FULL_STATES), math.nan),
+            np.full((len(names.FULL_STATES), inputs), math.nan), np.zeros(inputs))
+
+
+_UNKNOWN = {count: _unknown(count) for count in (len(names.INPUTS), len(names.ALL_INPUTS))}
 RIGID_RIDER_STATES = tuple(n for n in names.STATES if not n.startswith('rider_lean'))
 
 
@@ -201,8 +205,9 @@ class Bicycle:
 
         Returns (configuration q, rates dq/dt, accelerations d2q/dt2, reduced mass matrix,
         mass matrix), indexed by `_generated_eom.COORDINATES`. `torques` are (rider lean,
-        rear wheel) [N m]; `generalized_forces` (9,) adds forces on the coordinates (e.g.
-        the benchmark's lean and steer torques).
+        rear wheel) or (rider lean, rear wheel, steer) [N m] (names.ALL_INPUTS);
+        `generalized_forces` (9,) adds forces on the coordinates (e.g. the benchmark's
+        lean torque).
         """
         torques = np.asarray(torques)
         if np.iscomplexobj(torques) and not np.iscomplexobj(state):
@@ -220,7 +225,7 @@ class Bicycle:
         jacobian = _block(flat, _CONFIGURATION, 'J')
         mass_matrix = jacobian.T @ _block(flat, _CONFIGURATION, 'K')
         forcing = (jacobian.T @ _block(vflat, _VELOCITY, 'force_terms')[:, 0]
-                   + INPUT_FORCES @ torques)
+                   + INPUT_FORCES[:, :len(torques)] @ torques)
         if generalized_forces is not None:
             forcing = forcing + np.asarray(generalized_forces)
 
@@ -230,7 +235,7 @@ class Bicycle:
         return q, rates, accelerations, reduced_mass, mass_matrix
 
     def state_derivative(self, state, torques=(0.0, 0.0), generalized_forces=None):
-        """d(state)/dt for `names.FULL_STATES` under the input torques [N m]."""
+        """d(state)/dt for `names.FULL_STATES` under 2 or 3 input torques [N m] (ALL_INPUTS)."""
         real = self._real(state) if generalized_forces is None else None
         if real is not None and not np.iscomplexobj(torques):
             derivative, pitch = kernels().derivative(
@@ -257,10 +262,13 @@ class Bicycle:
         status is 'ok', 'fell' or 'step too small'; unless 'ok' the end slope is NaN and
         the outputs None.
         """
-        known_slope, known_input, known_torques = known or _UNKNOWN
+        torques = np.asarray(torques, dtype=float)
+        if known is not None and len(known[2]) != len(torques):
+            known = None     # the previous step had another set of inputs
+        known_slope, known_input, known_torques = known or _UNKNOWN[len(torques)]
         (state, step_size, self._pitch_guess, status, end, evaluations, end_slope,
          end_input, q, rates, kinetic, potential) = kernels().integrate(
-            self._real(state), np.asarray(torques, dtype=float),
+            self._real(state), torques,
             duration, step_size, not self.rigid_rider, self._pitch_guess, self._p_array,
             rtol, atol, lean_limit, rider_lean_limit, known_slope, known_input, known_torques,
             self._masses, self.parameters['g'])

@@ -225,7 +225,10 @@ def rates(state, free_rider, guess, p):
 @_jit
 def derivative(state, torques, free_rider, guess, p):
     """
-    Return (d(state)/dt, pitch) under the torques (rider lean, rear wheel) [N m].
+    Return (d(state)/dt, pitch) under the torques [N m].
+
+    The torques are (rider lean, rear wheel), or with the steer torque third
+    (names.ALL_INPUTS).
 
     Both are NaN where no pitch grounds the front wheel.
     """
@@ -238,15 +241,16 @@ def _evaluate(state, torques, free_rider, guess, p, with_input):
     """
     Return (d(state)/dt, pitch, d(d(state)/dt)/d(torques)) under the torques [N m].
 
-    The derivative is affine in the torques, so the third (12 x 2, only `with_input`,
-    else zero) carries it to other torques exactly. All NaN where no pitch grounds the
-    front wheel. With M = J'K and
-    the speeds u = T u_ind + w: (JT)'(KT) du_ind/dt = (JT)'(b - K w) + T'B tau.
+    The derivative is affine in the torques, so the third (12 x len(torques), only
+    `with_input`, else zero) carries it to other torques exactly. All NaN where no pitch
+    grounds the front wheel. With M = J'K and the speeds u = T u_ind + w:
+    (JT)'(KT) du_ind/dt = (JT)'(b - K w) + T'B tau.
     """
     flat, q, r, t_matrix, dependent_lu, pivots = _kinematics(state, free_rider, guess, p)
     c = _CONFIG_COORDINATES
     out = np.empty(_STATE_COUNT)
-    input_matrix = np.zeros((_STATE_COUNT, 2))
+    inputs = len(torques)
+    input_matrix = np.zeros((_STATE_COUNT, inputs))
     if math.isnan(q[c[2]]):
         out[:] = math.nan
         input_matrix[:] = math.nan
@@ -279,14 +283,14 @@ def _evaluate(state, torques, free_rider, guess, p, with_input):
         residual[row] -= value * w_terms[column]
     reduced_mass = np.zeros((count, count))
     # Right-hand sides: the forcing, then T'B of each unit torque.
-    reduced_forcing = np.zeros((count, 3 if with_input else 1))
+    reduced_forcing = np.zeros((count, 1 + inputs if with_input else 1))
     for a in range(count):
         for row in range(_BODY_ROWS):
             reduced_forcing[a, 0] += jt[row, a] * residual[row]
             for b in range(count):
                 reduced_mass[a, b] += jt[row, a] * kt[row, b]
         for i in range(_N):
-            for j in range(2):
+            for j in range(inputs):
                 generalized = t_matrix[i, a] * _INPUT_FORCES[i, j]
                 reduced_forcing[a, 0] += generalized * torques[j]
                 if with_input:
@@ -300,7 +304,7 @@ def _evaluate(state, torques, free_rider, guess, p, with_input):
         out[_ANGLE_STATES[k]] = r[_ANGLE_COORDINATES[k]]
     for k in range(len(_RATE_STATES)):
         out[_RATE_STATES[k]] = accelerations[_RATE_COORDINATES[k]]
-        for j in range(2 if with_input else 0):
+        for j in range(inputs if with_input else 0):
             for a in range(count):
                 input_matrix[_RATE_STATES[k], j] += (t_matrix[_RATE_COORDINATES[k], a]
                                                      * reduced_forcing[a, 1 + j])
@@ -407,7 +411,7 @@ def integrate(state, torques, duration, step_size, free_rider, guess, p, rtol, a
         evaluations = 1
     else:
         slope = known_slope + known_input @ (torques - known_torques)
-    input_matrix = np.full((_STATE_COUNT, 2), math.nan)
+    input_matrix = np.full((_STATE_COUNT, len(torques)), math.nan)
     time = 0.0
     h_abs = min(step_size, duration)
     min_step = 1e-12 * duration
@@ -454,7 +458,7 @@ def integrate(state, torques, duration, step_size, free_rider, guess, p, rtol, a
                     high, at_fall = middle, trial
             return (at_fall, h_abs, guess, FELL, time + high, evaluations,
                     np.full(_STATE_COUNT, math.nan),
-                    np.full((_STATE_COUNT, 2), math.nan)) + _no_energies()
+                    np.full((_STATE_COUNT, len(torques)), math.nan)) + _no_energies()
         state, slope, guess, margin = new_state, stages[_STAGES].copy(), new_guess, new_margin
         input_matrix = new_input
         time = duration if final else time + h
@@ -493,6 +497,8 @@ def warm_up():
     model.integrate(state, (0.0, 0.0), 0.005, 0.005, 1e-11, 1e-11, 1.0, 1.0,
                     (slope, input_matrix, np.zeros(2)))
     model.integrate(state, (0.0, 0.0), 0.005, 0.005, 1e-11, 1e-11, 0.0, 0.0)   # a fall
+    # The same kernels with the steer torque (a third input: same argument types).
+    model.integrate(state, (0.0, 0.0, 0.0), 0.005, 0.005, 1e-11, 1e-11, 1.0, 1.0)
     return time.perf_counter() - start
 
 

@@ -77,10 +77,17 @@ def state_function(model):
     return f
 
 
-def linearize(model, speed):
-    """Linearize about the upright, zero-steer state at forward speed `speed` [m/s]."""
+def linearize(model, speed, steer_torque=False):
+    """
+    Linearize about the upright, zero-steer state at forward speed `speed` [m/s].
+
+    B has the columns of `names.INPUTS` (rider lean, rear wheel torque), or with
+    `steer_torque` those of `names.ALL_INPUTS` (the steer torque third); with a rigid rider
+    the rider lean torque's column is dropped (it acts on a locked joint).
+    """
     x0 = upright_state(model, speed)
-    u0 = np.zeros(len(names.INPUTS))
+    all_inputs = names.ALL_INPUTS if steer_torque else names.INPUTS
+    u0 = np.zeros(len(all_inputs))
     f = state_function(model)
     a = complex_step_jacobian(lambda x: f(x, u0), x0)
     b = complex_step_jacobian(lambda u: f(x0, u), u0)
@@ -89,7 +96,7 @@ def linearize(model, speed):
         lambda x: np.array([model.solve(_full_state(model, x))[1][yaw]]), x0)
     g_wheel = np.zeros((1, len(model.states)))
     g_wheel[0, model.states.index('rear_wheel_rate')] = 1.0
-    inputs = names.INPUTS if not model.rigid_rider else names.INPUTS[1:]
+    inputs = all_inputs if not model.rigid_rider else all_inputs[1:]
     if model.rigid_rider:
         b = b[:, 1:]  # the rider lean torque acts on a locked joint
     return LinearModel(float(speed), tuple(model.states), inputs, names.OUTPUTS,
