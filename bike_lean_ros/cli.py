@@ -67,6 +67,9 @@ def number(low, high, unit='', low_open=False, what='a number'):
     return parse
 
 
+# The controller modes (control/config.py MODES; here without importing it, for --help).
+CONTROLLER_MODES = ('lqr', 'lqi', 'scheduled', 'lean_steer', 'steer')
+STEER_MODES = ('lean_steer', 'steer')     # their peak_torques add the steer torque
 SPEED = number(-limits.MAX_SPEED, limits.MAX_SPEED, 'm/s')
 DESIGN_SPEED = number(limits.MIN_DESIGN_SPEED, limits.MAX_SPEED, 'm/s')
 DURATION = number(0.0, limits.MAX_DURATION, 's', low_open=True)
@@ -295,7 +298,7 @@ class _Sink:
         self.last = None
         self.index = {name: i for i, name in enumerate(columns)}
         self.energy = [math.inf, -math.inf, None]      # min, max, first
-        self.peaks = [0.0, 0.0]
+        self.peaks = [0.0, 0.0, 0.0]
         self.signals = []       # SIGINT sets it; the next row ends the run
 
     def __call__(self, row):
@@ -314,7 +317,7 @@ class _Sink:
             self.energy[2] = energy
         self.energy[0] = min(self.energy[0], energy)
         self.energy[1] = max(self.energy[1], energy)
-        for i, name in enumerate(('rider_lean_torque', 'rear_wheel_torque')):
+        for i, name in enumerate(('rider_lean_torque', 'rear_wheel_torque', 'steer_torque')):
             self.peaks[i] = max(self.peaks[i], abs(float(row[self.index[name]])))
 
     def value(self, name):
@@ -421,7 +424,7 @@ def cmd_simulate(args):
             'final_yaw_rate_error': sink.value('yaw_rate') - sink.value('yaw_rate_ref'),
             'final_rear_wheel_rate_error': (sink.value('rear_wheel_rate')
                                             - sink.value('rear_wheel_rate_ref')),
-            'peak_torques': list(sink.peaks)})
+            'peak_torques': list(sink.peaks[:3 if settings['mode'] in STEER_MODES else 2])})
     print(_json(summary))
     if result.fallen:
         limit = math.degrees(sim.DEFAULT_LEAN_LIMIT)
@@ -499,7 +502,7 @@ def build_parser():
         'envelope', 'bike_lean_ros.cli:cmd_envelope',
         'the speeds at which the closed loop of the controller is stable, and its yaw-rate '
         'limit there')))
-    p.add_argument('--controller', choices=('lqr', 'lqi', 'scheduled'),
+    p.add_argument('--controller', choices=CONTROLLER_MODES,
                    help='controller mode (default: mode of the settings)')
     p.add_argument('--rate', type=RATE, default=None,
                    help=f'control rate, {RATE.bounds} (default: rate of the settings)')
@@ -518,8 +521,9 @@ def build_parser():
                    'columns and units); an existing file is refused without --force')
     p.add_argument('--force', action='store_true', help='replace an existing --output file')
     p.add_argument('--rigid-rider', action='store_true', help='lock the rider lean')
-    p.add_argument('--controller', choices=('lqr', 'lqi', 'scheduled'),
-                   help='close the loop with this controller mode')
+    p.add_argument('--controller', choices=CONTROLLER_MODES,
+                   help='close the loop with this controller mode (lean_steer, steer: with '
+                   'the steer torque)')
     p.add_argument('--scenario', help='scenario file of reference steps '
                    '(default with --controller: config/scenarios/paper.yaml)')
     p.add_argument('--rate', type=RATE, default=None,

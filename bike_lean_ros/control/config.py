@@ -12,7 +12,7 @@ from bike_lean_ros.errors import quote, quote_text
 from bike_lean_ros.model.parameters import check_number, ParameterError, read_yaml, \
     ros_parameters
 
-MODES = ('lqr', 'lqi', 'scheduled')
+MODES = ('lqr', 'lqi', 'scheduled', 'lean_steer', 'steer')
 
 # The bounds shared with the command line and the scenario files (see limits.py).
 MIN_SPEED, MIN_DESIGN_SPEED, MAX_SPEED = limits.MIN_SPEED, limits.MIN_DESIGN_SPEED, \
@@ -37,8 +37,9 @@ class Setting:
 
 
 SETTINGS = (
-    Setting('mode', 'lqr', 'controller mode: lqr (the paper), lqi (integral action) or '
-            'scheduled (gains interpolated over speed)'),
+    Setting('mode', 'lqr', 'controller mode: lqr (the paper), lqi (integral action), '
+            'scheduled (gains interpolated over speed), lean_steer (lqr with the steer '
+            'torque too) or steer (steer and rear wheel torque, the rider passive)'),
     Setting('rate', 200.0, 'control rate [Hz]', low=MIN_RATE, high=MAX_RATE, unit='Hz'),
     Setting('design_speed', 7.0, 'linearization speed of the lqr and lqi designs [m/s]',
             low=MIN_DESIGN_SPEED, high=MAX_SPEED, unit='m/s'),
@@ -48,6 +49,14 @@ SETTINGS = (
     Setting('input_weights', [1.0, 1.0],
             'R diagonal: weights of rider lean torque and rear wheel torque', length=2,
             low=1e-4, high=1e4),
+    Setting('steer_input_weight', 1.0,
+            'lean_steer, steer: R entry of the steer torque', low=1e-4, high=1e4),
+    Setting('reference_time_constant', 0.8,
+            'lean_steer: time constant of each of the two lags of the reference filter [s]',
+            low=0.0, high=10.0, low_open=True, unit='s'),
+    Setting('reference_model_rider_lean_weight', 20.0,
+            'lean_steer: weight of the rider lean angle in the reference model [1/rad^2]',
+            low=0.0, high=1e8),
     Setting('integral_weights', [100000.0, 1000.0],
             'lqi: weights of the integrated yaw-rate and wheel-rate errors', length=2,
             low=1e-2, high=1e9),
@@ -62,6 +71,9 @@ SETTINGS = (
     Setting('torque_limits', [50.0, 20.0],
             'saturation of rider lean and rear wheel torque [N m]', length=2, low=0.0,
             high=1e4, low_open=True, unit='N m'),
+    Setting('steer_torque_limit', 20.0,
+            'lean_steer, steer: saturation of the steer torque [N m]', low=0.0, high=1e4,
+            low_open=True, unit='N m'),
     Setting('actuator_time_constant', 0.02, 'first-order actuator lag [s] (0: none)',
             low=0.0, high=10.0, unit='s'),
     Setting('speed_range', [1.0, 12.0],

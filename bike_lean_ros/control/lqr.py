@@ -35,17 +35,18 @@ class Gains:
     Q: np.ndarray
     R: np.ndarray
     closed_loop_eigenvalues: np.ndarray
+    inputs: tuple = names.INPUTS     # the torques of u, in this order (names.ALL_INPUTS)
 
     @property
     def feedforward(self):
-        """K F + N (2x2), the gain of the reference."""
+        """K F + N (inputs x 2), the gain of the reference."""
         return self.K @ self.F + self.N
 
     def as_dict(self):
         """Return a JSON-ready description in the model's state and input order."""
         ev = self.closed_loop_eigenvalues
         return {
-            'speed': self.speed, 'states': list(names.STATES), 'inputs': list(names.INPUTS),
+            'speed': self.speed, 'states': list(names.STATES), 'inputs': list(self.inputs),
             'outputs': list(names.OUTPUTS), 'K': self.K.tolist(), 'N': self.N.tolist(),
             'F': self.F.tolist(), 'Q': self.Q.tolist(), 'R': self.R.tolist(),
             'closed_loop_eigenvalues': [[float(v.real), float(v.imag)] for v in ev],
@@ -86,16 +87,40 @@ def check_stabilizable(a, b, speed):
                     f'{value.real:.6g}{value.imag:+.6g}j is not reachable from the torques')
 
 
-def feedforward_matrices(a, b, g):
-    """F (n x p) and N (m x p) of Eqn 6-7; DesignError if the steady state is not unique."""
+def feedforward_matrices(a, b, g, r=None):
+    """
+    F (n x p) and N (m x p) of Eqn 6-7; DesignError if no steady state reaches a reference.
+
+    With as many inputs as outputs the steady state [x; u] of a reference is unique (the
+    paper's inverse). With more inputs (the steer torque beside the rider lean torque) a
+    family of steady turns reaches each reference; this takes the one of least input cost
+    u' R u, the same weights the LQR puts on the torques: the KKT system of
+    min u' R u subject to A x + B u = 0, G x = r.
+    """
     n, m = b.shape
     p = g.shape[0]
     system = np.block([[a, b], [g, np.zeros((p, m))]])
-    if np.linalg.matrix_rank(system) < n + m:
-        raise DesignError('[[A, B], [G, 0]] is singular: no unique steady state for a '
-                          'reference (a transmission zero at s = 0)')
-    inverse = np.linalg.inv(system)
-    return inverse[:n, n:], inverse[n:, n:]
+    if m == p:
+        if np.linalg.matrix_rank(system) < n + m:
+            raise DesignError('[[A, B], [G, 0]] is singular: no unique steady state for a '
+                              'reference (a transmission zero at s = 0)')
+        inverse = np.linalg.inv(system)
+        return inverse[:n, n:], inverse[n:, n:]
+    if m < p or np.linalg.matrix_rank(system) < n + p:
+        raise DesignError('[[A, B], [G, 0]] has rank below n + p: some references have no '
+                          'steady state (fewer effective inputs than outputs)')
+    r = np.eye(m) if r is None else np.asarray(r, dtype=float)
+    cost = np.zeros((n + m, n + m))
+    cost[n:, n:] = r
+    kkt = np.block([[cost, system.T], [system, np.zeros((n + p, n + p))]])
+    rhs = np.zeros((2 * n + m + p, p))
+    rhs[n + m + n:] = np.eye(p)
+    try:
+        solution = np.linalg.solve(kkt, rhs)[:n + m]
+    except np.linalg.LinAlgError:
+        raise DesignError('the least-torque steady state is not unique (the torques leave '
+                          'a direction of steady states unweighted)') from None
+    return solution[:n], solution[n:]
 
 
 def decoupled_blocks(a, b, q, r):
@@ -166,19 +191,29 @@ def lqr_by_blocks(a, b, q, r):
     return k, np.array(eigenvalues)
 
 
-def design_lqr(linear_model, output_weights, input_weights):
-    """Design the paper's controller on a `LinearModel`: returns Gains(K, N, F, ...)."""
+def design_lqr(linear_model, output_weights, input_weights, state_weights=None):
+    """
+    Design the paper's controller on a `LinearModel`: returns Gains(K, N, F, ...).
+
+    `state_weights` ({state name: weight}) adds to the diagonal of Q_x = G' Q G; the
+    paper's design has none (the reference model of `modes.LeanSteer` weights the rider
+    lean).
+    """
     a, b, g = linear_model.A, linear_model.B, linear_model.G
     q, r = _check_weights(output_weights, input_weights, g.shape[0], b.shape[1])
     check_stabilizable(a, b, linear_model.speed)
     q_states = g.T @ q @ g
+    for name, weight in (state_weights or {}).items():
+        i = linear_model.states.index(name)
+        q_states[i, i] += weight
     q_states = 0.5 * (q_states + q_states.T)  # exactly symmetric, as the Riccati solver wants
     try:
         k, closed_loop = lqr_by_blocks(a, b, q_states, r)
     except (ValueError, np.linalg.LinAlgError) as error:
         raise DesignError(f'LQR design failed at {linear_model.speed} m/s: {error}') from None
-    f, n = feedforward_matrices(a, b, g)
-    return Gains(linear_model.speed, np.asarray(k), n, f, q, r, np.asarray(closed_loop))
+    f, n = feedforward_matrices(a, b, g, r)
+    return Gains(linear_model.speed, np.asarray(k), n, f, q, r, np.asarray(closed_loop),
+                 tuple(linear_model.inputs))
 
 
 def design_lqi(linear_model, output_weights, input_weights, integral_weights):
@@ -199,7 +234,7 @@ def design_lqi(linear_model, output_weights, input_weights, integral_weights):
         k_aug, closed_loop = lqr_by_blocks(a_aug, b_aug, q_aug, r)
     except (ValueError, np.linalg.LinAlgError) as error:
         raise DesignError(f'LQI design failed at {linear_model.speed} m/s: {error}') from None
-    f, n_ff = feedforward_matrices(a, b, g)
+    f, n_ff = feedforward_matrices(a, b, g, r)
     gains = Gains(linear_model.speed, np.asarray(k_aug)[:, :n], n_ff, f, q, r,
-                  np.asarray(closed_loop))
+                  np.asarray(closed_loop), tuple(linear_model.inputs))
     return gains, np.asarray(k_aug)[:, n:]

@@ -9,7 +9,13 @@ over the next period. The ROS controller node calls exactly these objects.
 - `lqr`: the paper's law u = -K x + (K F + N) r, designed at one speed.
 - `lqi`: the same plus integral action on the output errors, with anti-windup.
 - `scheduled`: K, F, N designed on a speed grid and interpolated at the measured speed.
-An `Actuator` (saturation and a first-order lag) can follow any of them.
+- `lean_steer`: the law of `lqr` with the steer torque as a third input (the paper's future
+  work): rider lean, rear wheel and steer torque, the same output weights.
+- `steer`: the law of `lqr` with the steer and rear wheel torques; the rider's hinge is
+  passive (no rider lean torque, the upper body free on its hinge).
+An `Actuator` (saturation and a first-order lag) can follow any of them. The paper's modes
+return the two torques of `names.INPUTS`; `lean_steer` and `steer` all three of
+`names.ALL_INPUTS` (`steer` with a zero rider lean torque).
 """
 
 import math
@@ -20,6 +26,16 @@ from bike_lean_ros.model import linear
 import numpy as np
 
 WHEEL = names.STATE_INDEX['rear_wheel_rate']
+# lean_steer's reference model: its torque weights are the feedback's times this, near the
+# cheap-control limit (yaw rate then follows the filtered reference with no inverse response;
+# 1e-6 and 1e-4 give the same run to 0.1 % of the step, 1e-2 dips 8 % the wrong way).
+REFERENCE_MODEL_TORQUE_SCALE = 1e-6
+# The torques each mode designs with, in the order of its gains' rows.
+MODE_INPUTS = {
+    'lqr': names.INPUTS, 'lqi': names.INPUTS, 'scheduled': names.INPUTS,
+    'lean_steer': names.ALL_INPUTS,
+    'steer': ('rear_wheel_torque', 'steer_torque'),
+}
 
 
 class Actuator:
@@ -28,11 +44,11 @@ class Actuator:
     def __init__(self, limits, time_constant, period):
         self.limits = np.asarray(limits, dtype=float)
         self.decay = 0.0 if time_constant <= 0 else math.exp(-period / time_constant)
-        self.output = np.zeros(2)
+        self.output = np.zeros(len(self.limits))
 
     def reset(self):
         """Return to zero torque."""
-        self.output = np.zeros(2)
+        self.output = np.zeros(len(self.limits))
 
     def saturate(self, command):
         """Clip a command to the torque limits."""
@@ -54,6 +70,15 @@ class LQR:
         self.gains = gains
         self.actuator = actuator
         self._feedforward = gains.feedforward
+        # The rows of u among the plant's torques: None for the paper's two (u as it is),
+        # else the positions in names.ALL_INPUTS (torques not designed with stay zero).
+        self._rows = (None if tuple(gains.inputs) == names.INPUTS else
+                      [names.ALL_INPUTS.index(name) for name in gains.inputs])
+
+    @property
+    def torque_count(self):
+        """Return how many torques the law returns: 2 (names.INPUTS) or 3 (ALL_INPUTS)."""
+        return len(names.INPUTS) if self._rows is None else len(names.ALL_INPUTS)
 
     def reset(self):
         """Forget the controller's own state (integrators, actuator)."""
@@ -67,6 +92,10 @@ class LQR:
         """Torques [N m] for states x, measured outputs z and reference r."""
         u = self._law(np.asarray(x, dtype=float), np.asarray(z, dtype=float),
                       np.asarray(r, dtype=float))
+        if self._rows is not None:
+            torques = np.zeros(len(names.ALL_INPUTS))
+            torques[self._rows] = u
+            u = torques
         return u if self.actuator is None else self.actuator(u)
 
 
@@ -128,6 +157,74 @@ class Scheduled(LQR):
         return -k @ x + feedforward @ r
 
 
+class LeanSteer(LQR):
+    """
+    Rider lean, rear wheel and steer torque: LQR feedback around a reference model.
+
+    Two degrees of freedom. The feedback is the LQR of the three torques (the paper's output
+    weights, `gains`). The reference does not enter as a step (u = ... + (K F + N) r, which
+    makes the LQR counter-steer: the yaw rate starts the wrong way by 80 % of the step at
+    the paper's weights); it drives a reference model, the linearized bicycle closed by
+    `model_gains`, whose state x_m and torques u_m the plant is made to follow:
+
+        u = u_m - K (x - x_m),  u_m = -K_m x_m + (K_m F_m + N_m) r_f,
+        r_f: r through two first-order lags of `time_constant` each (critically damped).
+
+    With both lean and steer torque, yaw rate has no right half plane zero (its only
+    invariant zero is -v/c, `zeros.py`), so near the cheap-control limit (K_m's torque
+    weights tiny) the model turns without an inverse response; what that costs is rider
+    lean (the rider throws the upper body out of the turn to tip the frame in before the
+    front wheel steers in), which `model_gains` bound by a rider-lean weight. The model is
+    advanced exactly (matrix exponential over one control period, r held).
+    """
+
+    mode = 'lean_steer'
+
+    def __init__(self, gains, model_gains, linear_model, period, time_constant,
+                 actuator=None):
+        super().__init__(gains, actuator)
+        from scipy import linalg
+        a, b = linear_model.A, linear_model.B
+        n, p = a.shape[0], linear_model.G.shape[0]
+        self.model_gains = model_gains
+        self._model_feedforward = model_gains.feedforward
+        # The model's state [x_m, r_f, r_1] (r_1 the first lag) and input r, held.
+        size = n + 2 * p
+        generator = np.zeros((size + p, size + p))
+        generator[:n, :n] = a - b @ model_gains.K
+        generator[:n, n:n + p] = b @ self._model_feedforward
+        generator[n:size, n:size] = -np.eye(2 * p) / time_constant
+        generator[n:n + p, n + p:size] = np.eye(p) / time_constant
+        generator[n + p:size, size:] = np.eye(p) / time_constant
+        transition = linalg.expm(generator * period)
+        self._transition = transition[:size, :size]
+        self._input = transition[:size, size:]
+        self._n, self._p = n, p
+        self.model_state = None     # set at the first reference after a reset
+
+    def reset(self):
+        """Forget the reference model's state and the actuator's."""
+        super().reset()
+        self.model_state = None
+
+    def _law(self, x, z, r):
+        n, p = self._n, self._p
+        if self.model_state is None:
+            # Start in the model's steady state of the first reference.
+            self.model_state = np.concatenate([self.model_gains.F @ r, r, r])
+        x_model = self.model_state[:n]
+        u_model = (-self.model_gains.K @ x_model
+                   + self._model_feedforward @ self.model_state[n:n + p])
+        self.model_state = self._transition @ self.model_state + self._input @ r
+        return u_model - self.gains.K @ (x - x_model)
+
+
+class Steer(LQR):
+    """The paper's law on the steer and rear wheel torques; the rider's hinge passive."""
+
+    mode = 'steer'
+
+
 def design_schedule(model, settings):
     """LQR gains on the grid of settings['schedule_speeds'] (first, last, points)."""
     first, last, points = settings['schedule_speeds']
@@ -136,11 +233,35 @@ def design_schedule(model, settings):
             for v in np.linspace(first, last, int(points))]
 
 
+def input_weights(settings, mode):
+    """Return R's diagonal for the torques of a mode (MODE_INPUTS), from the settings."""
+    weights = dict(zip(names.INPUTS, settings['input_weights']),
+                   steer_torque=settings['steer_input_weight'])
+    return [weights[name] for name in MODE_INPUTS[mode]]
+
+
+def torque_limits(settings, mode):
+    """Return the saturation of each torque the mode returns [N m]."""
+    limits = list(settings['torque_limits'])
+    if MODE_INPUTS[mode] != names.INPUTS:
+        limits.append(settings['steer_torque_limit'])
+    return limits
+
+
+def linear_model(model, speed, mode):
+    """Return the upright linearization at `speed` with the inputs of a mode."""
+    if MODE_INPUTS[mode] == names.INPUTS:
+        return linear.linearize(model, speed)
+    return linear.linearize(model, speed, steer_torque=True).with_inputs(MODE_INPUTS[mode])
+
+
 def build(model, settings, mode=None):
     """Build the controller of `settings` (a validated controller config) for a model."""
     mode = mode or settings['mode']
+    if mode not in MODE_INPUTS:
+        raise ValueError(f'unknown controller mode {mode!r}')
     period = 1.0 / settings['rate']
-    actuator = (Actuator(settings['torque_limits'], settings['actuator_time_constant'],
+    actuator = (Actuator(torque_limits(settings, mode), settings['actuator_time_constant'],
                          period) if settings['actuator_enabled'] else None)
     if mode == 'scheduled':
         return Scheduled(design_schedule(model, settings), model.parameters['rR'], actuator)
@@ -153,4 +274,17 @@ def build(model, settings, mode=None):
     if mode == 'lqr':
         return LQR(design_lqr(lm, settings['output_weights'], settings['input_weights']),
                    actuator)
+    if mode == 'steer':
+        return Steer(design_lqr(linear_model(model, settings['design_speed'], mode),
+                                settings['output_weights'], input_weights(settings, mode)),
+                     actuator)
+    if mode == 'lean_steer':
+        lm = linear_model(model, settings['design_speed'], mode)
+        weights = input_weights(settings, mode)
+        gains = design_lqr(lm, settings['output_weights'], weights)
+        model_gains = design_lqr(
+            lm, settings['output_weights'], [REFERENCE_MODEL_TORQUE_SCALE * w for w in weights],
+            state_weights={'rider_lean': settings['reference_model_rider_lean_weight']})
+        return LeanSteer(gains, model_gains, lm, period, settings['reference_time_constant'],
+                         actuator)
     raise ValueError(f'unknown controller mode {mode!r}')

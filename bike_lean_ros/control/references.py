@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 import math
 import time
 
-from bike_lean_ros import conventions
+from bike_lean_ros import conventions, names
 from bike_lean_ros.model import linear
 import numpy as np
 from scipy import linalg
@@ -103,23 +103,30 @@ def range_envelope(settings, mode=''):
 class _Plant:
     """A(v), B, G(v) of the upright linearization at any speed."""
 
-    def __init__(self, model, check_speed):
-        fits = [linear.linearize(model, v) for v in (0.0, 1.0, 2.0)]
+    def __init__(self, model, check_speed, inputs=names.INPUTS):
+        self.inputs = tuple(inputs)
+        self.model = model
+        fits = [self._linearize(v) for v in (0.0, 1.0, 2.0)]
         a0, a1, a2 = (f.A for f in fits)
         g0, g1, g2 = (f.G for f in fits)
         # p(v) = p0 + v c1 + v^2 c2 through v = 0, 1, 2.
         self._a = (a0, (4 * a1 - 3 * a0 - a2) / 2, (a2 - 2 * a1 + a0) / 2)
         self._g = (g0, (4 * g1 - 3 * g0 - g2) / 2, (g2 - 2 * g1 + g0) / 2)
         self.b = fits[0].B
-        self.model = model
         self.evaluations = 3
-        check = linear.linearize(model, check_speed)
+        check = self._linearize(check_speed)
         self.evaluations += 1
         a, g = self._poly(self._a, check_speed), self._poly(self._g, check_speed)
         scale = max(1.0, float(np.abs(check.A).max()))
         self.exact = (np.abs(a - check.A).max() <= POLYNOMIAL_TOLERANCE * scale
                       and np.abs(g - check.G).max() <= POLYNOMIAL_TOLERANCE * scale
                       and np.abs(check.B - self.b).max() <= POLYNOMIAL_TOLERANCE * scale)
+
+    def _linearize(self, v):
+        """Linearize at v [m/s] with the controller's inputs (with the steer torque's)."""
+        if self.inputs == names.INPUTS:
+            return linear.linearize(self.model, v)
+        return linear.linearize(self.model, v, steer_torque=True).with_inputs(self.inputs)
 
     @staticmethod
     def _poly(c, v):
@@ -130,7 +137,7 @@ class _Plant:
         if self.exact:
             return self._poly(self._a, v), self.b, self._poly(self._g, v)
         self.evaluations += 1
-        lm = linear.linearize(self.model, v)
+        lm = self._linearize(v)
         return lm.A, lm.B, lm.G
 
 
@@ -215,7 +222,7 @@ def envelope(model, controller, settings, margin=DECAY_MARGIN, step=GRID_STEP,
     started = time.perf_counter()
     low, high = (float(s) for s in settings['speed_range'])
     period = 1.0 / settings['rate']
-    plant = _Plant(model, high)
+    plant = _Plant(model, high, controller.gains.inputs)
     law = _law(controller)
     count = max(2, int(math.ceil((high - low) / step)) + 1)
     grid = np.linspace(low, high, count)

@@ -44,6 +44,16 @@ class LinearModel:
         values = np.linalg.eigvals(self.A)
         return values[np.lexsort((values.imag, values.real))]
 
+    def with_inputs(self, inputs):
+        """Return the model with only these inputs (names of `inputs`), B's columns in order."""
+        missing = [name for name in inputs if name not in self.inputs]
+        if missing:
+            raise ValueError(f'{", ".join(missing)}: not an input of this linear model '
+                             f'(inputs {", ".join(self.inputs)})')
+        columns = [self.inputs.index(name) for name in inputs]
+        return LinearModel(self.speed, self.states, tuple(inputs), self.outputs, self.A,
+                           self.B[:, columns], self.G)
+
     def as_dict(self):
         """Return a JSON-ready description (lists of floats, eigenvalues as [re, im])."""
         return {

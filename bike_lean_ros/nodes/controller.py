@@ -103,6 +103,12 @@ class ControllerNode(Node):
     def design(self, values):
         """Return (settings, law, envelope); ParameterError says what is wrong."""
         settings = config.validate(values, common.where(self))
+        if modes.MODE_INPUTS[settings['mode']] != names.INPUTS:
+            # torque_cmd carries the two torques of names.INPUTS only (issue 12, step 4).
+            raise ParameterError(f'{common.where(self)}: mode: {settings["mode"]} needs the '
+                                 'steer torque, which torque_cmd does not carry yet; the ROS '
+                                 'graph runs lqr, lqi and scheduled (bike-lean simulate runs '
+                                 'every mode)')
         try:
             law = modes.build(self.model, settings)
             return settings, law, references.envelope(self.model, law, settings)
