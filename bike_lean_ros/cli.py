@@ -540,6 +540,12 @@ def build_parser():
     p.add_argument('--rate', type=RATE, default=200.0,
                    help=f'control and sampling rate, {RATE.bounds} (default 200)')
 
+    p = with_controller(with_params(command(
+        'steer-report', 'bike_lean_ros.control.steer_report:cmd_steer_report',
+        'the steer torque (issue 12): zeros to yaw rate of each input set over speed, and '
+        "lqr, lean_steer and steer on the paper's scenario (PNG and Markdown)")))
+    p.add_argument('--out', required=True, help='output directory (created if missing)')
+
     p = command('bench', 'bike_lean_ros.bench:cmd_bench',
                 'measure speed, timing and memory; print one Markdown table')
     p.add_argument('--quick', action='store_true',

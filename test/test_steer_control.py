@@ -122,3 +122,17 @@ def test_rigid_rider_steer_torque_zero_is_the_benchmarks_lean_pendulum(rigid, wh
     ours = zeros.yaw_rate_zeros(rigid, speed, ('steer_torque',)).zeros
     assert np.all(np.abs(ours.imag) < 1e-9)
     np.testing.assert_allclose(np.sort(ours.real), expected, rtol=1e-9)
+
+
+def test_steer_report_writes_the_zeros_and_the_mode_comparison(tmp_path):
+    import subprocess
+    import sys
+    result = subprocess.run([sys.executable, '-m', 'bike_lean_ros', 'steer-report', '--out',
+                             str(tmp_path)], cwd=ROOT, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    for name in ('zeros.png', 'zeros.md', 'steer_modes.png', 'steer_modes.md'):
+        assert (tmp_path / name).stat().st_size > 0, name
+    table = (tmp_path / 'steer_modes.md').read_text().splitlines()
+    assert [row.split('|')[1].strip() for row in table[2:]] == ['lqr', 'lean_steer', 'steer']
+    zeros_md = (tmp_path / 'zeros.md').read_text()
+    assert zeros_md.count('\n') == 2 + len(SPEEDS)
