@@ -300,6 +300,7 @@ class _Sink:
         self.energy = [math.inf, -math.inf, None]      # min, max, first
         self.peaks = [0.0, 0.0, 0.0]
         self.signals = []       # SIGINT sets it; the next row ends the run
+        self.path_summary = {}  # --path: RMS and maximum cross-track error, completion
 
     def __call__(self, row):
         if self.signals:
@@ -345,12 +346,20 @@ def cmd_simulate(args):
         check_output_file(args.output, args.force)
     # Every file and option is checked before numpy, scipy and numba are imported.
     parameters = load_parameters(args)
-    controlled = bool(args.scenario or args.controller)
+    controlled = bool(args.scenario or args.controller or args.path)
+    followed = None
+    if args.path:
+        if args.scenario:
+            raise UsageError('--path and --scenario: give one (a path sets the references)')
+        from bike_lean_ros.control import path as path_files
+        followed = path_files.load(args.path)
     initial = parse_initial(args.initial, parameters['rR'])
     if controlled:
         if args.rigid_rider:
             raise UsageError('--controller needs the leaning rider (drop --rigid-rider)')
         settings = load_controller_settings(args)
+        if followed is not None and not args.controller:
+            settings['mode'] = 'lean_steer'
         play = scenario.load(args.scenario or paths.config_file('scenarios/paper.yaml'),
                              parameters['rR'])
         if args.duration is not None:
@@ -358,6 +367,16 @@ def cmd_simulate(args):
         if args.initial:
             play.initial = {name: value for name, value in initial.items() if value != 0.0}
         period = 1.0 / settings['rate']
+        if followed is not None:
+            if args.initial:
+                raise UsageError('--initial: a path starts on its first point (drop --initial)')
+            # The inner loop is designed at the path's speed; lean_steer takes the follower's
+            # references directly (control/path_following.py says why).
+            from bike_lean_ros.control import config
+            settings = config.validate(dict(settings, design_speed=followed.speed,
+                                            reference_model=False), source='--path')
+            play.duration = args.duration or round(
+                (followed.length / followed.speed + 5.0) * settings['rate']) / settings['rate']
         what = '--duration' if args.duration else f'{play.source}: duration'
         _check_ticks(play.duration, period, what)
         from bike_lean_ros import sim
@@ -375,6 +394,15 @@ def cmd_simulate(args):
             raise UsageError(str(error)) from None
 
         def start(sink):
+            if followed is not None:
+                from bike_lean_ros.control import path_following
+                follower = path_following.PathFollower(followed, parameters['rR'], period,
+                                                       settings['mode'])
+                outcome = path_following.closed_loop(model, controller, follower,
+                                                     settings['rate'], play.duration,
+                                                     on_row=sink, keep_rows=False)
+                sink.path_summary = outcome.summary()
+                return outcome.run
             return sim.closed_loop(model, controller, play, settings['rate'], on_row=sink,
                                    keep_rows=False)
     else:
@@ -393,11 +421,17 @@ def cmd_simulate(args):
             return sim.run(model, state, args.duration, args.dt, on_row=sink,
                            keep_rows=False)
     out = None
+    columns, header = sim.CSV_COLUMNS, sim.csv_header()
+    if followed is not None:
+        from bike_lean_ros.control import path_following
+        columns = columns + path_following.PATH_COLUMNS
+        header += ''.join(f',{name} [{path_following.UNITS[name]}]'
+                          for name in path_following.PATH_COLUMNS)
     if args.output:
         out = open_output_file(args.output, args.force)
-        out.write(sim.csv_header() + '\n')
+        out.write(header + '\n')
         out.flush()
-    sink = _Sink(sim.CSV_COLUMNS, out)
+    sink = _Sink(columns, out)
     signal.signal(signal.SIGINT, lambda number, frame: sink.signals.append(number))
     try:
         result = start(sink)
@@ -425,6 +459,8 @@ def cmd_simulate(args):
             'final_rear_wheel_rate_error': (sink.value('rear_wheel_rate')
                                             - sink.value('rear_wheel_rate_ref')),
             'peak_torques': list(sink.peaks[:3 if settings['mode'] in STEER_MODES else 2])})
+        if followed is not None:
+            summary.update({'path': str(args.path), **sink.path_summary})
     print(_json(summary))
     if result.fallen:
         limit = math.degrees(sim.DEFAULT_LEAN_LIMIT)
@@ -526,6 +562,10 @@ def build_parser():
                    'the steer torque)')
     p.add_argument('--scenario', help='scenario file of reference steps '
                    '(default with --controller: config/scenarios/paper.yaml)')
+    p.add_argument('--path', help='follow this path file (config/paths/*.yaml) in place of '
+                   'a scenario; adds the columns cross_track_error [m], heading_error [rad] '
+                   'and to the summary RMS and maximum cross-track error and completion time '
+                   '(default controller: lean_steer)')
     p.add_argument('--rate', type=RATE, default=None,
                    help=f'control rate, {RATE.bounds} (default: rate of the settings, 200)')
     p.add_argument('--fail-on-fall', action='store_true',

@@ -10,6 +10,7 @@
     output_weights: [10000.0, 100.0]   # Q = diag(yaw rate, rear wheel rate)
     input_weights: [1.0, 1.0]          # R = diag(rider lean torque, rear wheel torque)
     steer_input_weight: 1.0            # lean_steer, steer: R of the steer torque (R = I)
+    reference_model: true              # lean_steer: steps through its reference model
     reference_time_constant: 0.8       # lean_steer: each of the two lags of the reference [s]
     reference_model_rider_lean_weight: 20.0  # lean_steer: rider lean weight of its model
     integral_weights: [100000.0, 1000.0] # lqi: weights of the integrated output errors

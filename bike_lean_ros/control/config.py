@@ -51,6 +51,10 @@ SETTINGS = (
             low=1e-4, high=1e4),
     Setting('steer_input_weight', 1.0,
             'lean_steer, steer: R entry of the steer torque', low=1e-4, high=1e4),
+    Setting('reference_model', True,
+            'lean_steer: the reference drives a reference model that turns without an '
+            'inverse yaw response (for steps); false: it enters as in lqr, (K F + N) r '
+            '(path following, whose references are smooth already)'),
     Setting('reference_time_constant', 0.8,
             'lean_steer: time constant of each of the two lags of the reference filter [s]',
             low=0.0, high=10.0, low_open=True, unit='s'),

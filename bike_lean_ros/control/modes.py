@@ -183,10 +183,13 @@ class LeanSteer(LQR):
     def __init__(self, gains, model_gains, linear_model, period, time_constant,
                  actuator=None):
         super().__init__(gains, actuator)
+        self.model_gains = model_gains
+        self.model_state = None     # set at the first reference after a reset
+        if model_gains is None:
+            return      # no reference model: the law of lqr, u = -K x + (K F + N) r
         from scipy import linalg
         a, b = linear_model.A, linear_model.B
         n, p = a.shape[0], linear_model.G.shape[0]
-        self.model_gains = model_gains
         self._model_feedforward = model_gains.feedforward
         # The model's state [x_m, r_f, r_1] (r_1 the first lag) and input r, held.
         size = n + 2 * p
@@ -200,7 +203,6 @@ class LeanSteer(LQR):
         self._transition = transition[:size, :size]
         self._input = transition[:size, size:]
         self._n, self._p = n, p
-        self.model_state = None     # set at the first reference after a reset
 
     def reset(self):
         """Forget the reference model's state and the actuator's."""
@@ -208,6 +210,8 @@ class LeanSteer(LQR):
         self.model_state = None
 
     def _law(self, x, z, r):
+        if self.model_gains is None:
+            return super()._law(x, z, r)
         n, p = self._n, self._p
         if self.model_state is None:
             # Start in the model's steady state of the first reference.
@@ -282,7 +286,7 @@ def build(model, settings, mode=None):
         lm = linear_model(model, settings['design_speed'], mode)
         weights = input_weights(settings, mode)
         gains = design_lqr(lm, settings['output_weights'], weights)
-        model_gains = design_lqr(
+        model_gains = None if not settings['reference_model'] else design_lqr(
             lm, settings['output_weights'], [REFERENCE_MODEL_TORQUE_SCALE * w for w in weights],
             state_weights={'rider_lean': settings['reference_model_rider_lean_weight']})
         return LeanSteer(gains, model_gains, lm, period, settings['reference_time_constant'],
