@@ -38,6 +38,7 @@ setup(
         ('share/' + package_name + '/config', sorted(glob('config/*.yaml'))),
         ('share/' + package_name + '/config/scenarios',
          sorted(glob('config/scenarios/*.yaml'))),
+        ('share/' + package_name + '/config/paths', sorted(glob('config/paths/*.yaml'))),
         ('lib/' + package_name, _trampolines),
     ],
     # The Python libraries the package imports (tested versions: requirements.txt). The ROS 2

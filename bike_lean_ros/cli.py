@@ -585,6 +585,9 @@ def build_parser():
         'the steer torque (issue 12): zeros to yaw rate of each input set over speed, and '
         "lqr, lean_steer and steer on the paper's scenario (PNG and Markdown)")))
     p.add_argument('--out', required=True, help='output directory (created if missing)')
+    p.add_argument('--paths', action='store_true',
+                   help='also follow every path of config/paths under each mode (about a '
+                   'minute): the ground tracks and the cross-track table')
 
     p = command('bench', 'bike_lean_ros.bench:cmd_bench',
                 'measure speed, timing and memory; print one Markdown table')

@@ -27,8 +27,8 @@ import numpy as np
 
 WHEEL = names.STATE_INDEX['rear_wheel_rate']
 # lean_steer's reference model: its torque weights are the feedback's times this, near the
-# cheap-control limit (yaw rate then follows the filtered reference with no inverse response;
-# 1e-6 and 1e-4 give the same run to 0.1 % of the step, 1e-2 dips 8 % the wrong way).
+# cheap-control limit (yaw rate then follows the filtered reference with no inverse response.
+# Paper run: 1e-6 and 1e-4 dip 0.026 % of the step the wrong way, 1e-2 1.9 %).
 REFERENCE_MODEL_TORQUE_SCALE = 1e-6
 # The torques each mode designs with, in the order of its gains' rows.
 MODE_INPUTS = {

@@ -4,7 +4,9 @@
 Writes into --out: `zeros.png` and `zeros.md` (the transmission zeros to yaw rate of each
 input set over 1..10 m/s, `zeros.py`), `steer_modes.png` (the paper's scenario under lqr,
 lean_steer and steer: yaw rate, torques, rider lean) and `steer_modes.md` (the table of
-settling time, peak torques, peak rider lean, the wrong-way yaw rate and final errors).
+settling time, peak torques, peak rider lean, the wrong-way yaw rate and final errors);
+with --paths also `paths.png` and `paths.md`: the ground track of each mode on each path
+of config/paths against the path, and the cross-track figures.
 Benchmark signs: a positive yaw rate turns right.
 """
 
@@ -129,6 +131,82 @@ def _modes_figure(runs, path, step_time):
     plt.close(fig)
 
 
+PATH_FILES = ('circle', 'figure_eight', 'double_lane_change')
+
+
+def path_runs(model, settings, rate):
+    """Follow each path of config/paths under each mode: {(path, mode): PathRun}."""
+    from bike_lean_ros.control import config, modes, path, path_following
+    runs = {}
+    for name in PATH_FILES:
+        followed = path.load(paths.config_file(f'paths/{name}.yaml'))
+        changed = config.validate(dict(settings, design_speed=followed.speed,
+                                       reference_model=False))
+        for mode in MODES:
+            follower = path_following.PathFollower(followed, model.parameters['rR'],
+                                                   1.0 / rate, mode)
+            runs[name, mode] = path_following.closed_loop(
+                model, modes.build(model, changed, mode), follower, rate)
+    return runs
+
+
+def paths_markdown(runs):
+    """Return the Markdown table of the path runs."""
+    lines = ['| path | mode | completed | RMS cross-track [m] | max cross-track [m] | '
+             'completion time [s] |', '| --- | --- | --- | --- | --- | --- |']
+    for (name, mode), result in runs.items():
+        summary = result.summary()
+        fell = (f'no: fell at {result.run.fall_time:.2f} s' if result.run.fallen else 'yes')
+        done = summary['completion_time']
+        lines.append(f'| {name} | {mode} | {fell} | {summary["rms_cross_track_error"]:.3f} | '
+                     f'{summary["max_cross_track_error"]:.3f} | '
+                     f'{"-" if done is None else f"{done:.2f}"} |')
+    return '\n'.join(lines) + '\n'
+
+
+def _paths_figure(runs, path):
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    import numpy as np
+
+    from bike_lean_ros.control import path as path_files
+    colors = {'lqr': 'tab:blue', 'lean_steer': 'tab:green', 'steer': 'tab:orange'}
+    fig, axes = plt.subplots(1, len(PATH_FILES), figsize=(16, 5.6))
+    for ax, name in zip(axes, PATH_FILES):
+        followed = path_files.load(paths.config_file(f'paths/{name}.yaml'))
+        # Benchmark axes (y right) drawn as seen from above: x to the right, y down.
+        ax.plot(followed.x, followed.y, 'k-', lw=3, alpha=0.25, label='path')
+        for mode in MODES:
+            result = runs[name, mode]
+            summary = result.summary()
+            label = (f'{mode}: fell at {result.run.fall_time:.1f} s' if result.run.fallen
+                     else f'{mode}: RMS {summary["rms_cross_track_error"]:.3f} m')
+            ax.plot(result.run.column('x'), result.run.column('y'), color=colors[mode],
+                    lw=1.2, label=label)
+            if result.run.fallen:
+                ax.plot(result.run.column('x')[-1], result.run.column('y')[-1], 'x',
+                        color=colors[mode], ms=10, mew=2)
+        lateral = float(np.ptp(followed.y))
+        if lateral > 0.2 * float(np.ptp(followed.x)):
+            ax.set_aspect('equal', adjustable='datalim')
+            title = f'{name} at {followed.speed:g} m/s'
+        else:    # a lane change: 3.5 m over 130 m, drawn with y stretched
+            ax.set_ylim(followed.y.min() - 1.5, followed.y.max() + 1.5)
+            title = f'{name} at {followed.speed:g} m/s (y stretched)'
+        ax.invert_yaxis()
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel('x [m] (forward)')
+        ax.set_ylabel('y [m] (right, benchmark axes; drawn downwards)')
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc='best')
+    fig.suptitle('Ground track against the path (x: where the bicycle fell)')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def cmd_steer_report(args):
     """Write the zeros and the mode comparison (figures and Markdown) into --out."""
     import os
@@ -156,5 +234,13 @@ def cmd_steer_report(args):
         f.write(comparison_markdown(rows))
     _modes_figure(runs, os.path.join(args.out, 'steer_modes.png'), step_time)
     print(comparison_markdown(rows), end='')
-    print(f'wrote zeros.png, zeros.md, steer_modes.png, steer_modes.md in {args.out}')
+    written = 'zeros.png, zeros.md, steer_modes.png, steer_modes.md'
+    if args.paths:
+        followed = path_runs(model, settings, settings['rate'])
+        with open(os.path.join(args.out, 'paths.md'), 'w', encoding='utf-8') as f:
+            f.write(paths_markdown(followed))
+        _paths_figure(followed, os.path.join(args.out, 'paths.png'))
+        print(paths_markdown(followed), end='')
+        written += ', paths.png, paths.md'
+    print(f'wrote {written} in {args.out}')
     return 0
