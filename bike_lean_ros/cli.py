@@ -19,8 +19,8 @@ import re
 import signal
 import sys
 
-from bike_lean_ros import blas, errors, limits, paths
-from bike_lean_ros.errors import BadInput, EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL, \
+from bike_lean_ros.core import blas, errors, limits, paths
+from bike_lean_ros.core.errors import BadInput, EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL, \
     EXIT_INTERRUPTED, quote
 
 blas.single_threaded()     # before a subcommand loads numpy
@@ -398,9 +398,9 @@ def cmd_simulate(args):
                 from bike_lean_ros.control import path_following
                 follower = path_following.PathFollower(followed, parameters['rR'], period,
                                                        settings['mode'])
-                outcome = path_following.closed_loop(model, controller, follower,
-                                                     settings['rate'], play.duration,
-                                                     on_row=sink, keep_rows=False)
+                from bike_lean_ros.sim import path_loop
+                outcome = path_loop.closed_loop(model, controller, follower, settings['rate'],
+                                                play.duration, on_row=sink, keep_rows=False)
                 sink.path_summary = outcome.summary()
                 return outcome.run
             return sim.closed_loop(model, controller, play, settings['rate'], on_row=sink,
@@ -472,28 +472,6 @@ def cmd_simulate(args):
     return 0
 
 
-def cmd_demo(args):
-    """Print the paper's linear analysis (critical speeds, RHP zeros) without ROS."""
-    parameters = load_parameters(args)
-    from bike_lean_ros.model import linear
-    from bike_lean_ros.model.bicycle import Bicycle
-    rigid = Bicycle(parameters, rigid_rider=True)
-    free = Bicycle(parameters)
-    speeds_rigid = linear.critical_speeds(rigid)
-    speeds_free = linear.critical_speeds(free)
-    print(f'parameters: {args.params}')
-    print(f'rigid rider (Whipple): weave {speeds_rigid["weave"]:.10f} m/s, '
-          f'capsize {speeds_rigid["capsize"]:.10f} m/s')
-    print(f'leaning rider:         weave {speeds_free["weave"]:.4f} m/s, '
-          f'capsize {speeds_free["capsize"]:.4f} m/s (paper: 4.53, 6.4 as printed)')
-    tf = linear.lean_torque_to_yaw_rate(free, 7.0)
-    print('tau_phi_r -> yaw rate at 7 m/s: zeros '
-          + ', '.join(f'{z.real:.4f}' if abs(z.imag) < 1e-9 else f'{z:.4f}'
-                      for z in tf['zeros']))
-    return 0
-
-
-# -- the parser ------------------------------------------------------------------------------
 def build_parser():
     """Return the argument parser of bike-lean (imports nothing heavy)."""
     default_params = str(paths.config_file('bicycle.yaml'))
@@ -571,17 +549,15 @@ def build_parser():
     p.add_argument('--fail-on-fall', action='store_true',
                    help=f'exit {EXIT_FELL} if the bicycle falls')
 
-    with_params(command('demo', 'bike_lean_ros.cli:cmd_demo', 'the ROS-free demonstration'))
-
     p = with_controller(with_params(command(
-        'figures', 'bike_lean_ros.figures:cmd_figures',
+        'figures', 'bike_lean_ros.analysis.figures:cmd_figures',
         "write the paper's Figures 3-7, two extra figures and summary.md")))
     p.add_argument('--out', required=True, help='output directory (created if missing)')
     p.add_argument('--rate', type=RATE, default=200.0,
                    help=f'control and sampling rate, {RATE.bounds} (default 200)')
 
     p = with_controller(with_params(command(
-        'steer-report', 'bike_lean_ros.control.steer_report:cmd_steer_report',
+        'steer-report', 'bike_lean_ros.analysis.steer_report:cmd_steer_report',
         'the steer torque (issue 12): zeros to yaw rate of each input set over speed, and '
         "lqr, lean_steer and steer on the paper's scenario (PNG and Markdown)")))
     p.add_argument('--out', required=True, help='output directory (created if missing)')
@@ -589,7 +565,7 @@ def build_parser():
                    help='also follow every path of config/paths under each mode (about a '
                    'minute): the ground tracks and the cross-track table')
 
-    p = command('bench', 'bike_lean_ros.bench:cmd_bench',
+    p = command('bench', 'bike_lean_ros.bench.report:cmd_bench',
                 'measure speed, timing and memory; print one Markdown table')
     p.add_argument('--quick', action='store_true',
                    help='short versions of every measurement (a smoke test, a few minutes)')
@@ -603,19 +579,19 @@ def build_parser():
                    'the timer reference, per-node; default 60, 60, 60, 30, 20; the 8 s '
                    'lockstep run of `bash scripts/main` stays 8 s)')
 
-    p = command('replay', 'bike_lean_ros.replay:cmd_replay',
+    p = command('replay', 'bike_lean_ros.ros.replay:cmd_replay',
                 'publish the reference topics of a bag into a live graph, on /clock')
     p.add_argument('bag', help='rosbag2 bag directory (as bringup --record writes)')
     p.add_argument('--namespace', type=namespace, default='',
                    help='ROS namespace of the graph')
 
     bag_params = 'bicycle parameter file, for the rear wheel radius of the speed references'
-    p = with_params(command('plot', 'bike_lean_ros.bagplot:cmd_plot',
+    p = with_params(command('plot', 'bike_lean_ros.analysis.plots:cmd_plot',
                             "the paper's Figures 3 and 4 and the ground path from a bag "
                             '(PNG)'), bag_params)
     p.add_argument('bag', help='rosbag2 bag directory (as bringup --record writes)')
     p.add_argument('--out', required=True, help='output directory (created if missing)')
-    p = with_params(command('compare', 'bike_lean_ros.bagplot:cmd_compare',
+    p = with_params(command('compare', 'bike_lean_ros.analysis.plots:cmd_compare',
                             'one Markdown table of tracking, torque, energy and falls per '
                             'bag'), bag_params)
     p.add_argument('bags', nargs='+', help='rosbag2 bag directories')

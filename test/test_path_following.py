@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 from bike_lean_ros.control import config, modes, path, path_following
+from bike_lean_ros.sim import path_loop
 from conftest import ROOT
 import numpy as np
 import pytest
@@ -97,7 +98,7 @@ def figure_eight_run(free):
                                     reference_model=False))
     loaded = path.load(PATHS / 'figure_eight.yaml')
     follower = path_following.PathFollower(loaded, free.parameters['rR'], 0.005, 'lean_steer')
-    return path_following.closed_loop(free, modes.build(free, settings), follower, 200.0)
+    return path_loop.closed_loop(free, modes.build(free, settings), follower, 200.0)
 
 
 def test_lean_steer_follows_the_figure_eight_within_0_1_m_rms(figure_eight_run):

@@ -1,7 +1,8 @@
 """The steer torque's controllers (issue 12): lean_steer and steer, and the zeros they face."""
 
-from bike_lean_ros import names, sim
+from bike_lean_ros import sim
 from bike_lean_ros.control import config, lqr, modes, scenario, zeros
+from bike_lean_ros.core import names
 from conftest import ROOT
 import numpy as np
 import pytest

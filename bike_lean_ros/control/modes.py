@@ -20,8 +20,8 @@ return the two torques of `names.INPUTS`; `lean_steer` and `steer` all three of
 
 import math
 
-from bike_lean_ros import names
 from bike_lean_ros.control.lqr import design_lqi, design_lqr
+from bike_lean_ros.core import names
 from bike_lean_ros.model import linear
 import numpy as np
 

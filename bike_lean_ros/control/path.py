@@ -27,8 +27,8 @@ from dataclasses import dataclass
 import json
 import math
 
-from bike_lean_ros import limits
-from bike_lean_ros.errors import quote
+from bike_lean_ros.core import limits
+from bike_lean_ros.core.errors import quote
 from bike_lean_ros.model.parameters import ParameterError, read_yaml
 import numpy as np
 

@@ -25,14 +25,13 @@ bicycle falls, T_preview 0.3 s or 1.0 s give 0.28 and 0.35 m. The inner loop is 
 at the path's speed; lean_steer then takes the reference directly (its reference model,
 made for steps, would throw the rider out of every turn of a path).
 
-Benchmark signs and SI units throughout; the ROS-free loop `closed_loop` calls the inner
-controller of `modes` exactly as `sim.closed_loop` does.
+Benchmark signs and SI units throughout; the ROS-free loop that runs it is
+`sim.path_loop.closed_loop`.
 """
 
 from dataclasses import dataclass
 import math
 
-from bike_lean_ros import names
 import numpy as np
 
 
@@ -146,71 +145,5 @@ class PathFollower:
         return yaw_rate, -p.speed / self.radius
 
 
-@dataclass
-class PathRun:
-    """A path-following run: the sim.Run, the errors of every tick, the summary figures."""
-
-    run: object
-    cross_track: np.ndarray     # [m] each tick
-    heading: np.ndarray         # [rad]
-    completion_time: float      # [s] when the path's end was passed (NaN: not reached)
-
-    def summary(self):
-        """Return RMS and maximum cross-track error [m] (until completion) and the time."""
-        done = np.isfinite(self.completion_time)
-        ticks = (int(round(self.completion_time / self.period)) + 1 if done
-                 else len(self.cross_track))
-        e = self.cross_track[:ticks]
-        return {'rms_cross_track_error': float(np.sqrt(np.mean(e * e))),
-                'max_cross_track_error': float(np.max(np.abs(e))),
-                'completion_time': self.completion_time if done else None}
-
-    period: float = 0.005
-
-
 PATH_COLUMNS = ('cross_track_error', 'heading_error')
 UNITS = {'cross_track_error': 'm', 'heading_error': 'rad'}
-
-
-def closed_loop(model, controller, follower, rate, duration=None, on_row=None,
-                keep_rows=True):
-    """
-    Follow the path: the follower sets each tick's reference, the controller the torques.
-
-    `duration` [s] defaults to the path's length at its speed plus 5 s (the run goes on
-    past the end, which is where `completion_time` is taken). `on_row(row)` sees each
-    sim row with the two PATH_COLUMNS appended.
-    """
-    from bike_lean_ros import sim
-    controller.reset()
-    follower.reset()
-    dt = 1.0 / rate
-    path = follower.path
-    if duration is None:
-        duration = round((path.length / path.speed + 5.0) * rate) / rate
-    s = names.FULL_STATE_INDEX
-    held = {}
-    errors = []
-    completion = [math.nan]
-
-    def law(time, state, outputs):
-        reference = follower(state[s['x']], state[s['y']], state[s['yaw']])
-        held['reference'] = reference
-        e = follower.errors
-        errors.append((e.cross_track, e.heading))
-        if e.completed and math.isnan(completion[0]):
-            completion[0] = time
-        return controller(sim.paper_states(state), sim.measured_outputs(state, outputs),
-                          np.asarray(reference))
-
-    def reference(time):
-        return held.get('reference', (math.nan, math.nan))
-
-    def row_out(row):
-        if on_row is not None:
-            on_row(row + list(errors[-1] if errors else (math.nan, math.nan)))
-
-    run = sim.run(model, sim.initial_state(model, follower.initial_state()), duration, dt,
-                  controller=law, reference=reference, on_row=row_out, keep_rows=keep_rows)
-    table = np.array(errors) if errors else np.zeros((0, 2))
-    return PathRun(run, table[:, 0], table[:, 1], completion[0], dt)

@@ -19,7 +19,7 @@ positive yaw rate turns right.
 
 from dataclasses import dataclass
 
-from bike_lean_ros import names
+from bike_lean_ros.core import names
 from bike_lean_ros.model import linear
 import numpy as np
 

@@ -8,7 +8,7 @@ The one place for these index facts; `bicycle.py` (Python, any number type) and
 `compiled.py` (numba, real numbers) both read them.
 """
 
-from bike_lean_ros import names
+from bike_lean_ros.core import names
 from bike_lean_ros.model import _generated_eom as eom
 import numpy as np
 
@@ -20,7 +20,6 @@ DEPENDENT = tuple(COORDINATE_INDEX[n] for n in ('x', 'y', 'yaw', 'pitch', 'front
 # the rigid-rider model uses the first three.
 INDEPENDENT = tuple(COORDINATE_INDEX[n] for n in ('lean', 'rear_wheel_angle', 'steer',
                                                   'rider_lean'))
-RIGID_RIDER_INDEPENDENT = INDEPENDENT[:3]
 # The state's entries of the independent speeds, in the order of INDEPENDENT.
 SPEED_STATES = tuple(names.FULL_STATE_INDEX[n] for n in (
     'lean_rate', 'rear_wheel_rate', 'steer_rate', 'rider_lean_rate'))

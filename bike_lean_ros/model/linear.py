@@ -8,7 +8,7 @@ Meijaard 2007 come out to about 1e-15.
 
 from dataclasses import dataclass
 
-from bike_lean_ros import names
+from bike_lean_ros.core import names
 from bike_lean_ros.model.bicycle import COORDINATE_INDEX
 import numpy as np
 
@@ -139,11 +139,6 @@ def canonical_form(model):
     k_at_one, c_at_one = stiffness_and_damping(1.0)
     g = model.parameters['g']
     return {'M': mass, 'C1': c_at_one, 'K0': k_at_zero / g, 'K2': k_at_one - k_at_zero}
-
-
-def eigenvalues_over_speed(model, speeds):
-    """Eigenvalues of A at each speed: array (len(speeds), n), each row sorted."""
-    return np.array([linearize(model, v).eigenvalues for v in speeds])
 
 
 def _weave_real_part(model, speed):

@@ -12,7 +12,7 @@ Benchmark signs: a positive yaw rate turns right.
 
 from dataclasses import dataclass
 
-from bike_lean_ros import paths
+from bike_lean_ros.core import paths
 
 MODES = ('lqr', 'lean_steer', 'steer')
 SPEEDS = tuple(float(v) for v in range(1, 11))
@@ -38,7 +38,7 @@ def figures_of_run(mode, run, step_time, step):
     """Return the ModeFigures of a `sim.Run` with a yaw-rate step `step` at `step_time`."""
     import numpy as np
 
-    from bike_lean_ros import names
+    from bike_lean_ros.core import names
     time = run.column('time')
     error = run.column('yaw_rate') - run.column('yaw_rate_ref')
     after = time >= step_time
@@ -137,6 +137,7 @@ PATH_FILES = ('circle', 'figure_eight', 'double_lane_change')
 def path_runs(model, settings, rate):
     """Follow each path of config/paths under each mode: {(path, mode): PathRun}."""
     from bike_lean_ros.control import config, modes, path, path_following
+    from bike_lean_ros.sim import path_loop
     runs = {}
     for name in PATH_FILES:
         followed = path.load(paths.config_file(f'paths/{name}.yaml'))
@@ -145,7 +146,7 @@ def path_runs(model, settings, rate):
         for mode in MODES:
             follower = path_following.PathFollower(followed, model.parameters['rR'],
                                                    1.0 / rate, mode)
-            runs[name, mode] = path_following.closed_loop(
+            runs[name, mode] = path_loop.closed_loop(
                 model, modes.build(model, changed, mode), follower, rate)
     return runs
 
