@@ -67,6 +67,9 @@ def number(low, high, unit='', low_open=False, what='a number'):
     return parse
 
 
+# The controller modes (control/config.py MODES; here without importing it, for --help).
+CONTROLLER_MODES = ('lqr', 'lqi', 'scheduled', 'lean_steer', 'steer')
+STEER_MODES = ('lean_steer', 'steer')     # their peak_torques add the steer torque
 SPEED = number(-limits.MAX_SPEED, limits.MAX_SPEED, 'm/s')
 DESIGN_SPEED = number(limits.MIN_DESIGN_SPEED, limits.MAX_SPEED, 'm/s')
 DURATION = number(0.0, limits.MAX_DURATION, 's', low_open=True)
@@ -164,14 +167,15 @@ def cmd_linearize(args):
     from bike_lean_ros.model import linear
     import numpy as np
     model = load_model(args)
-    result = linear.linearize(model, args.speed).as_dict()
+    result = linear.linearize(model, args.speed, steer_torque=args.steer_torque).as_dict()
     if model.rigid_rider:
         result.update({k: _matrix(v) for k, v in linear.canonical_form(model).items()})
     if args.json:
         print(json.dumps(result, indent=1))
         return 0
     np.set_printoptions(precision=6, suppress=True, linewidth=120)
-    print(f'speed {args.speed} m/s, states {", ".join(result["states"])}')
+    print(f'speed {args.speed} m/s, states {", ".join(result["states"])}; inputs '
+          f'{", ".join(result["inputs"])}')
     for key in ('A', 'B', 'G', 'M', 'C1', 'K0', 'K2'):
         if key in result:
             print(f'{key} =\n{np.array(result[key])}')
@@ -294,8 +298,9 @@ class _Sink:
         self.last = None
         self.index = {name: i for i, name in enumerate(columns)}
         self.energy = [math.inf, -math.inf, None]      # min, max, first
-        self.peaks = [0.0, 0.0]
+        self.peaks = [0.0, 0.0, 0.0]
         self.signals = []       # SIGINT sets it; the next row ends the run
+        self.path_summary = {}  # --path: RMS and maximum cross-track error, completion
 
     def __call__(self, row):
         if self.signals:
@@ -313,7 +318,7 @@ class _Sink:
             self.energy[2] = energy
         self.energy[0] = min(self.energy[0], energy)
         self.energy[1] = max(self.energy[1], energy)
-        for i, name in enumerate(('rider_lean_torque', 'rear_wheel_torque')):
+        for i, name in enumerate(('rider_lean_torque', 'rear_wheel_torque', 'steer_torque')):
             self.peaks[i] = max(self.peaks[i], abs(float(row[self.index[name]])))
 
     def value(self, name):
@@ -341,12 +346,20 @@ def cmd_simulate(args):
         check_output_file(args.output, args.force)
     # Every file and option is checked before numpy, scipy and numba are imported.
     parameters = load_parameters(args)
-    controlled = bool(args.scenario or args.controller)
+    controlled = bool(args.scenario or args.controller or args.path)
+    followed = None
+    if args.path:
+        if args.scenario:
+            raise UsageError('--path and --scenario: give one (a path sets the references)')
+        from bike_lean_ros.control import path as path_files
+        followed = path_files.load(args.path)
     initial = parse_initial(args.initial, parameters['rR'])
     if controlled:
         if args.rigid_rider:
             raise UsageError('--controller needs the leaning rider (drop --rigid-rider)')
         settings = load_controller_settings(args)
+        if followed is not None and not args.controller:
+            settings['mode'] = 'lean_steer'
         play = scenario.load(args.scenario or paths.config_file('scenarios/paper.yaml'),
                              parameters['rR'])
         if args.duration is not None:
@@ -354,6 +367,16 @@ def cmd_simulate(args):
         if args.initial:
             play.initial = {name: value for name, value in initial.items() if value != 0.0}
         period = 1.0 / settings['rate']
+        if followed is not None:
+            if args.initial:
+                raise UsageError('--initial: a path starts on its first point (drop --initial)')
+            # The inner loop is designed at the path's speed; lean_steer takes the follower's
+            # references directly (control/path_following.py says why).
+            from bike_lean_ros.control import config
+            settings = config.validate(dict(settings, design_speed=followed.speed,
+                                            reference_model=False), source='--path')
+            play.duration = args.duration or round(
+                (followed.length / followed.speed + 5.0) * settings['rate']) / settings['rate']
         what = '--duration' if args.duration else f'{play.source}: duration'
         _check_ticks(play.duration, period, what)
         from bike_lean_ros import sim
@@ -371,6 +394,15 @@ def cmd_simulate(args):
             raise UsageError(str(error)) from None
 
         def start(sink):
+            if followed is not None:
+                from bike_lean_ros.control import path_following
+                follower = path_following.PathFollower(followed, parameters['rR'], period,
+                                                       settings['mode'])
+                from bike_lean_ros.sim import path_loop
+                outcome = path_loop.closed_loop(model, controller, follower, settings['rate'],
+                                                play.duration, on_row=sink, keep_rows=False)
+                sink.path_summary = outcome.summary()
+                return outcome.run
             return sim.closed_loop(model, controller, play, settings['rate'], on_row=sink,
                                    keep_rows=False)
     else:
@@ -389,11 +421,17 @@ def cmd_simulate(args):
             return sim.run(model, state, args.duration, args.dt, on_row=sink,
                            keep_rows=False)
     out = None
+    columns, header = sim.CSV_COLUMNS, sim.csv_header()
+    if followed is not None:
+        from bike_lean_ros.control import path_following
+        columns = columns + path_following.PATH_COLUMNS
+        header += ''.join(f',{name} [{path_following.UNITS[name]}]'
+                          for name in path_following.PATH_COLUMNS)
     if args.output:
         out = open_output_file(args.output, args.force)
-        out.write(sim.csv_header() + '\n')
+        out.write(header + '\n')
         out.flush()
-    sink = _Sink(sim.CSV_COLUMNS, out)
+    sink = _Sink(columns, out)
     signal.signal(signal.SIGINT, lambda number, frame: sink.signals.append(number))
     try:
         result = start(sink)
@@ -420,7 +458,9 @@ def cmd_simulate(args):
             'final_yaw_rate_error': sink.value('yaw_rate') - sink.value('yaw_rate_ref'),
             'final_rear_wheel_rate_error': (sink.value('rear_wheel_rate')
                                             - sink.value('rear_wheel_rate_ref')),
-            'peak_torques': list(sink.peaks)})
+            'peak_torques': list(sink.peaks[:3 if settings['mode'] in STEER_MODES else 2])})
+        if followed is not None:
+            summary.update({'path': str(args.path), **sink.path_summary})
     print(_json(summary))
     if result.fallen:
         limit = math.degrees(sim.DEFAULT_LEAN_LIMIT)
@@ -460,6 +500,9 @@ def build_parser():
                    help=f'forward speed, {SPEED.bounds}')
     p.add_argument('--rigid-rider', action='store_true',
                    help='lock the rider lean (the Whipple bicycle); adds M, C1, K0, K2')
+    p.add_argument('--steer-torque', action='store_true',
+                   help='add the steer torque input: B gets the columns rider_lean_torque, '
+                   'rear_wheel_torque, steer_torque')
     p.add_argument('--json', action='store_true', help='print one JSON object')
 
     p = with_controller(with_params(command('design', 'bike_lean_ros.cli:cmd_design',
@@ -473,7 +516,7 @@ def build_parser():
         'envelope', 'bike_lean_ros.cli:cmd_envelope',
         'the speeds at which the closed loop of the controller is stable, and its yaw-rate '
         'limit there')))
-    p.add_argument('--controller', choices=('lqr', 'lqi', 'scheduled'),
+    p.add_argument('--controller', choices=CONTROLLER_MODES,
                    help='controller mode (default: mode of the settings)')
     p.add_argument('--rate', type=RATE, default=None,
                    help=f'control rate, {RATE.bounds} (default: rate of the settings)')
@@ -492,10 +535,15 @@ def build_parser():
                    'columns and units); an existing file is refused without --force')
     p.add_argument('--force', action='store_true', help='replace an existing --output file')
     p.add_argument('--rigid-rider', action='store_true', help='lock the rider lean')
-    p.add_argument('--controller', choices=('lqr', 'lqi', 'scheduled'),
-                   help='close the loop with this controller mode')
+    p.add_argument('--controller', choices=CONTROLLER_MODES,
+                   help='close the loop with this controller mode (lean_steer, steer: with '
+                   'the steer torque)')
     p.add_argument('--scenario', help='scenario file of reference steps '
                    '(default with --controller: config/scenarios/paper.yaml)')
+    p.add_argument('--path', help='follow this path file (config/paths/*.yaml) in place of '
+                   'a scenario; adds the columns cross_track_error [m], heading_error [rad] '
+                   'and to the summary RMS and maximum cross-track error and completion time '
+                   '(default controller: lean_steer)')
     p.add_argument('--rate', type=RATE, default=None,
                    help=f'control rate, {RATE.bounds} (default: rate of the settings, 200)')
     p.add_argument('--fail-on-fall', action='store_true',
@@ -507,6 +555,15 @@ def build_parser():
     p.add_argument('--out', required=True, help='output directory (created if missing)')
     p.add_argument('--rate', type=RATE, default=200.0,
                    help=f'control and sampling rate, {RATE.bounds} (default 200)')
+
+    p = with_controller(with_params(command(
+        'steer-report', 'bike_lean_ros.analysis.steer_report:cmd_steer_report',
+        'the steer torque (issue 12): zeros to yaw rate of each input set over speed, and '
+        "lqr, lean_steer and steer on the paper's scenario (PNG and Markdown)")))
+    p.add_argument('--out', required=True, help='output directory (created if missing)')
+    p.add_argument('--paths', action='store_true',
+                   help='also follow every path of config/paths under each mode (about a '
+                   'minute): the ground tracks and the cross-track table')
 
     p = command('bench', 'bike_lean_ros.bench.report:cmd_bench',
                 'measure speed, timing and memory; print one Markdown table')

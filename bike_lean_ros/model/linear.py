@@ -44,6 +44,16 @@ class LinearModel:
         values = np.linalg.eigvals(self.A)
         return values[np.lexsort((values.imag, values.real))]
 
+    def with_inputs(self, inputs):
+        """Return the model with only these inputs (names of `inputs`), B's columns in order."""
+        missing = [name for name in inputs if name not in self.inputs]
+        if missing:
+            raise ValueError(f'{", ".join(missing)}: not an input of this linear model '
+                             f'(inputs {", ".join(self.inputs)})')
+        columns = [self.inputs.index(name) for name in inputs]
+        return LinearModel(self.speed, self.states, tuple(inputs), self.outputs, self.A,
+                           self.B[:, columns], self.G)
+
     def as_dict(self):
         """Return a JSON-ready description (lists of floats, eigenvalues as [re, im])."""
         return {
@@ -77,10 +87,17 @@ def state_function(model):
     return f
 
 
-def linearize(model, speed):
-    """Linearize about the upright, zero-steer state at forward speed `speed` [m/s]."""
+def linearize(model, speed, steer_torque=False):
+    """
+    Linearize about the upright, zero-steer state at forward speed `speed` [m/s].
+
+    B has the columns of `names.INPUTS` (rider lean, rear wheel torque), or with
+    `steer_torque` those of `names.ALL_INPUTS` (the steer torque third); with a rigid rider
+    the rider lean torque's column is dropped (it acts on a locked joint).
+    """
     x0 = upright_state(model, speed)
-    u0 = np.zeros(len(names.INPUTS))
+    all_inputs = names.ALL_INPUTS if steer_torque else names.INPUTS
+    u0 = np.zeros(len(all_inputs))
     f = state_function(model)
     a = complex_step_jacobian(lambda x: f(x, u0), x0)
     b = complex_step_jacobian(lambda u: f(x0, u), u0)
@@ -89,7 +106,7 @@ def linearize(model, speed):
         lambda x: np.array([model.solve(_full_state(model, x))[1][yaw]]), x0)
     g_wheel = np.zeros((1, len(model.states)))
     g_wheel[0, model.states.index('rear_wheel_rate')] = 1.0
-    inputs = names.INPUTS if not model.rigid_rider else names.INPUTS[1:]
+    inputs = all_inputs if not model.rigid_rider else all_inputs[1:]
     if model.rigid_rider:
         b = b[:, 1:]  # the rider lean torque acts on a locked joint
     return LinearModel(float(speed), tuple(model.states), inputs, names.OUTPUTS,

@@ -66,7 +66,8 @@ class Plant:
         if self.fallen:
             self.time += dt
             return self.state
-        torques = (float(torques[0]), float(torques[1]))
+        # Two torques (names.INPUTS) or three (names.ALL_INPUTS: the steer torque too).
+        torques = tuple(float(torque) for torque in torques)
         if self.model.compiled:
             return self._compiled_step(torques, dt)
         lean = names.FULL_STATE_INDEX['lean']
