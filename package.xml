@@ -31,7 +31,10 @@
        pip package "control" (python-control: LQR design, bike_lean_ros/control),
        pip package "rosbags" (the recorder node, bag reading, replay, plots),
        pip package "numba" (the compiled plant, bike_lean_ros/model/compiled.py; the rosdep
-       key python3-numba resolves only on Debian and Ubuntu bionic/focal, not on noble). -->
+       key python3-numba resolves only on Debian and Ubuntu bionic/focal, not on noble),
+       pip packages "dask" and "distributed" (bike-lean sweep runs its points on
+       dask.distributed; rosdep has no key for either) and "tqdm" (the sweep's progress bar,
+       pinned beside them in requirements.txt). -->
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>

@@ -38,6 +38,7 @@ setup(
         ('share/' + package_name + '/config', sorted(glob('config/*.yaml'))),
         ('share/' + package_name + '/config/scenarios',
          sorted(glob('config/scenarios/*.yaml'))),
+        ('share/' + package_name + '/config/sweeps', sorted(glob('config/sweeps/*.yaml'))),
         ('lib/' + package_name, _trampolines),
     ],
     # The Python libraries the package imports (tested versions: requirements.txt). The ROS 2
@@ -45,6 +46,8 @@ setup(
     # they come from a ROS installation or from their own wheels, under other names.
     install_requires=[
         'control',
+        'dask',
+        'distributed',
         'matplotlib',
         'numba',
         'numpy',
@@ -52,6 +55,7 @@ setup(
         'rosbags',
         'scipy',
         'sympy',
+        'tqdm',
     ],
     zip_safe=True,
     maintainer='bike_lean_ros maintainers',

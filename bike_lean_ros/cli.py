@@ -72,6 +72,25 @@ DESIGN_SPEED = number(limits.MIN_DESIGN_SPEED, limits.MAX_SPEED, 'm/s')
 DURATION = number(0.0, limits.MAX_DURATION, 's', low_open=True)
 STEP = number(limits.MIN_STEP, limits.MAX_STEP, 's')
 RATE = number(limits.MIN_RATE, limits.MAX_RATE, 'Hz')
+MAX_WORKERS = 64
+
+
+def whole(low, high):
+    """Return an argparse type: a whole number in [low, high]."""
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'expected a whole number, got {quote(text)}') \
+                from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f'must be in [{low}, {high}], got {value}')
+        return value
+    parse.bounds = f'[{low}, {high}]'
+    return parse
+
+
+WORKERS = whole(1, MAX_WORKERS)
 NAMESPACE = re.compile(r'^/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$')
 
 
@@ -563,6 +582,22 @@ def build_parser():
                             'bag'), bag_params)
     p.add_argument('bags', nargs='+', help='rosbag2 bag directories')
     p.add_argument('--out', default='', help='also write overlay PNGs into this directory')
+
+    p = with_controller(with_params(command(
+        'sweep', 'bike_lean_ros.analysis.sweep:cmd_sweep',
+        'many ROS-free closed-loop runs on dask.distributed (grid and Monte Carlo): CSV, '
+        'heat maps, summary.md'), 'nominal bicycle parameter file'))
+    p.add_argument('spec', help='sweep spec file (YAML; see config/sweeps/)')
+    p.add_argument('--out', required=True, help='output directory (created if missing; '
+                   "a sweep's own directory is resumed: points already in its sweep.csv are "
+                   'skipped)')
+    p.add_argument('--workers', type=WORKERS, default=None,
+                   help=f'LocalCluster worker processes, {WORKERS.bounds} (default: the '
+                   'number of cores)')
+    p.add_argument('--scheduler', metavar='ADDRESS', default=None,
+                   help='address of a running dask scheduler (e.g. tcp://127.0.0.1:8786) '
+                   'instead of a LocalCluster')
+    p.add_argument('--quiet', action='store_true', help='no progress bar')
     return parser
 
 

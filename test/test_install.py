@@ -31,6 +31,8 @@ SOURCE_DIRS = ('resource', PACKAGE, 'config')
 # None for those without a rosdep key (named in a package.xml comment as pip packages).
 PYTHON_LIBRARIES = {
     'control': ('control', None),
+    'dask': ('dask', None),
+    'distributed': ('distributed', None),
     'matplotlib': ('matplotlib', 'python3-matplotlib'),
     'numba': ('numba', None),
     'numpy': ('numpy', 'python3-numpy'),
@@ -38,6 +40,7 @@ PYTHON_LIBRARIES = {
     'scipy': ('scipy', 'python3-scipy'),
     'sympy': ('sympy', 'python3-sympy'),
     'yaml': ('PyYAML', 'python3-yaml'),
+    'tqdm': ('tqdm', None),
 }
 
 
