@@ -554,6 +554,7 @@ def prepare_output(out, spec, identity):
     refused rather than mixed. Torn lines are dropped (rewriting the CSV without them).
     """
     out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
     stamp, table = out / SPEC_NAME, out / CSV_NAME
     if stamp.exists():
         try:
@@ -772,7 +773,11 @@ def _heat_maps(plt, data, path, title, value, colour, label, fmt, vmin=None, vma
         if grid.size <= 150:
             for (d, s), v in np.ndenumerate(grid):
                 if counts[d, s] and np.isfinite(v):
-                    ax.text(speeds[s], y[d], fmt(v), ha='center', va='center', fontsize=7)
+                    # Dark text on light cells, white on dark ones (luminance of the cell).
+                    r, g, b, _ = cmap(image.norm(v))
+                    light = 0.299 * r + 0.587 * g + 0.114 * b > 0.5
+                    ax.text(speeds[s], y[d], fmt(v), ha='center', va='center', fontsize=7,
+                            color='black' if light else 'white')
         ax.set_xlabel('operating speed [m/s]')
         if scheduled:
             ax.set_yticks([0.0], ['schedule'])
