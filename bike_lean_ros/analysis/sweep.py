@@ -69,6 +69,7 @@ TURN_STEP_TIME = 1.0                # [s]
 MAX_POINTS = 50_000                 # a sweep's points: about 1.5 h of this 2-core machine
 MAX_AXIS_VALUES = 10_000            # values of one axis
 CONNECT_TIMEOUT = '10s'             # to a --scheduler
+WORKER_CONFIG = {'distributed.worker.profile.enabled': False}
 MAX_UNCERTAINTY = 0.9               # relative: a mass or a hinge at 10 % of nominal at least
 UNCERTAINTIES = ('rider_mass', 'hinge_height', 'rider_inertia')
 GRID_AXES = ('speed', 'design_speed', 'mode', 'scenario', 'yaw_rate')
@@ -603,6 +604,10 @@ def connect(workers=None, scheduler=None):
         except (OSError, TimeoutError, ValueError) as error:
             raise SweepError(f'--scheduler: cannot connect to {quote_text(scheduler, 120)}: '
                              f'{quote_text(" ".join(str(error).split()), 200)}') from None
+    # The workers' statistical profiler samples every thread's stack each 10 ms, under the
+    # GIL: it costs a run that is mostly Python calls between numba kernels. The spawned
+    # workers take this process's dask config (a worker restarted later too).
+    dask.config.set(WORKER_CONFIG)
     # The worker processes ignore SIGINT (inherited): a Ctrl-C is the sweep's to handle,
     # and a worker that took it would print its own traceback.
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
