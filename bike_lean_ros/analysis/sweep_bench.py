@@ -4,12 +4,13 @@ The sweep's benchmark: runs per second on 1 and 2 workers beside the bare ROS-fr
     python -m bike_lean_ros.analysis.sweep_bench [--points 16] [--duration 4] [--rounds 3]
 
 (`benchmarks/sweep` runs it in the project's .venv.) Every figure is measured in the same
-run: the bare loop (`sim.closed_loop` of the same points in this process, the model and
-the controller built once, before and after the cluster rows, the mean of the two), then
-a LocalCluster of 1 and of 2 one-thread worker processes, each warmed up first (numba's
+run, in rounds: each round times the bare loop (`sim.closed_loop` of the same points in
+this process, the model and the controller built once), a LocalCluster of 1 and of 2
+one-thread worker processes, and the bare loop in 2 plain processes at once (what the
+machine itself gives 2 processes at the time: on a loaded machine less than 2x); the best
+round of each counts. The clusters are started and warmed up before the rounds (numba's
 kernels loaded and the controller designed in every worker: a cost of a cluster's start,
-reported as such, not of a run), and the bare loop in 2 plain processes at once: what the
-machine itself gives 2 processes at the time (on a loaded machine less than 2x). A cluster row's wall time is from submitting the points
+reported as such, not of a run). A cluster row's wall time is from submitting the points
 to the last row back. Overhead per run = (workers x wall / points) - the bare run time:
 what a run costs on a worker beyond the loop itself (scheduling, pickling, the parameter
 set and the model built per point). Target of issue 13: 2 workers >= 1.7x 1 worker.
