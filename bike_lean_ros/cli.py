@@ -91,6 +91,7 @@ def whole(low, high):
 
 
 WORKERS = whole(1, MAX_WORKERS)
+FPS = number(1.0, 60.0, 'Hz')
 NAMESPACE = re.compile(r'^/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$')
 
 
@@ -598,6 +599,17 @@ def build_parser():
                    help='address of a running dask scheduler (e.g. tcp://127.0.0.1:8786) '
                    'instead of a LocalCluster')
     p.add_argument('--quiet', action='store_true', help='no progress bar')
+
+    p = with_params(command('animate', 'bike_lean_ros.analysis.animation:cmd_animate',
+                            'an animation of a run (3D view, ground track, torques) from a '
+                            'bag or a simulate CSV: .gif, or .mp4 where ffmpeg is'))
+    p.add_argument('input', help='rosbag2 bag directory or CSV of bike-lean simulate --output')
+    # dest output: --out of the other subcommands is a directory, created before they run.
+    p.add_argument('--out', dest='output', required=True, metavar='FILE',
+                   help='animation file to write: .gif (Pillow) or .mp4 (needs ffmpeg)')
+    p.add_argument('--fps', type=FPS, default=20.0, help=f'frames per second, {FPS.bounds} '
+                   '(default 20)')
+    p.add_argument('--force', action='store_true', help='replace an existing --out file')
     return parser
 
 

@@ -336,7 +336,7 @@ def test_force_replaces_an_existing_output(tmp_path):
 
 
 SUBCOMMANDS = ('linearize', 'design', 'envelope', 'simulate', 'demo', 'figures', 'bench',
-               'replay', 'plot', 'compare', 'sweep')
+               'replay', 'plot', 'compare', 'sweep', 'animate')
 
 
 @pytest.mark.parametrize('subcommand', (None,) + SUBCOMMANDS)
