@@ -12,7 +12,8 @@ ROS-free library and writes, into `out_dir`:
 - fig7_eigenvalues_vs_speed.png: the eigenvalues of the leaning-rider model over speed;
 - fig_controllers.png: lqr, lqi and lqr with actuator limits on the paper scenario, 20 s;
 - fig_scheduled.png: fixed 7 m/s gains against gain scheduling on scenarios/speed_change;
-- summary.md: the measured numbers beside the paper's.
+- summary.md: the measured numbers beside the paper's;
+- fig_turn_still.png: a still of `bike-lean animate` of the paper's run at 8 s.
 
 Every number in the summary is computed in the run; the paper's numbers are the decoded
 values of test/data/peterson_hubbard_2008.json (PAPER below). Benchmark signs and
@@ -74,7 +75,7 @@ LATERAL = tuple(n for n in names.STATES if n != 'rear_wheel_rate')
 FILES = (
     'fig3_yaw_rate_and_wheel_rate.png', 'fig4_torques_and_angles.png', 'fig5_pole_zero.png',
     'fig6_bode.png', 'fig7_eigenvalues_vs_speed.png', 'fig_controllers.png',
-    'fig_scheduled.png', 'summary.md',
+    'fig_scheduled.png', 'summary.md', 'fig_turn_still.png',
 )
 TABLE_HEADINGS = (
     '## 1. Gains at 7 m/s',
@@ -790,6 +791,10 @@ def write_figures(out_dir, params_path=None, controller_path=None, rate=200.0):
     sources = {'params': params_path, 'controller': controller_path, 'rate': rate,
                'actuator': actuator, 'speed_change': change_text}
     (out / FILES[7]).write_text(summary_markdown(measured, step_time, sources))
+    # A still of the animation (bike-lean animate): the paper's turn at its end, 8 s.
+    from bike_lean_ros.analysis import animation
+    animation.still(animation.of_run(first), parameters, out / FILES[8], PAPER_DURATION,
+                    title=f"the paper's run at {PAPER_DURATION:g} s (lqr, {rate:g} Hz)")
     measured['files'] = [str(out / name) for name in FILES]
     return measured
 

@@ -149,18 +149,13 @@ def frames(run, fps):
     return index
 
 
-def animate(run, parameters, out, fps=20.0, writer='pillow', title=''):
-    """Write the animation of `run` to `out`; return the number of frames."""
-    import matplotlib
-    matplotlib.use('Agg')
-    from matplotlib import animation
-    import matplotlib.pyplot as plt
-    from matplotlib.ticker import MultipleLocator
+def scene(plt, run, parameters, index, title=''):
+    """
+    Build the figure of a run: return (figure, update), update(frame) draws frame `frame`.
 
-    index = frames(run, fps)
-    if len(index) > MAX_FRAMES:
-        raise AnimationError(f'--fps: {len(index)} frames at {fps:g} fps; at most '
-                             f'{MAX_FRAMES} (lower --fps or animate a shorter run)')
+    `index`: the run's row of each frame (`frames`); the ground track is drawn at them.
+    """
+    from matplotlib.ticker import MultipleLocator
     state = np.zeros(len(names.FULL_STATES))
     s = names.FULL_STATE_INDEX
 
@@ -229,7 +224,21 @@ def animate(run, parameters, out, fps=20.0, writer='pillow', title=''):
                        f'\nrider {math.degrees(run["rider_lean"][k]):+6.1f} deg'
                        f'\nsteer {math.degrees(run["steer"][k]):+6.1f} deg')
         return [*lines.values(), past, ahead, cursor, label]
+    return fig, update
 
+
+def animate(run, parameters, out, fps=20.0, writer='pillow', title=''):
+    """Write the animation of `run` to `out`; return the number of frames."""
+    import matplotlib
+    matplotlib.use('Agg')
+    from matplotlib import animation
+    import matplotlib.pyplot as plt
+
+    index = frames(run, fps)
+    if len(index) > MAX_FRAMES:
+        raise AnimationError(f'--fps: {len(index)} frames at {fps:g} fps; at most '
+                             f'{MAX_FRAMES} (lower --fps or animate a shorter run)')
+    fig, update = scene(plt, run, parameters, index, title)
     # The writer's own loop (MovieWriter.saving, grab_frame): one draw a frame, where
     # FuncAnimation.save draws each frame twice (once for the screen, once to grab it).
     writers = {'pillow': animation.PillowWriter, 'ffmpeg': animation.FFMpegWriter}
@@ -242,6 +251,25 @@ def animate(run, parameters, out, fps=20.0, writer='pillow', title=''):
     finally:
         plt.close(fig)
     return len(index)
+
+
+def still(run, parameters, path, time, title='', fps=20.0):
+    """Write one frame of the animation, at `time` [s] (the nearest frame), as a PNG."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    index = frames(run, fps)
+    fig, update = scene(plt, run, parameters, index, title)
+    frame = int(np.argmin(np.abs(run['time'][index] - time)))
+    update(frame)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def of_run(run):
+    """Return the animation's columns of a `sim.Run` (model signs)."""
+    return {name: run.column(name) for name in NEEDED}
 
 
 def cmd_animate(args):
