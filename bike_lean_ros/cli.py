@@ -21,7 +21,7 @@ import sys
 
 from bike_lean_ros.core import blas, errors, limits, paths
 from bike_lean_ros.core.errors import BadInput, EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL, \
-    EXIT_INTERRUPTED, quote
+    EXIT_INTERRUPTED, Interrupted, quote
 
 blas.single_threaded()     # before a subcommand loads numpy
 TRACEBACK_VARIABLE = 'BIKE_LEAN_TRACEBACK'   # set to 1: show a traceback of internal errors
@@ -29,10 +29,6 @@ TRACEBACK_VARIABLE = 'BIKE_LEAN_TRACEBACK'   # set to 1: show a traceback of int
 
 class UsageError(BadInput):
     """An option value that cannot be used; reported as 'bike-lean: error: ...', exit 2."""
-
-
-class Interrupted(Exception):
-    """Ctrl-C, caught where something can still be said about it (the message)."""
 
 
 class Parser(argparse.ArgumentParser):

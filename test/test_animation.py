@@ -13,8 +13,9 @@ import os
 import subprocess
 import sys
 
-from bike_lean_ros import conventions, names, sim
+from bike_lean_ros import sim
 from bike_lean_ros.analysis import animation
+from bike_lean_ros.core import conventions, names
 from bike_lean_ros.model import geometry
 from conftest import ROOT
 import numpy as np
@@ -85,7 +86,7 @@ def test_the_riders_roll_relative_to_the_frame_is_the_rider_lean(parameters, fre
 @pytest.fixture(scope='module')
 def short_run(free, tmp_path_factory):
     """Return the paper's closed loop for 1.5 s (the turn starts at 1 s) and its CSV."""
-    from bike_lean_ros import paths
+    from bike_lean_ros.core import paths
     from bike_lean_ros.control import config, modes, scenario
     settings = config.load(paths.config_file('controller.yaml'))
     play = scenario.load(paths.config_file('scenarios/paper.yaml'), free.parameters['rR'])

@@ -14,10 +14,11 @@ import subprocess
 import sys
 import time
 
-from bike_lean_ros import paths, sim
+from bike_lean_ros import sim
 from bike_lean_ros.analysis import sweep
 from bike_lean_ros.control import config, modes
 from bike_lean_ros.control.tracking import of_run
+from bike_lean_ros.core import paths
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
 from conftest import ROOT

@@ -17,8 +17,8 @@ import os
 import pathlib
 import shutil
 
-from bike_lean_ros import conventions, names
-from bike_lean_ros.errors import BadInput, quote_text
+from bike_lean_ros.core import conventions, names
+from bike_lean_ros.core.errors import BadInput, quote_text
 from bike_lean_ros.model import geometry
 import numpy as np
 
@@ -102,7 +102,7 @@ def read_csv(path):
 
 def read_bag(path, model):
     """Return the run of a bag in model signs: odom, joint_states and torque_cmd by stamp."""
-    from bike_lean_ros import bags
+    from bike_lean_ros.analysis import bags
     recording = bags.read(path)
     radius = model.parameters['rR']
     run = bags.curves(recording, radius)

@@ -55,8 +55,8 @@ import sys
 import threading
 import time
 
-from bike_lean_ros import limits
-from bike_lean_ros.errors import BadInput, quote, quote_text
+from bike_lean_ros.core import limits
+from bike_lean_ros.core.errors import BadInput, Interrupted, quote, quote_text
 from bike_lean_ros.model.parameters import check_number, check_range, ParameterError, \
     parse_yaml, read_text
 
@@ -932,7 +932,6 @@ def cmd_sweep(args):
         rows, new, seconds = run_sweep(spec, args.out, context, None if scheduler else workers,
                                        scheduler, progress=not args.quiet)
     except KeyboardInterrupt:
-        from bike_lean_ros.cli import Interrupted
         kept = len(read_rows(pathlib.Path(args.out) / CSV_NAME))
         raise Interrupted(f'interrupted; {pathlib.Path(args.out) / CSV_NAME} keeps the {kept} '
                           f'rows done of {len(spec.points)} (run again to resume)') from None

@@ -21,7 +21,7 @@ import statistics
 import sys
 import time
 
-from bike_lean_ros import blas, paths
+from bike_lean_ros.core import blas, paths
 
 TARGET_SPEEDUP = 1.7
 

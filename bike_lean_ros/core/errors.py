@@ -21,6 +21,10 @@ class BadInput(ValueError):
     """Input that cannot be used; the message names the file, option or key (exit 2)."""
 
 
+class Interrupted(Exception):
+    """Ctrl-C, caught where something can still be said about it (the message; exit 130)."""
+
+
 _REPR = reprlib.Repr()
 _REPR.maxstring = QUOTE_LIMIT
 _REPR.maxother = QUOTE_LIMIT

@@ -16,7 +16,7 @@ tubes, fork and handlebar, the rider's torso and head), each in N.
 from dataclasses import dataclass
 import math
 
-from bike_lean_ros import names
+from bike_lean_ros.core import names
 import numpy as np
 
 RIM_POINTS = 48           # points of a wheel's rim in an outline
