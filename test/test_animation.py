@@ -82,6 +82,55 @@ def test_the_riders_roll_relative_to_the_frame_is_the_rider_lean(parameters, fre
     assert -upright.hinge[2] == pytest.approx(parameters['hR'], abs=1e-12)
 
 
+# -- markers (REP 103) -------------------------------------------------------------------------
+def _rotation(q):
+    return np.array(conventions.rotation_from_quaternion(q))
+
+
+def _lowest_rim_point(marker):
+    """Return the lowest point of a wheel cylinder's mid-plane circle, in odom (z up)."""
+    axle = _rotation(marker.orientation)[:, 2]
+    down = np.cross(axle, np.cross([0.0, 0.0, -1.0], axle))
+    return np.array(marker.position) + 0.5 * marker.scale[0] * down / np.linalg.norm(down)
+
+
+def test_at_rest_the_wheel_markers_stand_at_their_radii_a_wheelbase_apart(parameters, free):
+    rear, front, *_ = geometry.markers(parameters, state(), free.pitch(0.0, 0.0))
+    assert (rear.ns, rear.number, front.ns, front.number) == ('wheels', 0, 'wheels', 1)
+    assert rear.position == pytest.approx((0.0, 0.0, parameters['rR']), abs=1e-12)
+    expected = (parameters['w'], 0.0, parameters['rF'])
+    assert front.position == pytest.approx(expected, abs=1e-12)
+    assert rear.scale[0] == 2 * parameters['rR'] and front.scale[0] == 2 * parameters['rF']
+    for wheel in (rear, front):     # the cylinders' axes are the axles: along y
+        assert abs(_rotation(wheel.orientation)[1, 2]) == pytest.approx(1.0, abs=1e-12)
+
+
+@pytest.mark.parametrize('lean, steer, rider', [(0.3, 0.2, -0.1), (-0.5, -0.6, 0.4)])
+def test_in_a_leaned_turn_the_wheel_markers_touch_the_ground(
+        parameters, free, lean, steer, rider):
+    turning = state(lean=lean, steer=steer, rider_lean=rider, yaw=1.2, x=2.0, y=1.0)
+    marks = geometry.markers(parameters, turning, free.pitch(lean, steer))
+    for wheel in marks[:2]:
+        assert abs(_lowest_rim_point(wheel)[2]) < 1e-3     # the issue's 1 mm
+    # REP 103: the rear contact point at (x, -y) of the model's (x, y).
+    assert _lowest_rim_point(marks[0]) == pytest.approx([2.0, -1.0, 0.0], abs=1e-12)
+
+
+@pytest.mark.parametrize('rider', [-0.4, 0.1, 0.5])
+def test_the_rider_markers_roll_relative_to_the_frame_is_the_rider_lean(
+        parameters, free, rider):
+    marks = geometry.markers(parameters, state(lean=0.2, steer=0.1, rider_lean=rider, yaw=0.5),
+                             free.pitch(0.2, 0.1))
+    by = {(m.ns, m.number): m for m in marks}
+    # The rear wheel's cylinder is the frame turned by -90 deg about x (z onto the axle).
+    frame = _rotation(by['wheels', 0].orientation) @ geometry.rotation('x', math.pi / 2)
+    relative = frame.T @ _rotation(by['rider', 0].orientation)
+    assert relative == pytest.approx(geometry.rotation('x', rider), abs=1e-12)
+    assert math.atan2(relative[2, 1], relative[1, 1]) == pytest.approx(rider, abs=1e-12)
+    assert {(m.ns, m.number) for m in marks} == {
+        ('wheels', 0), ('wheels', 1), ('frame', 0), ('fork', 0), ('handlebar', 0), ('rider', 0)}
+
+
 # -- the animation -----------------------------------------------------------------------------
 @pytest.fixture(scope='module')
 def short_run(free, tmp_path_factory):

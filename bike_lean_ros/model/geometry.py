@@ -163,3 +163,91 @@ def outline(parameters, state, pitch):
         'torso': np.array([base, shoulder]),
         'head': _rim(head_centre, at.rider[:, 1], HEAD, 16),
     }
+
+
+# -- markers (REP 103) -------------------------------------------------------------------------
+# The half turn about x between the model's axes (z down) and REP 103's (z up).
+_P = np.diag([1.0, -1.0, -1.0])
+WHEEL_WIDTH = 0.04        # [m] of a wheel's cylinder
+TORSO_WIDTH = 0.25        # [m] of the rider's cylinder
+
+
+@dataclass
+class Marker:
+    """
+    One marker of the bicycle in REP 103 (frame odom: x forward, y left, z up; metres).
+
+    `kind` is 'cylinder' (along its own z; `scale` = diameter, diameter, length) or
+    'line_strip' (`points`, in odom); `orientation` is a unit quaternion (x, y, z, w).
+    `ns` and `number` (the message's id) are stable: a body keeps them from message to
+    message.
+    """
+
+    ns: str
+    number: int               # the marker's id within its namespace
+    kind: str
+    position: tuple = (0.0, 0.0, 0.0)
+    orientation: tuple = (0.0, 0.0, 0.0, 1.0)
+    scale: tuple = (1.0, 1.0, 1.0)
+    points: tuple = ()
+
+
+def quaternion(matrix):
+    """Return the unit quaternion of a rotation matrix as x, y, z, w (Shepperd's method)."""
+    m = np.asarray(matrix, dtype=float)
+    trace = np.trace(m)
+    if trace > 0.0:
+        s = 2.0 * math.sqrt(1.0 + trace)
+        q = ((m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s,
+             0.25 * s)
+    else:
+        i = int(np.argmax(np.diag(m)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * math.sqrt(1.0 + m[i, i] - m[j, j] - m[k, k])
+        q = [0.0, 0.0, 0.0, (m[k, j] - m[j, k]) / s]
+        q[i] = 0.25 * s
+        q[j] = (m[j, i] + m[i, j]) / s
+        q[k] = (m[k, i] + m[i, k]) / s
+    q = np.array(q)
+    q = q / np.linalg.norm(q)
+    return tuple(float(v) for v in (q if q[3] >= 0.0 else -q))
+
+
+def to_rep103(points):
+    """Return points (or one point) of the model's ground frame N in REP 103's odom."""
+    return np.asarray(points, dtype=float) @ _P
+
+
+def markers(parameters, state, pitch):
+    """
+    Return the bicycle's markers of a state (both wheels, frame, fork and handlebar, rider).
+
+    The wheels are cylinders of their radii about their axles (the front one through steer
+    and pitch), the rider's upper body a cylinder along its torso, rolled about the frame's
+    x by the rider lean; the frame and the fork are line strips of `outline`.
+    """
+    p = parameters
+    at = pose(p, state, pitch)
+    drawing = outline(p, state, pitch)
+    upright = rotation('x', -math.pi / 2.0)   # a cylinder's z onto its body's y (the axle)
+
+    def rep103(rotation_matrix):
+        return _P @ rotation_matrix @ _P
+
+    def strip(ns, *names_):
+        points = np.vstack([drawing[n] for n in names_])
+        return Marker(ns, 0, 'line_strip', points=tuple(map(tuple, to_rep103(points))))
+    torso = drawing['torso']
+    return [
+        Marker('wheels', 0, 'cylinder', tuple(to_rep103(at.rear_centre)),
+               quaternion(rep103(at.rear_frame) @ upright),
+               (2 * p['rR'], 2 * p['rR'], WHEEL_WIDTH)),
+        Marker('wheels', 1, 'cylinder', tuple(to_rep103(at.front_centre)),
+               quaternion(rep103(at.fork) @ upright), (2 * p['rF'], 2 * p['rF'], WHEEL_WIDTH)),
+        strip('frame', 'frame'),
+        strip('fork', 'fork'),
+        strip('handlebar', 'handlebar'),
+        Marker('rider', 0, 'cylinder', tuple(to_rep103(torso.mean(axis=0))),
+               quaternion(rep103(at.rider)),
+               (TORSO_WIDTH, TORSO_WIDTH, float(np.linalg.norm(torso[1] - torso[0])))),
+    ]

@@ -1,7 +1,8 @@
 # Where do the paper's gains hold? The three controller modes over operating speed
 # (2..10 m/s) and, for lqr and lqi, design speed (4..10 m/s): every run is the built-in
 # turn (upright at the operating speed, a 0.2 rad/s right turn from 1 s, 8 s in all) on
-# the nominal bicycle; 135 runs, about a minute on 2 cores:
+# the nominal bicycle; 135 runs: 188 s on this project's shared 2-core machine at a load of
+# 4..9 (the runs that fall cost the most: DOP853 takes small steps as the bicycle goes down):
 #   bike-lean sweep config/sweeps/speeds.yaml --out sweep_speeds --workers 2
 description: >
   lqr, lqi and scheduled over operating speed 2..10 m/s and design speed 4..10 m/s: the
