@@ -132,6 +132,13 @@ def test_a_scenario_file_is_scaled_to_the_operating_speed(parameters):
                                 radius) == pytest.approx(4.0, rel=1e-15)
 
 
+def test_heat_map_cells_run_midway_between_uneven_values():
+    # rider.yaml's speeds: 4, 4.5, 5, 7, 9 m/s; each cell is centred on its value.
+    edges = sweep._edges(np.array([4.0, 4.5, 5.0, 7.0, 9.0]))
+    np.testing.assert_allclose(edges, [3.75, 4.25, 4.75, 6.0, 8.0, 10.0], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(sweep._edges(np.array([7.0])), [6.5, 7.5])
+
+
 # -- one row a point ---------------------------------------------------------------------------
 @pytest.mark.parametrize('speed, upright', [(7.0, 1), (2.0, 0)])
 def test_a_row_holds_the_bare_loops_tracking_figures(context, parameters, settings, speed,

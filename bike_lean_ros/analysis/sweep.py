@@ -751,6 +751,15 @@ def cells(data, mask, value):
     return speeds, designs, grid, counts
 
 
+def _edges(centres):
+    """Return the cell edges around sorted cell centres (midpoints; ends half a gap out)."""
+    import numpy as np
+    if len(centres) == 1:
+        return np.array([centres[0] - 0.5, centres[0] + 0.5])
+    middle = 0.5 * (centres[1:] + centres[:-1])
+    return np.concatenate([[2 * centres[0] - middle[0]], middle, [2 * centres[-1] - middle[-1]]])
+
+
 def _heat_maps(plt, data, path, title, value, colour, label, fmt, vmin=None, vmax=None,
                norm=None):
     import numpy as np
@@ -767,14 +776,12 @@ def _heat_maps(plt, data, path, title, value, colour, label, fmt, vmin=None, vma
         speeds, designs, grid, counts = cells(data, mask, value)
         cmap = plt.get_cmap(colour).copy()
         cmap.set_bad('0.85')
-        step = np.diff(speeds).min() if len(speeds) > 1 else 1.0
-        dstep = np.diff(designs).min() if len(designs) > 1 else 1.0
         scheduled = not np.isfinite(designs).all()
         y = np.zeros(1) if scheduled else designs
-        image = ax.imshow(np.ma.masked_invalid(grid), origin='lower', aspect='auto',
-                          cmap=cmap, vmin=None if norm else vmin, vmax=None if norm else vmax,
-                          norm=norm, extent=(speeds[0] - step / 2, speeds[-1] + step / 2,
-                                             y[0] - dstep / 2, y[-1] + dstep / 2))
+        # Cells from midway to midway between the values: a grid need not be even.
+        image = ax.pcolormesh(_edges(speeds), _edges(y), np.ma.masked_invalid(grid),
+                              cmap=cmap, vmin=None if norm else vmin,
+                              vmax=None if norm else vmax, norm=norm)
         if grid.size <= 150:
             for (d, s), v in np.ndenumerate(grid):
                 if counts[d, s] and np.isfinite(v):
