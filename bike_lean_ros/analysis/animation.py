@@ -187,7 +187,7 @@ def scene(plt, run, parameters, index, title=''):
     ax.set_xlabel('x [m]')
     ax.set_ylabel('y [m] (left)')
     ax.set_zlabel('z [m]')
-    ax.legend(loc='lower left', fontsize=8)
+    ax.legend(loc='upper left', fontsize=8)
     label = ax.text2D(0.99, 0.98, '', transform=ax.transAxes, ha='right', va='top',
                       fontsize=9, family='monospace')
 
