@@ -9,7 +9,7 @@ import sys
 from bike_lean_ros import sim
 from bike_lean_ros.control import config, modes, scenario
 from bike_lean_ros.core import conventions, names
-from bike_lean_ros.ros import common
+from bike_lean_ros.ros import messages
 from conftest import ROOT
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist
@@ -42,10 +42,10 @@ class Recorder:
         node.create_subscription(JointState, prefix + 'torque_cmd', self.torques.append, 1000)
 
     def on_joint(self, msg):
-        self.joint_states[common.nanoseconds_of(msg.header.stamp)] = msg
+        self.joint_states[messages.nanoseconds_of(msg.header.stamp)] = msg
 
     def on_odom(self, msg):
-        self.odometry[common.nanoseconds_of(msg.header.stamp)] = msg
+        self.odometry[messages.nanoseconds_of(msg.header.stamp)] = msg
 
     def on_diag(self, msg):
         # The plant's status (the controller reports its own on the same topic).
@@ -63,7 +63,7 @@ class Recorder:
     def full_state(self, stamp):
         """Rebuild the model's full state vector from the messages of one stamp."""
         js, od = self.joint_states[stamp], self.odometry[stamp]
-        x7, _ = common.model_state_from_messages(js, od)
+        x7, _ = messages.model_state_from_messages(js, od)
         o = od.pose.pose.orientation
         yaw, _, _ = conventions.model_angles_from_quaternion((o.x, o.y, o.z, o.w))
         joint = dict(zip(js.name, js.position))
@@ -101,6 +101,9 @@ def assert_states_match(recorder, run, rate, duration):
         ours = recorder.full_state(k * dt_ns)
         worst = max(worst, np.abs(ours - expected[k, 1:1 + len(names.FULL_STATES)]).max())
     assert worst < 1e-9, worst
+
+
+RESTART_TIMEOUT = 120.0   # [s] for a restarted node to answer again
 
 
 @pytest.mark.parametrize('executor', ['events', 'single'])
@@ -199,13 +202,13 @@ class StandIn:
 
     def send(self, names_, efforts, stamp):
         msg = JointState(name=names_, effort=efforts)
-        msg.header.stamp = common.stamp_from_nanoseconds(stamp)
+        msg.header.stamp = messages.stamp_from_nanoseconds(stamp)
         self.publisher.publish(msg)
 
     def on_odom(self, msg):
         if self.answering:
             self.send(['rider_lean', 'rear_wheel'], self.efforts,
-                      common.nanoseconds_of(msg.header.stamp))
+                      messages.nanoseconds_of(msg.header.stamp))
 
 
 def test_bad_torque_commands_are_ignored_and_stale_commands_give_zero_torque(graph):
@@ -278,30 +281,41 @@ def test_a_fallen_bicycle_freezes_is_logged_once_and_reset_recovers_it(graph):
 
 
 def test_killed_nodes_rejoin_the_running_graph(graph):
+    # Bounded waits on conditions: a node restarted on a loaded machine takes its time to
+    # import, start and match (the reference node's first answer can go out before the
+    # probe matches it; its 1 Hz heartbeat follows).
     recorder = Recorder(graph)
-    graph.start_node('plant')
+    # A scenario that lasts the whole test: the reference node repeats its references once
+    # a simulated second while its scenario plays (after it, only for 3 s after its own
+    # start), so a restarted one is heard however long it took to start.
+    long_scenario = graph.tmp_path / 'long.yaml'
+    long_scenario.write_text('duration: 3600.0\ninitial: {rear_wheel_rate: -21.3}\n'
+                             'steps:\n  - {time: 0.0, yaw_rate: 0.0, rear_wheel_rate: -21.3}\n')
+    scenario = ('-p', f'scenario:={long_scenario}')
+    graph.start_node('plant', *scenario)
     graph.start_node('controller')
     refs = []
     graph.node.create_subscription(Float64, 'speed_ref', refs.append, 10)
-    graph.start_node('reference')
-    assert graph.spin(30, until=lambda: len(recorder.torques) > 100 and refs
+    graph.start_node('reference', *scenario)
+    assert graph.spin(RESTART_TIMEOUT, until=lambda: len(recorder.torques) > 100 and refs
                       and recorder.odometry and max(recorder.odometry) > 3e9)
     for name in ('controller', 'reference'):
         graph.kill(name)
-        graph.start_node(name)
+        graph.start_node(name, *(scenario if name == 'reference' else ()))
         count_torques, count_refs = len(recorder.torques), len(refs)
-        assert graph.spin(30, until=lambda: len(recorder.torques) > count_torques + 50
+        assert graph.spin(RESTART_TIMEOUT,
+                          until=lambda: len(recorder.torques) > count_torques + 50
                           and len(refs) > count_refs), name
     # The plant too: the controller follows the new clock, which starts again at zero.
     assert max(recorder.odometry) > 3e9
     graph.kill('plant')
-    graph.start_node('plant')
+    graph.start_node('plant', *scenario)
     # Answers to the new plant's first second (a probe that lags behind may still take
     # answers to the old plant's last second: those are > 2 s).
-    assert graph.spin(30, until=lambda: 'simulation time went back: controller state reset'
-                      in graph.log('controller'))
-    assert graph.spin(30, until=lambda: any(common.nanoseconds_of(m.header.stamp) < 1e9
-                                            for m in recorder.torques[-100:]))
+    reset_line = 'simulation time went back: controller state reset'
+    assert graph.spin(RESTART_TIMEOUT, until=lambda: reset_line in graph.log('controller'))
+    assert graph.spin(RESTART_TIMEOUT, until=lambda: any(
+        messages.nanoseconds_of(m.header.stamp) < 1e9 for m in recorder.torques[-100:]))
 
 
 def test_bad_parameters_stop_a_node_with_exit_2_naming_the_key(tmp_path):
