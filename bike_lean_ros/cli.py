@@ -21,7 +21,7 @@ import sys
 
 from bike_lean_ros.core import blas, errors, limits, paths
 from bike_lean_ros.core.errors import BadInput, EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL, \
-    EXIT_INTERRUPTED, quote
+    EXIT_INTERRUPTED, Interrupted, quote
 
 blas.single_threaded()     # before a subcommand loads numpy
 TRACEBACK_VARIABLE = 'BIKE_LEAN_TRACEBACK'   # set to 1: show a traceback of internal errors
@@ -29,10 +29,6 @@ TRACEBACK_VARIABLE = 'BIKE_LEAN_TRACEBACK'   # set to 1: show a traceback of int
 
 class UsageError(BadInput):
     """An option value that cannot be used; reported as 'bike-lean: error: ...', exit 2."""
-
-
-class Interrupted(Exception):
-    """Ctrl-C, caught where something can still be said about it (the message)."""
 
 
 class Parser(argparse.ArgumentParser):
@@ -75,6 +71,26 @@ DESIGN_SPEED = number(limits.MIN_DESIGN_SPEED, limits.MAX_SPEED, 'm/s')
 DURATION = number(0.0, limits.MAX_DURATION, 's', low_open=True)
 STEP = number(limits.MIN_STEP, limits.MAX_STEP, 's')
 RATE = number(limits.MIN_RATE, limits.MAX_RATE, 'Hz')
+MAX_WORKERS = 64
+
+
+def whole(low, high):
+    """Return an argparse type: a whole number in [low, high]."""
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'expected a whole number, got {quote(text)}') \
+                from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f'must be in [{low}, {high}], got {value}')
+        return value
+    parse.bounds = f'[{low}, {high}]'
+    return parse
+
+
+WORKERS = whole(1, MAX_WORKERS)
+FPS = number(1.0, 60.0, 'Hz')
 NAMESPACE = re.compile(r'^/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$')
 
 
@@ -596,6 +612,33 @@ def build_parser():
                             'bag'), bag_params)
     p.add_argument('bags', nargs='+', help='rosbag2 bag directories')
     p.add_argument('--out', default='', help='also write overlay PNGs into this directory')
+
+    p = with_controller(with_params(command(
+        'sweep', 'bike_lean_ros.analysis.sweep:cmd_sweep',
+        'many ROS-free closed-loop runs on dask.distributed (grid and Monte Carlo): CSV, '
+        'heat maps, summary.md'), 'nominal bicycle parameter file'))
+    p.add_argument('spec', help='sweep spec file (YAML; see config/sweeps/)')
+    p.add_argument('--out', required=True, help='output directory (created if missing; '
+                   "a sweep's own directory is resumed: points already in its sweep.csv are "
+                   'skipped)')
+    p.add_argument('--workers', type=WORKERS, default=None,
+                   help=f'LocalCluster worker processes, {WORKERS.bounds} (default: the '
+                   'number of cores)')
+    p.add_argument('--scheduler', metavar='ADDRESS', default=None,
+                   help='address of a running dask scheduler (e.g. tcp://127.0.0.1:8786) '
+                   'instead of a LocalCluster')
+    p.add_argument('--quiet', action='store_true', help='no progress bar')
+
+    p = with_params(command('animate', 'bike_lean_ros.analysis.animation:cmd_animate',
+                            'an animation of a run (3D view, ground track, torques) from a '
+                            'bag or a simulate CSV: .gif, or .mp4 where ffmpeg is'))
+    p.add_argument('input', help='rosbag2 bag directory or CSV of bike-lean simulate --output')
+    # dest output: --out of the other subcommands is a directory, created before they run.
+    p.add_argument('--out', dest='output', required=True, metavar='FILE',
+                   help='animation file to write: .gif (Pillow) or .mp4 (needs ffmpeg)')
+    p.add_argument('--fps', type=FPS, default=20.0, help=f'frames per second, {FPS.bounds} '
+                   '(default 20)')
+    p.add_argument('--force', action='store_true', help='replace an existing --out file')
     return parser
 
 

@@ -336,7 +336,7 @@ def test_force_replaces_an_existing_output(tmp_path):
 
 
 SUBCOMMANDS = ('linearize', 'design', 'envelope', 'simulate', 'figures', 'bench',
-               'replay', 'plot', 'compare', 'steer-report')
+               'replay', 'plot', 'compare', 'steer-report', 'sweep', 'animate')
 
 
 @pytest.mark.parametrize('subcommand', (None,) + SUBCOMMANDS)
