@@ -52,6 +52,7 @@ setup(
         'matplotlib',
         'numba',
         'numpy',
+        'psutil',
         'PyYAML',
         'rosbags',
         'scipy',

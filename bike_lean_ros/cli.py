@@ -90,6 +90,7 @@ def whole(low, high):
 
 
 WORKERS = whole(1, MAX_WORKERS)
+SUBSCRIBERS = whole(1, 100)
 FPS = number(1.0, 60.0, 'Hz')
 NAMESPACE = re.compile(r'^/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$')
 
@@ -600,6 +601,9 @@ def build_parser():
     p.add_argument('bag', help='rosbag2 bag directory (as bringup --record writes)')
     p.add_argument('--namespace', type=namespace, default='',
                    help='ROS namespace of the graph')
+    p.add_argument('--subscribers', type=SUBSCRIBERS, default=1,
+                   help='play once every reference topic has this many subscribers '
+                   f'(the controller; 2 with a recorder), {SUBSCRIBERS.bounds}')
 
     bag_params = 'bicycle parameter file, for the rear wheel radius of the speed references'
     p = with_params(command('plot', 'bike_lean_ros.analysis.plots:cmd_plot',

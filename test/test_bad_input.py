@@ -476,12 +476,12 @@ def test_ctrl_c_during_replay_exits_130_in_one_line(tmp_path):
     float64 = get_typestore(Stores.ROS2_JAZZY).types['std_msgs/msg/Float64']
     bag = tmp_path / 'bag'
     _write_bag(bag, [('/speed_ref', 'std_msgs/msg/Float64', float64(data=5.0))])
-    # No graph: the replay waits for a /clock that never comes, until Ctrl-C.
+    # No graph: the replay waits for a subscriber that never comes, until Ctrl-C.
     process = subprocess.Popen(command('replay', bag), cwd=ROOT, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True, env=ros_env(),
                                start_new_session=True)
     try:
-        _wait_for_line(process, 'replaying 1 messages')
+        _wait_for_line(process, 'waiting for 1 subscriber(s) of speed_ref')
         err = _interrupt(process)
     finally:
         if process.poll() is None:

@@ -578,7 +578,8 @@ def test_replay_in_lockstep_reproduces_the_recorded_states(paper_bag, recording,
     env = graph_env()
     graph = processes.start(bringup('--mode', 'lockstep', '--no-reference', '--duration',
                                     str(duration), '--record', str(path)), env)
-    processes.start(bike_lean('replay', str(paper_bag)), env)
+    # The controller and the recorder: the first reference is in the new bag too.
+    processes.start(bike_lean('replay', str(paper_bag), '--subscribers', '2'), env)
     run_to_end(graph)
     replayed = bags.read(path)
     radius = BicycleParameters.from_yaml(paths.config_file('bicycle.yaml'))['rR']

@@ -36,6 +36,7 @@ PYTHON_LIBRARIES = {
     'matplotlib': ('matplotlib', 'python3-matplotlib'),
     'numba': ('numba', None),
     'numpy': ('numpy', 'python3-numpy'),
+    'psutil': ('psutil', 'python3-psutil'),
     'rosbags': ('rosbags', None),
     'scipy': ('scipy', 'python3-scipy'),
     'sympy': ('sympy', 'python3-sympy'),

@@ -14,6 +14,7 @@ import sys
 import time
 
 from bike_lean_ros.bench.common import BenchError, GRAPH_NODES
+import psutil
 
 
 # -- processes -----------------------------------------------------------------------------
@@ -54,45 +55,45 @@ def stop(process, pids=(), timeout=20.0):
 def alive(pid):
     """Whether a process exists and is not a zombie."""
     try:
-        fields = pathlib.Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
-    except OSError:
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.Error:
         return False
-    return fields[0] != 'Z'
 
 
 def cpu_seconds(pid):
-    """User + system CPU time [s] of a process from /proc/<pid>/stat (nan once gone)."""
+    """User + system CPU time [s] of a process (nan once gone)."""
     try:
-        fields = pathlib.Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
-    except OSError:
+        times = psutil.Process(pid).cpu_times()
+    except psutil.Error:
         return math.nan
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+    return times.user + times.system
 
 
 def rss_mb(pid):
-    """Resident memory [MB] of a process from /proc/<pid>/status (VmRSS; nan once gone)."""
+    """Resident memory [MB] of a process (nan once gone)."""
     try:
-        text = pathlib.Path(f'/proc/{pid}/status').read_text()
-    except OSError:
+        return psutil.Process(pid).memory_info().rss / 2**20
+    except psutil.Error:
         return math.nan
-    for line in text.splitlines():
-        if line.startswith('VmRSS:'):
-            return int(line.split()[1]) / 1024.0
-    return math.nan
 
 
 def node_pids(bringup, names=GRAPH_NODES, timeout=180.0):
     """Node name -> pid of the node processes that bringup started (its children)."""
     deadline = time.monotonic() + timeout
     found = {}
+    modules = {f'bike_lean_ros.ros.nodes.{name}': name for name in names}
     while time.monotonic() < deadline and bringup.poll() is None:
-        out = subprocess.run(['ps', '-o', 'pid=,args=', '--ppid', str(bringup.pid)],
-                             capture_output=True, text=True).stdout
-        for line in out.splitlines():
-            pid, _, args = line.strip().partition(' ')
-            for name in names:
-                if f'bike_lean_ros.ros.nodes.{name} ' in args + ' ':
-                    found[name] = int(pid)
+        try:
+            children = psutil.Process(bringup.pid).children()
+        except psutil.Error:
+            break
+        for child in children:
+            try:
+                command = child.cmdline()
+            except psutil.Error:
+                continue
+            # `python -m bike_lean_ros.ros.nodes.<name> ...`: the module is one argument.
+            found.update((modules[arg], child.pid) for arg in command if arg in modules)
         if all(n in found for n in names):
             return found
         time.sleep(0.1)

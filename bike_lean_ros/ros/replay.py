@@ -43,8 +43,14 @@ def message_class(msgtype):
     return getattr(importlib.import_module(f'{package}.msg'), name)
 
 
-def play(events, namespace='', state=None):
-    """Publish `events` on /clock time in a ROS graph; return the number published."""
+def play(events, namespace='', state=None, subscribers=1):
+    """
+    Publish `events` on /clock time in a ROS graph; return the number published.
+
+    Waits until every reference topic has `subscribers` subscriptions before it follows
+    /clock (a lockstep plant waits for that subscription): a reference sent before a
+    recorder has matched would be missing from its bag.
+    """
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rosbags.typesys import get_typestore, Stores
@@ -80,9 +86,15 @@ def play(events, namespace='', state=None):
             state['next'] += 1
         if state['next'] == len(events) and state['done'] is None:
             state['done'] = time.monotonic()
-    node.create_subscription(Clock, 'clock', on_clock, QUEUE)
-    node.get_logger().info(f'replaying {len(events)} messages on /clock time')
     try:
+        node.get_logger().info(f'waiting for {subscribers} subscriber(s) of '
+                               f'{", ".join(sorted(publishers))}')
+        while not all(p.get_subscription_count() >= subscribers for p in publishers.values()):
+            if stop:
+                raise KeyboardInterrupt
+            rclpy.spin_once(node, timeout_sec=0.05)
+        node.create_subscription(Clock, 'clock', on_clock, QUEUE)
+        node.get_logger().info(f'replaying {len(events)} messages on /clock time')
         while state['done'] is None or time.monotonic() - state['done'] < LINGER:
             if stop:
                 state['interrupted'] = True
@@ -115,7 +127,7 @@ def cmd_replay(args):
         namespace = '/' + namespace
     progress = {}
     try:
-        sent = play(events, namespace, progress)
+        sent = play(events, namespace, progress, args.subscribers)
     except KeyboardInterrupt:
         # However many Ctrl-C came, and wherever they landed, say how far it got.
         signal.signal(signal.SIGINT, signal.SIG_IGN)
