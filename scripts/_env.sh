@@ -63,13 +63,13 @@ _bike_env() {
         rm -rf "$root/build"
         (cd "$root" && "$venv/bin/python" -m pip install --no-deps --no-build-isolation \
             --force-reinstall --quiet .) || return 1
-        (cd / && AMENT_PREFIX_PATH="$venv" "$venv/bin/python" -m bike_lean_ros.model.compiled) \
+        (cd / && AMENT_PREFIX_PATH="$venv" "$venv/bin/python" -m bike_lean_ros.model.warm_up) \
             >&2 || return 1
         printf '%s\n' "$want" > "$stamp"
     fi
     # The tests start nodes from the checkout (its modules come first on their path): warm
     # the checkout's own numba cache too (under a second when it is current).
-    (cd "$root" && AMENT_PREFIX_PATH="$venv" "$venv/bin/python" -m bike_lean_ros.model.compiled) \
+    (cd "$root" && AMENT_PREFIX_PATH="$venv" "$venv/bin/python" -m bike_lean_ros.model.warm_up) \
         >&2 || return 1
 
     export AMENT_PREFIX_PATH="$venv"

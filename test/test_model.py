@@ -346,7 +346,7 @@ def test_linearize_json_is_complete(free):
 
 def test_the_compiled_integrators_tables_are_scipys_dop853():
     """The tables read from scipy's module file are the ones scipy.integrate.DOP853 uses."""
-    from bike_lean_ros.model import compiled
+    from bike_lean_ros.model import dop853 as compiled
     from scipy.integrate import DOP853
     assert compiled._STAGES == DOP853.n_stages
     assert compiled.ERROR_ESTIMATOR_ORDER == DOP853.error_estimator_order

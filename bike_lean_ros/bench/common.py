@@ -11,7 +11,8 @@ import time
 from bike_lean_ros.control import config
 from bike_lean_ros.control import scenario as scenarios
 from bike_lean_ros.core import paths
-from bike_lean_ros.model.bicycle import Bicycle, kernels
+from bike_lean_ros.model import warm_up
+from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
 import numpy as np
 
@@ -131,7 +132,7 @@ def setup():
 
     Loads the compiled kernels first (numba's cache), so that no timing includes that.
     """
-    seconds = kernels().warm_up()
+    seconds = warm_up.warm_up()
     log(f'compiled kernels ready in {seconds:.1f} s')
     parameters = BicycleParameters.from_yaml(paths.config_file('bicycle.yaml'))
     settings = config.load(paths.config_file('controller.yaml'))

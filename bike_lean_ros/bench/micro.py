@@ -1,6 +1,5 @@
 """Items 1-3 and 7: the state derivative, the ROS-free runs, and how cost grows."""
 
-import contextlib
 import math
 import time
 
@@ -11,8 +10,9 @@ from bike_lean_ros.control import modes
 from bike_lean_ros.control.lqr import design_lqr
 from bike_lean_ros.core import names
 from bike_lean_ros.model import _generated_eom as eom
-from bike_lean_ros.model import bicycle, linear
+from bike_lean_ros.model import linear
 from bike_lean_ros.model.bicycle import Bicycle
+from bike_lean_ros.model.layout import CONFIG_COORDINATES
 import control
 import numpy as np
 
@@ -58,17 +58,6 @@ def lambdified_terms():
     return terms, derived - start, time.perf_counter() - derived
 
 
-@contextlib.contextmanager
-def terms_of(terms):
-    """Run the model (real arithmetic) on other generated terms for the duration."""
-    saved = bicycle._REAL
-    bicycle._REAL = terms
-    try:
-        yield
-    finally:
-        bicycle._REAL = saved
-
-
 def sample_state(model, speed=DESIGN_SPEED):
     """Return a state with every paper state non-zero (a turn at `speed`)."""
     state = model.upright_state(speed)
@@ -86,11 +75,12 @@ def bench_state_derivative(model, number=2000, repeats=7):
     # The reference evaluates lambdify's terms in the Python elimination (complex-step
     # capable, the model's reference path); ours is the call users make: compiled.
     python_model = Bicycle(model.parameters, rigid_rider=model.rigid_rider, compiled=False)
+    reference_model = Bicycle(model.parameters, rigid_rider=model.rigid_rider, compiled=False,
+                              terms=reference)
     state = sample_state(model)
     torques = (1.0, 0.5)
     ours = model.state_derivative(state, torques)
-    with terms_of(reference):
-        theirs = python_model.state_derivative(state, torques)
+    theirs = reference_model.state_derivative(state, torques)
 
     def call_ours():
         model.state_derivative(state, torques)
@@ -99,27 +89,20 @@ def bench_state_derivative(model, number=2000, repeats=7):
         python_model.state_derivative(state, torques)
 
     def call_reference():
-        with terms_of(reference):
-            python_model.state_derivative(state, torques)
-    # The swap itself costs two attribute stores: time it too and take it off.
-
-    def swap_only():
-        with terms_of(reference):
-            pass
-    t_ours, t_python, t_ref, t_swap = best_per_call(
-        (call_ours, call_python, call_reference, swap_only), number, repeats)
-    t_ref = max(t_ref - t_swap, 1e-12)
+        reference_model.state_derivative(state, torques)
+    t_ours, t_python, t_ref = best_per_call((call_ours, call_python, call_reference), number,
+                                            repeats)
     agreement = float(np.max(np.abs(ours - theirs)) / np.max(np.abs(ours)))
     agreement = ('bitwise identical results' if agreement == 0.0 else
                  f'results agree to {agreement:.1e} (relative)')
 
     # The generated terms alone, at the same configuration and rates.
     q, rates = model.rates(state)
-    c = bicycle._CONFIG_COORDINATES
+    c = list(CONFIG_COORDINATES)
     config_args = q[c].tolist()
     rate_args = rates.tolist()
-    p = model._p
-    gen = bicycle._REAL
+    p = model.parameters.as_tuple
+    gen = model.terms
 
     def terms(table):
         def evaluate():

@@ -16,6 +16,7 @@ z down, positive yaw turns right).
 
 import cmath
 import math
+from typing import NamedTuple
 
 from bike_lean_ros.core import names
 from bike_lean_ros.model import _generated_eom as eom
@@ -24,6 +25,7 @@ from bike_lean_ros.model.layout import ANGLE_COORDINATES, ANGLE_STATES, \
     COORDINATE_INDEX, DEPENDENT, INDEPENDENT, INPUT_FORCES, KINEMATIC_COORDINATES, \
     KINEMATIC_STATE_NAMES, RATE_COORDINATES, RATE_STATES, VELOCITY_BLOCKS, \
     VELOCITY_NONZERO, VELOCITY_SIZE
+from bike_lean_ros.model.status import Status
 import numpy as np
 from scipy import linalg
 
@@ -34,17 +36,36 @@ _ANGLE_STATES, _ANGLE_COORDINATES = list(ANGLE_STATES), list(ANGLE_COORDINATES)
 _RATE_STATES, _RATE_COORDINATES = list(RATE_STATES), list(RATE_COORDINATES)
 _KINEMATIC_COORDINATES = list(KINEMATIC_COORDINATES)
 _CONFIG_COORDINATES = list(CONFIG_COORDINATES)
-# The integrator's status codes (see compiled.py), by name.
-STATUS = {0: 'ok', 1: 'fell', -1: 'step too small'}
-_KERNELS = []   # the `compiled` module, imported on first use (numba costs ~0.5 s and RSS)
+_COMPILED = {}   # kernels and dop853, imported on first use (numba costs ~0.5 s and RSS)
 
 
 def kernels():
     """Return the module of compiled kernels, importing it (and numba) on first use."""
-    if not _KERNELS:
-        from bike_lean_ros.model import compiled
-        _KERNELS.append(compiled)
-    return _KERNELS[0]
+    if 'kernels' not in _COMPILED:
+        from bike_lean_ros.model import kernels as module
+        _COMPILED['kernels'] = module
+    return _COMPILED['kernels']
+
+
+def integrator():
+    """Return the compiled DOP853 module, importing it (and numba) on first use."""
+    if 'dop853' not in _COMPILED:
+        from bike_lean_ros.model import dop853
+        _COMPILED['dop853'] = dop853
+    return _COMPILED['dop853']
+
+
+class Integration(NamedTuple):
+    """What `Bicycle.integrate` returns."""
+
+    state: np.ndarray          # the state at the end, or where the bicycle fell
+    step_size: float           # [s] the step to try first next time
+    status: Status
+    end_time: float            # [s from the start] the duration, or the fall time
+    evaluations: int           # derivative evaluations
+    end_slope: np.ndarray      # d(state)/dt at the end (NaN unless OK)
+    end_input: np.ndarray      # d(end_slope)/d(torques) (NaN unless OK)
+    outputs: dict              # `Bicycle.outputs` of the end state (None unless OK)
 
 
 def _unknown(inputs):
@@ -94,17 +115,22 @@ class Bicycle:
 
     The state is `names.FULL_STATES`: the paper's seven states then x, y, yaw and the wheel
     angles. With a rigid rider the rider lean and its rate stay zero. Real states are
-    evaluated by the compiled kernels of `compiled.py` unless `compiled` is False; complex
+    evaluated by the compiled kernels of `kernels.py` unless `compiled` is False; complex
     ones (complex step) always by the Python code here, which is the reference for both.
     """
 
-    def __init__(self, parameters, rigid_rider=False, compiled=True):
+    def __init__(self, parameters, rigid_rider=False, compiled=True, terms=None):
         self.parameters = parameters
+        # The generated terms of real arithmetic (another implementation's, to time it).
+        self.terms = _REAL if terms is None else terms
         self.rigid_rider = rigid_rider
         self.compiled = compiled
         self._p = parameters.as_tuple
         self._p_array = np.array(self._p, dtype=float)   # what the compiled kernels take
-        self._masses = np.array([parameters[f'm{b}'] for b in eom.BODIES])
+        self._masses = np.array([parameters[f'm{b}'] for b in eom.BODIES], dtype=float)
+        # What the compiled integrator takes of the model.
+        self._kernel_model = (not rigid_rider, self._p_array, self._masses,
+                              float(parameters['g']))
         self.independent = INDEPENDENT[:3] if rigid_rider else INDEPENDENT
         self.states = RIGID_RIDER_STATES if rigid_rider else names.STATES
         self._independent_list = list(self.independent)
@@ -112,23 +138,29 @@ class Bicycle:
 
     # -- configuration ---------------------------------------------------------------------
     def pitch(self, lean, steer, guess=None):
-        """Rear frame pitch [rad] that puts the front wheel on the ground (Newton, to 1e-12)."""
-        f = (_COMPLEX if isinstance(lean + steer, complex) else _REAL)['holonomic']
-        pitch = self._pitch_guess if guess is None else guess
-        for _ in range(30):
-            height, slope = f(lean, pitch, steer, self._p)
-            step = height / slope
-            pitch = pitch - step
-            if abs(step) < 1e-14:
-                if not isinstance(pitch, complex):
-                    self._pitch_guess = pitch
-                return pitch
-        raise PitchError(f'no pitch puts the front wheel on the ground at lean {lean!r} rad, '
-                         f'steer {steer!r} rad')
+        """
+        Rear frame pitch [rad] that puts the front wheel on the ground (Newton, to 1e-14).
+
+        The Newton solve is `kernels.pitch`'s. For a complex lean or steer (complex step)
+        one Newton step in complex arithmetic from the real root adds the imaginary part:
+        the residual there is first order in the imaginary parts, so the step is exact to
+        the order complex step uses.
+        """
+        real = kernels().pitch(float(lean.real), float(steer.real),
+                               float(self._pitch_guess if guess is None else guess),
+                               self._p_array)
+        if math.isnan(real):
+            raise PitchError(f'no pitch puts the front wheel on the ground at lean {lean!r} '
+                             f'rad, steer {steer!r} rad')
+        if isinstance(lean + steer, complex):
+            height, slope = _COMPLEX['holonomic'](lean, real, steer, self._p)
+            return real - height / slope
+        self._pitch_guess = real
+        return real
 
     def contact_height(self, lean, steer, pitch):
         """Residual of the holonomic constraint: the front contact's height [m]."""
-        return _REAL['holonomic'](lean, pitch, steer, self._p)[0]
+        return self.terms['holonomic'](lean, pitch, steer, self._p)[0]
 
     # -- dynamics --------------------------------------------------------------------------
     def _configuration(self, state):
@@ -148,7 +180,7 @@ class Bicycle:
     def _kinematics(self, state):
         """Evaluate the configuration terms and all nine rates at a state (no accelerations)."""
         complex_step = np.iscomplexobj(state)
-        gen = _COMPLEX if complex_step else _REAL
+        gen = _COMPLEX if complex_step else self.terms
         # Python floats: the generated arithmetic is several times slower on numpy scalars.
         state = np.asarray(state).tolist()
         config = self._configuration(state)
@@ -256,25 +288,21 @@ class Bicycle:
 
         Stops where |lean| reaches `lean_limit` or |rider lean| `rider_lean_limit` [rad].
         `known`: (end slope, end input matrix, torques) of the previous call if it ended at
-        this state, which spares one evaluation. Returns (state, next step size [s],
-        status, time of the end or the fall [s from the start], derivative evaluations,
-        end slope, end input matrix d(slope)/d(torques), `outputs` of the end state);
-        status is 'ok', 'fell' or 'step too small'; unless 'ok' the end slope is NaN and
-        the outputs None.
+        this state, which spares one evaluation. Returns an `Integration`; unless its status
+        is OK the end slope is NaN and the outputs None.
         """
         torques = np.asarray(torques, dtype=float)
         if known is not None and len(known[2]) != len(torques):
             known = None     # the previous step had another set of inputs
-        known_slope, known_input, known_torques = known or _UNKNOWN[len(torques)]
-        (state, step_size, self._pitch_guess, status, end, evaluations, end_slope,
-         end_input, q, rates, kinetic, potential) = kernels().integrate(
-            self._real(state), torques,
-            duration, step_size, not self.rigid_rider, self._pitch_guess, self._p_array,
-            rtol, atol, lean_limit, rider_lean_limit, known_slope, known_input, known_torques,
-            self._masses, self.parameters['g'])
-        outputs = _outputs(q, rates, kinetic, potential) if STATUS[status] == 'ok' else None
-        return (state, step_size, STATUS[status], end, evaluations, end_slope, end_input,
-                outputs)
+        advanced = integrator().integrate(
+            self._real(state), torques, duration, step_size, self._pitch_guess,
+            self._kernel_model, (rtol, atol), (lean_limit, rider_lean_limit),
+            tuple(known or _UNKNOWN[len(torques)]))
+        self._pitch_guess = advanced.pitch_guess
+        status = Status(advanced.status)
+        return Integration(advanced.state, advanced.step_size, status, advanced.end_time,
+                           advanced.evaluations, advanced.end_slope, advanced.end_input,
+                           _outputs(*advanced.end_energies) if status is Status.OK else None)
 
     # -- outputs ---------------------------------------------------------------------------
     def outputs(self, state):
@@ -290,7 +318,7 @@ class Bicycle:
             _, flat, _, _, q, rates = self._kinematics(state)
             mass_matrix = (_block(flat, _CONFIGURATION, 'J').T
                            @ _block(flat, _CONFIGURATION, 'K'))
-            heights = np.array(_REAL['heights'](q[c['lean']], q[c['pitch']], q[c['steer']],
+            heights = np.array(self.terms['heights'](q[c['lean']], q[c['pitch']], q[c['steer']],
                                                 q[c['rider_lean']], self._p))
             kinetic = 0.5 * rates @ mass_matrix @ rates
             potential = self.parameters['g'] * self._masses @ heights

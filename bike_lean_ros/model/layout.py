@@ -5,7 +5,7 @@ The coordinates, the speeds the constraints make dependent, and the blocks of th
 generated terms' flat outputs.
 
 The one place for these index facts; `bicycle.py` (Python, any number type) and
-`compiled.py` (numba, real numbers) both read them.
+`kernels.py` (numba, real numbers) both read them.
 """
 
 from bike_lean_ros.core import names

@@ -13,6 +13,7 @@ import math
 
 from bike_lean_ros.core import names
 from bike_lean_ros.model.bicycle import PitchError
+from bike_lean_ros.model.status import Status
 import numpy as np
 
 # Integration tolerances: tight enough that the energy of a torque-free run drifts by less
@@ -103,20 +104,20 @@ class Plant:
         # hold while self.state is the array that step returned (reset clears them).
         torques = np.array(torques)
         known = self._end[1:4] if self._end and self._end[0] is self.state else None
-        state, self.step_size, status, offset, _, end_slope, end_input, outputs = \
-            self.model.integrate(self.state, torques, dt, self.step_size or dt, RTOL, ATOL,
-                                 self.lean_limit, self.rider_lean_limit, known)
-        if status == 'step too small':
-            return self._failed(f'integration failed at t = {self.time + offset:.6f} s: '
+        step = self.model.integrate(self.state, torques, dt, self.step_size or dt, RTOL, ATOL,
+                                    self.lean_limit, self.rider_lean_limit, known)
+        self.step_size = step.step_size
+        if step.status is Status.STEP_TOO_SMALL:
+            return self._failed(f'integration failed at t = {self.time + step.end_time:.6f} s: '
                                 'the step size fell below 1e-12 of the control period '
                                 '(no pitch grounds the front wheel, or a singular '
-                                'configuration)', offset, dt)
-        self.state = state
-        self._end = (state, end_slope, end_input, torques, outputs) if status == 'ok' \
-            else None
-        if status == 'fell':
+                                'configuration)', step.end_time, dt)
+        self.state = step.state
+        self._end = ((step.state, step.end_slope, step.end_input, torques, step.outputs)
+                     if step.status is Status.OK else None)
+        if step.status is Status.FELL:
             self.fallen = True
-            self.fall_time = self.time + offset
+            self.fall_time = self.time + step.end_time
         self.time += dt
         return self.state
 
