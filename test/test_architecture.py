@@ -15,9 +15,10 @@ MAY_IMPORT = {
     'control': {'core', 'model'},
     'sim': {'core', 'model', 'control'},
     'analysis': {'core', 'model', 'control', 'sim'},
+    'commands': {'core', 'model', 'control', 'sim', 'analysis'},
     'ros': {'core', 'model', 'control', 'sim', 'analysis'},
 }
-ROS_FREE = ('core', 'model', 'codegen', 'control', 'sim')
+ROS_FREE = ('core', 'model', 'codegen', 'control', 'sim', 'commands')
 
 
 def part_of(path):

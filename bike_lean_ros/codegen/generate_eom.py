@@ -76,127 +76,17 @@ def derive():
     p = {name: sm.Symbol(name) for name in PARAMETER_NAMES}
     q = me.dynamicsymbols(' '.join(COORDINATES))
     t = me.dynamicsymbols._t
-    x, y, yaw, lean, pitch, theta_r, steer, theta_f, rider_lean = q
-    w, c, lam, rR, rF, hR = (p[k] for k in ('w', 'c', 'lam', 'rR', 'rF', 'hR'))
-
-    # Frames.
-    N = me.ReferenceFrame('N')
-    A = N.orientnew('A', 'Axis', [yaw, N.z])
-    L = A.orientnew('L', 'Axis', [lean, A.x])
-    C = L.orientnew('C', 'Axis', [pitch, L.y])
-    Rf = C.orientnew('Rf', 'Axis', [theta_r, C.y])
-    D = C.orientnew('D', 'Axis', [lam, C.y])
-    E = D.orientnew('E', 'Axis', [steer, D.z])
-    Ff = E.orientnew('Ff', 'Axis', [theta_f, E.y])
-    # The fork's inertia is given along the rear frame's axes with zero steer.
-    Hf = E.orientnew('Hf', 'Axis', [-lam, E.y])
-    BRf = C.orientnew('BRf', 'Axis', [rider_lean, C.x])
-
-    # Points. Positions in the upright state follow Meijaard 2007 (from the rear contact).
-    origin = me.Point('O')
-    P = origin.locatenew('P', x * N.x + y * N.y)          # rear contact point
-    Ro = P.locatenew('Ro', -rR * L.z)                 # rear wheel centre
-    # Steer axis: d1 from the rear wheel centre at right angles to it, d2 along it,
-    # d3 the fork offset (Moore 2012, from w, c, lam, rR, rF).
-    d1 = sm.cos(lam) * (c + w - rR * sm.tan(lam))
-    d3 = -sm.cos(lam) * (c - rF * sm.tan(lam))
-    d2 = (rR + d1 * sm.sin(lam) - rF + d3 * sm.sin(lam)) / sm.cos(lam)
-    Fo = Ro.locatenew('Fo', d1 * D.x + d2 * D.z + d3 * E.x)   # front wheel centre
-    # Front contact: from the centre, the unit vector in the wheel plane that points down.
-    down_in_wheel_plane = E.y.cross(A.z.cross(E.y))
-    down_in_wheel_plane = down_in_wheel_plane / sm.sqrt(
-        down_in_wheel_plane.dot(down_in_wheel_plane))
-    hinge = Ro.locatenew('hinge', (rR - hR) * C.z)   # a point on the rider lean axis
-    mass_centres = {
-        'R': Ro,
-        'BF': Ro.locatenew('BFo', p['xBF'] * C.x + (p['zBF'] + rR) * C.z),
-        'BR': hinge.locatenew('BRo', p['xBR'] * BRf.x + (p['zBR'] + hR) * BRf.z),
-        'H': Fo.locatenew('Ho', (p['xH'] - w) * Hf.x + (p['zH'] + rF) * Hf.z),
-        'F': Fo,
-    }
-    body_frames = {'R': Rf, 'BF': C, 'BR': BRf, 'H': Hf, 'F': Ff}
-    # Frames in which each body's inertia is constant (the wheels' are symmetric about their
-    # axles, so the frames that do not spin with them serve): rotational terms go there.
-    inertia_frames = {'R': C, 'BF': C, 'BR': BRf, 'H': Hf, 'F': E}
-    inertias = {
-        'R': me.inertia(C, p['IRxx'], p['IRyy'], p['IRxx']),
-        'BF': me.inertia(C, p['IBFxx'], p['IBFyy'], p['IBFzz'], 0, 0, p['IBFxz']),
-        'BR': me.inertia(BRf, p['IBRxx'], p['IBRyy'], p['IBRzz'], 0, 0, p['IBRxz']),
-        'H': me.inertia(Hf, p['IHxx'], p['IHyy'], p['IHzz'], 0, 0, p['IHxz']),
-        'F': me.inertia(E, p['IFxx'], p['IFyy'], p['IFxx']),
-    }
-
     qd = [qi.diff(t) for qi in q]
-    qdd = [qi.diff(t, 2) for qi in q]
-    zero_qdd = {qddi: 0 for qddi in qdd}
-
-    def velocity(point):
-        return point.pos_from(origin).dt(N)
-
-    def jacobian(vector):
-        return vector.to_matrix(A).jacobian(qd)
-
-    # Kane's equations, Fr + Fr* = 0, with the generalized speeds u = dq/dt: for each body
-    # the partial velocities Jv (of the mass centre) and Jw (angular), the accelerations
-    # a = Jv du/dt + av, alpha = Jw du/dt + aw, and
-    #   Fr + Fr* = sum_b Jv' m (g n3 - a) - Jw' (I alpha + w x I w) = f - M du/dt,
-    # so with J = [Jv_b...; Jw_b...] and K = [m Jv_b...; I Jw_b...] (30x9 each),
-    # translations in the yaw frame A and each body's rotation in a frame where its
-    # inertia is constant (Euler's equations hold in any basis),
-    #   M = J' K,  f = J' [m (g n3 - av)...; -(I aw + w x I w)...] + input forces.
-    n3 = sm.Matrix([0, 0, 1])
-    rates = sm.Matrix(qd)
-    jv_rows, jw_rows, k_v_rows, k_w_rows, f_v, f_w = [], [], [], [], [], []
-    for name in BODIES:
-        v = velocity(mass_centres[name])
-        omega_vector = body_frames[name].ang_vel_in(N)
-        frame = inertia_frames[name]
-        inertia = inertias[name].to_matrix(frame)
-        mass = p[f'm{name}']
-        jv = jacobian(v)
-        jw = omega_vector.to_matrix(frame).jacobian(qd)
-        av = v.dt(N).to_matrix(A).xreplace(zero_qdd)
-        aw = omega_vector.dt(N).to_matrix(frame).xreplace(zero_qdd)
-        omega = jw * rates
-        jv_rows.append(jv)
-        jw_rows.append(jw)
-        k_v_rows.append(mass * jv)
-        k_w_rows.append(inertia * jw)
-        f_v.append(mass * (p['g'] * n3 - av))
-        f_w.append(-(inertia * aw + omega.cross(inertia * omega)))
-    quantities = {
-        'J': sm.Matrix.vstack(*jv_rows, *jw_rows),
-        'K': sm.Matrix.vstack(*k_v_rows, *k_w_rows),
-        'force_terms': sm.Matrix.vstack(*f_v, *f_w),
-    }
-
-    # Velocity constraints: the wheels' material points at the contacts do not move.
-    rear_contact = velocity(Ro) + Rf.ang_vel_in(N).cross(rR * L.z)
-    front_contact = velocity(Fo) + Ff.ang_vel_in(N).cross(rF * down_in_wheel_plane)
-    constraint = sm.Matrix([rear_contact.dot(A.x), rear_contact.dot(A.y),
-                            front_contact.dot(A.x), front_contact.dot(A.y),
-                            front_contact.dot(A.z)])
-    constraint_matrix = constraint.jacobian(qd)
-    quantities['constraint_matrix'] = constraint_matrix
-    # d/dt (A(q) u) with du/dt = 0.
-    quantities['constraint_rate'] = (constraint_matrix * sm.Matrix(qd)).diff(t).xreplace(
-        zero_qdd)
-
+    bike = _geometry(p, q)
+    quantities = _kane_terms(bike, p, qd)
+    quantities.update(_velocity_constraints(bike, qd, t))
+    pitch = q[COORDINATES.index('pitch')]
     # Holonomic constraint: the height of the front contact, zero on the ground.
-    front_contact_point = Fo.locatenew('Fc', rF * down_in_wheel_plane)
-    holonomic = front_contact_point.pos_from(origin).dot(N.z)
+    front_contact_point = bike.Fo.locatenew('Fc', p['rF'] * bike.down_in_wheel_plane)
+    holonomic = front_contact_point.pos_from(bike.origin).dot(bike.N.z)
     # Heights of the mass centres above the ground (for the potential energy).
-    heights = sm.Matrix([-mass_centres[name].pos_from(origin).dot(N.z) for name in BODIES])
-
-    # Generalized active forces of the input torques, one column per input: each torque acts
-    # on a body about an axis, with its reaction on the rear frame C, so its generalized
-    # force is the partial angular velocity of the body relative to C along the axis.
-    def torque_column(body_frame, axis):
-        return (body_frame.ang_vel_in(N) - C.ang_vel_in(N)).to_matrix(A).jacobian(
-            qd).T * axis.to_matrix(A)
-    input_forces = sm.Matrix.hstack(torque_column(BRf, C.x),   # rider lean torque
-                                    torque_column(Rf, C.y),    # rear wheel torque
-                                    torque_column(E, D.z))     # steer torque
+    heights = sm.Matrix([-bike.mass_centres[name].pos_from(bike.origin).dot(bike.N.z)
+                         for name in BODIES])
 
     plain = {qi: sm.Symbol(name) for qi, name in zip(q, COORDINATES)}
     plain_rates = {qdi: sm.Symbol(name + '_d') for qdi, name in zip(qd, COORDINATES)}
@@ -211,8 +101,149 @@ def derive():
         'holonomic': (to_plain(sm.Matrix([holonomic])),
                       to_plain(sm.Matrix([holonomic.diff(pitch)]))),
         'heights': to_plain(heights),
-        'input_forces': to_plain(sm.simplify(input_forces)),
+        'input_forces': to_plain(sm.simplify(_input_forces(bike, qd))),
     }
+
+
+def _geometry(p, q):
+    """Return the frames, points, mass centres and inertias of the bicycle (a namespace)."""
+    import types
+
+    import sympy as sm
+    import sympy.physics.mechanics as me
+
+    x, y, yaw, lean, pitch, theta_r, steer, theta_f, rider_lean = q
+    w, c, lam, rR, rF, hR = (p[k] for k in ('w', 'c', 'lam', 'rR', 'rF', 'hR'))
+    b = types.SimpleNamespace()
+    # Frames.
+    b.N = N = me.ReferenceFrame('N')
+    b.A = A = N.orientnew('A', 'Axis', [yaw, N.z])
+    b.L = L = A.orientnew('L', 'Axis', [lean, A.x])
+    b.C = C = L.orientnew('C', 'Axis', [pitch, L.y])
+    b.Rf = Rf = C.orientnew('Rf', 'Axis', [theta_r, C.y])
+    b.D = D = C.orientnew('D', 'Axis', [lam, C.y])
+    b.E = E = D.orientnew('E', 'Axis', [steer, D.z])
+    b.Ff = Ff = E.orientnew('Ff', 'Axis', [theta_f, E.y])
+    # The fork's inertia is given along the rear frame's axes with zero steer.
+    Hf = E.orientnew('Hf', 'Axis', [-lam, E.y])
+    b.BRf = BRf = C.orientnew('BRf', 'Axis', [rider_lean, C.x])
+
+    # Points. Positions in the upright state follow Meijaard 2007 (from the rear contact).
+    b.origin = me.Point('O')
+    P = b.origin.locatenew('P', x * N.x + y * N.y)          # rear contact point
+    b.Ro = Ro = P.locatenew('Ro', -rR * L.z)                 # rear wheel centre
+    # Steer axis: d1 from the rear wheel centre at right angles to it, d2 along it,
+    # d3 the fork offset (Moore 2012, from w, c, lam, rR, rF).
+    d1 = sm.cos(lam) * (c + w - rR * sm.tan(lam))
+    d3 = -sm.cos(lam) * (c - rF * sm.tan(lam))
+    d2 = (rR + d1 * sm.sin(lam) - rF + d3 * sm.sin(lam)) / sm.cos(lam)
+    b.Fo = Fo = Ro.locatenew('Fo', d1 * D.x + d2 * D.z + d3 * E.x)   # front wheel centre
+    # Front contact: from the centre, the unit vector in the wheel plane that points down.
+    down = E.y.cross(A.z.cross(E.y))
+    b.down_in_wheel_plane = down / sm.sqrt(down.dot(down))
+    hinge = Ro.locatenew('hinge', (rR - hR) * C.z)   # a point on the rider lean axis
+    b.mass_centres = {
+        'R': Ro,
+        'BF': Ro.locatenew('BFo', p['xBF'] * C.x + (p['zBF'] + rR) * C.z),
+        'BR': hinge.locatenew('BRo', p['xBR'] * BRf.x + (p['zBR'] + hR) * BRf.z),
+        'H': Fo.locatenew('Ho', (p['xH'] - w) * Hf.x + (p['zH'] + rF) * Hf.z),
+        'F': Fo,
+    }
+    b.body_frames = {'R': Rf, 'BF': C, 'BR': BRf, 'H': Hf, 'F': Ff}
+    # Frames in which each body's inertia is constant (the wheels' are symmetric about their
+    # axles, so the frames that do not spin with them serve): rotational terms go there.
+    b.inertia_frames = {'R': C, 'BF': C, 'BR': BRf, 'H': Hf, 'F': E}
+    b.inertias = {
+        'R': me.inertia(C, p['IRxx'], p['IRyy'], p['IRxx']),
+        'BF': me.inertia(C, p['IBFxx'], p['IBFyy'], p['IBFzz'], 0, 0, p['IBFxz']),
+        'BR': me.inertia(BRf, p['IBRxx'], p['IBRyy'], p['IBRzz'], 0, 0, p['IBRxz']),
+        'H': me.inertia(Hf, p['IHxx'], p['IHyy'], p['IHzz'], 0, 0, p['IHxz']),
+        'F': me.inertia(E, p['IFxx'], p['IFyy'], p['IFxx']),
+    }
+    return b
+
+
+def _kane_terms(b, p, qd):
+    """
+    Return J, K and the body force terms of Kane's equations (a dict of matrices).
+
+    Fr + Fr* = 0, with the generalized speeds u = dq/dt: for each body the partial
+    velocities Jv (of the mass centre) and Jw (angular), the accelerations
+    a = Jv du/dt + av, alpha = Jw du/dt + aw, and
+      Fr + Fr* = sum_b Jv' m (g n3 - a) - Jw' (I alpha + w x I w) = f - M du/dt,
+    so with J = [Jv_b...; Jw_b...] and K = [m Jv_b...; I Jw_b...] (30x9 each),
+    translations in the yaw frame A and each body's rotation in a frame where its
+    inertia is constant (Euler's equations hold in any basis),
+      M = J' K,  f = J' [m (g n3 - av)...; -(I aw + w x I w)...] + input forces.
+    """
+    import sympy as sm
+    import sympy.physics.mechanics as me
+
+    zero_qdd = {qdi.diff(me.dynamicsymbols._t): 0 for qdi in qd}
+    n3 = sm.Matrix([0, 0, 1])
+    rates = sm.Matrix(qd)
+    jv_rows, jw_rows, k_v_rows, k_w_rows, f_v, f_w = [], [], [], [], [], []
+    for name in BODIES:
+        v = b.mass_centres[name].pos_from(b.origin).dt(b.N)
+        omega_vector = b.body_frames[name].ang_vel_in(b.N)
+        frame = b.inertia_frames[name]
+        inertia = b.inertias[name].to_matrix(frame)
+        mass = p[f'm{name}']
+        jv = v.to_matrix(b.A).jacobian(qd)
+        jw = omega_vector.to_matrix(frame).jacobian(qd)
+        av = v.dt(b.N).to_matrix(b.A).xreplace(zero_qdd)
+        aw = omega_vector.dt(b.N).to_matrix(frame).xreplace(zero_qdd)
+        omega = jw * rates
+        jv_rows.append(jv)
+        jw_rows.append(jw)
+        k_v_rows.append(mass * jv)
+        k_w_rows.append(inertia * jw)
+        f_v.append(mass * (p['g'] * n3 - av))
+        f_w.append(-(inertia * aw + omega.cross(inertia * omega)))
+    return {
+        'J': sm.Matrix.vstack(*jv_rows, *jw_rows),
+        'K': sm.Matrix.vstack(*k_v_rows, *k_w_rows),
+        'force_terms': sm.Matrix.vstack(*f_v, *f_w),
+    }
+
+
+def _velocity_constraints(b, qd, t):
+    """Return the constraint matrix A(q) and d/dt(A) u at du/dt = 0 (a dict)."""
+    import sympy as sm
+
+    rR, rF = sm.Symbol('rR'), sm.Symbol('rF')
+    zero_qdd = {qdi.diff(t): 0 for qdi in qd}
+    # The wheels' material points at the contacts do not move.
+    rear_contact = (b.Ro.pos_from(b.origin).dt(b.N)
+                    + b.Rf.ang_vel_in(b.N).cross(rR * b.L.z))
+    front_contact = (b.Fo.pos_from(b.origin).dt(b.N)
+                     + b.Ff.ang_vel_in(b.N).cross(rF * b.down_in_wheel_plane))
+    constraint = sm.Matrix([rear_contact.dot(b.A.x), rear_contact.dot(b.A.y),
+                            front_contact.dot(b.A.x), front_contact.dot(b.A.y),
+                            front_contact.dot(b.A.z)])
+    constraint_matrix = constraint.jacobian(qd)
+    return {
+        'constraint_matrix': constraint_matrix,
+        'constraint_rate': (constraint_matrix * sm.Matrix(qd)).diff(t).xreplace(zero_qdd),
+    }
+
+
+def _input_forces(b, qd):
+    """
+    Return the generalized active forces of the input torques, one column per input.
+
+    Each torque acts on a body about an axis, with its reaction on the rear frame C, so its
+    generalized force is the partial angular velocity of the body relative to C along the
+    axis.
+    """
+    import sympy as sm
+
+    def torque_column(body_frame, axis):
+        return (body_frame.ang_vel_in(b.N) - b.C.ang_vel_in(b.N)).to_matrix(b.A).jacobian(
+            qd).T * axis.to_matrix(b.A)
+    return sm.Matrix.hstack(torque_column(b.BRf, b.C.x),   # rider lean torque
+                            torque_column(b.Rf, b.C.y),    # rear wheel torque
+                            torque_column(b.E, b.D.z))     # steer torque
 
 
 def _emit_function(name, args, doc, matrices, shapes_comment, nonzero_name=None):
@@ -293,8 +324,18 @@ def generate():
             'Heights of the mass centres above the ground [m], in the order of BODIES.',
             [model['heights']], 'one height per body'),
     ]
-    header = f'''# GENERATED FILE: DO NOT EDIT.
-# Written by `python -m bike_lean_ros.codegen.generate_eom` (sympy {sm.__version__}) from the
+    header = _header(sm.__version__, layouts, functions, input_forces)
+    body = '\n\n'.join(source for source, _ in functions)
+    footer = ('\n\n    return {\n' + ''.join(f"        '{n}': {n},\n" for n in (
+        'configuration_terms', 'velocity_terms', 'holonomic', 'heights'))
+        + '    }\n')
+    return header + body + footer
+
+
+def _header(sympy_version, layouts, functions, input_forces):
+    """Return the generated module's text before its functions."""
+    return f'''# GENERATED FILE: DO NOT EDIT.
+# Written by `python -m bike_lean_ros.codegen.generate_eom` (sympy {sympy_version}) from the
 # derivation in bike_lean_ros/codegen/generate_eom.py; run it again to regenerate, and
 # `python -m bike_lean_ros.codegen.generate_eom --check` to check this file is up to date.
 {NO_LINT}
@@ -322,11 +363,6 @@ INPUT_FORCES = {tuple(tuple(float(v) for v in input_forces.row(i)) for i in rang
 def build(sin, cos, tan, sqrt):
     """Return the generated functions bound to these elementary functions."""
 '''
-    body = '\n\n'.join(source for source, _ in functions)
-    footer = ('\n\n    return {\n' + ''.join(f"        '{n}': {n},\n" for n in (
-        'configuration_terms', 'velocity_terms', 'holonomic', 'heights'))
-        + '    }\n')
-    return header + body + footer
 
 
 def main(argv=None):

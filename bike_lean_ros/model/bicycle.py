@@ -318,8 +318,8 @@ class Bicycle:
             _, flat, _, _, q, rates = self._kinematics(state)
             mass_matrix = (_block(flat, _CONFIGURATION, 'J').T
                            @ _block(flat, _CONFIGURATION, 'K'))
-            heights = np.array(self.terms['heights'](q[c['lean']], q[c['pitch']], q[c['steer']],
-                                                q[c['rider_lean']], self._p))
+            heights = np.array(self.terms['heights'](
+                q[c['lean']], q[c['pitch']], q[c['steer']], q[c['rider_lean']], self._p))
             kinetic = 0.5 * rates @ mass_matrix @ rates
             potential = self.parameters['g'] * self._masses @ heights
         return _outputs(q, rates, kinetic, potential)

@@ -74,7 +74,6 @@ SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 FALL_TIME_TOLERANCE = 1e-12   # [s] bisection on the step length
 
 
-
 @_jit
 def _fall_margin(state, limits):
     """Positive while upright: the frame off the ground and the rider within reach."""

@@ -73,8 +73,6 @@ PITCH_ITERATIONS = 30
 PITCH_STEP_TOLERANCE = 1e-14
 
 
-
-
 @_jit
 def pitch(lean, steer, guess, p):
     """Return the rear frame pitch [rad] that grounds the front wheel, or NaN if none."""

@@ -1,0 +1,130 @@
+"""
+The command line's argument types and output checks: light (argparse and `core` only).
+
+Every bad value is a one-line error naming the option (exit 2, `core/errors.py`); output
+files and directories are checked before anything long runs.
+"""
+
+import argparse
+import math
+import os
+import re
+
+from bike_lean_ros.core import errors, limits
+from bike_lean_ros.core.errors import BadInput, EXIT_BAD_INPUT, quote
+
+
+class UsageError(BadInput):
+    """An option value that cannot be used; reported as 'bike-lean: error: ...', exit 2."""
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with errors on one line (no usage block): 'prog: error: ...', exit 2."""
+
+    def error(self, message):
+        # Cut any long quoted value argparse echoes (an invalid choice, unknown arguments).
+        message = re.sub(r"'([^']{%d,})'" % errors.QUOTE_LIMIT,
+                         lambda m: quote(m.group(1)), errors.one_line(message, 10 ** 6))
+        message = re.sub(r'[^\s\']{%d,}' % errors.QUOTE_LIMIT,
+                         lambda m: errors.quote_text(m.group(0)), message)
+        self.exit(EXIT_BAD_INPUT, f'{self.prog}: error: {errors.one_line(message)}\n')
+
+
+def number(low, high, unit='', low_open=False, what='a number'):
+    """Return an argparse type: a finite float in [low, high] ((low, high] with `low_open`)."""
+    bracket = '(' if low_open else '['
+    bounds = f'{bracket}{low:g}, {high:g}]' + (f' {unit}' if unit else '')
+
+    def parse(text):
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'expected {what}, got {quote(text)}') from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f'expected a finite number in {bounds}, got '
+                                             f'{quote(text)}')
+        if not ((low < value if low_open else low <= value) and value <= high):
+            raise argparse.ArgumentTypeError(f'must be in {bounds}, got {quote(text)}')
+        return value
+    parse.bounds = bounds
+    return parse
+
+
+# The controller modes (control/config.py MODES; here without importing it, for --help).
+CONTROLLER_MODES = ('lqr', 'lqi', 'scheduled', 'lean_steer', 'steer')
+STEER_MODES = ('lean_steer', 'steer')     # their peak_torques add the steer torque
+SPEED = number(-limits.MAX_SPEED, limits.MAX_SPEED, 'm/s')
+DESIGN_SPEED = number(limits.MIN_DESIGN_SPEED, limits.MAX_SPEED, 'm/s')
+DURATION = number(0.0, limits.MAX_DURATION, 's', low_open=True)
+STEP = number(limits.MIN_STEP, limits.MAX_STEP, 's')
+RATE = number(limits.MIN_RATE, limits.MAX_RATE, 'Hz')
+MAX_WORKERS = 64
+
+
+def whole(low, high):
+    """Return an argparse type: a whole number in [low, high]."""
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'expected a whole number, got {quote(text)}') \
+                from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f'must be in [{low}, {high}], got {value}')
+        return value
+    parse.bounds = f'[{low}, {high}]'
+    return parse
+
+
+WORKERS = whole(1, MAX_WORKERS)
+SUBSCRIBERS = whole(1, 100)
+FPS = number(1.0, 60.0, 'Hz')
+NAMESPACE = re.compile(r'^/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$')
+
+
+def namespace(text):
+    """Check a ROS namespace for argparse ('' for none) and return it."""
+    if text and not NAMESPACE.match(text):
+        raise argparse.ArgumentTypeError(f'not a valid ROS namespace (letters, digits, _ '
+                                         f'and /), got {quote(text)}')
+    return text
+
+
+# -- outputs: checked before anything runs ---------------------------------------------------
+def check_output_dir(path, option='--out'):
+    """Create the output directory if missing; BadInput if it cannot be one."""
+    if os.path.lexists(path) and not os.path.isdir(path):
+        raise UsageError(f'{option}: {path} exists and is not a directory')
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError as error:
+        raise UsageError(f'{option}: cannot create the directory {path}: '
+                         f'{error.strerror or error}') from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise UsageError(f'{option}: {path}: the directory is not writable')
+
+
+def check_output_file(path, force, option='--output'):
+    """Refuse an output file that exists (without `force`) or whose directory does not."""
+    if os.path.isdir(path):
+        raise UsageError(f'{option}: {path} is a directory; give a file name')
+    if os.path.lexists(path) and not force:
+        raise UsageError(f'{option}: {path} exists already; not overwriting it (add --force '
+                         'to replace it)')
+    parent = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(parent):
+        raise UsageError(f'{option}: {path}: the directory {os.path.dirname(path) or parent} '
+                         'does not exist')
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise UsageError(f'{option}: {path}: the directory {parent} is not writable')
+
+
+def open_output_file(path, force, option='--output'):
+    """Open an output file for text, created exclusively unless `force`."""
+    try:
+        return open(path, 'w' if force else 'x', encoding='utf-8')
+    except FileExistsError:
+        raise UsageError(f'{option}: {path} exists already; not overwriting it (add --force '
+                         'to replace it)') from None
+    except OSError as error:
+        raise UsageError(f'{option}: cannot write {path}: {error.strerror or error}') from None
