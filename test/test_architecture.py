@@ -66,3 +66,68 @@ def test_every_module_is_in_a_part_of_the_layout():
     loose = sorted(p.name for p in PACKAGE.glob('*.py'))
     assert loose == ['__init__.py', '__main__.py', 'bringup.py', 'cli.py'], loose
     assert {part_of(p) for p in LAYERED} == set(MAY_IMPORT)
+
+
+# The sizes of docs/architecture.md: short modules and functions read as what they do.
+MAX_MODULE_LINES = 500
+MAX_FUNCTION_LINES = 60
+GENERATED = PACKAGE / 'model' / '_generated_eom.py'     # generated, one term a line
+HAND_WRITTEN = sorted(p for p in PACKAGE.rglob('*.py') if p != GENERATED)
+
+
+def test_the_size_rules_see_every_module():
+    # Guards the two tests below against a glob that finds nothing.
+    assert len(HAND_WRITTEN) > 50 and GENERATED.exists()
+
+
+@pytest.mark.parametrize('path', HAND_WRITTEN, ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_no_hand_written_module_is_over_500_lines(path):
+    lines = len(path.read_text().splitlines())
+    assert lines <= MAX_MODULE_LINES, f'{path.relative_to(PACKAGE)} has {lines} lines'
+
+
+@pytest.mark.parametrize('path', HAND_WRITTEN, ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_no_function_is_over_60_lines(path):
+    long = [f'{node.name} ({node.end_lineno - node.lineno + 1} lines, line {node.lineno})'
+            for node in ast.walk(ast.parse(path.read_text()))
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))
+            and node.end_lineno - node.lineno + 1 > MAX_FUNCTION_LINES]
+    assert not long, f'{path.relative_to(PACKAGE)}: {", ".join(long)}'
+
+
+def module_name(path):
+    """Return the dotted module name of a file of the package."""
+    parts = ('bike_lean_ros',) + path.relative_to(PACKAGE).with_suffix('').parts
+    return '.'.join(parts[:-1] if parts[-1] == '__init__' else parts)
+
+
+def imported_package_modules(path, known):
+    """Yield the modules of the package a file imports (a name imported from a package
+    that is one of its modules counts as that module)."""
+    tree = ast.parse(path.read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            yield from (a.name for a in node.names if a.name in known)
+        elif isinstance(node, ast.ImportFrom) and node.module in known:
+            for alias in node.names:
+                child = f'{node.module}.{alias.name}'
+                yield child if child in known else node.module
+
+
+def test_no_import_cycle():
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    paths = sorted(PACKAGE.rglob('*.py'))
+    modules = [module_name(p) for p in paths]
+    index = {m: i for i, m in enumerate(modules)}
+    edges = {(index[module_name(p)], index[m])
+             for p in paths for m in imported_package_modules(p, index)
+             if m != module_name(p)}
+    rows, columns = zip(*edges)
+    graph = csr_matrix(([1] * len(edges), (rows, columns)), shape=(len(modules),) * 2)
+    count, labels = connected_components(graph, directed=True, connection='strong')
+    cycles = [sorted(m for m, label in zip(modules, labels) if label == component)
+              for component in range(count) if list(labels).count(component) > 1]
+    assert len(edges) > 100     # the graph was read
+    assert not cycles, f'import cycles: {cycles}'

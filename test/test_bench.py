@@ -64,12 +64,12 @@ def test_lambdified_reference_evaluates_the_same_terms():
     state = micro.sample_state(model)
     python_model = Bicycle(model.parameters, compiled=False)
     ours = python_model.state_derivative(state, (1.0, 0.5))
-    with micro.terms_of(reference):
-        theirs = python_model.state_derivative(state, (1.0, 0.5))
+    theirs = Bicycle(model.parameters, compiled=False, terms=reference).state_derivative(
+        state, (1.0, 0.5))
     assert max(abs(ours - theirs)) <= 1e-12 * max(abs(ours))
     assert derive_seconds > 0 and lambdify_seconds > 0
-    # The swap is undone: our generated terms are back.
-    assert python_model.state_derivative(state, (1.0, 0.5)).tolist() == ours.tolist()
+    # The terms are the model's own, not a module global: ours are unchanged.
+    assert python_model.terms is not reference
     # The compiled call (what the benchmark times as ours) evaluates the same equations.
     compiled = model.state_derivative(state, (1.0, 0.5))
     assert max(abs(compiled - ours)) <= 1e-12 * max(abs(ours))

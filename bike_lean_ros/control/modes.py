@@ -21,7 +21,7 @@ return the two torques of `names.INPUTS`; `lean_steer` and `steer` all three of
 import math
 
 from bike_lean_ros.control.lqr import design_lqi, design_lqr
-from bike_lean_ros.core import names
+from bike_lean_ros.core import conventions, names
 from bike_lean_ros.model import linear
 import numpy as np
 
@@ -153,7 +153,8 @@ class Scheduled(LQR):
         return k, feedforward
 
     def _law(self, x, z, r):
-        k, feedforward = self.gains_at(-x[WHEEL] * self.radius)
+        k, feedforward = self.gains_at(conventions.rear_wheel_rate_to_speed(x[WHEEL],
+                                                                            self.radius))
         return -k @ x + feedforward @ r
 
 

@@ -32,6 +32,7 @@ Benchmark signs and SI units throughout; the ROS-free loop that runs it is
 from dataclasses import dataclass
 import math
 
+from bike_lean_ros.core import conventions
 import numpy as np
 
 
@@ -109,7 +110,9 @@ class PathFollower:
     def initial_state(self):
         """Return the initial state values (names.FULL_STATES): on the path's start, upright."""
         return {'x': float(self.path.x[0]), 'y': float(self.path.y[0]),
-                'yaw': float(self.heading[0]), 'rear_wheel_rate': -self.path.speed / self.radius}
+                'yaw': float(self.heading[0]),
+                'rear_wheel_rate': conventions.speed_to_rear_wheel_rate(self.path.speed,
+                                                                        self.radius)}
 
     def _nearest(self, x, y):
         """Return (segment index, fraction along it) of the nearest point of the path."""
@@ -142,7 +145,7 @@ class PathFollower:
                     - self.k_psi * heading)
         self.integral = min(max(self.integral + self.period * cross_track, -INTEGRAL_LIMIT),
                             INTEGRAL_LIMIT)
-        return yaw_rate, -p.speed / self.radius
+        return yaw_rate, conventions.speed_to_rear_wheel_rate(p.speed, self.radius)
 
 
 PATH_COLUMNS = ('cross_track_error', 'heading_error')

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import math
 
 from bike_lean_ros.control.config import MAX_DURATION, MAX_SPEED, MAX_YAW_RATE, MIN_SPEED
-from bike_lean_ros.core import names
+from bike_lean_ros.core import conventions, names
 from bike_lean_ros.core.errors import quote, quote_text
 from bike_lean_ros.model.parameters import check_number, check_range, ParameterError, \
     read_yaml
@@ -164,7 +164,7 @@ def _parse_step(step, where, last_time, yaw_rate, wheel, rear_wheel_radius, sour
             raise ParameterError(f'{source}: {where}.speed: must be positive (forward), '
                                  f'got {speed!r}')
         speed = check_range(speed, source, f'{where}.speed', MIN_SPEED, MAX_SPEED, 'm/s')
-        wheel = -speed / rear_wheel_radius
+        wheel = conventions.speed_to_rear_wheel_rate(speed, rear_wheel_radius)
     return time, yaw_rate, wheel
 
 

@@ -18,7 +18,7 @@ import cmath
 import math
 from typing import NamedTuple
 
-from bike_lean_ros.core import names
+from bike_lean_ros.core import conventions, names
 from bike_lean_ros.model import _generated_eom as eom
 from bike_lean_ros.model.layout import ANGLE_COORDINATES, ANGLE_STATES, \
     CONFIG_COORDINATES, CONFIGURATION_BLOCKS, CONFIGURATION_NONZERO, CONFIGURATION_SIZE, \
@@ -327,5 +327,6 @@ class Bicycle:
     def upright_state(self, speed):
         """Return the upright, straight-running state at `speed` [m/s] (wheel rate -v/rR)."""
         state = np.zeros(len(names.FULL_STATES))
-        state[names.FULL_STATE_INDEX['rear_wheel_rate']] = -speed / self.parameters['rR']
+        state[names.FULL_STATE_INDEX['rear_wheel_rate']] = conventions.speed_to_rear_wheel_rate(
+            speed, self.parameters['rR'])
         return state

@@ -8,7 +8,7 @@ Meijaard 2007 come out to about 1e-15.
 
 from dataclasses import dataclass
 
-from bike_lean_ros.core import names
+from bike_lean_ros.core import conventions, names
 from bike_lean_ros.model.bicycle import COORDINATE_INDEX
 import numpy as np
 
@@ -74,7 +74,8 @@ def _full_state(model, x):
 def upright_state(model, speed):
     """Return the model's state vector (its `states`) for upright running at `speed` [m/s]."""
     x = np.zeros(len(model.states))
-    x[model.states.index('rear_wheel_rate')] = -speed / model.parameters['rR']
+    x[model.states.index('rear_wheel_rate')] = conventions.speed_to_rear_wheel_rate(
+        speed, model.parameters['rR'])
     return x
 
 

@@ -53,9 +53,6 @@ def play(events, namespace='', state=None, subscribers=1):
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
-    from rosbags.typesys import get_typestore, Stores
-    from rosgraph_msgs.msg import Clock
-    typestore = get_typestore(Stores.ROS2_JAZZY)
     from rclpy.signals import SignalHandlerOptions
     from bike_lean_ros.ros.runtime import StopFlag
     # SIGINT sets a flag the loop looks at: rclpy's handler would shut the context down
@@ -64,36 +61,18 @@ def play(events, namespace='', state=None, subscribers=1):
     rclpy.init(args=['--ros-args'] + (['-r', f'__ns:={namespace}'] if namespace else []),
                signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node('replay')
-    publishers = {}
-    for _, topic, msgtype, _ in events:
-        if topic not in publishers:
-            publishers[topic] = node.create_publisher(message_class(msgtype), topic, QUEUE)
     state = {} if state is None else state      # the caller's, to read after a Ctrl-C
     state.update({'next': 0, 'done': None, 'clock': None, 'interrupted': False})
-    stamped = {}    # stamp ns -> serialized `reference` of that tick, once published
-
-    def on_clock(msg):
-        now = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
-        if now == state['clock'] and now in stamped:
-            publishers['reference'].publish(stamped[now])   # a re-sent tick
-        state['clock'] = now
-        while state['next'] < len(events) and events[state['next']][0] <= now:
-            when, topic, msgtype, message = events[state['next']]
-            data = bytes(typestore.serialize_cdr(message, msgtype))
-            publishers[topic].publish(data)
-            if topic == 'reference':
-                stamped[when] = data
-            state['next'] += 1
-        if state['next'] == len(events) and state['done'] is None:
-            state['done'] = time.monotonic()
+    player = _Player(node, events, state)
     try:
         node.get_logger().info(f'waiting for {subscribers} subscriber(s) of '
-                               f'{", ".join(sorted(publishers))}')
-        while not all(p.get_subscription_count() >= subscribers for p in publishers.values()):
+                               f'{", ".join(sorted(player.publishers))}')
+        while not all(p.get_subscription_count() >= subscribers
+                      for p in player.publishers.values()):
             if stop:
                 raise KeyboardInterrupt
             rclpy.spin_once(node, timeout_sec=0.05)
-        node.create_subscription(Clock, 'clock', on_clock, QUEUE)
+        player.follow_clock()
         node.get_logger().info(f'replaying {len(events)} messages on /clock time')
         while state['done'] is None or time.monotonic() - state['done'] < LINGER:
             if stop:
@@ -108,6 +87,44 @@ def play(events, namespace='', state=None, subscribers=1):
     if state['interrupted']:
         raise KeyboardInterrupt
     return state['next']
+
+
+class _Player:
+    """Publishes each event once /clock reaches its time; re-sends a tick's reference."""
+
+    def __init__(self, node, events, state):
+        from rosbags.typesys import get_typestore, Stores
+        self.node, self.events, self.state = node, events, state
+        self.typestore = get_typestore(Stores.ROS2_JAZZY)
+        self.publishers = {}
+        for _, topic, msgtype, _ in events:
+            if topic not in self.publishers:
+                self.publishers[topic] = node.create_publisher(message_class(msgtype), topic,
+                                                               QUEUE)
+        self.stamped = {}    # stamp ns -> serialized `reference` of that tick, once published
+
+    def follow_clock(self):
+        """Start publishing on /clock."""
+        from rosgraph_msgs.msg import Clock
+        self.node.create_subscription(Clock, 'clock', self.on_clock, QUEUE)
+
+    def on_clock(self, msg):
+        """Publish every event due by this /clock."""
+        from bike_lean_ros.ros import messages
+        state, events = self.state, self.events
+        now = messages.nanoseconds_of(msg.clock)
+        if now == state['clock'] and now in self.stamped:
+            self.publishers['reference'].publish(self.stamped[now])   # a re-sent tick
+        state['clock'] = now
+        while state['next'] < len(events) and events[state['next']][0] <= now:
+            when, topic, msgtype, message = events[state['next']]
+            data = bytes(self.typestore.serialize_cdr(message, msgtype))
+            self.publishers[topic].publish(data)
+            if topic == 'reference':
+                self.stamped[when] = data
+            state['next'] += 1
+        if state['next'] == len(events) and state['done'] is None:
+            state['done'] = time.monotonic()
 
 
 def cmd_replay(args):
