@@ -102,8 +102,11 @@ def module_name(path):
 
 
 def imported_package_modules(path, known):
-    """Yield the modules of the package a file imports (a name imported from a package
-    that is one of its modules counts as that module)."""
+    """
+    Yield the modules of the package a file imports.
+
+    A name imported from a package that is one of its modules counts as that module.
+    """
     tree = ast.parse(path.read_text())
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):

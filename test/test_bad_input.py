@@ -4,46 +4,27 @@ Every bad input to `bike-lean` is answered with one line and exit 2 (issue 10).
 Each case runs a subcommand as a user does (`python -m bike_lean_ros ...` in a
 subprocess; the cases run a few at a time) and requires exit status 2, exactly one line on
 stderr that starts 'bike-lean' and names the file, option or key, no 'Traceback', at most
-about 200 characters of a bad value quoted, and nothing written. Also: Ctrl-C (exit 130,
-the CSV rows kept), --help of every subcommand (exit 0, nothing heavy imported), outputs
-checked before the run, and bags whose topics have unexpected message types.
+about 200 characters of a bad value quoted, and nothing written. Also: --help of every
+subcommand (exit 0, nothing heavy imported) and outputs checked before the run
+(test_interrupts.py has Ctrl-C, test_bad_bags.py bags of unexpected types).
 """
 
 from concurrent.futures import ThreadPoolExecutor
 import csv
 import json
-import os
 import pathlib
-import signal
 import subprocess
 import sys
-import time
 
-from bike_lean_ros import sim
+from cli_util import run, TIMEOUT
 from conftest import BICYCLE_YAML, ROOT
-import domains
 import pytest
 import yaml
 
 CONTROLLER_YAML = ROOT / 'config' / 'controller.yaml'
 PAPER = ROOT / 'config' / 'scenarios' / 'paper.yaml'
 MAX_LINE = 700          # characters of the one error line (a path, a key and <= 200 of value)
-TIMEOUT = 120           # [s] no case may take longer (a hang fails)
 HEAVY = ('numpy', 'scipy', 'control', 'numba', 'matplotlib', 'rclpy', 'rosbags', 'yaml')
-
-
-def command(*args):
-    return [sys.executable, '-m', 'bike_lean_ros', *map(str, args)]
-
-
-def ros_env():
-    # Only replay starts rclpy; it must stay on this machine and in its own domain.
-    return domains.ros_env()
-
-
-def run(args, **kwargs):
-    return subprocess.run(command(*args), cwd=ROOT, capture_output=True, text=True,
-                          timeout=TIMEOUT, env=ros_env(), **kwargs)
 
 
 # -- the files -------------------------------------------------------------------------------
@@ -89,6 +70,13 @@ def _duplicate(kind):
 
 def cases(tmp):
     """Yield (id, args, words in the error, files that must stay as they are)."""
+    for group in (_file_cases, _number_cases, _setting_cases, _scenario_cases,
+                  _period_cases, _initial_cases, _output_cases, _option_cases):
+        yield from group(tmp)
+
+
+def _file_cases(tmp):
+    """Yield each kind of bad file: empty, binary, bombs, duplicate keys, devices, missing."""
     for kind, (*head, option) in FILE_OPTIONS.items():
         for name, content, words in FILE_KINDS:
             path = tmp / f'{kind}_{name}.yaml'
@@ -104,7 +92,9 @@ def cases(tmp):
         missing = tmp / 'none.yaml'
         yield f'{kind}-missing', [*head, option, missing], ['none.yaml', 'No such file']
 
-    # Numbers on the command line: NaN, inf, huge, tiny, zero, negative, text.
+
+def _number_cases(tmp):
+    """Yield numbers on the command line: NaN, inf, huge, tiny, zero, negative, text."""
     numbers = {
         'linearize --speed': (['linearize', '--speed'], '[-30, 30] m/s'),
         'design --speed': (['design', '--speed'], '[0.5, 30] m/s'),
@@ -131,7 +121,9 @@ def cases(tmp):
             # --speed=-inf: a value that starts with '-' is not taken for an option.
             yield f'{name}={value}', [*args, f'{flag}={value}'], words
 
-    # Controller settings, bounded with the bound in the message.
+
+def _setting_cases(tmp):
+    """Yield controller settings out of bounds (the bound is in the message)."""
     settings = {
         'R near zero': ('input_weights: [1.0e-300, 1.0]\n', 'input_weights: must be in '
                         '[0.0001, 10000]'),
@@ -160,7 +152,9 @@ def cases(tmp):
         args = ['design', '--controller-config', path]
         yield f'controller: {name}', args, [str(path), words]
 
-    # Scenario files: bounded steps, durations, initial states.
+
+def _scenario_cases(tmp):
+    """Yield scenario files out of bounds: steps, durations, initial states."""
     steps = ', '.join(f'{{time: {i}}}' for i in range(10001))
     scenarios = {
         'a yaw-rate step of 50 rad/s': (
@@ -185,12 +179,16 @@ def cases(tmp):
         path.write_text(text)
         yield f'scenario: {name}', ['simulate', '--scenario', path], [str(path), words]
 
-    # Too many control periods for one run.
+
+def _period_cases(tmp):
+    """Yield a run of too many control periods."""
     yield 'simulate: 3600 s at 10 kHz', ['simulate', '--controller', 'lqr', '--duration',
                                          3600, '--rate', 10000], ['--duration',
                                                                   'at most 2000000 periods']
 
-    # --initial JSON.
+
+def _initial_cases(tmp):
+    """Yield bad --initial JSON."""
     for name, text, words in (
             ('inf', '{"lean": 1e400}', 'lean: expected a finite number'),
             ('NaN', '{"lean": NaN}', 'lean: expected a finite number'),
@@ -203,7 +201,9 @@ def cases(tmp):
         yield f'--initial {name}', ['simulate', '--duration', 1, '--initial', text], \
             ['--initial', words]
 
-    # Outputs: checked before the run, never overwritten.
+
+def _output_cases(tmp):
+    """Yield bad outputs: checked before the run, never overwritten."""
     existing = tmp / 'existing.csv'
     existing.write_text('keep me\n')
     yield '--output onto an existing file', ['simulate', '--controller', 'lqr', '--output',
@@ -220,7 +220,9 @@ def cases(tmp):
     yield 'figures --out under a file', ['figures', '--out', existing / 'sub'], [
         '--out', 'cannot create']
 
-    # Options that are not numbers.
+
+def _option_cases(tmp):
+    """Yield bad options that are not numbers."""
     yield 'a huge unknown option', ['linearize', '--speed', 5, '--' + 'z' * 100000], [
         'unrecognized arguments']
     yield 'a huge invalid choice', ['simulate', '--controller', 'p' * 100000], [
@@ -350,213 +352,3 @@ def test_help_prints_help_and_imports_nothing_heavy(subcommand):
     imported = {line.split('|')[-1].strip().split('.')[0]
                 for line in result.stderr.splitlines() if line.startswith('import time:')}
     assert not imported & set(HEAVY), imported & set(HEAVY)
-
-
-# -- Ctrl-C ----------------------------------------------------------------------------------
-def _wait_for(condition, process, what, timeout=TIMEOUT):
-    """Poll `condition` until true; fail if the process ends first or the time runs out."""
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if process.poll() is not None:
-            pytest.fail(f'the process ended ({process.returncode}) before {what}: '
-                        f'{process.stderr.read()[-2000:]}')
-        if time.monotonic() > deadline:
-            pytest.fail(f'no {what} within {timeout} s')
-        time.sleep(0.02)
-
-
-def _interrupt(process):
-    process.send_signal(signal.SIGINT)
-    try:
-        _, err = process.communicate(timeout=TIMEOUT)
-    finally:
-        if process.poll() is None:
-            process.kill()
-    return err
-
-
-def _rows(path):
-    lines = path.read_text().splitlines()
-    return len(lines) - 1 if lines else 0
-
-
-def test_ctrl_c_during_simulate_keeps_the_rows_and_exits_130(tmp_path):
-    out = tmp_path / 'run.csv'
-    process = subprocess.Popen(command('simulate', '--controller', 'lqr', '--duration', 3600,
-                                       '--rate', 500, '--output', out),
-                               cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True)
-    try:
-        _wait_for(lambda: out.exists() and _rows(out) >= 200, process, 'CSV rows')
-        seen = _rows(out)
-        err = _interrupt(process)
-    finally:
-        if process.poll() is None:
-            process.kill()
-    assert process.returncode == 130, err
-    assert 'Traceback' not in err
-    lines = err.splitlines()
-    assert len(lines) == 1 and lines[0].startswith('bike-lean: interrupted at t = '), err
-    rows = list(csv.reader(out.open()))
-    assert rows[0][0] == 'time [s]'
-    kept = rows[1:]
-    assert len(kept) >= seen
-    assert f'keeps the {len(kept)} rows computed' in lines[0]
-    # Every row complete, one tick apart: nothing lost, nothing torn.
-    assert all(len(r) == len(sim.CSV_COLUMNS) for r in kept)
-    times = [float(r[0]) for r in kept]
-    assert times == pytest.approx([k / 500 for k in range(len(kept))], abs=1e-9)
-
-
-@pytest.mark.parametrize('args, ready', [
-    (['simulate', '--controller', 'lqr', '--duration', 3600], None),
-    (['bench', '--quick'], 'bench:'),
-    (['figures', '--out', '{tmp}/figures'], None),
-    (['simulate', '--duration', 1000, '--dt', 0.001], None),
-])
-def test_ctrl_c_in_any_subcommand_exits_130_in_one_line(tmp_path, args, ready):
-    args = [str(a).format(tmp=tmp_path) for a in args]
-    process = subprocess.Popen(command(*args), cwd=ROOT, stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True, env=ros_env(),
-                               start_new_session=True)
-    try:
-        # Interrupt once the subcommand runs: its module is imported (python -X importtime
-        # is not needed: the first line of progress, or the lazy import of numpy).
-        marker = tmp_path / 'started'
-        if ready is None:
-            _wait_for_import(process, marker)
-        else:
-            _wait_for_line(process, ready)
-        err = _interrupt(process)
-    finally:
-        if process.poll() is None:
-            os.killpg(process.pid, signal.SIGKILL)
-    assert process.returncode == 130, err[-2000:]
-    assert 'Traceback' not in err
-    lines = [line for line in err.splitlines() if not line.startswith('bench: ')]
-    assert len(lines) == 1 and lines[0].startswith('bike-lean: '), err[-2000:]
-    assert 'interrupted' in lines[0]
-
-
-def test_ctrl_c_turned_into_an_import_error_is_still_an_interrupt(monkeypatch, capsys):
-    # numpy's PyCapsule_Import turns a SIGINT that lands while its C extensions load into an
-    # ImportError with no KeyboardInterrupt in the chain (seen in CI: `figures` interrupted
-    # during `import numpy`).
-    from bike_lean_ros import cli
-
-    def handler(args):
-        try:
-            signal.raise_signal(signal.SIGINT)
-        except KeyboardInterrupt:
-            pass            # swallowed, as a C extension does
-        raise ImportError('PyCapsule_Import could not import module "datetime"')
-
-    monkeypatch.setattr(cli, 'resolve', lambda args: handler)
-    try:
-        assert cli.main(['linearize', '--speed', '5']) == 130
-        assert capsys.readouterr().err == 'bike-lean: interrupted\n'
-        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN     # a second Ctrl-C: quiet
-    finally:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-
-
-def test_an_import_error_of_its_own_is_an_internal_error(monkeypatch, capsys):
-    from bike_lean_ros import cli
-
-    def handler(args):
-        raise ImportError('no module named nothing')
-
-    monkeypatch.setattr(cli, 'resolve', lambda args: handler)
-    assert cli.main(['linearize', '--speed', '5']) == 1
-    assert capsys.readouterr().err.startswith('bike-lean: internal error: ImportError: no module')
-
-
-def test_ctrl_c_during_replay_exits_130_in_one_line(tmp_path):
-    from rosbags.typesys import get_typestore, Stores
-    float64 = get_typestore(Stores.ROS2_JAZZY).types['std_msgs/msg/Float64']
-    bag = tmp_path / 'bag'
-    _write_bag(bag, [('/speed_ref', 'std_msgs/msg/Float64', float64(data=5.0))])
-    # No graph: the replay waits for a subscriber that never comes, until Ctrl-C.
-    process = subprocess.Popen(command('replay', bag), cwd=ROOT, stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True, env=ros_env(),
-                               start_new_session=True)
-    try:
-        _wait_for_line(process, 'waiting for 1 subscriber(s) of speed_ref')
-        err = _interrupt(process)
-    finally:
-        if process.poll() is None:
-            os.killpg(process.pid, signal.SIGKILL)
-    assert process.returncode == 130, err
-    assert 'Traceback' not in err
-    assert err.strip().splitlines() == ['bike-lean: replay interrupted (0 of 1 messages '
-                                        'replayed)']
-
-
-def _wait_for_line(process, marker):
-    """Read stderr until a line holds `marker` (the process's progress)."""
-    deadline = time.monotonic() + TIMEOUT
-    while time.monotonic() < deadline:
-        line = process.stderr.readline()
-        if not line:
-            pytest.fail(f'the process ended before printing {marker!r}')
-        if marker in line:
-            return
-    pytest.fail(f'no {marker!r} within {TIMEOUT} s')
-
-
-def _wait_for_import(process, marker):
-    """Wait until the process has imported numpy (the subcommand is running)."""
-    _wait_for(lambda: _maps_numpy(process.pid), process, 'the subcommand to start')
-
-
-def _maps_numpy(pid):
-    try:
-        return 'numpy' in pathlib.Path(f'/proc/{pid}/maps').read_text()
-    except OSError:
-        return False
-
-
-# -- bags with unexpected message types ------------------------------------------------------
-def _write_bag(path, topics):
-    """Write a rosbag2 bag (MCAP) with one message per (topic, type, message)."""
-    from rosbags.rosbag2 import StoragePlugin, Writer
-    from rosbags.typesys import get_typestore, Stores
-    store = get_typestore(Stores.ROS2_JAZZY)
-    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-        for i, (topic, msgtype, message) in enumerate(topics):
-            connection = writer.add_connection(topic, msgtype, typestore=store)
-            writer.write(connection, 1000 + i,
-                         bytes(store.serialize_cdr(message, msgtype)))
-
-
-def _string(text='odd'):
-    from rosbags.typesys import get_typestore, Stores
-    return get_typestore(Stores.ROS2_JAZZY).types['std_msgs/msg/String'](data=text)
-
-
-@pytest.mark.parametrize('topic', ['odom', 'joint_states', 'cmd_vel', 'speed_ref',
-                                   'reference', 'diagnostics', 'torque_cmd', 'clock'])
-@pytest.mark.parametrize('subcommand', ['plot', 'compare', 'replay'])
-def test_a_bag_topic_of_an_unexpected_type_is_refused_naming_it(
-        tmp_path, topic, subcommand):
-    bag = tmp_path / 'bag'
-    _write_bag(bag, [(f'/{topic}', 'std_msgs/msg/String', _string())])
-    args = {'plot': ['plot', bag, '--out', tmp_path / 'out'], 'compare': ['compare', bag],
-            'replay': ['replay', bag]}[subcommand]
-    result = run(args)
-    assert result.returncode == 2, result.stderr[-2000:]
-    assert 'Traceback' not in result.stderr
-    lines = result.stderr.splitlines()
-    assert len(lines) == 1, result.stderr
-    assert f'topic /{topic} has type std_msgs/msg/String, expected' in lines[0]
-
-
-def test_two_topics_with_one_name_are_refused(tmp_path):
-    from rosbags.typesys import get_typestore, Stores
-    float64 = get_typestore(Stores.ROS2_JAZZY).types['std_msgs/msg/Float64']
-    bag = tmp_path / 'bag'
-    _write_bag(bag, [('/a/speed_ref', 'std_msgs/msg/Float64', float64(data=5.0)),
-                     ('/b/speed_ref', 'std_msgs/msg/Float64', float64(data=6.0))])
-    result = run(['replay', bag])
-    assert result.returncode == 2 and len(result.stderr.splitlines()) == 1, result.stderr
-    assert 'both end in speed_ref' in result.stderr

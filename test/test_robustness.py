@@ -17,6 +17,7 @@ from bike_lean_ros.analysis import bags
 from bike_lean_ros.control import config
 from conftest import BICYCLE_YAML, ROOT
 from geometry_msgs.msg import Twist
+import psutil
 import pytest
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -43,10 +44,7 @@ class PlantRecorder(Recorder):
 
 def rss_kb(pid):
     """Return the resident memory of a process [kB]."""
-    for line in open(f'/proc/{pid}/status'):
-        if line.startswith('VmRSS:'):
-            return int(line.split()[1])
-    raise RuntimeError(f'no VmRSS for {pid}')
+    return psutil.Process(pid).memory_info().rss // 1024
 
 
 def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
@@ -68,23 +66,7 @@ def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
     # matched to this publisher before the first one goes out (volatile: none is re-sent).
     assert graph.spin(30, until=lambda: publisher.get_subscription_count() >= 2)
     memory_start = {n: rss_kb(p.pid) for n, p in graph.processes.items()}
-    reset = graph.node.create_client(Trigger, 'plant/reset')
-    changes = falls = 0
-    start = time.monotonic()
-    while time.monotonic() - start < 30.0:
-        msg = Twist()
-        msg.linear.x = rng.uniform(5.0, 8.0)
-        msg.angular.z = rng.uniform(-0.3, 0.3)
-        publisher.publish(msg)
-        changes += 1
-        graph.spin(rng.uniform(2.0, 4.0))
-        if recorder.status() == 'fallen':
-            # Counted (any fall fails the test below) and started over, so that the rest of
-            # the run is still tried; a machine too loaded for the realtime loop starves the
-            # plant of fresh commands (zero-torque ticks), which is what makes it fall.
-            falls += 1
-            future = reset.call_async(Trigger.Request())
-            graph.spin(5.0, until=future.done)
+    changes, falls = drive_with_random_cmd_vel(graph, recorder, publisher, rng, 30.0)
     died = [n for n, p in graph.processes.items() if p.poll() is not None]
     growth = {n: rss_kb(graph.processes[n].pid) / memory_start[n] - 1 for n in memory_start
               if n not in died}
@@ -105,7 +87,33 @@ def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
         assert graph.processes[name].wait(30) == 0, graph.log(name)
     graph.processes['recorder'].send_signal(signal.SIGINT)
     assert graph.processes['recorder'].wait(30) == 0, graph.log('recorder')
-    recording = bags.read(bag)
+    check_soak_bag(bags.read(bag), changes)
+
+
+def drive_with_random_cmd_vel(graph, recorder, publisher, rng, seconds):
+    """Publish a random cmd_vel every 2 to 4 s for `seconds`; return (changes, falls)."""
+    reset = graph.node.create_client(Trigger, 'plant/reset')
+    changes = falls = 0
+    start = time.monotonic()
+    while time.monotonic() - start < seconds:
+        msg = Twist()
+        msg.linear.x = rng.uniform(5.0, 8.0)
+        msg.angular.z = rng.uniform(-0.3, 0.3)
+        publisher.publish(msg)
+        changes += 1
+        graph.spin(rng.uniform(2.0, 4.0))
+        if recorder.status() == 'fallen':
+            # Counted (any fall fails the test) and started over, so that the rest of the
+            # run is still tried; a machine too loaded for the realtime loop starves the
+            # plant of fresh commands (zero-torque ticks), which is what makes it fall.
+            falls += 1
+            future = reset.call_async(Trigger.Request())
+            graph.spin(5.0, until=future.done)
+    return changes, falls
+
+
+def check_soak_bag(recording, changes):
+    """Check the soak's bag: every tick of the plant's topics and every cmd_vel."""
     period = round(1e9 / RATE)
     assert all(not missing for missing in bags.gaps(recording, period).values()), \
         bags.gaps(recording, period)
@@ -129,6 +137,40 @@ def test_fuzzed_references_and_commands_are_rejected_and_nothing_dies(graph):
     cmd = graph.node.create_publisher(Twist, 'cmd_vel', 1000)
     torque = graph.node.create_publisher(JointState, 'torque_cmd', 10)
     assert graph.spin(30, until=lambda: len(recorder.torques) > 100)
+    tried = publish_bad_references(graph, yaw, speed, torque)
+    tried_burst, burst = publish_a_cmd_vel_burst(graph, cmd)
+    tried += tried_burst
+    steady = Twist()
+    steady.linear.x = 6.5
+    cmd.publish(steady)
+    # Diagnostics come once a second and on a change: wait for the count to be reported.
+    graph.spin(10, until=lambda: recorder.value('rejected commands') == str(len(BAD_COMMANDS)))
+    graph.spin(3.0)     # a window in which the bicycle, on the steady reference, stays up
+    died = [n for n, p in graph.processes.items() if p.poll() is not None]
+    rejected = int(recorder.value('rejected commands'))
+    log = graph.log('controller')
+    print(f'robustness: fuzz, {tried} bad or odd inputs ({10000} cmd_vel in {burst:.2f} s), '
+          f'torque_cmd rejected by the plant: {rejected}/{len(BAD_COMMANDS)}, nodes died: '
+          f'{len(died)}')
+    assert not died
+    assert rejected == len(BAD_COMMANDS)
+    for words in ('rejected: not finite', 'rejected: not positive',
+                  'more like it held back'):
+        assert words in log, words
+    assert 'Traceback' not in log and 'Traceback' not in graph.log('plant')
+    assert recorder.status() != 'fallen'
+
+
+# torque_cmd messages the plant must reject (and count), keeping its last good command.
+BAD_COMMANDS = [(['rider_lean'], [1.0]), (['rider_lean', 'rear_wheel'], [1.0]),
+                (['steer', 'rear_wheel'], [1.0, 2.0]), ([], []),
+                (['rider_lean', 'rear_wheel'], [math.nan, 1.0]),
+                (['rider_lean', 'rear_wheel'], [1.0, math.inf]),
+                (['rider_lean', 'rider_lean'], [1.0, 2.0])]
+
+
+def publish_bad_references(graph, yaw, speed, torque):
+    """Publish odd yaw-rate and speed references and malformed torque_cmd; return the count."""
     values = [math.nan, math.inf, -math.inf, 1e300, -1e300, -5.0, 0.0, 1e-300]
     # Speeds that are rejected; the clamped ones (1e300 to 12 m/s, 1e-300 to the envelope's
     # 4.42 m/s) are tested in test_graph: steps of 6 m/s every 50 ms are beyond what the
@@ -140,15 +182,16 @@ def test_fuzzed_references_and_commands_are_rejected_and_nothing_dies(graph):
         speed.publish(Float64(data=rejected_speeds[i % len(rejected_speeds)]))
         tried += 2
         graph.spin(0.05)
-    bad_commands = [(['rider_lean'], [1.0]), (['rider_lean', 'rear_wheel'], [1.0]),
-                    (['steer', 'rear_wheel'], [1.0, 2.0]), ([], []),
-                    (['rider_lean', 'rear_wheel'], [math.nan, 1.0]),
-                    (['rider_lean', 'rear_wheel'], [1.0, math.inf]),
-                    (['rider_lean', 'rider_lean'], [1.0, 2.0])]
-    for names_, efforts in bad_commands:
+    for names_, efforts in BAD_COMMANDS:
         torque.publish(JointState(name=names_, effort=efforts))
         tried += 1
         graph.spin(0.05)
+    return tried
+
+
+def publish_a_cmd_vel_burst(graph, cmd):
+    """Publish 10 000 cmd_vel in about a second; return (their count, seconds)."""
+    tried = 0
     # A burst of 10 000 cmd_vel messages in about a second, half of them garbage (rejected:
     # the reference stays 6.5 m/s, 0.1 rad/s, so the bicycle must stay up). Garbage that is
     # clamped rather than rejected (1e300 above) changes the reference: a random switching
@@ -164,25 +207,7 @@ def test_fuzzed_references_and_commands_are_rejected_and_nothing_dies(graph):
         if i % 200 == 0:
             graph.spin(0.001)
     burst = time.monotonic() - burst_start
-    steady = Twist()
-    steady.linear.x = 6.5
-    cmd.publish(steady)
-    # Diagnostics come once a second and on a change: wait for the count to be reported.
-    graph.spin(10, until=lambda: recorder.value('rejected commands') == str(len(bad_commands)))
-    graph.spin(3.0)     # a window in which the bicycle, on the steady reference, stays up
-    died = [n for n, p in graph.processes.items() if p.poll() is not None]
-    rejected = int(recorder.value('rejected commands'))
-    log = graph.log('controller')
-    print(f'robustness: fuzz, {tried} bad or odd inputs ({10000} cmd_vel in {burst:.2f} s), '
-          f'torque_cmd rejected by the plant: {rejected}/{len(bad_commands)}, nodes died: '
-          f'{len(died)}')
-    assert not died
-    assert rejected == len(bad_commands)
-    for words in ('rejected: not finite', 'rejected: not positive',
-                  'more like it held back'):
-        assert words in log, words
-    assert 'Traceback' not in log and 'Traceback' not in graph.log('plant')
-    assert recorder.status() != 'fallen'
+    return tried, burst
 
 
 def test_each_node_killed_and_restarted_during_a_run_recovers(graph):

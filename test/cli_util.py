@@ -1,0 +1,41 @@
+"""Running `bike-lean` as a user does, for the command-line tests."""
+
+import subprocess
+import sys
+
+from conftest import ROOT
+import domains
+
+TIMEOUT = 120           # [s] no command of a test may take longer (a hang fails)
+
+
+def command(*args):
+    """Return the argument list that runs `bike-lean ARGS` with this interpreter."""
+    return [sys.executable, '-m', 'bike_lean_ros', *map(str, args)]
+
+
+def ros_env():
+    """
+    Return the environment of a command (a leased ROS domain, localhost only).
+
+    Only replay starts rclpy; it must stay on this machine and in its own domain.
+    """
+    return domains.ros_env()
+
+
+def run(args, **kwargs):
+    """Run `bike-lean ARGS` to its end; return the CompletedProcess (text)."""
+    return subprocess.run(command(*args), cwd=ROOT, capture_output=True, text=True,
+                          timeout=TIMEOUT, env=ros_env(), **kwargs)
+
+
+def write_bag(path, topics):
+    """Write a rosbag2 bag (MCAP) with one message per (topic, type, message)."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import get_typestore, Stores
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        for i, (topic, msgtype, message) in enumerate(topics):
+            connection = writer.add_connection(topic, msgtype, typestore=store)
+            writer.write(connection, 1000 + i,
+                         bytes(store.serialize_cdr(message, msgtype)))
