@@ -193,24 +193,9 @@ class Marker:
 
 
 def quaternion(matrix):
-    """Return the unit quaternion of a rotation matrix as x, y, z, w (Shepperd's method)."""
-    m = np.asarray(matrix, dtype=float)
-    trace = np.trace(m)
-    if trace > 0.0:
-        s = 2.0 * math.sqrt(1.0 + trace)
-        q = ((m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s,
-             0.25 * s)
-    else:
-        i = int(np.argmax(np.diag(m)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * math.sqrt(1.0 + m[i, i] - m[j, j] - m[k, k])
-        q = [0.0, 0.0, 0.0, (m[k, j] - m[j, k]) / s]
-        q[i] = 0.25 * s
-        q[j] = (m[j, i] + m[i, j]) / s
-        q[k] = (m[k, i] + m[i, k]) / s
-    q = np.array(q)
-    q = q / np.linalg.norm(q)
-    return tuple(float(v) for v in (q if q[3] >= 0.0 else -q))
+    """Return the unit quaternion of a rotation matrix as x, y, z, w (w >= 0)."""
+    from scipy.spatial.transform import Rotation
+    return tuple(float(v) for v in Rotation.from_matrix(matrix).as_quat(canonical=True))
 
 
 def to_rep103(points):
