@@ -29,6 +29,7 @@ import time
 from bike_lean_ros.core import blas, limits, paths
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL
 from bike_lean_ros.model.parameters import ParameterError, read_yaml, ros_parameters
+from bike_lean_ros.ros import path_run
 
 NODES = ('plant', 'controller', 'reference')
 TIME_MODES = ('paced', 'lockstep', 'realtime')
@@ -66,6 +67,8 @@ class Monitor:
         self.controller_name = f'{namespace}/controller: tracking'
         self.plant = {}         # the plant's latest diagnostic values, and 'message'
         self.controller = {}    # the controller's
+        self.follower = {}      # the path follower's (bringup --path)
+        self.follower_name = f'{namespace}/path_follower: path'
         node.create_subscription(DiagnosticArray, 'diagnostics', self.on_diagnostics, 100)
 
     def on_diagnostics(self, msg):
@@ -75,6 +78,8 @@ class Monitor:
                 self.plant = values
             elif status.name == self.controller_name:
                 self.controller = values
+            elif status.name == self.follower_name:
+                self.follower = values
 
     def sim_time(self):
         """Return the plant's simulation time [s] (0 before it reported)."""
@@ -126,7 +131,10 @@ class Monitor:
             f'  peak torques        {_value(c, "peak rider lean torque [N m]"):10.3f} N m '
             f'rider lean, {_value(c, "peak rear wheel torque [N m]"):.3f} N m rear wheel',
             f'  zero-torque ticks   {p.get("zero-torque ticks", "0"):>10}  (late ticks '
-            f'{p.get("late ticks", "0")}, re-sent states {p.get("re-sent states", "0")})'])
+            f'{p.get("late ticks", "0")}, re-sent states {p.get("re-sent states", "0")})']
+            + ([f'  peak steer torque   {_value(c, "peak steer torque [N m]"):10.3f} N m']
+               if _value(c, 'peak steer torque [N m]') else [])
+            + ([path_run.summary_line(self.follower)] if self.follower else []))
 
 
 def _value(values, key):
@@ -180,6 +188,12 @@ def build_parser():
     parser.add_argument('--record', metavar='PATH', default='',
                         help='also record every topic into a rosbag2 bag (MCAP) at PATH, '
                         'which must not exist')
+    parser.add_argument('--controller', metavar='MODE', default='',
+                        help='controller mode: lqr, lqi, scheduled, lean_steer or steer '
+                        "(default: controller.yaml's; lean_steer with --path)")
+    parser.add_argument('--path', metavar='FILE', default='',
+                        help='follow this path file (config/paths/*.yaml): the path_follower '
+                        'node in place of the reference node, the path published on `path`')
     parser.add_argument('--no-reference', action='store_true',
                         help='do not start the reference node (e.g. for bike-lean replay)')
     parser.add_argument('--fail-on-fall', action='store_true',
@@ -196,8 +210,9 @@ def check_arguments(args):
     from bike_lean_ros.control import config
     from bike_lean_ros.model.parameters import BicycleParameters
     bicycle = BicycleParameters.from_yaml(params_dir / 'bicycle.yaml')
+    rate = config.defaults()['rate']
     if (params_dir / 'controller.yaml').is_file():
-        config.load(params_dir / 'controller.yaml')
+        rate = config.load(params_dir / 'controller.yaml')['rate']
     for node in ('plant', 'reference'):
         path = params_dir / f'{node}.yaml'
         if path.is_file():       # the node checks its values; here, that the file reads
@@ -206,6 +221,11 @@ def check_arguments(args):
         from bike_lean_ros.control import scenario
         scenario.load(args.scenario, bicycle['rR'])
         args.scenario = str(pathlib.Path(args.scenario).resolve())
+    if args.controller and args.controller not in config.MODES:
+        raise ParameterError(f'--controller: expected one of {", ".join(config.MODES)}, got '
+                             f'{args.controller[:200]!r}')
+    if args.path:
+        path_run.check(args, rate)
     if args.duration is not None and not (0 < args.duration <= limits.MAX_DURATION):
         raise ParameterError(f'--duration: expected a number of seconds in (0, '
                              f'{limits.MAX_DURATION:g}], got {args.duration}')
@@ -236,6 +256,8 @@ def check_arguments(args):
 class Graph:
     """The nodes of one run, in this process or in processes of their own."""
 
+    path_publisher = None     # bringup --path: the latched publisher of the path
+
     def __init__(self, args, params_dir):
         self.args = args
         self.params_dir = params_dir
@@ -245,6 +267,8 @@ class Graph:
 
     def node_list(self):
         args = self.args
+        if args.path:
+            return ('plant', 'controller', 'path_follower')
         return tuple(n for n in NODES if not (n == 'reference' and args.no_reference))
 
     def extra(self, node):
@@ -254,10 +278,12 @@ class Graph:
             # The reference node follows the clock; in lockstep without it, whoever sends
             # the stamped references does (bike-lean replay). The recorder has two clock
             # subscriptions: its own and its use_sim_time's.
-            references = not args.no_reference or args.mode == 'lockstep'
+            references = not args.path and (not args.no_reference or args.mode == 'lockstep')
             clocks = (1 if references else 0) + (2 if args.record else 0)
             extra = ['-p', f'start_subscribers:={1 + bool(args.record)}',
                      '-p', f'start_clock_subscribers:={clocks}']
+            if args.path:
+                extra += path_run.plant_arguments(args)
             if args.duration is not None:
                 extra += ['-p', f'end_time:={float(args.duration)}']
             return extra
@@ -266,7 +292,9 @@ class Graph:
             if args.mode == 'lockstep' and not args.no_reference:
                 waits.append('reference')
             return ['-p', f'path:={args.record}', '-p', f'wait_for:={",".join(waits)}']
-        return []
+        if node in ('controller', 'path_follower') and args.path:
+            return path_run.node_arguments(node, args)
+        return ['-p', f'mode:={args.controller}'] if args.controller else []
 
     def start(self):
         """Start the recorder and the nodes; build the monitor (and the nodes, if here)."""
@@ -288,13 +316,15 @@ class Graph:
         monitor = rclpy.create_node('bringup_monitor', context=self.context)
         self.monitor = Monitor(monitor)
         self.executor.add_node(monitor)
+        if args.path:
+            self.path_publisher = path_run.publish_path(monitor, args.path_data)
 
     def build(self, node):
         """Build one node in this process, with its own arguments (a component)."""
         import importlib
         module = importlib.import_module(f'bike_lean_ros.ros.nodes.{node}')
         node_class = {'plant': 'PlantNode', 'controller': 'ControllerNode',
-                      'reference': 'ReferenceNode'}[node]
+                      'reference': 'ReferenceNode', 'path_follower': 'PathFollowerNode'}[node]
         built = getattr(module, node_class)(
             context=self.context, cli_args=node_arguments(
                 node, self.params_dir, self.args.mode, self.args.scenario, self.extra(node)))

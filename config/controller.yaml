@@ -13,6 +13,8 @@
     reference_model: true              # lean_steer: steps through its reference model
     reference_time_constant: 0.8       # lean_steer: each of the two lags of the reference [s]
     reference_model_rider_lean_weight: 20.0  # lean_steer: rider lean weight of its model
+    integral_action: false             # lean_steer, steer: lqi's integral action too
+    gain_schedule: false               # lean_steer (no reference model), steer: scheduled
     integral_weights: [100000.0, 1000.0] # lqi: weights of the integrated output errors
     integral_limit: [0.02, 0.2]        # lqi anti-windup bound of each integral [rad]
     schedule_speeds: [1.0, 10.0, 91.0] # scheduled: grid of design speeds [m/s], points

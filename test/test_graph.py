@@ -222,7 +222,7 @@ def test_bad_torque_commands_are_ignored_and_stale_commands_give_zero_torque(gra
     for names_, efforts in ((['rider_lean', 'wheel'], [1.0, 2.0]),
                             (['rider_lean', 'rear_wheel'], [1.0]),
                             (['rider_lean', 'rear_wheel'], [math.nan, 0.0]),
-                            (['rider_lean', 'rear_wheel', 'steer'], [0.0, 0.0, 0.0])):
+                            (['rider_lean', 'steer'], [0.0, 0.0])):   # no mode's set
         stand_in.send(names_, efforts, 0)
     assert graph.spin(10, until=lambda: recorder.diagnostics
                       and recorder.value('rejected commands') == '4'), graph.log('plant')

@@ -61,6 +61,13 @@ SETTINGS = (
     Setting('reference_model_rider_lean_weight', 20.0,
             'lean_steer: weight of the rider lean angle in the reference model [1/rad^2]',
             low=0.0, high=1e8),
+    Setting('integral_action', False,
+            'lean_steer, steer: add the integral action of lqi on the output errors '
+            '(integral_weights, integral_limit); with the reference model, on the errors '
+            "from the model's outputs"),
+    Setting('gain_schedule', False,
+            'lean_steer (without its reference model), steer: gains designed over '
+            'schedule_speeds and interpolated at the measured speed, as scheduled'),
     Setting('integral_weights', [100000.0, 1000.0],
             'lqi: weights of the integrated yaw-rate and wheel-rate errors', length=2,
             low=1e-2, high=1e9),
@@ -164,6 +171,12 @@ def validate(values, source='<controller settings>'):
     if points > MAX_SCHEDULE_POINTS:
         raise ParameterError(f'{source}: schedule_speeds: at most {MAX_SCHEDULE_POINTS} '
                              f'points, got {points:g}')
+    if out['integral_action'] and out['gain_schedule']:
+        raise ParameterError(f'{source}: integral_action and gain_schedule: give one (the '
+                             'integral gains are designed at one speed)')
+    if out['gain_schedule'] and out['reference_model'] and out['mode'] == 'lean_steer':
+        raise ParameterError(f"{source}: gain_schedule: lean_steer's reference model is "
+                             'designed at one speed; set reference_model: false to schedule')
     if not out['speed_range'][0] < out['speed_range'][1]:
         raise ParameterError(f'{source}: speed_range: expected [low, high] with low < high, '
                              f'got {quote(out["speed_range"])}')

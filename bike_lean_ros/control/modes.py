@@ -34,7 +34,7 @@ REFERENCE_MODEL_TORQUE_SCALE = 1e-6
 MODE_INPUTS = {
     'lqr': names.INPUTS, 'lqi': names.INPUTS, 'scheduled': names.INPUTS,
     'lean_steer': names.ALL_INPUTS,
-    'steer': ('rear_wheel_torque', 'steer_torque'),
+    'steer': names.STEER_INPUTS,
 }
 
 
@@ -99,36 +99,65 @@ class LQR:
         return u if self.actuator is None else self.actuator(u)
 
 
+class Integral:
+    """Integral states xi' = error on both outputs, clamped against windup (lqi's action)."""
+
+    def __init__(self, gain, period, limit):
+        self.gain = gain
+        self.period = period
+        self.limit = np.asarray(limit, dtype=float)
+        self.state = np.zeros(2)
+
+    def reset(self):
+        """Forget the integrated errors."""
+        self.state = np.zeros(2)
+
+    def __call__(self, u, error, limits=None):
+        """Return u - K_i xi and integrate `error` over one period (not deeper into limits)."""
+        u = u - self.gain @ self.state
+        step = self.period * error
+        if limits is not None:
+            # Conditional integration: while a torque saturates, do not integrate further
+            # in the direction that drives it deeper into the limit.
+            saturated = np.abs(u) >= limits
+            push = -(self.gain @ step)
+            deeper = saturated & (np.sign(push) == np.sign(u))
+            if deeper.any():
+                step = step * 0.0
+        self.state = np.clip(self.state + step, -self.limit, self.limit)
+        return u
+
+
 class LQI(LQR):
     """LQR with integral states xi' = z - r on both outputs, clamped against windup."""
 
     mode = 'lqi'
 
-    def __init__(self, gains, integral_gain, period, integral_limit, actuator=None):
+    def __init__(self, gains, integral_gain, period, integral_limit, actuator=None,
+                 mode=None):
         super().__init__(gains, actuator)
+        self.mode = mode or self.mode     # lqi, or a steer mode with integral action
+        self.integral_action = Integral(integral_gain, period, integral_limit)
         self.integral_gain = integral_gain
-        self.period = period
-        self.limit = np.asarray(integral_limit, dtype=float)
-        self.integral = np.zeros(2)
+
+    @property
+    def integral(self):
+        """Return the integrated output errors [rad]."""
+        return self.integral_action.state
 
     def reset(self):
         """Forget the integrated errors and the actuator's state."""
         super().reset()
-        self.integral = np.zeros(2)
+        self.integral_action.reset()
+
+    def _limits(self):
+        """Return the saturation of the designed torques (None without an actuator)."""
+        if self.actuator is None:
+            return None
+        return self.actuator.limits if self._rows is None else self.actuator.limits[self._rows]
 
     def _law(self, x, z, r):
-        u = super()._law(x, z, r) - self.integral_gain @ self.integral
-        step = self.period * (z - r)
-        if self.actuator is not None:
-            # Conditional integration: while a torque saturates, do not integrate further
-            # in the direction that drives it deeper into the limit.
-            saturated = np.abs(u) >= self.actuator.limits
-            push = -(self.integral_gain @ step)
-            deeper = saturated & (np.sign(push) == np.sign(u))
-            if deeper.any():
-                step = step * 0.0
-        self.integral = np.clip(self.integral + step, -self.limit, self.limit)
-        return u
+        return self.integral_action(super()._law(x, z, r), z - r, self._limits())
 
 
 class Scheduled(LQR):
@@ -136,8 +165,9 @@ class Scheduled(LQR):
 
     mode = 'scheduled'
 
-    def __init__(self, schedule, rear_wheel_radius, actuator=None):
+    def __init__(self, schedule, rear_wheel_radius, actuator=None, mode=None):
         super().__init__(schedule[0], actuator)
+        self.mode = mode or self.mode     # scheduled, or a steer mode with a schedule
         self.speeds = np.array([g.speed for g in schedule])
         self.k = np.stack([g.K for g in schedule])
         self.feedforwards = np.stack([g.feedforward for g in schedule])
@@ -181,10 +211,16 @@ class LeanSteer(LQR):
     mode = 'lean_steer'
 
     def __init__(self, gains, model_gains, linear_model, period, time_constant,
-                 actuator=None):
+                 actuator=None, integral=None):
         super().__init__(gains, actuator)
         self.model_gains = model_gains
         self.model_state = None     # set at the first reference after a reset
+        # Integral action (an `Integral`, or None): on z - G x_m with the reference model
+        # (it acts on what the model does not predict, not on the model's own transient),
+        # else on z - r as lqi.
+        self.integral_action = integral
+        self.integral_gain = None if integral is None else integral.gain
+        self._outputs = linear_model.G
         if model_gains is None:
             return      # no reference model: the law of lqr, u = -K x + (K F + N) r
         from scipy import linalg
@@ -205,13 +241,23 @@ class LeanSteer(LQR):
         self._n, self._p = n, p
 
     def reset(self):
-        """Forget the reference model's state and the actuator's."""
+        """Forget the reference model's state, the integrated errors and the actuator's."""
         super().reset()
         self.model_state = None
+        if self.integral_action is not None:
+            self.integral_action.reset()
 
     def _law(self, x, z, r):
+        u, z_model = self._feedback(x, r)
+        if self.integral_action is None:
+            return u
+        limits = None if self.actuator is None else self.actuator.limits
+        return self.integral_action(u, z - z_model, limits)
+
+    def _feedback(self, x, r):
+        """Return (u, the outputs z follows): around the reference model, or as lqr."""
         if self.model_gains is None:
-            return super()._law(x, z, r)
+            return super()._law(x, None, r), r
         n, p = self._n, self._p
         if self.model_state is None:
             # Start in the model's steady state of the first reference.
@@ -220,7 +266,7 @@ class LeanSteer(LQR):
         u_model = (-self.model_gains.K @ x_model
                    + self._model_feedforward @ self.model_state[n:n + p])
         self.model_state = self._transition @ self.model_state + self._input @ r
-        return u_model - self.gains.K @ (x - x_model)
+        return u_model - self.gains.K @ (x - x_model), self._outputs @ x_model
 
 
 class Steer(LQR):
@@ -229,11 +275,12 @@ class Steer(LQR):
     mode = 'steer'
 
 
-def design_schedule(model, settings):
+def design_schedule(model, settings, mode='scheduled'):
     """LQR gains on the grid of settings['schedule_speeds'] (first, last, points)."""
     first, last, points = settings['schedule_speeds']
-    return [design_lqr(linear.linearize(model, v), settings['output_weights'],
-                       settings['input_weights'])
+    weights = (settings['input_weights'] if mode == 'scheduled'
+               else input_weights(settings, mode))
+    return [design_lqr(linear_model(model, v, mode), settings['output_weights'], weights)
             for v in np.linspace(first, last, int(points))]
 
 
@@ -278,17 +325,39 @@ def build(model, settings, mode=None):
     if mode == 'lqr':
         return LQR(design_lqr(lm, settings['output_weights'], settings['input_weights']),
                    actuator)
-    if mode == 'steer':
-        return Steer(design_lqr(linear_model(model, settings['design_speed'], mode),
-                                settings['output_weights'], input_weights(settings, mode)),
-                     actuator)
-    if mode == 'lean_steer':
-        lm = linear_model(model, settings['design_speed'], mode)
-        weights = input_weights(settings, mode)
+    return build_steer_mode(model, settings, mode, actuator)
+
+
+def build_steer_mode(model, settings, mode, actuator=None):
+    """
+    Build `lean_steer` or `steer`, with lqi's integral action or the gain schedule if set.
+
+    `gain_schedule`: the gains of `scheduled` over schedule_speeds with the mode's torques
+    (lean_steer only without its reference model, which is designed at one speed).
+    `integral_action`: integral states on the output errors (lean_steer's reference model:
+    on z - G x_m, the errors from the outputs the model predicts), designed with the lqi
+    weights as one LQR.
+    """
+    period = 1.0 / settings['rate']
+    if settings['gain_schedule']:
+        return Scheduled(design_schedule(model, settings, mode), model.parameters['rR'],
+                         actuator, mode=mode)
+    lm = linear_model(model, settings['design_speed'], mode)
+    weights = input_weights(settings, mode)
+    integral = None
+    if settings['integral_action']:
+        gains, integral_gain = design_lqi(lm, settings['output_weights'], weights,
+                                          settings['integral_weights'])
+        integral = Integral(integral_gain, period, settings['integral_limit'])
+    else:
         gains = design_lqr(lm, settings['output_weights'], weights)
-        model_gains = None if not settings['reference_model'] else design_lqr(
-            lm, settings['output_weights'], [REFERENCE_MODEL_TORQUE_SCALE * w for w in weights],
-            state_weights={'rider_lean': settings['reference_model_rider_lean_weight']})
-        return LeanSteer(gains, model_gains, lm, period, settings['reference_time_constant'],
-                         actuator)
-    raise ValueError(f'unknown controller mode {mode!r}')
+    if mode == 'steer':
+        if integral is None:
+            return Steer(gains, actuator)
+        return LQI(gains, integral.gain, period, settings['integral_limit'], actuator,
+                   mode='steer')
+    model_gains = None if not settings['reference_model'] else design_lqr(
+        lm, settings['output_weights'], [REFERENCE_MODEL_TORQUE_SCALE * w for w in weights],
+        state_weights={'rider_lean': settings['reference_model_rider_lean_weight']})
+    return LeanSteer(gains, model_gains, lm, period, settings['reference_time_constant'],
+                     actuator, integral)

@@ -16,7 +16,9 @@ spacing); points no further apart than MAX_SPACING; the speed within the bounds 
 speed reference; every turn wide enough for the speed: the tightest radius (the circle
 through three neighbouring points) at least speed^2 / MAX_LATERAL_ACCELERATION (the
 controller's clamp of yaw-rate references: 3 m/s^2, about 17 degrees of lean), so that
-the yaw rate the path asks for, speed / radius, is one the controller accepts.
+the yaw rate the path asks for, speed / radius, is one the controller accepts. The arc
+length used is the polyline's own (the file's s is checked against it); `from_points`
+makes the same Path of points alone (a nav_msgs/Path).
 
 `python -m bike_lean_ros.control.path --out config/paths` writes the project's paths: a
 circle, a figure-eight and a double lane change after ISO 3888-1, each with a straight
@@ -137,6 +139,9 @@ def parse(data, source='<path>'):
         raise ParameterError(f'{source}: points[{i}]: arc length step {ds[i - 1]:.6g} m '
                              f'but the points are {gaps[i - 1]:.6g} m apart: s must be the '
                              'length along the path')
+    # The arc length used is the polyline's own, which the file's s was checked against: a
+    # path that comes as points only (a nav_msgs/Path, `from_points`) is then the same path.
+    s = s[0] + np.concatenate([[0.0], np.cumsum(gaps)])
     path = Path(s, x, y, float(speed), source, str(data.get('description', '')))
     tightest = speed ** 2 / MAX_LATERAL_ACCELERATION
     radii = _circumradii(x, y)
@@ -147,6 +152,19 @@ def parse(data, source='<path>'):
             f'{speed:g} m/s: at least {tightest:.4g} m (speed^2 / '
             f'{MAX_LATERAL_ACCELERATION:g} m/s^2 lateral acceleration)')
     return path
+
+
+def from_points(x, y, speed, source='<path>'):
+    """
+    Return the checked Path through points x, y [m] (benchmark axes) ridden at `speed`.
+
+    The checks of a path file (`parse`) with the arc length of the points themselves: a
+    repeated point is an arc length that does not increase; ParameterError names `source`.
+    """
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    with np.errstate(invalid='ignore'):
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
+    return parse({'speed': speed, 'points': np.column_stack([s, x, y]).tolist()}, source)
 
 
 def load(path):

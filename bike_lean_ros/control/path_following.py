@@ -108,8 +108,7 @@ class PathFollower:
 
     def initial_state(self):
         """Return the initial state values (names.FULL_STATES): on the path's start, upright."""
-        return {'x': float(self.path.x[0]), 'y': float(self.path.y[0]),
-                'yaw': float(self.heading[0]), 'rear_wheel_rate': -self.path.speed / self.radius}
+        return start_state(self.path, self.radius)
 
     def _nearest(self, x, y):
         """Return (segment index, fraction along it) of the nearest point of the path."""
@@ -143,6 +142,42 @@ class PathFollower:
         self.integral = min(max(self.integral + self.period * cross_track, -INTEGRAL_LIMIT),
                             INTEGRAL_LIMIT)
         return yaw_rate, -p.speed / self.radius
+
+
+def start_state(path, rear_wheel_radius):
+    """Return the state values (names.FULL_STATES) on a path's first point, upright, at speed."""
+    return {'x': float(path.x[0]), 'y': float(path.y[0]), 'yaw': float(path.heading[0]),
+            'rear_wheel_rate': -path.speed / rear_wheel_radius}
+
+
+@dataclass
+class PathTracking:
+    """
+    Running figures of a path run, as `sim.path_loop.PathRun.summary` gives them at its end.
+
+    RMS and maximum cross-track error [m] over the ticks until the path's end was passed
+    (that tick included; every tick while it has not been), and the completion time [s].
+    """
+
+    ticks: int = 0
+    squared_cross_track: float = 0.0   # [m^2] summed
+    max_cross_track: float = 0.0       # [m]
+    completion_time: float = None      # [s] None while not completed
+
+    def update(self, time, errors):
+        """Add the Errors of the tick at `time` [s]."""
+        if self.completion_time is not None:
+            return
+        self.ticks += 1
+        self.squared_cross_track += errors.cross_track * errors.cross_track
+        self.max_cross_track = max(self.max_cross_track, abs(errors.cross_track))
+        if errors.completed:
+            self.completion_time = time
+
+    @property
+    def rms_cross_track(self):
+        """Return the RMS cross-track error [m] (NaN before any tick)."""
+        return math.sqrt(self.squared_cross_track / self.ticks) if self.ticks else math.nan
 
 
 PATH_COLUMNS = ('cross_track_error', 'heading_error')

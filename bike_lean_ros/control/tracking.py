@@ -19,6 +19,7 @@ class Tracking:
     final_yaw_rate_error: float = math.nan  # [rad/s] yaw rate - its reference, last tick
     peak_rider_lean_torque: float = 0.0     # [N m] largest |torque| commanded
     peak_rear_wheel_torque: float = 0.0     # [N m]
+    peak_steer_torque: float = 0.0          # [N m] (0 in the modes without it)
     yaw_rate: float = math.nan              # [rad/s] of the last tick
     yaw_rate_ref: float = math.nan          # [rad/s]
     rear_wheel_rate: float = math.nan       # [rad/s]
@@ -32,6 +33,8 @@ class Tracking:
         self.final_yaw_rate_error = error
         self.peak_rider_lean_torque = max(self.peak_rider_lean_torque, abs(torques[0]))
         self.peak_rear_wheel_torque = max(self.peak_rear_wheel_torque, abs(torques[1]))
+        if len(torques) > 2:
+            self.peak_steer_torque = max(self.peak_steer_torque, abs(torques[2]))
         self.yaw_rate, self.rear_wheel_rate = yaw_rate, rear_wheel_rate
         self.yaw_rate_ref, self.rear_wheel_rate_ref = reference[0], reference[1]
 
@@ -46,8 +49,8 @@ def of_run(run):
     tracking = Tracking()
     columns = [run.column(name) for name in (
         'yaw_rate', 'rear_wheel_rate', 'yaw_rate_ref', 'rear_wheel_rate_ref',
-        'rider_lean_torque', 'rear_wheel_torque')]
-    for yaw, wheel, yaw_ref, wheel_ref, rider, rear in zip(*columns):
+        'rider_lean_torque', 'rear_wheel_torque', 'steer_torque')]
+    for yaw, wheel, yaw_ref, wheel_ref, rider, rear, steer in zip(*columns):
         tracking.update(float(yaw), float(wheel), (float(yaw_ref), float(wheel_ref)),
-                        (float(rider), float(rear)))
+                        (float(rider), float(rear), float(steer)))
     return tracking

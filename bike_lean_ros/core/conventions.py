@@ -27,8 +27,12 @@ import math
 # Joint names on joint_states and the sign that takes the model's angle to the ROS joint.
 JOINT_SIGNS = {'steer': -1.0, 'rider_lean': 1.0, 'rear_wheel': -1.0, 'front_wheel': -1.0}
 JOINTS = tuple(JOINT_SIGNS)
-# The two torque inputs as joints of torque_cmd, in names.INPUTS order.
+# The torque inputs as joints of torque_cmd: the paper's two in names.INPUTS order, and all
+# three in names.ALL_INPUTS order (the steer torque acts about the steer joint). An effort
+# takes the sign of its joint's angle: a positive benchmark steer torque (steering right) is
+# a negative effort on the ROS steer joint, whose axis points up.
 TORQUE_JOINTS = ('rider_lean', 'rear_wheel')
+ALL_TORQUE_JOINTS = TORQUE_JOINTS + ('steer',)
 YAW_SIGN = -1.0
 
 

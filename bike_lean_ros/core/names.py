@@ -43,6 +43,12 @@ ALL_INPUTS = INPUTS + (
                           # steer direction [N m]
 )
 
+# The torques of the steer mode: the rider's hinge passive (no rider lean torque).
+STEER_INPUTS = ('rear_wheel_torque', 'steer_torque')
+# The sets of torques a controller drives (and torque_cmd may carry): the paper's two, all
+# three, or the steer mode's.
+INPUT_SETS = (INPUTS, ALL_INPUTS, STEER_INPUTS)
+
 OUTPUTS = (
     'yaw_rate',         # psi_dot [rad/s]
     'rear_wheel_rate',  # theta_R_dot [rad/s]

@@ -21,6 +21,7 @@ EXECUTABLES = {
     'plant': 'bike_lean_ros.ros.nodes.plant:main',
     'controller': 'bike_lean_ros.ros.nodes.controller:main',
     'reference': 'bike_lean_ros.ros.nodes.reference:main',
+    'path_follower': 'bike_lean_ros.ros.nodes.path_follower:main',
     'recorder': 'bike_lean_ros.ros.nodes.recorder:main',
     'bringup': 'bike_lean_ros.bringup:main',
 }

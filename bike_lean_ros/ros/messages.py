@@ -77,7 +77,11 @@ def new_joint_state():
 
 
 def fill_joint_state(msg, stamp, state, rates, torques):
-    """Fill the plant's JointState of steer, rider_lean, rear_wheel, front_wheel in place."""
+    """
+    Fill the plant's JointState of steer, rider_lean, rear_wheel, front_wheel in place.
+
+    The efforts are the torques applied (two, or three with the steer torque; model order).
+    """
     signs = conventions.JOINT_SIGNS   # the joints in conventions.JOINTS order
     msg.header.stamp = stamp
     msg.position = [signs['steer'] * float(state[S['steer']]),
@@ -88,7 +92,8 @@ def fill_joint_state(msg, stamp, state, rates, torques):
                     signs['rider_lean'] * float(state[S['rider_lean_rate']]),
                     signs['rear_wheel'] * float(state[S['rear_wheel_rate']]),
                     signs['front_wheel'] * float(rates[C['front_wheel_angle']])]
-    msg.effort = [0.0, signs['rider_lean'] * float(torques[0]),
+    steer = float(torques[names.INPUT_INDEX['steer_torque']]) if len(torques) > 2 else 0.0
+    msg.effort = [signs['steer'] * steer, signs['rider_lean'] * float(torques[0]),
                   signs['rear_wheel'] * float(torques[1]), 0.0]
     return msg
 
@@ -155,25 +160,43 @@ def model_state_from_messages(joint_state, odometry):
     return np.array(x), np.array(z)
 
 
-def torque_message(stamp, torques):
-    """Build the torque_cmd sensor_msgs/JointState of the two torques [N m], ROS signs."""
+def torque_message(stamp, torques, inputs=names.INPUTS):
+    """
+    Build the torque_cmd sensor_msgs/JointState of a law's torques [N m], ROS signs.
+
+    `torques` are in names.ALL_INPUTS order (two: the paper's, or three); `inputs` names the
+    ones the law drives (control.modes.MODE_INPUTS), which become the message's joints.
+    """
     msg = JointState()
     msg.header.stamp = stamp
-    msg.name = list(conventions.TORQUE_JOINTS)
-    msg.effort = [conventions.JOINT_SIGNS[j] * float(t)
-                  for j, t in zip(conventions.TORQUE_JOINTS, torques)]
+    joints = [conventions.ALL_TORQUE_JOINTS[names.INPUT_INDEX[i]] for i in inputs]
+    msg.name = joints
+    msg.effort = [conventions.JOINT_SIGNS[j] * float(torques[names.INPUT_INDEX[i]])
+                  for i, j in zip(inputs, joints)]
     return msg
 
 
+# The joint sets a torque_cmd may name: the torques of a controller (names.INPUT_SETS).
+ACCEPTED_TORQUE_JOINTS = sorted(tuple(sorted(conventions.ALL_TORQUE_JOINTS[
+    names.INPUT_INDEX[i]] for i in inputs)) for inputs in names.INPUT_SETS)
+
+
 def torques_from_message(msg):
-    """Return the model torques of a torque_cmd; BadMessage says what is wrong with it."""
+    """
+    Return the model torques of a torque_cmd; BadMessage says what is wrong with it.
+
+    Two efforts (rider_lean, rear_wheel: the paper's) give the two torques of names.INPUTS;
+    a set with the steer effort (rider_lean, rear_wheel, steer; or rear_wheel, steer, the
+    rider's hinge passive) gives the three of names.ALL_INPUTS, a joint not named zero.
+    """
     if len(msg.effort) != len(msg.name):
         raise BadMessage('length', f'{len(msg.name)} names but {len(msg.effort)} efforts')
-    if sorted(msg.name) != sorted(conventions.TORQUE_JOINTS):
-        raise BadMessage('names', f'joint names {list(msg.name)}, expected exactly '
-                         f'{list(conventions.TORQUE_JOINTS)}')
+    if tuple(sorted(msg.name)) not in ACCEPTED_TORQUE_JOINTS:
+        raise BadMessage('names', f'joint names {list(msg.name)}, expected one of '
+                         f'{[list(s) for s in ACCEPTED_TORQUE_JOINTS]}')
     efforts = dict(zip(msg.name, msg.effort))
     if not all(math.isfinite(v) for v in efforts.values()):
         raise BadMessage('non-finite', f'non-finite effort {list(msg.effort)}')
-    return np.array([conventions.JOINT_SIGNS[j] * efforts[j]
-                     for j in conventions.TORQUE_JOINTS])
+    joints = (conventions.TORQUE_JOINTS if 'steer' not in efforts
+              else conventions.ALL_TORQUE_JOINTS)
+    return np.array([conventions.JOINT_SIGNS[j] * efforts.get(j, 0.0) for j in joints])

@@ -5,7 +5,8 @@ Inputs: joint_states and odom (a state is complete when both carry the same stam
 references from yaw_rate_ref and speed_ref (std_msgs/Float64, rad/s REP 103 and m/s),
 cmd_vel (geometry_msgs/Twist: linear.x speed, angular.z yaw rate) and, in lockstep, the
 reference node's stamped `reference` (geometry_msgs/TwistStamped). Output: torque_cmd
-(sensor_msgs/JointState, names rider_lean and rear_wheel, efforts in N m) stamped with the
+(sensor_msgs/JointState, efforts in N m: rider_lean and rear_wheel, and steer in the modes
+with the steer torque: lean_steer all three, steer rear_wheel and steer) stamped with the
 state it answers. It answers every new state once, at once (the plant publishes one per
 control period); in lockstep only after the stamped reference of that tick has arrived,
 otherwise with the latest reference. It needs no clock: stamps come with the states.
@@ -104,12 +105,6 @@ class ControllerNode(Node):
     def design(self, values):
         """Return (settings, law, envelope); ParameterError says what is wrong."""
         settings = config.validate(values, node_parameters.where(self))
-        if modes.MODE_INPUTS[settings['mode']] != names.INPUTS:
-            # torque_cmd carries the two torques of names.INPUTS only (issue 12, step 4).
-            raise ParameterError(f'{node_parameters.where(self)}: mode: {settings["mode"]} '
-                                 'needs the steer torque, which torque_cmd does not carry yet; '
-                                 'the ROS graph runs lqr, lqi and scheduled (bike-lean '
-                                 'simulate runs every mode)')
         try:
             law = modes.build(self.model, settings)
             return settings, law, references.envelope(self.model, law, settings)
@@ -268,7 +263,7 @@ class ControllerNode(Node):
         self.last_stamp = stamp
         self.pending = None
         self.last_command = messages.torque_message(messages.stamp_from_nanoseconds(stamp),
-                                                    torques)
+                                                    torques, modes.MODE_INPUTS[self.law.mode])
         self.torque_pub.publish(self.last_command)
         self.tracking.update(float(z[0]), float(z[1]), reference, torques)
 
@@ -296,7 +291,8 @@ class ControllerNode(Node):
             ('final yaw-rate error [rad/s]', f'{sign * t.final_yaw_rate_error:.9f}'),
             ('RMS yaw-rate error [rad/s]', f'{t.rms_yaw_rate_error:.9f}'),
             ('peak rider lean torque [N m]', f'{t.peak_rider_lean_torque:.6f}'),
-            ('peak rear wheel torque [N m]', f'{t.peak_rear_wheel_torque:.6f}'))]
+            ('peak rear wheel torque [N m]', f'{t.peak_rear_wheel_torque:.6f}'),
+            ('peak steer torque [N m]', f'{t.peak_steer_torque:.6f}'))]
         msg = DiagnosticArray(status=[status])
         if self.last_stamp is not None:
             msg.header.stamp = messages.stamp_from_nanoseconds(self.last_stamp)

@@ -64,10 +64,8 @@ class PlantNode(Node):
         self.settings = self._declare_settings()
         self.model = Bicycle(parameters)
         self.warn = node_parameters.Warnings(self.get_logger())
-        play = scenario.load(self.settings['scenario']
-                             or paths.config_file('scenarios/paper.yaml'),
-                             parameters['rR'])
-        self.plant = sim.Plant(self.model, sim.initial_state(self.model, play.initial),
+        start = sim.initial_state(self.model, self._initial(parameters))
+        self.plant = sim.Plant(self.model, start,
                                lean_limit=self.settings['lean_limit'],
                                rider_lean_limit=self.settings['rider_lean_limit'])
         self.kinematics = None       # (q, rates) of the last state whose pitch was found
@@ -75,7 +73,7 @@ class PlantNode(Node):
         self.dt_ns = round(1e9 / rate)
         self.end_ns = round(self.settings['end_time'] * 1e9)
         self.tick = 0
-        self.applied = np.zeros(2)
+        self.applied = np.zeros(2)   # the torques of the last step (2, or 3 with steer)
         self.command = None          # (stamp ns, torques) of the latest valid command
         self.started = False         # the controller and the subscribers are there
         self.commanded = False       # a command has arrived since the start
@@ -109,6 +107,16 @@ class PlantNode(Node):
         if self.plant.check_start():     # past a limit, or no pitch grounds the front wheel
             self.report_fall()
 
+    def _initial(self, parameters):
+        """Return the initial state values: a path's start, or the scenario's initial state."""
+        if self.settings['path']:
+            from bike_lean_ros.control import path, path_following
+            return path_following.start_state(path.load(self.settings['path']),
+                                              parameters['rR'])
+        return scenario.load(self.settings['scenario']
+                             or paths.config_file('scenarios/paper.yaml'),
+                             parameters['rR']).initial
+
     def _declare_settings(self):
         d = node_parameters.declare
         values = {
@@ -123,11 +131,17 @@ class PlantNode(Node):
                                 'command before the plant applies zero torque (live)'),
             'scenario': d(self, 'scenario', '', 'scenario file whose initial state starts '
                           'the run (empty: config/scenarios/paper.yaml)', read_only=True),
+            'path': d(self, 'path', '', 'path file (config/paths) whose first point starts '
+                      "the run, upright at its speed, in place of the scenario's initial "
+                      'state (empty: none)', read_only=True),
             'end_time': d(self, 'end_time', 0.0, 'simulated time [s] at which the plant '
                           'stops advancing (0: never)', read_only=True),
             'start_subscribers': d(self, 'start_subscribers', 1, 'joint_states and odom '
                                    'subscribers to wait for before the first tick',
                                    read_only=True),
+            'start_odom_subscribers': d(self, 'start_odom_subscribers', 0, 'odom '
+                                        'subscribers to wait for before the first tick (a '
+                                        'path follower too)', read_only=True),
             'start_clock_subscribers': d(self, 'start_clock_subscribers', 0, 'clock '
                                          'subscribers to wait for before the first tick',
                                          read_only=True),
@@ -144,7 +158,8 @@ class PlantNode(Node):
             check_positive(source, name, values[name])
         for name in ('watchdog_ticks', 'start_subscribers'):
             check_count(source, name, values[name], 1)
-        check_count(source, 'start_clock_subscribers', values['start_clock_subscribers'], 0)
+        for name in ('start_clock_subscribers', 'start_odom_subscribers'):
+            check_count(source, name, values[name], 0)
         for name in ('end_time', 'start_timeout'):
             if not (math.isfinite(values[name]) and 0.0 <= values[name] <= 1e9):
                 raise ParameterError(f'{source}: {name}: must be a number in [0, 1e9], got '
@@ -190,6 +205,9 @@ class PlantNode(Node):
         have = min(self.count_subscribers('joint_states'), self.count_subscribers('odom'))
         if have < want:
             missing.append(f'{want} joint_states and odom subscribers ({have} so far)')
+        want, have = self.settings['start_odom_subscribers'], self.count_subscribers('odom')
+        if have < want:
+            missing.append(f'{want} odom subscribers ({have} so far)')
         want = self.settings['start_clock_subscribers']
         have = self.count_subscribers('clock')
         if have < want:

@@ -1,0 +1,211 @@
+"""
+The path follower node: yaw-rate and speed references from a path on the ground and odom.
+
+Inputs: `path` (nav_msgs/Path in frame odom, latched: `ros/path_messages.py` says what it
+holds) and `odom` (the plant's). Outputs: yaw_rate_ref [rad/s, REP 103: positive turns left]
+and speed_ref [m/s] (std_msgs/Float64) for every state, and in lockstep the stamped
+`reference` (geometry_msgs/TwistStamped) of that state's tick, which the controller waits
+for. The law is `control.path_following.PathFollower`, the one `bike-lean simulate --path`
+runs (an LQR on cross-track and heading error with the path's curvature previewed, tuned
+for the inner loop's `mode`): it answers odom of tick k with the reference of tick k, as
+the ROS-free loop does, so that a lockstep run equals it.
+
+A path that cannot be used (fewer than three poses, a non-finite value, a repeated point,
+a frame other than odom, a turn too tight for `speed`) is rejected with one warning line
+and the last good path stays. A new path restarts the follower at its first point. A state
+sent again (the plant re-sends a state nobody answered) gets the same answer again; a stamp
+that goes back (the plant restarted) restarts the follower. Its diagnostics (1 Hz wall, and
+when the path's end is passed) carry the cross-track figures of `PathTracking`, which
+bringup's summary prints.
+"""
+
+import math
+import time
+
+from bike_lean_ros.control import config
+from bike_lean_ros.control.path_following import PathFollower, PathTracking
+from bike_lean_ros.core import conventions, limits
+from bike_lean_ros.model.parameters import ParameterError
+from bike_lean_ros.ros import messages, node_parameters, path_messages, runtime
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import TwistStamped
+from nav_msgs.msg import Odometry, Path
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from std_msgs.msg import Float64
+
+DIAGNOSTICS_PERIOD = 1.0   # [s wall]
+
+
+class PathFollowerNode(Node):
+    """ROS shell around `control.path_following.PathFollower`."""
+
+    NAME = 'path_follower'
+
+    def __init__(self, **node_options):
+        super().__init__(self.NAME, **node_options)
+        self.exit_status = None
+        parameters = node_parameters.declare_bicycle_parameters(self)
+        self.radius = parameters['rR']
+        self.time_mode = node_parameters.declare_time_mode(self)
+        self.period = 1.0 / node_parameters.declare_rate(
+            self, 'the follower integrates its cross-track error once a control period')
+        self.mode = node_parameters.declare(
+            self, 'mode', 'lean_steer', "the inner loop's controller mode (controller.yaml), "
+            'which the outer loop is tuned for', read_only=True)
+        if self.mode not in config.MODES:
+            raise ParameterError(f'{node_parameters.where(self)}: mode: expected one of '
+                                 f'{", ".join(config.MODES)}, got {self.mode!r:.200}')
+        self.speed = node_parameters.declare(self, 'speed', 5.0, 'speed [m/s] to ride the '
+                                             'path at (a nav_msgs/Path carries none; live)')
+        self._check_speed(self.speed)
+        self.warn = node_parameters.Warnings(self.get_logger())
+        self.path_msg = None       # the last good path message
+        self.follower = None
+        self.tracking = PathTracking()
+        self.last = None           # (stamp ns, ROS yaw rate) of the last answer
+        self.pending = None        # an odom that came before any path
+        self.rejected = 0
+        self.last_diagnostics = -math.inf
+        self.yaw_pub = messages.quiet_publisher(self, Float64, 'yaw_rate_ref', 10)
+        self.speed_pub = messages.quiet_publisher(self, Float64, 'speed_ref', 10)
+        self.stamped_pub = (messages.quiet_publisher(self, TwistStamped, 'reference')
+                            if self.time_mode == 'lockstep' else None)
+        self.diag_pub = messages.quiet_publisher(self, DiagnosticArray, 'diagnostics', 100)
+        self.create_subscription(Path, 'path', self.on_path, path_messages.LATCHED)
+        messages.quiet_subscription(self, Odometry, 'odom', self.on_odometry, 10)
+        self.create_timer(DIAGNOSTICS_PERIOD, self.publish_diagnostics)
+        self.add_on_set_parameters_callback(self.check_parameters)
+        self.get_logger().info(f'following paths at {self.speed:g} m/s for the {self.mode} '
+                               f'inner loop, {self.time_mode}; waiting for a path')
+
+    def _check_speed(self, speed):
+        if not (math.isfinite(speed) and limits.MIN_SPEED <= speed <= limits.MAX_SPEED):
+            raise ParameterError(f'{node_parameters.where(self)}: speed: must be in '
+                                 f'[{limits.MIN_SPEED:g}, {limits.MAX_SPEED:g}] m/s, got '
+                                 f'{speed!r:.200}')
+
+    def _follower(self, msg, speed):
+        """Return a PathFollower of a path message at `speed`; ParameterError if unusable."""
+        path = path_messages.path_from_message(msg, speed)
+        return PathFollower(path, self.radius, self.period, self.mode)
+
+    def check_parameters(self, parameters):
+        """Take a new speed if it is valid and the current path can be ridden at it."""
+        for parameter in parameters:
+            if parameter.name != 'speed':
+                continue
+            try:
+                speed = node_parameters.as_float(parameter.value, 'speed', 'speed')
+                self._check_speed(speed)
+                follower = (self._follower(self.path_msg, speed) if self.path_msg is not None
+                            else None)
+            except ParameterError as error:
+                return SetParametersResult(successful=False, reason=str(error))
+            self.speed = speed
+            if follower is not None:
+                self._start(follower, f'the path again at {speed:g} m/s')
+        return SetParametersResult(successful=True)
+
+    def on_path(self, msg):
+        """Check a path; follow it from its first point, or keep the last good one."""
+        try:
+            follower = self._follower(msg, self.speed)
+        except ParameterError as error:
+            self.rejected += 1
+            kept = 'the last good path stays' if self.follower else 'no path yet'
+            self.warn('path', f'path ignored: {error}; {kept}')
+            self.publish_diagnostics(force=True)
+            return
+        self.path_msg = msg
+        path = follower.path
+        self._start(follower, f'a path of {len(path.s)} points, {path.length:.1f} m')
+
+    def _start(self, follower, what):
+        self.follower = follower
+        self.tracking = PathTracking()
+        self.last = None
+        self.get_logger().info(f'following {what} at {follower.path.speed:g} m/s')
+        if self.pending is not None:
+            pending, self.pending = self.pending, None
+            self.on_odometry(pending)
+        self.publish_diagnostics(force=True)
+
+    def on_odometry(self, msg):
+        """Answer each new state with the reference of its tick; a re-sent one again."""
+        stamp = messages.nanoseconds_of(msg.header.stamp)
+        if self.follower is None:
+            self.pending = msg
+            self.warn('no path', 'odom: no path to follow yet (publish one on path)')
+            return
+        if self.last is not None and stamp == self.last[0]:
+            self.publish(*self.last)
+            return
+        if self.last is not None and stamp < self.last[0]:
+            self.follower.reset()
+            self.tracking = PathTracking()
+            self.get_logger().info('simulation time went back: the path starts again')
+        p, o = msg.pose.pose.position, msg.pose.pose.orientation
+        yaw, _, _ = conventions.model_angles_from_quaternion((o.x, o.y, o.z, o.w))
+        x, y = p.x, conventions.YAW_SIGN * p.y
+        if not all(math.isfinite(v) for v in (x, y, yaw)):
+            self.warn('state', 'odom ignored: non-finite pose')
+            return
+        yaw_rate, _ = self.follower(x, y, yaw)
+        was_completed = self.tracking.completion_time is not None
+        self.tracking.update(stamp * 1e-9, self.follower.errors)
+        self.last = (stamp, conventions.YAW_SIGN * yaw_rate)
+        self.publish(*self.last)
+        if self.tracking.completion_time is not None and not was_completed:
+            self.publish_diagnostics(force=True)
+
+    def publish(self, stamp, yaw_rate):
+        """Publish the reference of the tick at `stamp` [ns] (REP 103 yaw rate, speed)."""
+        speed = self.follower.path.speed
+        self.yaw_pub.publish(Float64(data=yaw_rate))
+        self.speed_pub.publish(Float64(data=speed))
+        if self.stamped_pub is not None:
+            stamped = TwistStamped()
+            stamped.header.stamp = messages.stamp_from_nanoseconds(stamp)
+            stamped.twist.linear.x = speed
+            stamped.twist.angular.z = yaw_rate
+            self.stamped_pub.publish(stamped)
+
+    def publish_diagnostics(self, force=False):
+        """Publish the path and its cross-track figures once a second, or now if forced."""
+        now = time.monotonic()
+        if not force and now - self.last_diagnostics < 0.5 * DIAGNOSTICS_PERIOD:
+            return
+        self.last_diagnostics = now
+        t, follower = self.tracking, self.follower
+        level, message = ((DiagnosticStatus.WARN, 'waiting for a path') if follower is None
+                          else (DiagnosticStatus.OK, 'completed' if t.completion_time
+                                is not None else 'following'))
+        status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: path',
+                                  hardware_id='bike_lean_ros', level=level, message=message)
+        errors = follower.errors if follower else None
+        sign = conventions.YAW_SIGN
+        status.values = [KeyValue(key=k, value=v) for k, v in (
+            ('points', str(len(follower.path.s)) if follower else '0'),
+            ('length [m]', f'{follower.path.length:.6f}' if follower else ''),
+            ('speed [m/s]', f'{follower.path.speed:g}' if follower else f'{self.speed:g}'),
+            ('last stamp [ns]', '' if self.last is None else str(self.last[0])),
+            ('ticks', str(t.ticks)),
+            # REP 103 signs: positive left of the path, and heading left of its tangent.
+            ('cross-track error [m]', f'{sign * errors.cross_track:.9f}' if errors else ''),
+            ('heading error [rad]', f'{sign * errors.heading:.9f}' if errors else ''),
+            ('RMS cross-track error [m]', f'{t.rms_cross_track:.9f}'),
+            ('max cross-track error [m]', f'{t.max_cross_track:.9f}'),
+            ('completion time [s]', '' if t.completion_time is None
+             else f'{t.completion_time:.6f}'),
+            ('rejected paths', str(self.rejected)))]
+        self.diag_pub.publish(DiagnosticArray(status=[status]))
+
+
+def main(args=None):
+    """Run the path follower node."""
+    return runtime.run(PathFollowerNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
