@@ -96,6 +96,22 @@ def path_run_ros_free(model, followed, mode='lean_steer'):
                                  settings['rate']), settings['rate']
 
 
+def assert_path_states_match(recorder, run, rate, duration):
+    """As test_graph.assert_states_match, yaw compared modulo a turn (odom's is in (-pi, pi])."""
+    expected = run.table
+    dt_ns = round(1e9 / rate)
+    ticks = range(round(duration * rate) + 1)
+    missing = [k for k in ticks if k * dt_ns not in recorder.joint_states]
+    assert not missing, f'ticks never published: {missing[:5]}...'
+    yaw = names.FULL_STATE_INDEX['yaw']
+    worst = 0.0
+    for k in ticks:
+        difference = recorder.full_state(k * dt_ns) - expected[k, 1:1 + len(names.FULL_STATES)]
+        difference[yaw] = math.remainder(difference[yaw], 2.0 * math.pi)
+        worst = max(worst, np.abs(difference).max())
+    assert worst < 1e-9, worst
+
+
 def follower_diagnostics(graph):
     seen = []
 
@@ -125,7 +141,7 @@ def test_lockstep_path_following_matches_simulate_path_within_1e_9(graph, free):
     last = round(duration * 1e9)
     assert graph.spin(TIMEOUT, until=lambda: last in recorder.joint_states
                       and last in recorder.odometry), graph.log('path_follower')
-    assert_states_match(recorder, run.run, rate, duration)
+    assert_path_states_match(recorder, run.run, rate, duration)
     summary = run.summary()
     assert summary['completion_time'] is not None and summary['rms_cross_track_error'] < 0.1
     assert graph.spin(30, until=lambda: diagnostics and diagnostics[-1]['message']
@@ -196,7 +212,7 @@ def test_bad_path_messages_are_rejected_and_the_last_good_path_stays(graph):
 
 
 @pytest.mark.parametrize('content, what', [
-    (None, 'no such file'),
+    (None, 'No such file'),
     (b'', 'empty path file'),
     (b'\x00\x01\x02\xff\xfe', 'binary'),
     (b'speed: 5.0\npoints:\n  - [0.0, 0.0, 0.0]\n  - [.nan, 1.0, 0.0]\n  - [2.0, 2.0, 0.0]\n',
