@@ -1,6 +1,7 @@
 """The steer torque and path following in the ROS graph: lockstep against the ROS-free loops."""
 
 import math
+import re
 import subprocess
 import sys
 
@@ -12,8 +13,10 @@ from bike_lean_ros.sim import path_loop
 from conftest import ROOT
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
+from graph_util import Graph
 from nav_msgs.msg import Odometry, Path
 import numpy as np
+import pids
 import pytest
 from std_msgs.msg import Float64
 from test_graph import assert_states_match, Recorder, StandIn
@@ -248,3 +251,26 @@ def test_names_say_which_torques_a_command_carries():
             assert back[i] == torques[i], (mode, name)
         assert dict(zip(msg.name, msg.effort)).get('steer', 0.0) == (
             conventions.JOINT_SIGNS['steer'] * 3.0 if 'steer_torque' in inputs else 0.0)
+
+
+def test_bringup_path_runs_the_follower_and_its_figures_equal_simulate_path(tmp_path, free):
+    g = Graph(tmp_path)       # for its environment: a leased domain, localhost discovery
+    g.stop()
+    process = subprocess.Popen([sys.executable, '-m', 'bike_lean_ros.bringup', '--quiet',
+                                '--mode', 'lockstep', '--path', str(CIRCLE)], cwd=ROOT,
+                               env=g.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                               text=True, start_new_session=True)
+    try:
+        out, _ = process.communicate(timeout=TIMEOUT)    # it ends when the run is done
+    finally:
+        pids.stop(process)
+    assert process.returncode == 0, out
+    match = re.search(r'path +RMS cross-track ([0-9.]+) m, max ([0-9.]+) m, completed at '
+                      r't = ([0-9.]+) s', out)
+    assert match, out
+    summary = path_run_ros_free(free, path.load(CIRCLE))[0].summary()
+    # Printed with 9 decimals (6 for the time): equal to the ROS-free figures to that.
+    assert abs(float(match.group(1)) - summary['rms_cross_track_error']) <= 5e-10 + 1e-12
+    assert abs(float(match.group(2)) - summary['max_cross_track_error']) <= 5e-10 + 1e-12
+    assert abs(float(match.group(3)) - summary['completion_time']) <= 5e-7
+    assert 'fell                no' in out and 'peak steer torque' in out
