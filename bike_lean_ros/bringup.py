@@ -133,7 +133,7 @@ class Monitor:
             f'  zero-torque ticks   {p.get("zero-torque ticks", "0"):>10}  (late ticks '
             f'{p.get("late ticks", "0")}, re-sent states {p.get("re-sent states", "0")})']
             + ([f'  peak steer torque   {_value(c, "peak steer torque [N m]"):10.3f} N m']
-               if _value(c, 'peak steer torque [N m]') else [])
+               if _value(c, 'peak steer torque [N m]') > 0.0 else [])
             + ([path_run.summary_line(self.follower)] if self.follower else []))
 
 

@@ -274,3 +274,15 @@ def test_bringup_path_runs_the_follower_and_its_figures_equal_simulate_path(tmp_
     assert abs(float(match.group(2)) - summary['max_cross_track_error']) <= 5e-10 + 1e-12
     assert abs(float(match.group(3)) - summary['completion_time']) <= 5e-7
     assert 'fell                no' in out and 'peak steer torque' in out
+
+
+@pytest.mark.parametrize('name', ['circle', 'figure_eight', 'double_lane_change'])
+def test_a_path_file_and_its_path_message_are_one_path(name):
+    # What bringup publishes is what the follower rides: the same points, arc length and
+    # speed, bit for bit (REP 103 y flips sign exactly), so the ROS run can equal simulate.
+    followed = path.load(ROOT / 'config' / 'paths' / f'{name}.yaml')
+    back = path_messages.path_from_message(path_messages.path_message(followed),
+                                           followed.speed)
+    for field in ('s', 'x', 'y', 'heading', 'curvature'):
+        assert np.array_equal(getattr(back, field), getattr(followed, field)), field
+    assert back.speed == followed.speed

@@ -86,6 +86,36 @@ def _circumradii(x, y):
     return radius
 
 
+def _arc_length(table, source):
+    """
+    Return (s, x, y) of checked [s, x, y] rows; ParameterError names the first bad point.
+
+    s must increase, the points be at most MAX_SPACING apart and s step as the polyline.
+    The arc length returned is the polyline's own, which s was checked against: a path that
+    comes as points only (a nav_msgs/Path, `from_points`) is then the same path.
+    """
+    s, x, y = table.T
+    ds = np.diff(s)
+    bad = np.nonzero(ds <= 0.0)[0]
+    if len(bad):
+        i = int(bad[0]) + 1
+        raise ParameterError(f'{source}: points[{i}]: arc length s = {s[i]:g} m does not '
+                             f'increase (the point before has {s[i - 1]:g} m)')
+    gaps = np.hypot(np.diff(x), np.diff(y))
+    far = np.nonzero(gaps > MAX_SPACING)[0]
+    if len(far):
+        i = int(far[0]) + 1
+        raise ParameterError(f'{source}: points[{i}]: {gaps[i - 1]:.6g} m from the point '
+                             f'before; at most {MAX_SPACING:g} m apart')
+    wrong = np.nonzero(np.abs(ds - gaps) > ARC_TOLERANCE * np.maximum(gaps, 1e-3))[0]
+    if len(wrong):
+        i = int(wrong[0]) + 1
+        raise ParameterError(f'{source}: points[{i}]: arc length step {ds[i - 1]:.6g} m '
+                             f'but the points are {gaps[i - 1]:.6g} m apart: s must be the '
+                             'length along the path')
+    return s[0] + np.concatenate([[0.0], np.cumsum(gaps)]), x, y
+
+
 def parse(data, source='<path>'):
     """Return the Path of a path file's content; ParameterError names the file and fault."""
     if not isinstance(data, dict):
@@ -119,29 +149,7 @@ def parse(data, source='<path>'):
         if not all(math.isfinite(v) for v in point):
             raise ParameterError(f'{source}: points[{i}]: not a finite number: '
                                  f'{quote(point)}')
-    table = np.array(points, dtype=float)
-    s, x, y = table.T
-    ds = np.diff(s)
-    bad = np.nonzero(ds <= 0.0)[0]
-    if len(bad):
-        i = int(bad[0]) + 1
-        raise ParameterError(f'{source}: points[{i}]: arc length s = {s[i]:g} m does not '
-                             f'increase (the point before has {s[i - 1]:g} m)')
-    gaps = np.hypot(np.diff(x), np.diff(y))
-    far = np.nonzero(gaps > MAX_SPACING)[0]
-    if len(far):
-        i = int(far[0]) + 1
-        raise ParameterError(f'{source}: points[{i}]: {gaps[i - 1]:.6g} m from the point '
-                             f'before; at most {MAX_SPACING:g} m apart')
-    wrong = np.nonzero(np.abs(ds - gaps) > ARC_TOLERANCE * np.maximum(gaps, 1e-3))[0]
-    if len(wrong):
-        i = int(wrong[0]) + 1
-        raise ParameterError(f'{source}: points[{i}]: arc length step {ds[i - 1]:.6g} m '
-                             f'but the points are {gaps[i - 1]:.6g} m apart: s must be the '
-                             'length along the path')
-    # The arc length used is the polyline's own, which the file's s was checked against: a
-    # path that comes as points only (a nav_msgs/Path, `from_points`) is then the same path.
-    s = s[0] + np.concatenate([[0.0], np.cumsum(gaps)])
+    s, x, y = _arc_length(np.array(points, dtype=float), source)
     path = Path(s, x, y, float(speed), source, str(data.get('description', '')))
     tightest = speed ** 2 / MAX_LATERAL_ACCELERATION
     radii = _circumradii(x, y)

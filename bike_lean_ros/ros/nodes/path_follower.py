@@ -14,7 +14,8 @@ A path that cannot be used (fewer than three poses, a non-finite value, a repeat
 a frame other than odom, a turn too tight for `speed`) is rejected with one warning line
 and the last good path stays. A new path restarts the follower at its first point. A state
 sent again (the plant re-sends a state nobody answered) gets the same answer again; a stamp
-that goes back (the plant restarted) restarts the follower. Its diagnostics (1 Hz wall, and
+that goes back (the plant restarted) or a reset of the plant (its diagnostics' `resets`)
+restarts the follower. Its diagnostics (1 Hz wall, and
 when the path's end is passed) carry the cross-track figures of `PathTracking`, which
 bringup's summary prints.
 """
@@ -74,6 +75,9 @@ class PathFollowerNode(Node):
         self.diag_pub = messages.quiet_publisher(self, DiagnosticArray, 'diagnostics', 100)
         self.create_subscription(Path, 'path', self.on_path, path_messages.LATCHED)
         messages.quiet_subscription(self, Odometry, 'odom', self.on_odometry, 10)
+        self.resets_seen = None
+        messages.quiet_subscription(self, DiagnosticArray, 'diagnostics', self.on_diagnostics,
+                                    10)
         self.create_timer(DIAGNOSTICS_PERIOD, self.publish_diagnostics)
         self.add_on_set_parameters_callback(self.check_parameters)
         self.get_logger().info(f'following paths at {self.speed:g} m/s for the {self.mode} '
@@ -130,6 +134,18 @@ class PathFollowerNode(Node):
             pending, self.pending = self.pending, None
             self.on_odometry(pending)
         self.publish_diagnostics(force=True)
+
+    def on_diagnostics(self, msg):
+        """Follow the plant: after its reset (back to the path's start) start the path again."""
+        for status in msg.status:
+            if not status.name.endswith(': bicycle'):
+                continue
+            resets = {v.key: v.value for v in status.values}.get('resets')
+            if self.resets_seen is not None and resets != self.resets_seen and self.follower:
+                self.follower.reset()
+                self.tracking = PathTracking()
+                self.get_logger().info('plant reset: the path starts again')
+            self.resets_seen = resets
 
     def on_odometry(self, msg):
         """Answer each new state with the reference of its tick; a re-sent one again."""
