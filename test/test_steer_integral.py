@@ -32,7 +32,7 @@ def disturbed_run(model, law, duration=30.0):
 
 
 def linear_steady_yaw_rate(model, law, mode):
-    """The final-value theorem on the linearized loop u = -K x + d: the yaw rate it settles at."""
+    """Return the yaw rate the linearized loop u = -K x + d settles at (final-value theorem)."""
     lm = modes.linear_model(model, SPEED, 'lean_steer')      # B of all three torques
     rows = [list(lm.inputs).index(n) for n in modes.MODE_INPUTS[mode]]
     closed = lm.A - lm.B[:, rows] @ law.gains.K
