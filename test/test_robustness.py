@@ -141,7 +141,7 @@ def test_fuzzed_references_and_commands_are_rejected_and_nothing_dies(graph):
         tried += 2
         graph.spin(0.05)
     bad_commands = [(['rider_lean'], [1.0]), (['rider_lean', 'rear_wheel'], [1.0]),
-                    (['steer', 'rear_wheel'], [1.0, 2.0]), ([], []),
+                    (['steer', 'rider_lean'], [1.0, 2.0]), ([], []),   # no mode's set
                     (['rider_lean', 'rear_wheel'], [math.nan, 1.0]),
                     (['rider_lean', 'rear_wheel'], [1.0, math.inf]),
                     (['rider_lean', 'rider_lean'], [1.0, 2.0])]
