@@ -15,6 +15,8 @@ node and exits 0; a node that dies stops the rest and exits 1 naming it; `--fail
 exits 3 if the bicycle fell. `--record PATH` also runs the recorder node in a process of its
 own (a rosbag2 bag at PATH, stopped last so that it keeps all the others sent);
 `--no-reference` leaves the references to another publisher (`bike-lean replay`).
+`--controller MODE` selects the controller's mode; `--path FILE` runs the path_follower in
+place of the reference node (`ros/path_run.py`).
 """
 
 import argparse
