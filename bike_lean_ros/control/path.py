@@ -16,7 +16,9 @@ spacing); points no further apart than MAX_SPACING; the speed within the bounds 
 speed reference; every turn wide enough for the speed: the tightest radius (the circle
 through three neighbouring points) at least speed^2 / MAX_LATERAL_ACCELERATION (the
 controller's clamp of yaw-rate references: 3 m/s^2, about 17 degrees of lean), so that
-the yaw rate the path asks for, speed / radius, is one the controller accepts.
+the yaw rate the path asks for, speed / radius, is one the controller accepts. The arc
+length used is the polyline's own (the file's s is checked against it); `from_points`
+makes the same Path of points alone (a nav_msgs/Path).
 
 `python -m bike_lean_ros.control.path --out config/paths` writes the project's paths: a
 circle, a figure-eight and a double lane change after ISO 3888-1, each with a straight
@@ -84,6 +86,36 @@ def _circumradii(x, y):
     return radius
 
 
+def _arc_length(table, source):
+    """
+    Return (s, x, y) of checked [s, x, y] rows; ParameterError names the first bad point.
+
+    s must increase, the points be at most MAX_SPACING apart and s step as the polyline.
+    The arc length returned is the polyline's own, which s was checked against: a path that
+    comes as points only (a nav_msgs/Path, `from_points`) is then the same path.
+    """
+    s, x, y = table.T
+    ds = np.diff(s)
+    bad = np.nonzero(ds <= 0.0)[0]
+    if len(bad):
+        i = int(bad[0]) + 1
+        raise ParameterError(f'{source}: points[{i}]: arc length s = {s[i]:g} m does not '
+                             f'increase (the point before has {s[i - 1]:g} m)')
+    gaps = np.hypot(np.diff(x), np.diff(y))
+    far = np.nonzero(gaps > MAX_SPACING)[0]
+    if len(far):
+        i = int(far[0]) + 1
+        raise ParameterError(f'{source}: points[{i}]: {gaps[i - 1]:.6g} m from the point '
+                             f'before; at most {MAX_SPACING:g} m apart')
+    wrong = np.nonzero(np.abs(ds - gaps) > ARC_TOLERANCE * np.maximum(gaps, 1e-3))[0]
+    if len(wrong):
+        i = int(wrong[0]) + 1
+        raise ParameterError(f'{source}: points[{i}]: arc length step {ds[i - 1]:.6g} m '
+                             f'but the points are {gaps[i - 1]:.6g} m apart: s must be the '
+                             'length along the path')
+    return s[0] + np.concatenate([[0.0], np.cumsum(gaps)]), x, y
+
+
 def parse(data, source='<path>'):
     """Return the Path of a path file's content; ParameterError names the file and fault."""
     if not isinstance(data, dict):
@@ -117,26 +149,7 @@ def parse(data, source='<path>'):
         if not all(math.isfinite(v) for v in point):
             raise ParameterError(f'{source}: points[{i}]: not a finite number: '
                                  f'{quote(point)}')
-    table = np.array(points, dtype=float)
-    s, x, y = table.T
-    ds = np.diff(s)
-    bad = np.nonzero(ds <= 0.0)[0]
-    if len(bad):
-        i = int(bad[0]) + 1
-        raise ParameterError(f'{source}: points[{i}]: arc length s = {s[i]:g} m does not '
-                             f'increase (the point before has {s[i - 1]:g} m)')
-    gaps = np.hypot(np.diff(x), np.diff(y))
-    far = np.nonzero(gaps > MAX_SPACING)[0]
-    if len(far):
-        i = int(far[0]) + 1
-        raise ParameterError(f'{source}: points[{i}]: {gaps[i - 1]:.6g} m from the point '
-                             f'before; at most {MAX_SPACING:g} m apart')
-    wrong = np.nonzero(np.abs(ds - gaps) > ARC_TOLERANCE * np.maximum(gaps, 1e-3))[0]
-    if len(wrong):
-        i = int(wrong[0]) + 1
-        raise ParameterError(f'{source}: points[{i}]: arc length step {ds[i - 1]:.6g} m '
-                             f'but the points are {gaps[i - 1]:.6g} m apart: s must be the '
-                             'length along the path')
+    s, x, y = _arc_length(np.array(points, dtype=float), source)
     path = Path(s, x, y, float(speed), source, str(data.get('description', '')))
     tightest = speed ** 2 / MAX_LATERAL_ACCELERATION
     radii = _circumradii(x, y)
@@ -147,6 +160,19 @@ def parse(data, source='<path>'):
             f'{speed:g} m/s: at least {tightest:.4g} m (speed^2 / '
             f'{MAX_LATERAL_ACCELERATION:g} m/s^2 lateral acceleration)')
     return path
+
+
+def from_points(x, y, speed, source='<path>'):
+    """
+    Return the checked Path through points x, y [m] (benchmark axes) ridden at `speed`.
+
+    The checks of a path file (`parse`) with the arc length of the points themselves: a
+    repeated point is an arc length that does not increase; ParameterError names `source`.
+    """
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    with np.errstate(invalid='ignore'):
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])[:len(x)]
+    return parse({'speed': speed, 'points': np.column_stack([s, x, y]).tolist()}, source)
 
 
 def load(path):
@@ -246,7 +272,7 @@ def project_paths(radius=10.0, speed=5.0):
     for name, ((x, y), description) in shapes.items():
         if name == 'double_lane_change.yaml':
             y = -y      # to the left: negative y in benchmark axes
-        s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])[:len(x)]
         lines = ['# Generated by `python -m bike_lean_ros.control.path --out config/paths`.',
                  '# Benchmark axes: x forward, y right [m]; s is the arc length [m].',
                  f'description: {json.dumps(description)}', f'speed: {speed:g}', 'points:']
