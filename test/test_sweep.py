@@ -134,9 +134,9 @@ def test_a_scenario_file_is_scaled_to_the_operating_speed(parameters):
 
 def test_heat_map_cells_run_midway_between_uneven_values():
     # rider.yaml's speeds: 4, 4.5, 5, 7, 9 m/s; each cell is centred on its value.
-    edges = sweep._edges(np.array([4.0, 4.5, 5.0, 7.0, 9.0]))
+    edges = sweep.cell_edges(np.array([4.0, 4.5, 5.0, 7.0, 9.0]))
     np.testing.assert_allclose(edges, [3.75, 4.25, 4.75, 6.0, 8.0, 10.0], rtol=0, atol=1e-15)
-    np.testing.assert_allclose(sweep._edges(np.array([7.0])), [6.5, 7.5])
+    np.testing.assert_allclose(sweep.cell_edges(np.array([7.0])), [6.5, 7.5])
 
 
 # -- one row a point ---------------------------------------------------------------------------
@@ -293,7 +293,7 @@ def test_a_task_that_fails_on_its_worker_is_a_row(tmp_path, monkeypatch, setting
         if point.key == broken:
             raise MemoryError('the worker ran out of memory')
         return real(point, context)
-    monkeypatch.setattr(sweep, 'run_point', run_point)
+    monkeypatch.setattr(sweep.cluster, 'run_point', run_point)   # where run_sweep finds it
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                       dashboard_address=None) as cluster:
         rows, new, _ = sweep.run_sweep(loaded, tmp_path / 'out', dict(context, duration=1.0),

@@ -49,7 +49,7 @@ def bare(points, context):
     from bike_lean_ros.model.bicycle import Bicycle
     from bike_lean_ros.model.parameters import BicycleParameters
     model = Bicycle(BicycleParameters(context['parameters']))
-    controller = sweep._controller(context, points[0])
+    controller = sweep.controller_of(context, points[0])
     radius = context['parameters']['rR']
     rate = context['settings']['rate']
     sim.closed_loop(model, controller, sweep.scenario_of(points[0], None, radius, 0.1), rate)
