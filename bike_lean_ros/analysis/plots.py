@@ -16,7 +16,8 @@ import math
 import pathlib
 import sys
 
-from bike_lean_ros.analysis import bags
+from bike_lean_ros.analysis import bags, run_figures
+from bike_lean_ros.analysis.plotting import pyplot, save
 from bike_lean_ros.core import conventions
 from bike_lean_ros.core.errors import BadInput, EXIT_BAD_INPUT
 from bike_lean_ros.model.parameters import BicycleParameters
@@ -26,7 +27,7 @@ SETTLING_BAND = 0.05     # settling: |yaw rate - final reference| within 5 % of 
 STEADY_WINDOW = 1.0      # [s] steady-state error: mean over the last second
 PLOT_FILES = ('fig3_yaw_rate_and_wheel_rate.png', 'fig4_torques_and_angles.png', 'path.png')
 COMPARE_FILES = ('compare_yaw_rate.png', 'compare_torques.png', 'compare_path.png')
-SIGNS = 'benchmark signs'
+SIGNS = run_figures.BAG_SIGNS
 COLUMNS = ('bag', 'yaw-rate RMS error [rad/s]', 'steady-state yaw-rate error [rad/s]',
            'settling time [s]', 'peak rider lean torque [N m]',
            'peak rear wheel torque [N m]', 'energy [J]', 'fell')
@@ -132,19 +133,6 @@ def markdown_table(runs):
 
 # --- figures -----------------------------------------------------------------------------
 
-def _pyplot():
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    return plt
-
-
-def _save(plt, fig, path):
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-
-
 def _path_axes(ax, title):
     ax.set_aspect('equal', adjustable='datalim')
     ax.set_xlabel('x [m] (odom frame, REP 105: forward at the start)')
@@ -155,51 +143,12 @@ def _path_axes(ax, title):
 
 def plot_bag(run, out):
     """Write PLOT_FILES of one run into `out`; return their paths."""
-    plt = _pyplot()
+    plt = pyplot()
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t, name = run['time'], run['label']
     files = [out / f for f in PLOT_FILES]
-
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8.0, 6.4), sharex=True)
-    top.plot(t, run['yaw_rate'], label='yaw rate $\\dot\\psi$ (odom)')
-    top.plot(t, run['yaw_rate_ref'], '--', label='reference $\\dot\\psi_{ref}$')
-    top.axhline(0.0, color='0.6', lw=0.8)
-    top.set_ylabel('yaw rate [rad/s]\n(+ turns right)')
-    top.set_title(f'Figure 3 from bag {name}: yaw rate and rear wheel rate ({SIGNS})',
-                  fontsize=10)
-    top.legend(loc='best')
-    bottom.plot(t, run['rear_wheel_rate'], label='rear wheel rate $\\dot\\theta_R$ '
-                '(joint_states)')
-    bottom.plot(t, run['rear_wheel_rate_ref'], '--', label='reference $\\dot\\theta_{R,ref}$')
-    bottom.set_ylabel('rear wheel rate [rad/s]\n(negative = rolling forward)')
-    bottom.set_xlabel('simulation time [s]')
-    bottom.legend(loc='best')
-    for ax in (top, bottom):
-        ax.grid(alpha=0.3)
-    _save(plt, fig, files[0])
-
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8.0, 6.4), sharex=True)
-    tt = run['torque_time']
-    top.step(tt, run['rider_lean_torque'], where='post',
-             label='rider lean torque $\\tau_{\\phi r}$')
-    top.step(tt, run['rear_wheel_torque'], where='post',
-             label='rear wheel torque $\\tau_{\\theta r}$')
-    top.axhline(0.0, color='0.6', lw=0.8)
-    top.set_ylabel('torque [N m]')
-    top.set_title(f'Figure 4 from bag {name}: torques (torque_cmd, held over each step) '
-                  f'and angles ({SIGNS})', fontsize=10)
-    top.legend(loc='best')
-    for key, label in (('lean', 'lean $\\phi$ (+ right)'), ('steer', 'steer $\\delta$'),
-                       ('rider_lean', 'rider lean $\\phi_R$ (relative to the frame)')):
-        bottom.plot(t, run[key], label=label)
-    bottom.axhline(0.0, color='0.6', lw=0.8)
-    bottom.set_ylabel('angle [rad]')
-    bottom.set_xlabel('simulation time [s]')
-    bottom.legend(loc='best')
-    for ax in (top, bottom):
-        ax.grid(alpha=0.3)
-    _save(plt, fig, files[1])
+    run_figures.plot_figures_3_and_4(run, run_figures.of_bag(name), files[:2])
 
     fig, ax = plt.subplots(figsize=(7.0, 6.0))
     ax.plot(run['x'], run['y'], label='rear contact point')
@@ -208,13 +157,13 @@ def plot_bag(run, out):
             label=f'end, t = {t[-1]:g} s')
     _path_axes(ax, f'Path on the ground plane from odom, bag {name}')
     ax.legend(loc='best')
-    _save(plt, fig, files[2])
+    save(fig, files[2])
     return files
 
 
 def plot_compare(runs, out):
     """Write COMPARE_FILES overlaying the runs into `out`; return their paths."""
-    plt = _pyplot()
+    plt = pyplot()
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     files = [out / f for f in COMPARE_FILES]
@@ -233,7 +182,7 @@ def plot_compare(runs, out):
                  fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(loc='best', fontsize=8)
-    _save(plt, fig, files[0])
+    save(fig, files[0])
 
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(8.0, 6.4), sharex=True)
     for i, run in enumerate(runs):
@@ -250,7 +199,7 @@ def plot_compare(runs, out):
         ax.axhline(0.0, color='0.6', lw=0.8)
         ax.grid(alpha=0.3)
         ax.legend(loc='best', fontsize=8)
-    _save(plt, fig, files[1])
+    save(fig, files[1])
 
     fig, ax = plt.subplots(figsize=(7.0, 6.0))
     for i, run in enumerate(runs):
@@ -258,7 +207,7 @@ def plot_compare(runs, out):
     ax.plot(runs[0]['x'][:1], runs[0]['y'][:1], 'o', color='0.3', label='start')
     _path_axes(ax, 'Paths on the ground plane from odom')
     ax.legend(loc='best', fontsize=8)
-    _save(plt, fig, files[2])
+    save(fig, files[2])
     return files
 
 
