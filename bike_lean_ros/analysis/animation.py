@@ -31,6 +31,11 @@ VIEW = 1.5                  # [m] half width of the view around the bicycle
 HEIGHT = 1.8                # [m] of the view
 ELEVATION = 22.0            # [deg]
 BEHIND = 125.0              # [deg] the camera's azimuth from the bicycle's heading
+# The colour and line width [pt] of each part of geometry.outline.
+PART_COLOURS = {'rear_wheel': 'black', 'front_wheel': 'black', 'frame': 'tab:red',
+                'fork': 'tab:gray', 'handlebar': 'tab:gray', 'torso': 'tab:green',
+                'head': 'tab:green'}
+PART_WIDTHS = {'torso': 5.0, 'frame': 2.5}
 
 
 class AnimationError(BadInput):
@@ -149,13 +154,39 @@ def frames(run, fps):
     return index
 
 
+def _style_3d(ax):
+    """Give the 3D view one scale on every axis, few tick labels, axis names, a legend."""
+    from matplotlib.ticker import MultipleLocator
+    ax.set_box_aspect((1.0, 1.0, HEIGHT / (2 * VIEW)))   # one scale on every axis
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.set_major_locator(MultipleLocator(1.0))      # few labels: text is most of a draw
+        axis.set_tick_params(labelsize=7, pad=0)
+    ax.set_xlabel('x [m]')
+    ax.set_ylabel('y [m] (left)')
+    ax.set_zlabel('z [m]')
+    ax.legend(loc='upper left', fontsize=8)
+
+
+def _torque_strip(strip, run):
+    """Draw both torques of the run under the view; return the time cursor (a line)."""
+    time = run['time']
+    strip.plot(time, run['rider_lean_torque'], label='rider lean torque', color='tab:green')
+    strip.plot(time, run['rear_wheel_torque'], label='rear wheel torque', color='tab:orange')
+    strip.set_xlim(time[0], time[-1])
+    strip.set_xlabel('time [s]')
+    strip.set_ylabel('torque [N m]')
+    strip.grid(alpha=0.3)
+    strip.legend(loc='upper right', fontsize=8, ncol=2)
+    cursor = strip.axvline(time[0], color='black', lw=1.0)
+    return cursor
+
+
 def scene(plt, run, parameters, index, title=''):
     """
     Build the figure of a run: return (figure, update), update(frame) draws frame `frame`.
 
     `index`: the run's row of each frame (`frames`); the ground track is drawn at them.
     """
-    from matplotlib.ticker import MultipleLocator
     state = np.zeros(len(names.FULL_STATES))
     s = names.FULL_STATE_INDEX
 
@@ -174,32 +205,14 @@ def scene(plt, run, parameters, index, title=''):
                                                  0 * index]))
     ahead, = ax.plot([], [], [], color='0.45', lw=1.0, ls='--', label='track ahead')
     past, = ax.plot([], [], [], color='tab:blue', lw=2.0, label='ground track')
-    colours = {'rear_wheel': 'black', 'front_wheel': 'black', 'frame': 'tab:red',
-               'fork': 'tab:gray', 'handlebar': 'tab:gray', 'torso': 'tab:green',
-               'head': 'tab:green'}
-    widths = {'torso': 5.0, 'frame': 2.5}
-    lines = {name: ax.plot([], [], [], color=colour, lw=widths.get(name, 2.0))[0]
-             for name, colour in colours.items()}
-    ax.set_box_aspect((1.0, 1.0, HEIGHT / (2 * VIEW)))   # one scale on every axis
-    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
-        axis.set_major_locator(MultipleLocator(1.0))      # few labels: text is most of a draw
-        axis.set_tick_params(labelsize=7, pad=0)
-    ax.set_xlabel('x [m]')
-    ax.set_ylabel('y [m] (left)')
-    ax.set_zlabel('z [m]')
-    ax.legend(loc='upper left', fontsize=8)
+    lines = {name: ax.plot([], [], [], color=colour, lw=PART_WIDTHS.get(name, 2.0))[0]
+             for name, colour in PART_COLOURS.items()}
+    _style_3d(ax)
     label = ax.text2D(0.99, 0.98, '', transform=ax.transAxes, ha='right', va='top',
                       fontsize=9, family='monospace')
 
     time = run['time']
-    strip.plot(time, run['rider_lean_torque'], label='rider lean torque', color='tab:green')
-    strip.plot(time, run['rear_wheel_torque'], label='rear wheel torque', color='tab:orange')
-    strip.set_xlim(time[0], time[-1])
-    strip.set_xlabel('time [s]')
-    strip.set_ylabel('torque [N m]')
-    strip.grid(alpha=0.3)
-    strip.legend(loc='upper right', fontsize=8, ncol=2)
-    cursor = strip.axvline(time[0], color='black', lw=1.0)
+    cursor = _torque_strip(strip, run)
     if title:
         fig.suptitle(title, fontsize=10, y=0.99)
 

@@ -83,6 +83,44 @@ def _warm(context):
     return sweep.run_point(point, dict(context, duration=0.1))['error']
 
 
+def _start(context, clusters):
+    """
+    Start and warm up a LocalCluster of 1 and of 2 workers; return their start-ups [s].
+
+    Each goes into `clusters` (n -> client, cluster, the context scattered) as soon as it
+    is started, so that the caller closes it whatever happens next.
+    """
+    from bike_lean_ros.analysis import sweep
+    startup = {}
+    for n in (1, 2):
+        started = time.perf_counter()
+        client, cluster = sweep.connect(n)
+        clusters[n] = (client, cluster, None)
+        client.wait_for_workers(n)
+        warm = client.run(_warm, context)
+        assert not any(warm.values()), warm
+        clusters[n] = (client, cluster, client.scatter(context, broadcast=True, hash=False))
+        startup[n] = time.perf_counter() - started
+    return startup
+
+
+def _rounds(points, context, clusters, rounds):
+    """Return every configuration's results of each round: walls [s] (and rows)."""
+    import multiprocessing
+    shares = [points[k::2] for k in range(2)]
+    with multiprocessing.get_context('spawn').Pool(2) as pool:
+        pool.starmap(_bare_share, [(share[:1], context) for share in shares])  # warm up
+        results = {'bare': [], 1: [], 2: [], 'plain': []}
+        for _ in range(rounds):
+            results['bare'].append(sum(bare(points, context)))
+            for n in (1, 2):
+                results[n].append(_batch(clusters[n][0], clusters[n][2], points))
+            started = time.perf_counter()
+            pool.starmap(_bare_share, [(share, context) for share in shares])
+            results['plain'].append(time.perf_counter() - started)
+    return results
+
+
 def measure(count=16, duration=4.0, rounds=3):
     """
     Run the benchmark; return its Markdown table (a string).
@@ -91,39 +129,23 @@ def measure(count=16, duration=4.0, rounds=3):
     1 worker, 2 workers, 2 plain processes); the best of the rounds counts: on a shared
     machine the load changes by the minute, and the best round is the least disturbed one.
     """
-    import multiprocessing
-    import os
-
     from bike_lean_ros.analysis import sweep
     points = _points(count)
     context = _context(duration)
     bare(points[:1], context)
-    started = time.perf_counter()
-    clusters, startup = {}, {}
+    clusters = {}
     try:
-        for n in (1, 2):
-            started = time.perf_counter()
-            client, cluster = sweep.connect(n)
-            client.wait_for_workers(n)
-            warm = client.run(_warm, context)
-            assert not any(warm.values()), warm
-            clusters[n] = (client, cluster, client.scatter(context, broadcast=True,
-                                                           hash=False))
-            startup[n] = time.perf_counter() - started
-        shares = [points[k::2] for k in range(2)]
-        with multiprocessing.get_context('spawn').Pool(2) as pool:
-            pool.starmap(_bare_share, [(share[:1], context) for share in shares])  # warm up
-            results = {'bare': [], 1: [], 2: [], 'plain': []}
-            for _ in range(rounds):
-                results['bare'].append(sum(bare(points, context)))
-                for n in (1, 2):
-                    results[n].append(_batch(clusters[n][0], clusters[n][2], points))
-                started = time.perf_counter()
-                pool.starmap(_bare_share, [(share, context) for share in shares])
-                results['plain'].append(time.perf_counter() - started)
+        startup = _start(context, clusters)
+        results = _rounds(points, context, clusters, rounds)
     finally:
         for client, cluster, _ in clusters.values():
             sweep.close(client, cluster)
+    return _table(results, startup, count, duration, rounds)
+
+
+def _table(results, startup, count, duration, rounds):
+    """Return the Markdown table of the results: each figure beside its reference."""
+    import os
     run = min(results['bare']) / count
     plain = min(results['plain'])
     lines = [

@@ -151,11 +151,16 @@ def _mapping(data, source, key, allowed):
         return {}
     if not isinstance(data, dict):
         raise SweepError(f'{source}: {key}: expected a mapping, got {quote(data)}')
+    _refuse_unknown(data, allowed, source, f'{key}.')
+    return data
+
+
+def _refuse_unknown(data, allowed, source, prefix=''):
+    """Raise SweepError naming the first key of `data` not `allowed` (`prefix`: its path)."""
     unknown = sorted(str(k) for k in set(data) - set(allowed))
     if unknown:
-        raise SweepError(f'{source}: {key}.{quote_text(unknown[0], 80)}: unknown key '
+        raise SweepError(f'{source}: {prefix}{quote_text(unknown[0], 80)}: unknown key '
                          f'(expected {", ".join(allowed)})')
-    return data
 
 
 def _scenario_data(label, spec_dir, source, key):
@@ -206,10 +211,7 @@ def _sections(data, source):
     """Return (description, duration, grid, monte_carlo) of a spec file's mapping."""
     if not isinstance(data, dict):
         raise SweepError(f'{source}: expected a mapping with {", ".join(TOP_KEYS)}')
-    unknown = sorted(str(k) for k in set(data) - set(TOP_KEYS))
-    if unknown:
-        raise SweepError(f'{source}: {quote_text(unknown[0], 80)}: unknown key (expected '
-                         f'{", ".join(TOP_KEYS)})')
+    _refuse_unknown(data, TOP_KEYS, source)
     if 'grid' not in data and 'monte_carlo' not in data:
         raise SweepError(f'{source}: grid: missing (a spec needs a grid, a monte_carlo or '
                          'both)')
