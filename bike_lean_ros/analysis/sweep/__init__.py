@@ -48,7 +48,7 @@ controller, row), `rows` (sweep.csv and its directory), `cluster` (dask.distribu
 `command` (`cmd_sweep`). The names below are the sweep's interface.
 """
 
-from bike_lean_ros.analysis.sweep.cluster import close, connect, run_sweep
+from bike_lean_ros.analysis.sweep.cluster import close, connect, run_sweep, SweepResult
 from bike_lean_ros.analysis.sweep.command import cmd_sweep
 from bike_lean_ros.analysis.sweep.heatmaps import cell_edges, FIGURES, write_figures
 from bike_lean_ros.analysis.sweep.rows import COLUMNS, CSV_NAME, INPUT_COLUMNS, \
@@ -60,8 +60,8 @@ from bike_lean_ros.analysis.sweep.summary import summary_markdown, SUMMARY_NAME
 from bike_lean_ros.analysis.sweep.table import cells, table
 
 __all__ = ['COLUMNS', 'CSV_NAME', 'FIGURES', 'INPUT_COLUMNS', 'MODES', 'Point',
-           'RESULT_COLUMNS', 'SPEC_NAME', 'SUMMARY_NAME', 'Spec', 'SweepError', 'TURN',
-           'cell_edges', 'cells', 'close', 'cmd_sweep', 'connect', 'controller_of',
+           'RESULT_COLUMNS', 'SPEC_NAME', 'SUMMARY_NAME', 'Spec', 'SweepError', 'SweepResult',
+           'TURN', 'cell_edges', 'cells', 'close', 'cmd_sweep', 'connect', 'controller_of',
            'failed_row', 'inputs_row', 'load_spec', 'perturbed', 'prepare_output',
            'read_rows', 'run_point', 'run_sweep', 'scenario_of', 'scenario_speed',
            'summary_markdown', 'table', 'write_figures']

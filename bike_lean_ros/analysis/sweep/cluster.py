@@ -12,6 +12,7 @@ import os
 import pathlib
 import sys
 import time
+from typing import NamedTuple
 
 from bike_lean_ros.analysis.sweep.rows import cell, COLUMNS, CSV_NAME, prepare_output, \
     read_rows
@@ -21,6 +22,14 @@ from bike_lean_ros.core.errors import quote_text
 
 CONNECT_TIMEOUT = '10s'             # to a --scheduler
 WORKER_CONFIG = {'distributed.worker.profile.enabled': False}
+
+
+class SweepResult(NamedTuple):
+    """What a sweep's run gives: every row of DIR/sweep.csv, the rows run now, its time."""
+
+    rows: list                      # dicts of strings, as read back from the CSV
+    new: list                       # dicts of COLUMNS, as run_point returned them
+    seconds: float                  # [s] wall time of this invocation's runs
 
 
 def _quiet_dask():
@@ -85,7 +94,7 @@ def _progress(total, initial):
 
 def run_sweep(spec, out, context, workers=None, scheduler=None, progress=True):
     """
-    Run every point of `spec` not yet in `out`; return (all rows, rows run now, seconds).
+    Run every point of `spec` not yet in `out`; return the SweepResult.
 
     Rows go to DIR/sweep.csv as they arrive (flushed each); a KeyboardInterrupt leaves the
     rows done so far in it and propagates.
@@ -127,4 +136,4 @@ def run_sweep(spec, out, context, workers=None, scheduler=None, progress=True):
         if client is not None:
             close(client, cluster)
     seconds = time.perf_counter() - started
-    return read_rows(out / CSV_NAME), new, seconds
+    return SweepResult(read_rows(out / CSV_NAME), new, seconds)
