@@ -12,7 +12,8 @@ from typing import NamedTuple
 
 from bike_lean_ros import sim
 from bike_lean_ros.analysis import run_figures
-from bike_lean_ros.analysis.figures import drawing
+from bike_lean_ros.analysis.figures.drawing import plot_controllers, plot_fig5, plot_fig6, \
+    plot_fig7, plot_scheduled
 from bike_lean_ros.analysis.figures.linear_analysis import bode_numbers, model_analysis
 from bike_lean_ros.analysis.figures.measure import head, measure
 from bike_lean_ros.analysis.figures.paper import DESIGN_SPEED, FiguresError, FILES, \
@@ -125,14 +126,14 @@ def write_figures(out_dir, params_path=None, controller_path=None, rate=200.0):
     run_figures.plot_figures_3_and_4(run_figures.curves_of_run(first),
                                      run_figures.of_simulation(DESIGN_SPEED, step_time),
                                      [out / FILES[0], out / FILES[1]])
-    drawing.plot_fig5(plt, analysis['tf'], out / FILES[2])
-    analysis['bode'] = bode_numbers(*drawing.plot_fig6(plt, analysis['tf'], out / FILES[3]))
-    drawing.plot_fig7(plt, analysis, out / FILES[4])
+    plot_fig5(plt, analysis['tf'], out / FILES[2])
+    analysis['bode'] = bode_numbers(*plot_fig6(plt, analysis['tf'], out / FILES[3]))
+    plot_fig7(plt, analysis, out / FILES[4])
     actuator = _actuator_text(limited)
     change_text = _describe(given.change, radius)
-    drawing.plot_controllers(plt, paper_runs, actuator, out / FILES[5])
-    drawing.plot_scheduled(plt, change_runs, radius, given.change.duration, change_text,
-                           out / FILES[6])
+    plot_controllers(plt, paper_runs, actuator, out / FILES[5])
+    plot_scheduled(plt, change_runs, radius, given.change.duration, change_text,
+                   out / FILES[6])
 
     measured = measure(analysis, gains, paper_runs, step_time, change_runs,
                        given.change.step_times()[1])
