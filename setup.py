@@ -40,6 +40,7 @@ setup(
          sorted(glob('config/scenarios/*.yaml'))),
         ('share/' + package_name + '/config/paths', sorted(glob('config/paths/*.yaml'))),
         ('share/' + package_name + '/config/sweeps', sorted(glob('config/sweeps/*.yaml'))),
+        ('share/' + package_name + '/config/fleets', sorted(glob('config/fleets/*.yaml'))),
         ('lib/' + package_name, _trampolines),
     ],
     # The Python libraries the package imports (tested versions: requirements.txt). The ROS 2

@@ -30,7 +30,7 @@ from bike_lean_ros.core import blas, limits, paths
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL
 from bike_lean_ros.model.parameters import ParameterError, read_yaml, ros_parameters
 
-NODES = ('plant', 'controller', 'reference')
+NODES = ('plant', 'controller', 'reference', 'markers')
 TIME_MODES = ('paced', 'lockstep', 'realtime')
 LINGER = 0.3   # [s wall] after the last tick is complete, before the graph stops
 CHECK_PERIOD = 0.02   # [s wall] how often the run's end, a dead node and progress are looked at
@@ -128,6 +128,22 @@ class Monitor:
             f'  zero-torque ticks   {p.get("zero-torque ticks", "0"):>10}  (late ticks '
             f'{p.get("late ticks", "0")}, re-sent states {p.get("re-sent states", "0")})'])
 
+    def summary_line(self, wall):
+        """Return the summary on one line, led by the graph's namespace (for a fleet)."""
+        p, c = self.plant, self.controller
+        t, fall = self.sim_time(), self.fell()
+        factor = t / wall if wall > 0 else math.nan
+        fell = 'no' if fall is None else f'at {fall:.3f} s'
+        return (f'{self.node.get_namespace()}: t {t:.3f} s (x{factor:.2f} real time), fell '
+                f'{fell}, speed '
+                f'{_value(p, "speed [m/s]"):.3f} m/s, yaw rate '
+                f'{_value(c, "yaw_rate [rad/s]"):+.4f} rad/s (ref '
+                f'{_value(c, "yaw_rate_ref [rad/s]"):+.4f}), yaw-rate error RMS '
+                f'{_value(c, "RMS yaw-rate error [rad/s]"):.4f} rad/s, peak torques '
+                f'{_value(c, "peak rider lean torque [N m]"):.2f} / '
+                f'{_value(c, "peak rear wheel torque [N m]"):.2f} N m, zero-torque ticks '
+                f'{p.get("zero-torque ticks", "0")}')
+
 
 def _value(values, key):
     try:
@@ -182,9 +198,19 @@ def build_parser():
                         'which must not exist')
     parser.add_argument('--no-reference', action='store_true',
                         help='do not start the reference node (e.g. for bike-lean replay)')
+    parser.add_argument('--no-markers', action='store_true',
+                        help='do not start the markers node (visualization_msgs/MarkerArray '
+                        'on markers, for RViz and Foxglove)')
     parser.add_argument('--fail-on-fall', action='store_true',
                         help=f'exit {EXIT_FELL} if the bicycle fell')
     parser.add_argument('--quiet', action='store_true', help='no progress line')
+    parser.add_argument('--bicycles', metavar='N', default=None,
+                        help='a fleet: N graphs under the namespaces bike0 ... bike{N-1}, '
+                        'a process each (default with --fleet: every bicycle of the file)')
+    parser.add_argument('--fleet', metavar='FILE', default='',
+                        help="the fleet's bicycles: scenario and initial state of each "
+                        '(YAML, e.g. config/fleets/three.yaml)')
+    parser.add_argument('--summary-line', action='store_true', help=argparse.SUPPRESS)
     return parser
 
 
@@ -198,7 +224,7 @@ def check_arguments(args):
     bicycle = BicycleParameters.from_yaml(params_dir / 'bicycle.yaml')
     if (params_dir / 'controller.yaml').is_file():
         config.load(params_dir / 'controller.yaml')
-    for node in ('plant', 'reference'):
+    for node in ('plant', 'reference', 'markers'):
         path = params_dir / f'{node}.yaml'
         if path.is_file():       # the node checks its values; here, that the file reads
             ros_parameters(read_yaml(path), path)
@@ -230,7 +256,25 @@ def check_arguments(args):
             reason = str(error).splitlines()[0]
             raise ParameterError(f'--namespace: {args.namespace[:200]!r}: {reason}') from None
         args.namespace = namespace
+    if args.fleet or args.bicycles is not None:
+        check_fleet(args, bicycle)
     return params_dir
+
+
+def check_fleet(args, bicycle):
+    """Check --bicycles and --fleet; set args.fleet_bicycles (ParameterError if bad)."""
+    from bike_lean_ros.control.fleet import MAX_BICYCLES
+    from bike_lean_ros.ros import fleet
+    if args.bicycles is not None:
+        text = str(args.bicycles).strip()
+        if not text.isdigit() or not 1 <= int(text) <= MAX_BICYCLES:
+            raise ParameterError(f'--bicycles: expected an integer in [1, {MAX_BICYCLES}], '
+                                 f'got {text[:50]!r}')
+        args.bicycles = int(text)
+    if args.fleet and args.scenario:
+        raise ParameterError('--scenario: not with --fleet (the fleet file names the '
+                             'scenario of each bicycle)')
+    args.fleet_bicycles = fleet.bicycles_of(args, bicycle)
 
 
 class Graph:
@@ -245,7 +289,8 @@ class Graph:
 
     def node_list(self):
         args = self.args
-        return tuple(n for n in NODES if not (n == 'reference' and args.no_reference))
+        return tuple(n for n in NODES if not (n == 'reference' and args.no_reference)
+                     and not (n == 'markers' and args.no_markers))
 
     def extra(self, node):
         """Arguments that bringup adds for `node`: what the plant's start waits for."""
@@ -256,7 +301,8 @@ class Graph:
             # subscriptions: its own and its use_sim_time's.
             references = not args.no_reference or args.mode == 'lockstep'
             clocks = (1 if references else 0) + (2 if args.record else 0)
-            extra = ['-p', f'start_subscribers:={1 + bool(args.record)}',
+            subscribers = 1 + bool(args.record) + (not args.no_markers)
+            extra = ['-p', f'start_subscribers:={subscribers}',
                      '-p', f'start_clock_subscribers:={clocks}']
             if args.duration is not None:
                 extra += ['-p', f'end_time:={float(args.duration)}']
@@ -265,6 +311,8 @@ class Graph:
             waits = ['clock', 'diagnostics', 'torque_cmd']
             if args.mode == 'lockstep' and not args.no_reference:
                 waits.append('reference')
+            if not args.no_markers:
+                waits.append('markers')
             return ['-p', f'path:={args.record}', '-p', f'wait_for:={",".join(waits)}']
         return []
 
@@ -294,7 +342,7 @@ class Graph:
         import importlib
         module = importlib.import_module(f'bike_lean_ros.ros.nodes.{node}')
         node_class = {'plant': 'PlantNode', 'controller': 'ControllerNode',
-                      'reference': 'ReferenceNode'}[node]
+                      'reference': 'ReferenceNode', 'markers': 'MarkersNode'}[node]
         built = getattr(module, node_class)(
             context=self.context, cli_args=node_arguments(
                 node, self.params_dir, self.args.mode, self.args.scenario, self.extra(node)))
@@ -379,6 +427,9 @@ def main(argv=None):
     except ParameterError as error:
         print(f'bringup: error: {error}', file=sys.stderr)
         return EXIT_BAD_INPUT
+    if getattr(args, 'fleet_bicycles', None):
+        from bike_lean_ros.ros import fleet
+        return fleet.run(args, params_dir, args.fleet_bicycles, stop)
     graph = Graph(args, params_dir)
     status = 0
     try:
@@ -393,7 +444,8 @@ def main(argv=None):
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         monitor = graph.monitor
-        summary = monitor.summary(time.monotonic() - start) if monitor else None
+        report = monitor and (monitor.summary_line if args.summary_line else monitor.summary)
+        summary = report(time.monotonic() - start) if monitor else None
         graph.stop()
     if summary:
         print(summary)

@@ -31,6 +31,7 @@ EXPECTED_TYPES = {
     'speed_ref': 'std_msgs/msg/Float64',
     'cmd_vel': 'geometry_msgs/msg/Twist',
     'reference': 'geometry_msgs/msg/TwistStamped',
+    'markers': 'visualization_msgs/msg/MarkerArray',
 }
 
 

@@ -22,6 +22,7 @@ EXECUTABLES = {
     'controller': 'bike_lean_ros.ros.nodes.controller:main',
     'reference': 'bike_lean_ros.ros.nodes.reference:main',
     'recorder': 'bike_lean_ros.ros.nodes.recorder:main',
+    'markers': 'bike_lean_ros.ros.nodes.markers:main',
     'bringup': 'bike_lean_ros.bringup:main',
 }
 

@@ -46,12 +46,14 @@ from rosbags.typesys import get_typestore, Stores
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
+from visualization_msgs.msg import MarkerArray
 
 # Every topic of the graph (relative names), its rclpy type and its Jazzy type name (the
 # names, as bag readers expect them: bags.EXPECTED_TYPES).
 _CLASSES = {'clock': Clock, 'joint_states': JointState, 'odom': Odometry,
             'diagnostics': DiagnosticArray, 'torque_cmd': JointState, 'yaw_rate_ref': Float64,
-            'speed_ref': Float64, 'cmd_vel': Twist, 'reference': TwistStamped}
+            'speed_ref': Float64, 'cmd_vel': Twist, 'reference': TwistStamped,
+            'markers': MarkerArray}
 TOPICS = tuple((topic, _CLASSES[topic], msgtype) for topic, msgtype in EXPECTED_TYPES.items())
 # The topics the plant's lockstep start counts subscribers of: subscribed last (see wait_for).
 GATED = ('joint_states', 'odom')

@@ -1,0 +1,216 @@
+"""
+The markers node: the bicycle as visualization_msgs/MarkerArray, for RViz and Foxglove.
+
+It follows joint_states and odom (the plant's messages of one tick share a stamp) and, for
+the first state and then once a `marker_rate` period of SIMULATED time (default 30 Hz),
+publishes `markers` in frame `odom` (REP 103: x forward, y left, z up; metres) stamped with
+the state's stamp. The poses are `model.geometry.markers` of the state (the nonlinear
+kinematics: the pitch comes from odom's orientation, the front wheel goes through steer and
+pitch); the ground track is a LINE_STRIP of at most `track_points` points
+(`model.visual.GroundTrack`). Namespaces and ids are stable:
+
+=========  ===  ========== ===============================================================
+ns         id   type       what
+=========  ===  ========== ===============================================================
+wheels     0    CYLINDER   rear wheel: diameter 2 rR, about its axle
+wheels     1    CYLINDER   front wheel: diameter 2 rF, about its axle (steer and pitch)
+frame      0    LINE_STRIP rear frame: rear axle, bottom bracket, seat, head tube
+fork       0    LINE_STRIP fork: handlebar stem, head tube, front axle
+handlebar  0    LINE_STRIP the handlebar
+rider      0    CYLINDER   the rider's upper body, rolled by the rider lean about the frame
+track      0    LINE_STRIP the rear contact point's path on the ground (z = 0)
+=========  ===  ========== ===============================================================
+
+A message that cannot be used (a missing joint, a non-finite value, a zero quaternion) is
+logged (once a second per kind) and dropped; the last good state stays. It is not on the
+plant's tick path: nobody waits for it.
+"""
+
+import math
+
+from bike_lean_ros.core import conventions, names
+from bike_lean_ros.model import geometry, visual
+from bike_lean_ros.model.parameters import ParameterError
+from bike_lean_ros.ros import messages, node_parameters, runtime
+from geometry_msgs.msg import Point
+from nav_msgs.msg import Odometry
+import numpy as np
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
+
+LINE_WIDTH = 0.03      # [m] of the frame, fork and handlebar strips
+TRACK_WIDTH = 0.02     # [m] of the ground track
+# (r, g, b, a) of each namespace.
+COLOURS = {'wheels': (0.15, 0.15, 0.15, 0.9), 'frame': (0.1, 0.35, 0.8, 1.0),
+           'fork': (0.8, 0.3, 0.1, 1.0), 'handlebar': (0.5, 0.5, 0.5, 1.0),
+           'rider': (0.9, 0.75, 0.3, 0.9), 'track': (0.2, 0.6, 0.2, 1.0)}
+KINDS = {'cylinder': Marker.CYLINDER, 'line_strip': Marker.LINE_STRIP}
+S = names.FULL_STATE_INDEX
+
+
+def state_from_messages(joint_state, odometry):
+    """
+    Return (full model state, pitch [rad]) of one tick's joint_states and odom.
+
+    Model signs (conventions); the wheel angles and the rates, which the drawing does not
+    use, stay zero. BadMessage says what is wrong with a message.
+    """
+    index = {name: i for i, name in enumerate(joint_state.name)}
+    if 'steer' not in index or 'rider_lean' not in index:
+        raise messages.BadMessage('joints', f'joint_states lacks steer or rider_lean '
+                                  f'(names {list(joint_state.name)[:8]})')
+    if len(joint_state.position) != len(joint_state.name):
+        raise messages.BadMessage('length', f'joint_states has {len(joint_state.name)} names '
+                                  f'but {len(joint_state.position)} positions')
+    o, p = odometry.pose.pose.orientation, odometry.pose.pose.position
+    quaternion = (o.x, o.y, o.z, o.w)
+    values = (*quaternion, p.x, p.y, *joint_state.position)
+    if not all(math.isfinite(v) for v in values):
+        raise messages.BadMessage('non-finite', 'non-finite position or orientation')
+    if sum(v * v for v in quaternion) < 1e-12:
+        raise messages.BadMessage('quaternion', 'odom orientation is not a rotation (zero '
+                                  'quaternion)')
+    yaw, lean, pitch = conventions.model_angles_from_quaternion(quaternion)
+    signs = conventions.JOINT_SIGNS
+    state = np.zeros(len(names.FULL_STATES))
+    state[S['x']], state[S['y']] = p.x, conventions.YAW_SIGN * p.y
+    state[S['yaw']], state[S['lean']] = yaw, lean
+    for joint in ('steer', 'rider_lean'):
+        state[S[joint]] = signs[joint] * joint_state.position[index[joint]]
+    return state, pitch
+
+
+def marker_message(marker, header):
+    """Return the visualization_msgs/Marker of a `geometry.Marker` (REP 103, odom)."""
+    msg = Marker(header=header, ns=marker.ns, id=marker.number, type=KINDS[marker.kind],
+                 action=Marker.ADD)
+    msg.color = ColorRGBA(**dict(zip('rgba', COLOURS[marker.ns])))
+    msg.pose.orientation.w = 1.0
+    if marker.kind == 'cylinder':
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = marker.position
+        o = msg.pose.orientation
+        o.x, o.y, o.z, o.w = marker.orientation
+        msg.scale.x, msg.scale.y, msg.scale.z = marker.scale
+    else:
+        msg.scale.x = TRACK_WIDTH if marker.ns == 'track' else LINE_WIDTH
+        msg.points = [Point(x=x, y=y, z=z) for x, y, z in marker.points]
+    return msg
+
+
+class MarkersNode(Node):
+    """Publishes the bicycle's markers from joint_states and odom."""
+
+    NAME = 'markers'
+
+    def __init__(self, **node_options):
+        super().__init__(self.NAME, **node_options)
+        self.exit_status = None
+        self.parameters = node_parameters.declare_bicycle_parameters(self)
+        rate = node_parameters.declare(
+            self, 'marker_rate', visual.DEFAULT_RATE, 'markers per second of simulated '
+            f'time [Hz], in (0, {visual.MAX_MARKER_RATE:g}] (live)')
+        points = node_parameters.declare(
+            self, 'track_points', visual.DEFAULT_TRACK_POINTS, 'most points of the ground '
+            f'track, in [{visual.MIN_TRACK_POINTS}, {visual.MAX_TRACK_POINTS}] (live)')
+        for name, value in (('marker_rate', rate), ('track_points', points)):
+            reason = self.refusal(name, value)
+            if reason:
+                raise ParameterError(f'{node_parameters.where(self)}: {name}: {reason}')
+        self.clock = visual.MarkerClock(rate)
+        self.track = visual.GroundTrack(points)
+        self.warn = node_parameters.Warnings(self.get_logger())
+        self.joint_states = {}   # stamp [ns] -> JointState not yet paired with its odom
+        self.odometry = {}
+        self.published = 0
+        self.publisher = self.create_publisher(MarkerArray, 'markers', 10)
+        messages.quiet_subscription(self, JointState, 'joint_states', self.on_joint_states,
+                                    100)
+        messages.quiet_subscription(self, Odometry, 'odom', self.on_odom, 100)
+        self.add_on_set_parameters_callback(self.check_parameters)
+        self.get_logger().info(f'markers at {rate:g} Hz of simulated time, ground track of '
+                               f'at most {points} points')
+
+    @staticmethod
+    def refusal(name, value):
+        """Return why `value` cannot be `name` (marker_rate, track_points), or ''."""
+        if name == 'marker_rate':
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+                    math.isfinite(value) and 0 < value <= visual.MAX_MARKER_RATE):
+                return f'must be a number in (0, {visual.MAX_MARKER_RATE:g}] Hz, got ' \
+                    f'{value!r:.100}'
+        elif name == 'track_points':
+            if isinstance(value, bool) or not isinstance(value, int) or not (
+                    visual.MIN_TRACK_POINTS <= value <= visual.MAX_TRACK_POINTS):
+                return f'must be an integer in [{visual.MIN_TRACK_POINTS}, ' \
+                    f'{visual.MAX_TRACK_POINTS}], got {value!r:.100}'
+        return ''
+
+    def check_parameters(self, parameters):
+        """Validate live changes of marker_rate and track_points; apply them if valid."""
+        for parameter in parameters:
+            reason = self.refusal(parameter.name, parameter.value)
+            if reason:
+                return SetParametersResult(successful=False, reason=f'{parameter.name}: '
+                                           f'{reason}; kept the old value')
+        for parameter in parameters:
+            if parameter.name == 'marker_rate':
+                self.clock = visual.MarkerClock(float(parameter.value))
+            elif parameter.name == 'track_points':
+                self.track.resize(parameter.value)
+        return SetParametersResult(successful=True)
+
+    def on_joint_states(self, msg):
+        self._pair(self.joint_states, self.odometry, msg, joint_first=True)
+
+    def on_odom(self, msg):
+        self._pair(self.odometry, self.joint_states, msg, joint_first=False)
+
+    def _pair(self, mine, other, msg, joint_first):
+        """Keep `msg` until the other message of its stamp comes; then maybe publish."""
+        stamp = messages.nanoseconds_of(msg.header.stamp)
+        match = other.pop(stamp, None)
+        if match is None:
+            mine[stamp] = msg
+            while len(mine) > 8:      # the other topic lost its message of these stamps
+                mine.pop(next(iter(mine)))
+            return
+        if self.clock.went_back(stamp):
+            self.track.clear()
+        if not self.clock.due(stamp):
+            return
+        joint_state, odometry = (msg, match) if joint_first else (match, msg)
+        try:
+            state, pitch = state_from_messages(joint_state, odometry)
+        except messages.BadMessage as error:
+            self.warn(error.kind, f'state of stamp {stamp} ns not drawn: {error}')
+            return
+        self.publish(joint_state.header, state, pitch)
+
+    def publish(self, header, state, pitch):
+        """Publish the markers of one state (and the track up to it)."""
+        header.frame_id = messages.FRAME_ID
+        try:
+            bodies = geometry.markers(self.parameters, state, pitch)
+        except (ValueError, ArithmeticError) as error:   # a pose no bicycle has
+            self.warn('pose', f'state not drawn: {error}')
+            return
+        contact = geometry.to_rep103([state[S['x']], state[S['y']], 0.0])
+        self.track.add(contact[0], contact[1])
+        if len(self.track.points) >= 2:
+            bodies.append(geometry.Marker('track', 0, 'line_strip',
+                                          points=tuple(self.track.points)))
+        self.publisher.publish(MarkerArray(markers=[marker_message(m, header)
+                                                    for m in bodies]))
+        self.published += 1
+
+
+def main(args=None):
+    """Run the markers node."""
+    return runtime.run(MarkersNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,151 @@
+"""
+A fleet (issue 13): `bringup --bicycles N [--fleet FILE]`, N graphs under /bike0 ... /bike{N-1}.
+
+The fleet file's keys are each checked (one line naming the file and the key, exit 2, before
+anything starts); the graphs run under their namespaces without crosstalk (each summary
+line is its own bicycle's, equal to its scenario's ROS-free run), Ctrl-C stops all of them
+(exit 0), a graph that dies stops the rest (exit 1, naming it), nothing is left behind.
+"""
+
+import dataclasses
+import re
+import signal
+import subprocess
+import sys
+
+from bike_lean_ros import sim
+from bike_lean_ros.control import config, fleet, modes, scenario, tracking
+from bike_lean_ros.core import paths
+from bike_lean_ros.model.bicycle import Bicycle
+from bike_lean_ros.model.parameters import ParameterError
+from conftest import ROOT
+import pids
+import pytest
+from test_bringup import running_bringup, STARTED, wait_for
+
+THREE = ROOT / 'config' / 'fleets' / 'three.yaml'
+
+
+# -- the fleet file (ROS-free) ---------------------------------------------------------------
+def test_the_three_bicycle_fleet_file_gives_namespaces_scenarios_and_initial_states(
+        parameters, tmp_path):
+    bicycles = fleet.load(THREE, parameters['rR'])
+    assert [b.namespace for b in bicycles] == ['/bike0', '/bike1', '/bike2']
+    assert bicycles[1].initial == {'y': -4.0}
+    written = fleet.write_scenarios(bicycles, tmp_path)
+    played = [scenario.load(path, parameters['rR']) for path in written]
+    # The scenario's own initial state with the fleet's merged over it.
+    paper = scenario.load(paths.config_file('scenarios/paper.yaml'), parameters['rR'])
+    assert played[0].initial == paper.initial
+    assert played[2].initial == dict(paper.initial, y=4.0, lean=0.05)
+    assert played[2].steps == paper.steps
+    assert [b.namespace for b in fleet.load(THREE, parameters['rR'], 2, '/fleet')] == [
+        '/fleet/bike0', '/fleet/bike1']
+    lanes = fleet.lanes(3)
+    assert [b.initial for b in lanes] == [{}, {'y': fleet.LANE}, {'y': 2 * fleet.LANE}]
+
+
+@pytest.mark.parametrize('text, key', [
+    ('bicycles: [{scenario: ../nowhere.yaml}]', 'bicycles[0].scenario'),
+    ('bicycles: [{}, {initial: {lean: .nan}}]', 'bicycles[1].initial.lean'),
+    ('bicycles: [{initial: {lean: 1e300}}]', 'bicycles[0].initial.lean'),
+    ('bicycles: [{initial: {wobble: 1.0}}]', 'bicycles[0].initial.wobble'),
+    ('bicycles: [{initial: [1, 2]}]', 'bicycles[0].initial'),
+    ('bicycles: [{colour: red}]', 'bicycles[0].colour'),
+    ('bicycles: [3]', 'bicycles[0]'),
+    ('bicycles: [{scenario: 7}]', 'bicycles[0].scenario'),
+    ('bicycles: []', 'bicycles'),
+    ('bicycles: {a: 1}', 'bicycles'),
+    ('bikes: [{}]', 'bikes'),
+    ('description: [1]\nbicycles: [{}]', 'description'),
+    ('[1, 2]', 'expected a mapping'),
+    ('bicycles: [' + ', '.join(['{}'] * 65) + ']', 'at most 64'),
+    ('bicycles: [{}, {}]\nbicycles: [{}]', 'bicycles'),     # a duplicate key
+])
+def test_every_key_of_a_fleet_file_is_checked(parameters, tmp_path, text, key):
+    path = tmp_path / 'fleet.yaml'
+    path.write_text(text)
+    with pytest.raises(ParameterError) as error:
+        fleet.load(path, parameters['rR'])
+    message = str(error.value)
+    assert str(path) in message and key in message and '\n' not in message, message
+
+
+def bringup(*args):
+    return subprocess.run([sys.executable, '-m', 'bike_lean_ros.bringup', *map(str, args)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+
+
+def test_bad_fleet_options_are_one_line_and_exit_2_before_anything_starts(tmp_path):
+    binary = tmp_path / 'binary.yaml'
+    binary.write_bytes(b'\x00\xff\xfe' * 100)
+    cases = [
+        (['--bicycles', '0'], '--bicycles: expected an integer in [1, 64]'),
+        (['--bicycles', 'nan'], '--bicycles:'),
+        (['--bicycles', '1e9'], '--bicycles:'),
+        (['--bicycles', '4', '--fleet', THREE], f'--bicycles: 4, but {THREE}'),
+        (['--fleet', tmp_path / 'missing.yaml'], 'missing.yaml'),
+        (['--fleet', binary], 'binary.yaml'),
+        (['--fleet', tmp_path], str(tmp_path)),
+        (['--fleet', THREE, '--scenario', paths.config_file('scenarios/paper.yaml')],
+         '--scenario: not with --fleet'),
+    ]
+    for args, message in cases:
+        result = bringup(*args)
+        assert result.returncode == 2, (args, result.stderr)
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and message in lines[0], (args, result.stderr)
+        assert 'Traceback' not in result.stderr and 'started' not in result.stdout
+
+
+# -- the fleet's graphs ----------------------------------------------------------------------
+def ros_free_tracking(path, parameters):
+    """Return the tracking figures of a scenario file's ROS-free closed loop."""
+    model = Bicycle(parameters)
+    settings = config.load(paths.config_file('controller.yaml'))
+    play = dataclasses.replace(scenario.load(path, parameters['rR']), duration=2.0)
+    run = sim.closed_loop(model, modes.build(model, settings), play, settings['rate'])
+    return tracking.of_run(run)
+
+
+@pytest.mark.graph
+def test_a_fleet_file_runs_each_bicycle_under_its_namespace(tmp_path, parameters):
+    with running_bringup(tmp_path, '--fleet', THREE, '--mode', 'lockstep', '--duration', '2',
+                         '--no-markers') as (process, log, _):
+        assert process.wait(600) == 0, log.read_text()
+    text = log.read_text()
+    lines = [line for line in text.splitlines() if re.match(r'/bike\d: ', line)]
+    assert [line.split(':')[0] for line in lines] == ['/bike0', '/bike1', '/bike2'], text
+    written = fleet.write_scenarios(fleet.load(THREE, parameters['rR']), tmp_path)
+    for line, path in zip(lines, written):
+        assert 't 2.000 s' in line and 'fell no' in line and 'zero-torque ticks 0' in line
+        rms = float(re.search(r'yaw-rate error RMS ([0-9.]+) rad/s', line).group(1))
+        # Each graph's own figures: its scenario's ROS-free run (printed to 4 decimals).
+        assert rms == pytest.approx(ros_free_tracking(path, parameters).rms_yaw_rate_error,
+                                    abs=5e-5), line
+
+
+@pytest.mark.graph
+def test_ctrl_c_stops_every_bicycle_and_exits_0(tmp_path):
+    with running_bringup(tmp_path, '--bicycles', '2') as (process, log, children):
+        wait_for(lambda: log.read_text().count(STARTED) >= 2, 300, 'both first ticks')
+        children += pids.children(process.pid)
+        assert len(children) == 2, children
+        process.send_signal(signal.SIGINT)
+        assert process.wait(60) == 0, log.read_text()
+        assert not [c for c in children if pids.alive(c)]
+    text = log.read_text()
+    assert 'fleet summary: 2 bicycles' in text and 'Traceback' not in text
+    assert re.search(r'^/bike0: t ', text, re.M) and re.search(r'^/bike1: t ', text, re.M)
+
+
+@pytest.mark.graph
+def test_a_bicycle_that_dies_stops_the_fleet_with_exit_1_naming_it(tmp_path):
+    with running_bringup(tmp_path, '--bicycles', '2') as (process, log, children):
+        wait_for(lambda: log.read_text().count(STARTED) >= 2, 300, 'both first ticks')
+        children += pids.children(process.pid)
+        bike1 = [c for c in children if '/bike1' in open(f'/proc/{c}/cmdline').read()]
+        subprocess.run(['kill', '-KILL', str(bike1[0])])
+        assert process.wait(60) == 1
+        assert 'bicycle /bike1 exited with status -9' in log.read_text()
+        assert not [c for c in children if pids.alive(c)]
