@@ -14,7 +14,10 @@ plant reports that its last tick (`--duration`) was answered. SIGINT or SIGTERM 
 node and exits 0; a node that dies stops the rest and exits 1 naming it; `--fail-on-fall`
 exits 3 if the bicycle fell. `--record PATH` also runs the recorder node in a process of its
 own (a rosbag2 bag at PATH, stopped last so that it keeps all the others sent);
-`--no-reference` leaves the references to another publisher (`bike-lean replay`).
+`--no-reference` leaves the references to another publisher (`bike-lean replay`). The
+markers node (`markers`, visualization_msgs/MarkerArray) always runs in a process of its
+own, so that its two subscriptions per tick stay off the graph's interpreter (`--no-markers`:
+not at all). `--bicycles N` / `--fleet FILE` run a fleet (`ros/fleet.py`).
 """
 
 import argparse
@@ -30,7 +33,7 @@ from bike_lean_ros.core import blas, limits, paths
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL
 from bike_lean_ros.model.parameters import ParameterError, read_yaml, ros_parameters
 
-NODES = ('plant', 'controller', 'reference', 'markers')
+NODES = ('plant', 'controller', 'reference')
 TIME_MODES = ('paced', 'lockstep', 'realtime')
 LINGER = 0.3   # [s wall] after the last tick is complete, before the graph stops
 CHECK_PERIOD = 0.02   # [s wall] how often the run's end, a dead node and progress are looked at
@@ -289,8 +292,7 @@ class Graph:
 
     def node_list(self):
         args = self.args
-        return tuple(n for n in NODES if not (n == 'reference' and args.no_reference)
-                     and not (n == 'markers' and args.no_markers))
+        return tuple(n for n in NODES if not (n == 'reference' and args.no_reference))
 
     def extra(self, node):
         """Arguments that bringup adds for `node`: what the plant's start waits for."""
@@ -324,6 +326,8 @@ class Graph:
         args = self.args
         if args.record:
             self.spawn('recorder')
+        if not args.no_markers:     # off the graph's process: its GIL stays the ticks'
+            self.spawn('markers')
         self.context = rclpy.Context()
         rclpy.init(args=graph_arguments(args.namespace), context=self.context,
                    signal_handler_options=SignalHandlerOptions.NO)
@@ -342,7 +346,7 @@ class Graph:
         import importlib
         module = importlib.import_module(f'bike_lean_ros.ros.nodes.{node}')
         node_class = {'plant': 'PlantNode', 'controller': 'ControllerNode',
-                      'reference': 'ReferenceNode', 'markers': 'MarkersNode'}[node]
+                      'reference': 'ReferenceNode'}[node]
         built = getattr(module, node_class)(
             context=self.context, cli_args=node_arguments(
                 node, self.params_dir, self.args.mode, self.args.scenario, self.extra(node)))

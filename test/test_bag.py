@@ -49,6 +49,7 @@ JAZZY_TYPES = {
     'speed_ref': 'std_msgs/msg/Float64',
     'cmd_vel': 'geometry_msgs/msg/Twist',
     'reference': 'geometry_msgs/msg/TwistStamped',
+    'markers': 'visualization_msgs/msg/MarkerArray',
 }
 # One message per tick, each stamped with its tick (the stamped reference: a tick ahead).
 PER_TICK = ('clock', 'joint_states', 'odom', 'torque_cmd', 'reference')
@@ -170,6 +171,33 @@ def test_lockstep_bag_is_rosbag2_version_9_mcap_with_every_topic_and_its_jazzy_t
     assert info['storage_identifier'] == 'mcap'
     assert recording.types == JAZZY_TYPES
     assert all(topic == '/' + name for name, topic in recording.topics.items())
+
+
+@pytest.mark.graph
+def test_the_bag_has_the_markers_of_the_run_at_30_hz_of_simulated_time(recording,
+                                                                         ros_free_run):
+    """Each markers frame of the bag: its stamp at 30 Hz, the wheel where the run had it."""
+    from bike_lean_ros.model import visual
+    run, _ = ros_free_run
+    clock = visual.MarkerClock(30.0)
+    expected = [k * PERIOD_NS for k in range(TICKS) if clock.due(k * PERIOD_NS)]
+    frames = [message for _, message in recording.messages['markers']]
+    stamps = [m.markers[0].header.stamp.sec * 10**9 + m.markers[0].header.stamp.nanosec
+              for m in frames]
+    assert stamps == expected, (f'missing {sorted(set(expected) - set(stamps))[:20]}, '
+                                f'unexpected {sorted(set(stamps) - set(expected))[:20]}')
+    xs, ys = run.column('x'), run.column('y')
+    for stamp, frame in zip(stamps[::40], frames[::40]):
+        by = {(m.ns, m.id): m for m in frame.markers}
+        assert all(m.header.frame_id == 'odom' for m in frame.markers)
+        track = by['track', 0].points[-1] if ('track', 0) in by else None
+        tick = stamp // PERIOD_NS
+        # The ground track ends at the rear contact point: the run's (x, y), REP 103.
+        if track is not None:
+            assert (track.x, track.y) == pytest.approx((xs[tick], -ys[tick]), abs=1e-9)
+        # The rear wheel's centre above it (within the lean's sideways shift).
+        centre = by['wheels', 0].pose.position
+        assert math.hypot(centre.x - xs[tick], centre.y + ys[tick]) < 0.05
 
 
 @pytest.mark.graph

@@ -76,7 +76,8 @@ def test_bringup_stops_every_node_on_a_signal_and_exits_0(tmp_path, sig, process
     with running_bringup(tmp_path, '--processes', processes) as (process, log, children):
         wait_for(lambda: STARTED in log.read_text(), 120, 'the first tick')
         children += pids.children(process.pid)
-        assert len(children) == (3 if processes == 'per-node' else 0), children
+        # The markers node always in a process of its own (off the graph's GIL).
+        assert len(children) == (4 if processes == 'per-node' else 1), children
         process.send_signal(sig)
         assert process.wait(30) == 0, log.read_text()
         assert not [c for c in children if pids.alive(c)]

@@ -93,7 +93,7 @@ def test_every_node_module_and_bringup_is_an_executable():
     # A node module is one whose main() runs a node; common and runtime serve them.
     nodes = {path.stem for path in (ROOT / PACKAGE / 'ros' / 'nodes').glob('*.py')
              if 'runtime.run(' in path.read_text()}
-    assert nodes == {'plant', 'controller', 'reference', 'recorder'}
+    assert nodes == {'plant', 'controller', 'reference', 'recorder', 'markers'}
     for name in nodes:
         assert EXECUTABLES[name] == f'{PACKAGE}.ros.nodes.{name}:main'
     assert EXECUTABLES['bringup'] == f'{PACKAGE}.bringup:main'

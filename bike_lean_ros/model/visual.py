@@ -41,11 +41,18 @@ class MarkerClock:
 
 
 class GroundTrack:
-    """The rear contact point's path: at most `max_points` points (x, y, z) in odom [m]."""
+    """
+    The rear contact point's path: at most `max_points` points on the ground, odom [m].
 
-    def __init__(self, max_points=DEFAULT_TRACK_POINTS, spacing=TRACK_SPACING):
+    Each point is stored as `point(x, y, 0.0)` (default a tuple): the markers node stores the
+    message type it publishes, so that a frame does not rebuild a long track.
+    """
+
+    def __init__(self, max_points=DEFAULT_TRACK_POINTS, spacing=TRACK_SPACING, point=None):
         self.points = collections.deque(maxlen=max_points)
         self.spacing = spacing
+        self.point = point or (lambda x, y, z: (x, y, z))
+        self.last = None          # (x, y) of the newest point
 
     def resize(self, max_points):
         """Keep the newest `max_points` points from now on."""
@@ -53,11 +60,13 @@ class GroundTrack:
 
     def add(self, x, y):
         """Add the contact point (x, y) if it moved `spacing` from the last point."""
-        if self.points:
-            last = self.points[-1]
-            if math.hypot(x - last[0], y - last[1]) < self.spacing:
-                return
-        self.points.append((float(x), float(y), 0.0))
+        if self.last is not None and math.hypot(x - self.last[0],
+                                                y - self.last[1]) < self.spacing:
+            return
+        self.last = (float(x), float(y))
+        self.points.append(self.point(float(x), float(y), 0.0))
 
     def clear(self):
+        """Forget every point (a new track starts)."""
         self.points.clear()
+        self.last = None

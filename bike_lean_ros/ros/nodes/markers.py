@@ -23,10 +23,17 @@ track      0    LINE_STRIP the rear contact point's path on the ground (z = 0)
 
 A message that cannot be used (a missing joint, a non-finite value, a zero quaternion) is
 logged (once a second per kind) and dropped; the last good state stays. It is not on the
-plant's tick path: nobody waits for it.
+plant's tick path: nobody waits for it. To keep up with a lockstep run it takes both topics
+raw (serialized): per tick it reads only the stamp (the first field of both messages' CDR),
+and deserializes the two messages of the ticks it draws. SIGINT or SIGTERM first lets it
+draw what is still queued (until nothing arrived for QUIET s, at most DRAIN s), as the
+recorder does, so that a recorded run has its last frames.
 """
 
 import math
+import signal
+import struct
+import time
 
 from bike_lean_ros.core import conventions, names
 from bike_lean_ros.model import geometry, visual
@@ -36,7 +43,9 @@ from geometry_msgs.msg import Point
 from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock as SteadyClock, ClockType
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
@@ -49,6 +58,18 @@ COLOURS = {'wheels': (0.15, 0.15, 0.15, 0.9), 'frame': (0.1, 0.35, 0.8, 1.0),
            'rider': (0.9, 0.75, 0.3, 0.9), 'track': (0.2, 0.6, 0.2, 1.0)}
 KINDS = {'cylinder': Marker.CYLINDER, 'line_strip': Marker.LINE_STRIP}
 S = names.FULL_STATE_INDEX
+QUEUE = messages.TICK_QUEUE   # deep: a lockstep burst must not push out a tick unread
+UNPAIRED = 64                 # messages of one topic kept waiting for the other's
+QUIET = 0.3                   # [s wall] without a message after a stop signal: all drawn
+DRAIN = 5.0                   # [s wall] at most between the stop signal and the exit
+
+
+def stamp_of(raw):
+    """Return the header stamp [ns] of a serialized JointState or Odometry (its first field)."""
+    if len(raw) < 12 or raw[:2] not in (b'\x00\x00', b'\x00\x01'):
+        raise messages.BadMessage('cdr', f'not a CDR message ({len(raw)} bytes)')
+    sec, nanosec = struct.unpack_from('<iI' if raw[1] == 1 else '>iI', raw, 4)
+    return sec * 1_000_000_000 + nanosec
 
 
 def state_from_messages(joint_state, odometry):
@@ -120,16 +141,22 @@ class MarkersNode(Node):
             if reason:
                 raise ParameterError(f'{node_parameters.where(self)}: {name}: {reason}')
         self.clock = visual.MarkerClock(rate)
-        self.track = visual.GroundTrack(points)
+        self.track = visual.GroundTrack(points, point=lambda x, y, z: Point(x=x, y=y, z=z))
         self.warn = node_parameters.Warnings(self.get_logger())
         self.joint_states = {}   # stamp [ns] -> JointState not yet paired with its odom
         self.odometry = {}
         self.published = 0
         self.publisher = self.create_publisher(MarkerArray, 'markers', 10)
-        messages.quiet_subscription(self, JointState, 'joint_states', self.on_joint_states,
-                                    100)
-        messages.quiet_subscription(self, Odometry, 'odom', self.on_odom, 100)
+        for message_type, topic, callback in (
+                (JointState, 'joint_states', self.on_joint_states),
+                (Odometry, 'odom', self.on_odom)):
+            self.create_subscription(message_type, topic, callback, QUEUE, raw=True,
+                                     event_callbacks=messages.QUIET_SUBSCRIPTION)
         self.add_on_set_parameters_callback(self.check_parameters)
+        self.last_message = time.monotonic()
+        self.stop_requested = None
+        self.create_timer(0.1, self.stop_when_drained,
+                          clock=SteadyClock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'markers at {rate:g} Hz of simulated time, ground track of '
                                f'at most {points} points')
 
@@ -162,30 +189,56 @@ class MarkersNode(Node):
                 self.track.resize(parameter.value)
         return SetParametersResult(successful=True)
 
-    def on_joint_states(self, msg):
-        self._pair(self.joint_states, self.odometry, msg, joint_first=True)
+    def handle_signals(self):
+        """Take SIGINT and SIGTERM: drain, then stop (a second signal: stop at once)."""
+        def on_signal(signum, frame):
+            if self.stop_requested is not None:
+                raise KeyboardInterrupt
+            self.stop_requested = time.monotonic()
+        signal.signal(signal.SIGINT, on_signal)
+        signal.signal(signal.SIGTERM, on_signal)
 
-    def on_odom(self, msg):
-        self._pair(self.odometry, self.joint_states, msg, joint_first=False)
+    def stop_when_drained(self):
+        """After a stop signal, end the spin once nothing more arrives (or DRAIN passed)."""
+        if self.stop_requested is not None:
+            now = time.monotonic()
+            if now - self.last_message >= QUIET or now - self.stop_requested >= DRAIN:
+                self.context.try_shutdown()
 
-    def _pair(self, mine, other, msg, joint_first):
-        """Keep `msg` until the other message of its stamp comes; then maybe publish."""
-        stamp = messages.nanoseconds_of(msg.header.stamp)
+    def on_joint_states(self, raw):
+        self._pair(self.joint_states, self.odometry, raw, joint_first=True)
+
+    def on_odom(self, raw):
+        self._pair(self.odometry, self.joint_states, raw, joint_first=False)
+
+    def _pair(self, mine, other, raw, joint_first):
+        """Keep a message until the other one of its stamp comes; then maybe draw them."""
+        self.last_message = time.monotonic()
+        try:
+            stamp = stamp_of(raw)
+        except messages.BadMessage as error:
+            self.warn(error.kind, f'message not drawn: {error}')
+            return
         match = other.pop(stamp, None)
         if match is None:
-            mine[stamp] = msg
-            while len(mine) > 8:      # the other topic lost its message of these stamps
+            mine[stamp] = raw
+            while len(mine) > UNPAIRED:   # the other topic lost its message of these stamps
                 mine.pop(next(iter(mine)))
             return
         if self.clock.went_back(stamp):
             self.track.clear()
         if not self.clock.due(stamp):
             return
-        joint_state, odometry = (msg, match) if joint_first else (match, msg)
+        joint_raw, odom_raw = (raw, match) if joint_first else (match, raw)
         try:
-            state, pitch = state_from_messages(joint_state, odometry)
+            joint_state = deserialize_message(joint_raw, JointState)
+            state, pitch = state_from_messages(joint_state,
+                                               deserialize_message(odom_raw, Odometry))
         except messages.BadMessage as error:
             self.warn(error.kind, f'state of stamp {stamp} ns not drawn: {error}')
+            return
+        except Exception as error:      # bytes rclpy cannot deserialize
+            self.warn('cdr', f'state of stamp {stamp} ns not drawn: {error}')
             return
         self.publish(joint_state.header, state, pitch)
 
@@ -199,17 +252,26 @@ class MarkersNode(Node):
             return
         contact = geometry.to_rep103([state[S['x']], state[S['y']], 0.0])
         self.track.add(contact[0], contact[1])
+        frame = [marker_message(m, header) for m in bodies]
         if len(self.track.points) >= 2:
-            bodies.append(geometry.Marker('track', 0, 'line_strip',
-                                          points=tuple(self.track.points)))
-        self.publisher.publish(MarkerArray(markers=[marker_message(m, header)
-                                                    for m in bodies]))
+            track = marker_message(geometry.Marker('track', 0, 'line_strip'), header)
+            track.points = list(self.track.points)     # Point messages, kept
+            frame.append(track)
+        self.publisher.publish(MarkerArray(markers=frame))
         self.published += 1
 
 
+class DrainingMarkersNode(MarkersNode):
+    """The markers node of its own process: a stop signal first draws what is queued."""
+
+    def __init__(self, **node_options):
+        super().__init__(**node_options)
+        self.handle_signals()
+
+
 def main(args=None):
-    """Run the markers node."""
-    return runtime.run(MarkersNode, args)
+    """Run the markers node in this process (it drains its queue on SIGINT / SIGTERM)."""
+    return runtime.run(DrainingMarkersNode, args)
 
 
 if __name__ == '__main__':
