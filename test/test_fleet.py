@@ -155,3 +155,19 @@ def test_a_bicycle_that_dies_stops_the_fleet_with_exit_1_naming_it(tmp_path):
         assert process.wait(60) == 1
         assert 'bicycle /bike1 exited with status -9' in log.read_text()
         assert not [c for c in children if pids.alive(c)]
+
+
+# -- the fleet benchmark's window (ROS-free) --------------------------------------------------
+def test_the_fleet_benchmark_counts_ticks_only_where_every_bicycle_ticks():
+    from bike_lean_ros.bench.fleet import window_figures
+    # bike0 ticks at 200/s from t = 0, bike1 at 100/s from t = 2 s; bike0 ends at 10 s and
+    # bike1 at 12 s: both tick from 2 to 10 s (sampled once a second, as diagnostics are).
+    samples = {'/bike0': [(t, 200.0 * t, t) for t in range(0, 11)],
+               '/bike1': [(t, 100.0 * (t - 2), 0.5 * (t - 2)) for t in range(2, 13)]}
+    cpu = [(t, 1.5 * t) for t in range(0, 13)]
+    figures = window_figures(samples, cpu, 'synthetic')
+    assert figures['window_s'] == 8.0
+    assert figures['ticks_per_s'] == pytest.approx(300.0)
+    assert figures['factors'] == pytest.approx([1.0, 0.5]) and figures['slowest_factor'] == 0.5
+    # 1.5 CPU s per wall second over 1.5 simulated s per wall second.
+    assert figures['cpu_per_simulated_s'] == pytest.approx(1.0)

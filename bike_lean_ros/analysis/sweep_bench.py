@@ -83,9 +83,12 @@ def _warm(context):
     return sweep.run_point(point, dict(context, duration=0.1))['error']
 
 
-def measure(count=16, duration=4.0, rounds=3):
+def measure(count=16, duration=4.0, rounds=3, figures=None):
     """
     Run the benchmark; return its Markdown table (a string).
+
+    A dict given as `figures` is filled with the numbers of the table (`bike-lean bench`'s
+    rows): bare_run_s, runs_per_s and overhead_s by worker count, plain_x.
 
     Each round measures every configuration once, one after the other (the bare loop here,
     1 worker, 2 workers, 2 plain processes); the best of the rounds counts: on a shared
@@ -157,6 +160,10 @@ def measure(count=16, duration=4.0, rounds=3):
                  f'{count / plain:.2f} runs/s ({plain:.2f} s) | bare loop, 1 process '
                  f'{1 / run:.2f} runs/s | {(count / plain) * run:.2f}x |')
     speedup = walls[1] / walls[2]
+    if figures is not None:
+        figures.update(bare_run_s=run, runs_per_s={n: count / walls[n] for n in walls},
+                       overhead_s={n: n * walls[n] / count - run for n in walls},
+                       plain_x=(count / plain) * run)
     met = 'met' if speedup >= TARGET_SPEEDUP else 'NOT met'
     lines += ['', f'- target: 2 workers >= {TARGET_SPEEDUP}x 1 worker: {speedup:.2f}x ({met}); '
               f'the machine itself gave 2 plain processes {(count / plain) * run:.2f}x one '

@@ -11,6 +11,7 @@ import time
 
 from bike_lean_ros.bench.common import BenchError, FREE_DURATION, GRAPH_RUNS, GROWTH_GRID, log, \
     machine, machine_lines, PAPER_DURATION, row, setup, SIZES, SOAK_DURATION
+from bike_lean_ros.bench.fleet import fleet_rows, plot_fleet
 from bike_lean_ros.bench.graph import ros_rows
 from bike_lean_ros.bench.micro import bench_growth, bench_paper_scenario, bench_state_derivative, \
     bench_torque_free, plot_growth
@@ -136,6 +137,8 @@ def run_bench(quick=False, out=None, soak_run=False, ros=True, graph_seconds=Non
             ros_part, raw['ros'] = ros_rows(tmp, sizes, model, settings, parameters)
             rows = rows[:-len(raw['growth'])] + ros_part + rows[-len(raw['growth']):]
         rows += bench_cli_startup()
+        fleet_part, raw['fleet'] = fleet_rows(tmp, size, ros)
+        rows += fleet_part
         if soak_run:
             raw['soak'] = soak(tmp)
             rows += soak_rows(raw['soak'], SOAK_DURATION)
@@ -167,7 +170,13 @@ def run_bench(quick=False, out=None, soak_run=False, ros=True, graph_seconds=Non
         out.mkdir(parents=True, exist_ok=True)
         png = out / 'bench_growth.png'
         plot_growth(raw['growth'], png, title=f'{info["cpu"]}, {info["cores"]} cores')
-        (out / 'bench.md').write_text(text + f'\n![cost against simulated ticks]({png.name})\n')
+        extra = ''
+        if 'lockstep' in raw['fleet']:
+            plot_fleet(raw['fleet']['lockstep'], out / 'fleet_lockstep.png',
+                       title=f'{info["cpu"]}, {info["cores"]} cores')
+            extra = '\n![lockstep ticks per second against bicycles](fleet_lockstep.png)\n'
+        (out / 'bench.md').write_text(text + f'\n![cost against simulated ticks]({png.name})\n'
+                                      + extra)
         (out / 'bench.json').write_text(json.dumps(_json_ready(results), indent=1,
                                                    default=float) + '\n')
     return text, results
