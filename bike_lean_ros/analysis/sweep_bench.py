@@ -94,14 +94,18 @@ def measure(count=16, duration=4.0, rounds=3, figures=None):
     1 worker, 2 workers, 2 plain processes); the best of the rounds counts: on a shared
     machine the load changes by the minute, and the best round is the least disturbed one.
     """
-    import multiprocessing
-    import os
-
-    from bike_lean_ros.analysis import sweep
     points = _points(count)
     context = _context(duration)
     bare(points[:1], context)
-    started = time.perf_counter()
+    results, startup = _rounds(points, context, rounds)
+    return _table(results, startup, count, duration, rounds, figures)
+
+
+def _rounds(points, context, rounds):
+    """Return the wall times of every round, and each cluster's start-up [s]."""
+    import multiprocessing
+
+    from bike_lean_ros.analysis import sweep
     clusters, startup = {}, {}
     try:
         for n in (1, 2):
@@ -127,6 +131,12 @@ def measure(count=16, duration=4.0, rounds=3, figures=None):
     finally:
         for client, cluster, _ in clusters.values():
             sweep.close(client, cluster)
+    return results, startup
+
+
+def _table(results, startup, count, duration, rounds, figures):
+    """Return the Markdown table of the rounds' best figures (and fill `figures`)."""
+    import os
     run = min(results['bare']) / count
     plain = min(results['plain'])
     lines = [
