@@ -59,7 +59,10 @@ COLOURS = {'wheels': (0.15, 0.15, 0.15, 0.9), 'frame': (0.1, 0.35, 0.8, 1.0),
 KINDS = {'cylinder': Marker.CYLINDER, 'line_strip': Marker.LINE_STRIP}
 S = names.FULL_STATE_INDEX
 QUEUE = messages.TICK_QUEUE   # deep: a lockstep burst must not push out a tick unread
-UNPAIRED = 64                 # messages of one topic kept waiting for the other's
+MARKER_QUEUE = 300            # arrays kept for a slow subscriber: 10 s at 30 Hz
+# Messages of one topic kept waiting for the other's: the executor may take one topic's
+# burst before the other's (64 lost frames of a loaded lockstep fleet).
+UNPAIRED = QUEUE
 QUIET = 0.3                   # [s wall] without a message after a stop signal: all drawn
 DRAIN = 5.0                   # [s wall] at most between the stop signal and the exit
 
@@ -146,7 +149,8 @@ class MarkersNode(Node):
         self.joint_states = {}   # stamp [ns] -> JointState not yet paired with its odom
         self.odometry = {}
         self.published = 0
-        self.publisher = self.create_publisher(MarkerArray, 'markers', 10)
+        # A recorder that falls behind gets up to MARKER_QUEUE arrays late, not lost.
+        self.publisher = self.create_publisher(MarkerArray, 'markers', MARKER_QUEUE)
         for message_type, topic, callback in (
                 (JointState, 'joint_states', self.on_joint_states),
                 (Odometry, 'odom', self.on_odom)):
