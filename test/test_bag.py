@@ -174,8 +174,8 @@ def test_lockstep_bag_is_rosbag2_version_9_mcap_with_every_topic_and_its_jazzy_t
 
 
 @pytest.mark.graph
-def test_the_bag_has_the_markers_of_the_run_at_30_hz_of_simulated_time(recording,
-                                                                         ros_free_run):
+def test_the_bag_has_the_markers_of_the_run_at_30_hz_of_simulated_time(
+        recording, ros_free_run):
     """Each markers frame of the bag: its stamp at 30 Hz, the wheel where the run had it."""
     from bike_lean_ros.model import visual
     run, _ = ros_free_run
@@ -250,7 +250,8 @@ def test_count_of_each_topic_equals_the_count_published(recording, paper_run):
     expected = dict.fromkeys(PER_TICK, TICKS)
     # The stamped reference goes out a tick ahead: also that of the tick after the last.
     expected.update(yaw_rate_ref=expected_reference_count(),
-                    speed_ref=expected_reference_count(), cmd_vel=0, reference=TICKS + 1)
+                    speed_ref=expected_reference_count(), cmd_vel=0, reference=TICKS + 1,
+                    markers=241)      # 30 Hz of simulated time over 8 s: 0, 35 ms, ... 8 s
     assert expected['yaw_rate_ref'] == 9     # t = 0, 1 (the step), 2, ..., 8 s
     diagnostics = counts.pop('diagnostics')
     assert counts == expected

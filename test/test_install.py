@@ -140,7 +140,6 @@ def test_install_requires_and_package_xml_name_every_imported_library(prefix):
     ros = imported - set(PYTHON_LIBRARIES)
     assert ros, 'no ROS package imported?'
     assert ros <= keys, f'ROS packages missing from package.xml: {sorted(ros - keys)}'
-    assert 'visualization_msgs' not in keys   # not used (yet)
     for module in sorted(imported & set(PYTHON_LIBRARIES)):
         pip_name, key = PYTHON_LIBRARIES[module]
         assert pip_name in requires, f'{pip_name} missing from install_requires'

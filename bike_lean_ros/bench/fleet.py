@@ -200,7 +200,7 @@ def bench_paced_capacity(tmp, sizes):
 
 
 def bench_sweep(sizes):
-    """The sweep rows: runs/s on 1 and 2 workers, overhead per run, beside the bare loop."""
+    """Return the sweep rows: runs/s on 1 and 2 workers, overhead per run, the bare loop."""
     from bike_lean_ros.analysis import sweep_bench
     log(f'9. sweep: {sizes["sweep_points"]} points of {sizes["sweep_duration"]:g} s on 1 and 2 '
         'workers, and the bare loop')
