@@ -30,6 +30,7 @@ import sys
 import time
 
 from bike_lean_ros.core import blas, limits, paths
+from bike_lean_ros.core.children import die_with_parent
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL
 from bike_lean_ros.model.parameters import ParameterError, read_yaml, ros_parameters
 
@@ -360,7 +361,8 @@ class Graph:
                    args.executor] + graph_arguments(args.namespace) + node_arguments(
                        node, self.params_dir, args.mode, args.scenario, self.extra(node))
         self.children[node] = subprocess.Popen(command, start_new_session=True,
-                                               env=dict(os.environ))
+                                               env=dict(os.environ),
+                                               preexec_fn=die_with_parent())
 
     def dead(self):
         """Return (name, status) of a node that stopped, or None."""

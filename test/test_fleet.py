@@ -151,10 +151,14 @@ def test_a_bicycle_that_dies_stops_the_fleet_with_exit_1_naming_it(tmp_path):
         wait_for(lambda: log.read_text().count(STARTED) >= 2, 300, 'both first ticks')
         children += pids.children(process.pid)
         bike1 = [c for c in children if '/bike1' in open(f'/proc/{c}/cmdline').read()]
+        # bike1's markers process too: it must not outlive its killed bringup.
+        grandchildren = [g for c in children for g in pids.children(c)]
+        assert len(grandchildren) == 2, grandchildren
         subprocess.run(['kill', '-KILL', str(bike1[0])])
         assert process.wait(60) == 1
         assert 'bicycle /bike1 exited with status -9' in log.read_text()
-        assert not [c for c in children if pids.alive(c)]
+        wait_for(lambda: not [p for p in children + grandchildren if pids.alive(p)], 60,
+                 'every process of the fleet to end')
 
 
 # -- the fleet benchmark's window (ROS-free) --------------------------------------------------

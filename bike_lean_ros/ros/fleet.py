@@ -30,6 +30,7 @@ import tempfile
 import time
 
 from bike_lean_ros.control import fleet
+from bike_lean_ros.core.children import die_with_parent
 from bike_lean_ros.core.errors import EXIT_FAILURE, EXIT_FELL
 
 CHECK_PERIOD = 0.05   # [s wall] how often the bicycles' processes are looked at
@@ -85,7 +86,8 @@ class Fleet:
             with open(self.outputs[ns], 'wb') as out:
                 self.processes[ns] = subprocess.Popen(
                     child_command(args, ns, scenario_path, params_dir), stdout=out,
-                    start_new_session=True, env=dict(os.environ))
+                    start_new_session=True, env=dict(os.environ),
+                    preexec_fn=die_with_parent())
 
     def failed(self):
         """Return (namespace, status) of a bicycle whose graph exited with an error, or None."""
