@@ -16,7 +16,10 @@ exits 3 if the bicycle fell. `--record PATH` also runs the recorder node in a pr
 own (a rosbag2 bag at PATH, stopped last so that it keeps all the others sent);
 `--no-reference` leaves the references to another publisher (`bike-lean replay`).
 `--controller MODE` selects the controller's mode; `--path FILE` runs the path_follower in
-place of the reference node (`ros/path_run.py`).
+place of the reference node (`ros/path_run.py`). The markers node (`markers`,
+visualization_msgs/MarkerArray) always runs in a process of its own, so that its two
+subscriptions per tick stay off the graph's interpreter (`--no-markers`: not at all).
+`--bicycles N` / `--fleet FILE` run a fleet (`ros/fleet.py`).
 """
 
 import argparse
@@ -29,6 +32,7 @@ import sys
 import time
 
 from bike_lean_ros.core import blas, limits, paths
+from bike_lean_ros.core.children import die_with_parent
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL
 from bike_lean_ros.model.parameters import ParameterError, read_yaml, ros_parameters
 from bike_lean_ros.ros import path_run
@@ -138,6 +142,22 @@ class Monitor:
                if _value(c, 'peak steer torque [N m]') > 0.0 else [])
             + ([path_run.summary_line(self.follower)] if self.follower else []))
 
+    def summary_line(self, wall):
+        """Return the summary on one line, led by the graph's namespace (for a fleet)."""
+        p, c = self.plant, self.controller
+        t, fall = self.sim_time(), self.fell()
+        factor = t / wall if wall > 0 else math.nan
+        fell = 'no' if fall is None else f'at {fall:.3f} s'
+        return (f'{self.node.get_namespace()}: t {t:.3f} s (x{factor:.2f} real time), fell '
+                f'{fell}, speed '
+                f'{_value(p, "speed [m/s]"):.3f} m/s, yaw rate '
+                f'{_value(c, "yaw_rate [rad/s]"):+.4f} rad/s (ref '
+                f'{_value(c, "yaw_rate_ref [rad/s]"):+.4f}), yaw-rate error RMS '
+                f'{_value(c, "RMS yaw-rate error [rad/s]"):.4f} rad/s, peak torques '
+                f'{_value(c, "peak rider lean torque [N m]"):.2f} / '
+                f'{_value(c, "peak rear wheel torque [N m]"):.2f} N m, zero-torque ticks '
+                f'{p.get("zero-torque ticks", "0")}')
+
 
 def _value(values, key):
     try:
@@ -198,9 +218,19 @@ def build_parser():
                         'node in place of the reference node, the path published on `path`')
     parser.add_argument('--no-reference', action='store_true',
                         help='do not start the reference node (e.g. for bike-lean replay)')
+    parser.add_argument('--no-markers', action='store_true',
+                        help='do not start the markers node (visualization_msgs/MarkerArray '
+                        'on markers, for RViz and Foxglove)')
     parser.add_argument('--fail-on-fall', action='store_true',
                         help=f'exit {EXIT_FELL} if the bicycle fell')
     parser.add_argument('--quiet', action='store_true', help='no progress line')
+    parser.add_argument('--bicycles', metavar='N', default=None,
+                        help='a fleet: N graphs under the namespaces bike0 ... bike{N-1}, '
+                        'a process each (default with --fleet: every bicycle of the file)')
+    parser.add_argument('--fleet', metavar='FILE', default='',
+                        help="the fleet's bicycles: scenario and initial state of each "
+                        '(YAML, e.g. config/fleets/three.yaml)')
+    parser.add_argument('--summary-line', action='store_true', help=argparse.SUPPRESS)
     return parser
 
 
@@ -215,7 +245,7 @@ def check_arguments(args):
     rate = config.defaults()['rate']
     if (params_dir / 'controller.yaml').is_file():
         rate = config.load(params_dir / 'controller.yaml')['rate']
-    for node in ('plant', 'reference'):
+    for node in ('plant', 'reference', 'markers'):
         path = params_dir / f'{node}.yaml'
         if path.is_file():       # the node checks its values; here, that the file reads
             ros_parameters(read_yaml(path), path)
@@ -252,7 +282,25 @@ def check_arguments(args):
             reason = str(error).splitlines()[0]
             raise ParameterError(f'--namespace: {args.namespace[:200]!r}: {reason}') from None
         args.namespace = namespace
+    if args.fleet or args.bicycles is not None:
+        check_fleet(args, bicycle)
     return params_dir
+
+
+def check_fleet(args, bicycle):
+    """Check --bicycles and --fleet; set args.fleet_bicycles (ParameterError if bad)."""
+    from bike_lean_ros.control.fleet import MAX_BICYCLES
+    from bike_lean_ros.ros import fleet
+    if args.bicycles is not None:
+        text = str(args.bicycles).strip()
+        if not text.isdigit() or not 1 <= int(text) <= MAX_BICYCLES:
+            raise ParameterError(f'--bicycles: expected an integer in [1, {MAX_BICYCLES}], '
+                                 f'got {text[:50]!r}')
+        args.bicycles = int(text)
+    if args.fleet and args.scenario:
+        raise ParameterError('--scenario: not with --fleet (the fleet file names the '
+                             'scenario of each bicycle)')
+    args.fleet_bicycles = fleet.bicycles_of(args, bicycle)
 
 
 class Graph:
@@ -282,7 +330,8 @@ class Graph:
             # subscriptions: its own and its use_sim_time's.
             references = not args.path and (not args.no_reference or args.mode == 'lockstep')
             clocks = (1 if references else 0) + (2 if args.record else 0)
-            extra = ['-p', f'start_subscribers:={1 + bool(args.record)}',
+            subscribers = 1 + bool(args.record) + (not args.no_markers)
+            extra = ['-p', f'start_subscribers:={subscribers}',
                      '-p', f'start_clock_subscribers:={clocks}']
             if args.path:
                 extra += path_run.plant_arguments(args)
@@ -293,6 +342,8 @@ class Graph:
             waits = ['clock', 'diagnostics', 'torque_cmd']
             if args.mode == 'lockstep' and not args.no_reference:
                 waits.append('reference')
+            if not args.no_markers:
+                waits.append('markers')
             return ['-p', f'path:={args.record}', '-p', f'wait_for:={",".join(waits)}']
         if node in ('controller', 'path_follower') and args.path:
             return path_run.node_arguments(node, args)
@@ -306,6 +357,8 @@ class Graph:
         args = self.args
         if args.record:
             self.spawn('recorder')
+        if not args.no_markers:     # off the graph's process: its GIL stays the ticks'
+            self.spawn('markers')
         self.context = rclpy.Context()
         rclpy.init(args=graph_arguments(args.namespace), context=self.context,
                    signal_handler_options=SignalHandlerOptions.NO)
@@ -340,7 +393,8 @@ class Graph:
                    args.executor] + graph_arguments(args.namespace) + node_arguments(
                        node, self.params_dir, args.mode, args.scenario, self.extra(node))
         self.children[node] = subprocess.Popen(command, start_new_session=True,
-                                               env=dict(os.environ))
+                                               env=dict(os.environ),
+                                               preexec_fn=die_with_parent())
 
     def dead(self):
         """Return (name, status) of a node that stopped, or None."""
@@ -411,6 +465,9 @@ def main(argv=None):
     except ParameterError as error:
         print(f'bringup: error: {error}', file=sys.stderr)
         return EXIT_BAD_INPUT
+    if getattr(args, 'fleet_bicycles', None):
+        from bike_lean_ros.ros import fleet
+        return fleet.run(args, params_dir, args.fleet_bicycles, stop)
     graph = Graph(args, params_dir)
     status = 0
     try:
@@ -425,7 +482,8 @@ def main(argv=None):
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         monitor = graph.monitor
-        summary = monitor.summary(time.monotonic() - start) if monitor else None
+        report = monitor and (monitor.summary_line if args.summary_line else monitor.summary)
+        summary = report(time.monotonic() - start) if monitor else None
         graph.stop()
     if summary:
         print(summary)

@@ -93,7 +93,8 @@ def test_every_node_module_and_bringup_is_an_executable():
     # A node module is one whose main() runs a node; common and runtime serve them.
     nodes = {path.stem for path in (ROOT / PACKAGE / 'ros' / 'nodes').glob('*.py')
              if 'runtime.run(' in path.read_text()}
-    assert nodes == {'plant', 'controller', 'reference', 'recorder', 'path_follower'}
+    assert nodes == {'plant', 'controller', 'reference', 'recorder', 'path_follower',
+                     'markers'}
     for name in nodes:
         assert EXECUTABLES[name] == f'{PACKAGE}.ros.nodes.{name}:main'
     assert EXECUTABLES['bringup'] == f'{PACKAGE}.bringup:main'
@@ -140,7 +141,6 @@ def test_install_requires_and_package_xml_name_every_imported_library(prefix):
     ros = imported - set(PYTHON_LIBRARIES)
     assert ros, 'no ROS package imported?'
     assert ros <= keys, f'ROS packages missing from package.xml: {sorted(ros - keys)}'
-    assert 'visualization_msgs' not in keys   # not used (yet)
     for module in sorted(imported & set(PYTHON_LIBRARIES)):
         pip_name, key = PYTHON_LIBRARIES[module]
         assert pip_name in requires, f'{pip_name} missing from install_requires'

@@ -121,13 +121,14 @@ def _rounds(points, context, clusters, rounds):
     return results
 
 
-def measure(count=16, duration=4.0, rounds=3):
+def measure(count=16, duration=4.0, rounds=3, figures=None):
     """
     Run the benchmark; return its Markdown table (a string).
 
     Each round measures every configuration once, one after the other (the bare loop here,
     1 worker, 2 workers, 2 plain processes); the best of the rounds counts: on a shared
     machine the load changes by the minute, and the best round is the least disturbed one.
+    `figures`, a dict, gets the figures by name (the bench's rows read them).
     """
     from bike_lean_ros.analysis import sweep
     points = _points(count)
@@ -140,11 +141,11 @@ def measure(count=16, duration=4.0, rounds=3):
     finally:
         for client, cluster, _ in clusters.values():
             sweep.close(client, cluster)
-    return _table(results, startup, count, duration, rounds)
+    return _table(results, startup, count, duration, rounds, figures)
 
 
-def _table(results, startup, count, duration, rounds):
-    """Return the Markdown table of the results: each figure beside its reference."""
+def _table(results, startup, count, duration, rounds, figures):
+    """Return the Markdown table of the results (and fill `figures`), each beside its reference."""
     import os
     run = min(results['bare']) / count
     plain = min(results['plain'])
@@ -179,6 +180,10 @@ def _table(results, startup, count, duration, rounds):
                  f'{count / plain:.2f} runs/s ({plain:.2f} s) | bare loop, 1 process '
                  f'{1 / run:.2f} runs/s | {(count / plain) * run:.2f}x |')
     speedup = walls[1] / walls[2]
+    if figures is not None:
+        figures.update(bare_run_s=run, runs_per_s={n: count / walls[n] for n in walls},
+                       overhead_s={n: n * walls[n] / count - run for n in walls},
+                       plain_x=(count / plain) * run)
     met = 'met' if speedup >= TARGET_SPEEDUP else 'NOT met'
     lines += ['', f'- target: 2 workers >= {TARGET_SPEEDUP}x 1 worker: {speedup:.2f}x ({met}); '
               f'the machine itself gave 2 plain processes {(count / plain) * run:.2f}x one '

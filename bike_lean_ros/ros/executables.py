@@ -23,6 +23,7 @@ EXECUTABLES = {
     'reference': 'bike_lean_ros.ros.nodes.reference:main',
     'path_follower': 'bike_lean_ros.ros.nodes.path_follower:main',
     'recorder': 'bike_lean_ros.ros.nodes.recorder:main',
+    'markers': 'bike_lean_ros.ros.nodes.markers:main',
     'bringup': 'bike_lean_ros.bringup:main',
 }
 
