@@ -72,27 +72,33 @@ def test_every_module_is_in_a_part_of_the_layout():
 MAX_MODULE_LINES = 500
 MAX_FUNCTION_LINES = 60
 GENERATED = PACKAGE / 'model' / '_generated_eom.py'     # generated, one term a line
-HAND_WRITTEN = sorted(p for p in PACKAGE.rglob('*.py') if p != GENERATED)
+TESTS = PACKAGE.parent / 'test'
+HAND_WRITTEN = sorted(p for p in [*PACKAGE.rglob('*.py'), *TESTS.glob('*.py')] if p != GENERATED)
 
 
 def test_the_size_rules_see_every_module():
     # Guards the two tests below against a glob that finds nothing.
-    assert len(HAND_WRITTEN) > 50 and GENERATED.exists()
+    assert len(HAND_WRITTEN) > 80 and GENERATED.exists() and TESTS / 'conftest.py' in HAND_WRITTEN
 
 
-@pytest.mark.parametrize('path', HAND_WRITTEN, ids=lambda p: str(p.relative_to(PACKAGE)))
+def relative(path):
+    """Return a file's path relative to the checkout, for test ids and messages."""
+    return str(path.relative_to(PACKAGE.parent))
+
+
+@pytest.mark.parametrize('path', HAND_WRITTEN, ids=relative)
 def test_no_hand_written_module_is_over_500_lines(path):
     lines = len(path.read_text().splitlines())
-    assert lines <= MAX_MODULE_LINES, f'{path.relative_to(PACKAGE)} has {lines} lines'
+    assert lines <= MAX_MODULE_LINES, f'{relative(path)} has {lines} lines'
 
 
-@pytest.mark.parametrize('path', HAND_WRITTEN, ids=lambda p: str(p.relative_to(PACKAGE)))
+@pytest.mark.parametrize('path', HAND_WRITTEN, ids=relative)
 def test_no_function_is_over_60_lines(path):
     long = [f'{node.name} ({node.end_lineno - node.lineno + 1} lines, line {node.lineno})'
             for node in ast.walk(ast.parse(path.read_text()))
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))
             and node.end_lineno - node.lineno + 1 > MAX_FUNCTION_LINES]
-    assert not long, f'{path.relative_to(PACKAGE)}: {", ".join(long)}'
+    assert not long, f'{relative(path)}: {", ".join(long)}'
 
 
 def module_name(path):

@@ -162,3 +162,28 @@ def timed(function):
     start = time.perf_counter()
     result = function()
     return time.perf_counter() - start, result
+
+
+# -- the table -------------------------------------------------------------------------------
+def fmt(value):
+    """Format a number for the table (3 significant digits, no exponent above 1e-3)."""
+    if value is None or not math.isfinite(value):
+        return '-'
+    magnitude = abs(value)
+    if magnitude == 0:
+        return '0'
+    if magnitude >= 100:
+        return f'{value:.0f}'
+    if magnitude >= 0.001:
+        return f'{value:.3g}'
+    return f'{value:.2e}'
+
+
+def table(rows):
+    """Return the Markdown table of the rows."""
+    lines = ['| # | measured | value | unit | reference (measured in this run unless noted) | '
+             'reference | ratio | notes |', '|---|---|---:|---|---|---:|---:|---|']
+    for r in rows:
+        lines.append(f'| {r.item} | {r.label} | {fmt(r.value)} | {r.unit} | {r.reference} | '
+                     f'{fmt(r.reference_value)} | {fmt(r.ratio)} | {r.note} |')
+    return '\n'.join(lines)

@@ -27,7 +27,7 @@ import sys
 import tempfile
 import time
 
-from bike_lean_ros.bench.common import BenchError, log, row
+from bike_lean_ros.bench.common import BenchError, log, row, table
 from bike_lean_ros.bench.processes import bringup_command, Probe, ros_env, start, stop, tail
 import numpy as np
 import psutil
@@ -264,7 +264,6 @@ def fleet_rows(tmp, size='full', ros=True):
 
 def main(argv=None):
     """Run item 9 alone; print its rows (and write DIR/fleet_lockstep.png with --out)."""
-    from bike_lean_ros.bench.report import table
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--quick', action='store_true', help='short versions')
     parser.add_argument('--out', metavar='DIR', help='write DIR/fleet_lockstep.png')

@@ -9,39 +9,14 @@ import sys
 import tempfile
 import time
 
-from bike_lean_ros.bench.common import BenchError, FREE_DURATION, GRAPH_RUNS, GROWTH_GRID, log, \
-    machine, machine_lines, PAPER_DURATION, row, setup, SIZES, SOAK_DURATION
+from bike_lean_ros.bench.common import BenchError, fmt, FREE_DURATION, GRAPH_RUNS, GROWTH_GRID, \
+    log, machine, machine_lines, PAPER_DURATION, row, setup, SIZES, SOAK_DURATION, table
 from bike_lean_ros.bench.fleet import fleet_rows, plot_fleet
 from bike_lean_ros.bench.graph import ros_rows
 from bike_lean_ros.bench.micro import bench_growth, bench_paper_scenario, bench_state_derivative, \
     bench_torque_free, plot_growth
 from bike_lean_ros.bench.soak import soak, soak_rows
 import numpy as np
-
-
-# -- the table -------------------------------------------------------------------------------
-def fmt(value):
-    """Format a number for the table (3 significant digits, no exponent above 1e-3)."""
-    if value is None or not math.isfinite(value):
-        return '-'
-    magnitude = abs(value)
-    if magnitude == 0:
-        return '0'
-    if magnitude >= 100:
-        return f'{value:.0f}'
-    if magnitude >= 0.001:
-        return f'{value:.3g}'
-    return f'{value:.2e}'
-
-
-def table(rows):
-    """Return the Markdown table of the rows."""
-    lines = ['| # | measured | value | unit | reference (measured in this run unless noted) | '
-             'reference | ratio | notes |', '|---|---|---:|---|---|---:|---:|---|']
-    for r in rows:
-        lines.append(f'| {r.item} | {r.label} | {fmt(r.value)} | {r.unit} | {r.reference} | '
-                     f'{fmt(r.reference_value)} | {fmt(r.ratio)} | {r.note} |')
-    return '\n'.join(lines)
 
 
 def bike_lean_command():
