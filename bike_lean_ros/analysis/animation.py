@@ -18,6 +18,7 @@ import pathlib
 import shutil
 
 from bike_lean_ros.core import conventions, names
+from bike_lean_ros.core.arguments import check_output_file
 from bike_lean_ros.core.errors import BadInput, quote_text
 from bike_lean_ros.model import geometry
 import numpy as np
@@ -50,14 +51,7 @@ def check_output(path, force):
     if suffix == '.mp4' and shutil.which('ffmpeg') is None:
         raise AnimationError(f'--out: {path}: writing .mp4 needs ffmpeg, which is not on '
                              'PATH; give a .gif name (Pillow) or install ffmpeg')
-    if os.path.isdir(path):
-        raise AnimationError(f'--out: {path} is a directory; give a file name')
-    if os.path.lexists(path) and not force:
-        raise AnimationError(f'--out: {path} exists already; not overwriting it (add --force '
-                             'to replace it)')
-    parent = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(parent):
-        raise AnimationError(f'--out: {path}: the directory {parent} does not exist')
+    check_output_file(path, force, option='--out')
     return 'pillow' if suffix == '.gif' else 'ffmpeg'
 
 

@@ -54,13 +54,20 @@ def cmd_linearize(args):
     np.set_printoptions(precision=6, suppress=True, linewidth=120)
     print(f'speed {args.speed} m/s, states {", ".join(result["states"])}; inputs '
           f'{", ".join(result["inputs"])}')
-    for key in ('A', 'B', 'G', 'M', 'C1', 'K0', 'K2'):
+    _print_matrices(result, ('A', 'B', 'G', 'M', 'C1', 'K0', 'K2'), 'eigenvalues',
+                    'eigenvalues', 10)
+    return 0
+
+
+def _print_matrices(result, keys, eigenvalues, title, digits):
+    """Print the matrices of `keys` that the result has, then its eigenvalues [1/s]."""
+    import numpy as np
+    for key in keys:
         if key in result:
             print(f'{key} =\n{np.array(result[key])}')
-    print('eigenvalues [1/s]:')
-    for re_, im in result['eigenvalues']:
-        print(f'  {re_: .10f} {im:+.10f}j')
-    return 0
+    print(f'{title} [1/s]:')
+    for re_, im in result[eigenvalues]:
+        print(f'  {re_: .{digits}f} {im:+.{digits}f}j')
 
 
 def load_controller_settings(args):
@@ -95,11 +102,8 @@ def cmd_design(args):
         return 0
     np.set_printoptions(precision=4, suppress=True, linewidth=120)
     print(f'LQR at {speed} m/s; states {", ".join(result["states"])}')
-    for key in ('Q', 'R', 'K', 'N', 'F'):
-        print(f'{key} =\n{np.array(result[key])}')
-    print('closed-loop eigenvalues [1/s]:')
-    for re_, im in result['closed_loop_eigenvalues']:
-        print(f'  {re_: .6f} {im:+.6f}j')
+    _print_matrices(result, ('Q', 'R', 'K', 'N', 'F'), 'closed_loop_eigenvalues',
+                    'closed-loop eigenvalues', 6)
     return 0
 
 
