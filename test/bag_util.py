@@ -5,7 +5,12 @@ import pathlib
 import subprocess
 import sys
 
+from bike_lean_ros import sim
 from bike_lean_ros.analysis import bags
+from bike_lean_ros.control import config, modes, scenario
+from bike_lean_ros.core import paths
+from bike_lean_ros.model.bicycle import Bicycle
+from bike_lean_ros.model.parameters import BicycleParameters
 import domains
 import pids
 import pytest
@@ -80,3 +85,14 @@ def assert_each_tick_once(recording, ticks):
         stamps = tick_stamps(recording, name)
         assert len(stamps) == len(set(stamps)), f'{name}: a tick recorded twice'
         assert sorted(stamps) == [k * PERIOD_NS for k in range(count)], name
+
+
+@pytest.fixture(scope='module')
+def ros_free_run():
+    """Return (the paper's ROS-free closed loop at RATE, the rear wheel radius [m])."""
+    parameters = BicycleParameters.from_yaml(paths.config_file('bicycle.yaml'))
+    model = Bicycle(parameters)
+    settings = config.load(paths.config_file('controller.yaml'))
+    assert settings['rate'] == RATE
+    play = scenario.load(paths.config_file('scenarios/paper.yaml'), parameters['rR'])
+    return sim.closed_loop(model, modes.build(model, settings), play, RATE), parameters['rR']

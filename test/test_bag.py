@@ -19,19 +19,17 @@ import subprocess
 import time
 
 from bag_util import assert_each_tick_once, bike_lean, bringup, DURATION, graph_env, \
-    PER_TICK, PERIOD_NS, Processes, processes, RATE, run_to_end, TICKS, \
+    PER_TICK, PERIOD_NS, Processes, processes, RATE, ros_free_run, run_to_end, TICKS, \
     TOLERANCE
-from bike_lean_ros import sim
 from bike_lean_ros.analysis import bags
-from bike_lean_ros.control import config, modes, scenario
+from bike_lean_ros.control import scenario
 from bike_lean_ros.core import conventions, names, paths
-from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
 import domains
 import numpy as np
 import pytest
 
-__all__ = ['processes']     # the fixture, for pytest
+__all__ = ['processes', 'ros_free_run']     # the fixtures, for pytest
 JAZZY_TYPES = {
     'clock': 'rosgraph_msgs/msg/Clock',
     'joint_states': 'sensor_msgs/msg/JointState',
@@ -70,16 +68,6 @@ def paper_bag(paper_run):
 @pytest.fixture(scope='module')
 def recording(paper_bag):
     return bags.read(paper_bag)
-
-
-@pytest.fixture(scope='module')
-def ros_free_run():
-    parameters = BicycleParameters.from_yaml(paths.config_file('bicycle.yaml'))
-    model = Bicycle(parameters)
-    settings = config.load(paths.config_file('controller.yaml'))
-    assert settings['rate'] == RATE
-    play = scenario.load(paths.config_file('scenarios/paper.yaml'), parameters['rR'])
-    return sim.closed_loop(model, modes.build(model, settings), play, RATE), parameters['rR']
 
 
 def expected_reference_times():

@@ -11,12 +11,12 @@ import sys
 import time
 
 from bag_util import assert_each_tick_once, bringup, graph_env, processes, RATE, \
-    run_to_end, tick_stamps, TOLERANCE
+    ros_free_run, run_to_end, tick_stamps, TOLERANCE
 from bike_lean_ros.analysis import bags
 import numpy as np
 import pytest
 
-__all__ = ['processes']     # the fixture, for pytest
+__all__ = ['processes', 'ros_free_run']     # the fixtures, for pytest
 
 
 @pytest.mark.graph
