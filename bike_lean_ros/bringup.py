@@ -31,14 +31,13 @@ import subprocess
 import sys
 import time
 
-from bike_lean_ros.core import blas, limits, paths
+from bike_lean_ros.core import blas, limits, names, paths
 from bike_lean_ros.core.children import die_with_parent
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL
 from bike_lean_ros.model.parameters import ParameterError, read_yaml, ros_parameters
 from bike_lean_ros.ros import path_run
 
 NODES = ('plant', 'controller', 'reference')
-TIME_MODES = ('paced', 'lockstep', 'realtime')
 LINGER = 0.3   # [s wall] after the last tick is complete, before the graph stops
 CHECK_PERIOD = 0.02   # [s wall] how often the run's end, a dead node and progress are looked at
 
@@ -188,7 +187,7 @@ def stop_children(children, timeout=5.0):
 def build_parser():
     """Return the argument parser of bringup."""
     parser = argparse.ArgumentParser(prog='bringup', description=__doc__.splitlines()[1])
-    parser.add_argument('--mode', choices=TIME_MODES, default='paced',
+    parser.add_argument('--mode', choices=names.TIME_MODES, default='paced',
                         help='paced: lockstep paced to the wall clock (default); lockstep: '
                         'deterministic, as fast as the machine allows; realtime: wall-clock '
                         'ticks with the latest command (late commands give zero torque)')
@@ -201,10 +200,10 @@ def build_parser():
     parser.add_argument('--params', default=str(paths.config_dir()),
                         help='directory of bicycle.yaml, controller.yaml, plant.yaml, '
                         'reference.yaml (default: the package config)')
-    parser.add_argument('--processes', choices=('one', 'per-node'), default='one',
+    parser.add_argument('--processes', choices=names.PROCESS_LAYOUTS, default='one',
                         help='one: every node in this process on one executor (default); '
                         'per-node: a process per node')
-    parser.add_argument('--executor', choices=('events', 'single'), default='events',
+    parser.add_argument('--executor', choices=names.EXECUTORS, default='events',
                         help='events: rclpy EventsExecutor (default); single: '
                         'SingleThreadedExecutor')
     parser.add_argument('--record', metavar='PATH', default='',
@@ -253,8 +252,9 @@ def check_arguments(args):
         from bike_lean_ros.control import scenario
         scenario.load(args.scenario, bicycle['rR'])
         args.scenario = str(pathlib.Path(args.scenario).resolve())
-    if args.controller and args.controller not in config.MODES:
-        raise ParameterError(f'--controller: expected one of {", ".join(config.MODES)}, got '
+    if args.controller and args.controller not in names.CONTROLLER_MODES:
+        raise ParameterError(f'--controller: expected one of '
+                             f'{", ".join(names.CONTROLLER_MODES)}, got '
                              f'{args.controller[:200]!r}')
     if args.path:
         path_run.check(args, rate)

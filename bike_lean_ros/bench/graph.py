@@ -10,6 +10,7 @@ import time
 from bike_lean_ros.bench.common import BenchError, BUSY, EXECUTOR_NAMES, LATE, log, PING_COUNT, row
 from bike_lean_ros.bench.processes import bringup_command, busy_processes, cpu_seconds, \
     helper_command, node_pids, Probe, ros_env, rss_mb, start, stop, tail
+from bike_lean_ros.core import names
 import numpy as np
 
 
@@ -172,7 +173,7 @@ def _window_figures(window, probe, pids, rate):
 def bench_lockstep(tmp, sizes, rate):
     """Item 4: lockstep runs (one process on each executor, per-node) and the references."""
     rows = []
-    floors = {kind: bench_round_trip(tmp, sizes['pings'], kind) for kind in ('events', 'single')}
+    floors = {kind: bench_round_trip(tmp, sizes['pings'], kind) for kind in names.EXECUTORS}
     floor = floors['events'][0]
     short, long_ = sizes['lockstep'], sizes['lockstep_long']
     runs = {}

@@ -7,12 +7,12 @@ node declares the same names from this table. The defaults are the paper's desig
 
 from dataclasses import dataclass
 
-from bike_lean_ros.core import limits
+from bike_lean_ros.core import limits, names
 from bike_lean_ros.core.errors import quote, quote_text
 from bike_lean_ros.model.parameters import check_number, ParameterError, read_yaml, \
     ros_parameters
 
-MODES = ('lqr', 'lqi', 'scheduled', 'lean_steer', 'steer')
+MODES = names.CONTROLLER_MODES
 
 # The bounds shared with the command line and the scenario files (see limits.py).
 MIN_SPEED, MIN_DESIGN_SPEED, MAX_SPEED = limits.MIN_SPEED, limits.MIN_DESIGN_SPEED, \

@@ -31,11 +31,7 @@ WHEEL = names.STATE_INDEX['rear_wheel_rate']
 # Paper run: 1e-6 and 1e-4 dip 0.026 % of the step the wrong way, 1e-2 1.9 %).
 REFERENCE_MODEL_TORQUE_SCALE = 1e-6
 # The torques each mode designs with, in the order of its gains' rows.
-MODE_INPUTS = {
-    'lqr': names.INPUTS, 'lqi': names.INPUTS, 'scheduled': names.INPUTS,
-    'lean_steer': names.ALL_INPUTS,
-    'steer': names.STEER_INPUTS,
-}
+MODE_INPUTS = names.MODE_INPUTS
 
 
 class Actuator:

@@ -10,7 +10,7 @@ import math
 import os
 import re
 
-from bike_lean_ros.core import errors, limits
+from bike_lean_ros.core import errors, limits, names
 from bike_lean_ros.core.errors import BadInput, EXIT_BAD_INPUT, quote
 
 
@@ -50,9 +50,8 @@ def number(low, high, unit='', low_open=False, what='a number'):
     return parse
 
 
-# The controller modes (control/config.py MODES; here without importing it, for --help).
-CONTROLLER_MODES = ('lqr', 'lqi', 'scheduled', 'lean_steer', 'steer')
-STEER_MODES = ('lean_steer', 'steer')     # their peak_torques add the steer torque
+CONTROLLER_MODES = names.CONTROLLER_MODES
+STEER_MODES = names.STEER_MODES     # their peak_torques add the steer torque
 SPEED = number(-limits.MAX_SPEED, limits.MAX_SPEED, 'm/s')
 DESIGN_SPEED = number(limits.MIN_DESIGN_SPEED, limits.MAX_SPEED, 'm/s')
 DURATION = number(0.0, limits.MAX_DURATION, 's', low_open=True)

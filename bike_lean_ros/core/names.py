@@ -45,9 +45,6 @@ ALL_INPUTS = INPUTS + (
 
 # The torques of the steer mode: the rider's hinge passive (no rider lean torque).
 STEER_INPUTS = ('rear_wheel_torque', 'steer_torque')
-# The sets of torques a controller drives (and torque_cmd may carry): the paper's two, all
-# three, or the steer mode's.
-INPUT_SETS = (INPUTS, ALL_INPUTS, STEER_INPUTS)
 
 OUTPUTS = (
     'yaw_rate',         # psi_dot [rad/s]
@@ -66,6 +63,32 @@ UNITS = {
     'yaw_rate_ref': 'rad/s', 'rear_wheel_rate_ref': 'rad/s',
     'speed': 'm/s', 'energy': 'J',
 }
+
+# The controller's modes (control/modes.py builds each) and the torques each drives: the
+# paper's LQR, with integral action, gain-scheduled over speed, and the two with the steer
+# torque.
+MODE_INPUTS = {
+    'lqr': INPUTS, 'lqi': INPUTS, 'scheduled': INPUTS,
+    'lean_steer': ALL_INPUTS,
+    'steer': STEER_INPUTS,
+}
+CONTROLLER_MODES = tuple(MODE_INPUTS)
+# The sets of torques a controller drives (and torque_cmd may carry): the paper's two, all
+# three, or the steer mode's.
+INPUT_SETS = tuple(dict.fromkeys(MODE_INPUTS.values()))
+# The modes whose torques include the steer torque.
+STEER_MODES = tuple(mode for mode, inputs in MODE_INPUTS.items() if 'steer_torque' in inputs)
+
+# How the graph's simulation time relates to the wall clock (sim/ticker.py keeps the rules):
+# lockstep: one control period per command, as fast as the machine allows; paced: lockstep
+# no faster than the wall clock at real_time_factor; realtime: a wall timer, the latest
+# command (lateness is the experiment).
+TIME_MODES = ('lockstep', 'paced', 'realtime')
+
+# The rclpy executors a node spins on: EventsExecutor (C++) or SingleThreadedExecutor.
+EXECUTORS = ('events', 'single')
+# How bringup places the nodes of a graph: one process (one executor), or a process each.
+PROCESS_LAYOUTS = ('one', 'per-node')
 
 # Index of each name in its tuple, so that nothing indexes a state by a bare number.
 STATE_INDEX = {name: i for i, name in enumerate(STATES)}

@@ -8,17 +8,14 @@ accept integers (`rate: 100`), as the command line does.
 import math
 import time
 
-from bike_lean_ros.core import limits, paths
+from bike_lean_ros.core import limits, names, paths
 from bike_lean_ros.model.parameters import BicycleParameters, ParameterError, read_yaml, \
     ros_parameters
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException
 
 
-# realtime: paced by the wall clock, the latest command (lateness is the experiment);
-# lockstep: one control period per command, as fast as the machine allows; paced: lockstep
-# paced to the wall clock (load slows the run, never drops the bicycle).
-TIME_MODES = ('realtime', 'lockstep', 'paced')
+TIME_MODES = names.TIME_MODES
 
 
 def where(node):

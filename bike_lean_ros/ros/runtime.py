@@ -17,10 +17,11 @@ import signal
 import sys
 import time
 
+from bike_lean_ros.core import names
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT
 from bike_lean_ros.model.parameters import ParameterError
 
-EXECUTORS = ('events', 'single')
+EXECUTORS = names.EXECUTORS
 STOP_POLL = 0.1    # [s wall] how often the spin looks whether a signal asked it to stop
 CHECK_PERIOD = 0.02   # [s wall] how often it looks whether the node is done or rclpy is down
 
