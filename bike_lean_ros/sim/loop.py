@@ -6,6 +6,7 @@ import math
 from bike_lean_ros.core import names
 from bike_lean_ros.sim.columns import CSV_COLUMNS, csv_header, record
 from bike_lean_ros.sim.plant import initial_state, Plant
+from bike_lean_ros.sim.ticker import Do, Ticker
 import numpy as np
 
 
@@ -55,14 +56,19 @@ def run(model, state, duration, dt, controller=None, reference=None, on_row=None
     the bicycle falls; a state that starts past the fall limit (or that no pitch grounds)
     is fallen at t = 0, with its one row. `on_row(row)` sees each row as it is made (to
     write it out as the run goes); with `keep_rows` False the Run keeps only the last row.
+
+    Time is the graph's: a lockstep `Ticker` answered by the controller every tick, as the
+    plant node's ticker is answered by the controller node.
     """
+    check_steps(duration, dt)
     plant = Plant(model, state)
-    steps = check_steps(duration, dt)
+    ticker = Ticker('lockstep', 1.0 / dt, end_time=duration)
+    ticker.open_gate()
     rows = []
     plant.check_start()
-    for k in range(steps + 1):
-        time = k * dt
-        if plant.fallen and k == 0:
+    while True:
+        time = ticker.time
+        if plant.fallen and ticker.tick == 0:
             out = None      # record() computes what it can (nan where no pitch exists)
             torques = (0.0, 0.0)
         else:
@@ -77,11 +83,19 @@ def run(model, state, duration, dt, controller=None, reference=None, on_row=None
             rows[0] = row
         if on_row is not None:
             on_row(row)
-        if k == steps or plant.fallen:
+        if plant.fallen:
             break
-        plant.step(torques, dt)
-        plant.time = (k + 1) * dt  # no accumulated rounding in the clock
+        decision = ticker.on_command(ticker.stamp_ns, torques)
+        if decision.do is not Do.STEP:
+            break           # the last tick answered: finished
+        advance(plant, ticker, decision.torques)
     return Run(rows, plant.fallen, plant.fall_time, plant.failure)
+
+
+def advance(plant, ticker, torques):
+    """Step `plant` one period of `ticker` with `torques` held; its time is the ticker's."""
+    plant.step(torques, ticker.period)
+    plant.time = ticker.time     # counted in ticks: no rounding accumulates
 
 
 def measured_outputs(state, outputs):

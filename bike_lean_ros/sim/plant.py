@@ -13,6 +13,7 @@ import math
 
 from bike_lean_ros.core import names
 from bike_lean_ros.model.bicycle import PitchError
+from bike_lean_ros.model.layout import COORDINATE_INDEX
 from bike_lean_ros.model.status import Status
 import numpy as np
 
@@ -42,6 +43,8 @@ class Plant:
     # (state, slope, input matrix, torques, outputs) at the end of the last step, while
     # valid: while self.state is that array (never changed in place).
     _end: tuple = field(init=False, default=None, repr=False)
+    # (q, rates) of the last state whose pitch was found (`kinematics`).
+    _kinematics: tuple = field(init=False, default=None, repr=False)
 
     def __post_init__(self):
         self.state = np.array(self.state, dtype=float)
@@ -147,6 +150,35 @@ class Plant:
         if self._end is not None and self._end[0] is self.state:
             return self._end[4]
         return self.model.outputs(self.state)
+
+    def kinematics(self):
+        """
+        Return (q, rates) of the current state (model.layout's coordinates and their rates).
+
+        A state where no pitch grounds the front wheel (a start that cannot be, or a frozen
+        failed integration) has none: the last state's that had one, else the state's own
+        coordinates with pitch and every rate zero.
+        """
+        try:
+            self._kinematics = self.model.rates(self.state)
+        except PitchError:
+            if self._kinematics is None:
+                q = np.zeros(len(COORDINATE_INDEX))
+                for name, i in COORDINATE_INDEX.items():
+                    if name in names.FULL_STATE_INDEX:
+                        q[i] = self.state[names.FULL_STATE_INDEX[name]]
+                self._kinematics = (q, np.zeros(len(COORDINATE_INDEX)))
+        return self._kinematics
+
+    def fall_description(self):
+        """Return how the bicycle fell, in one line: when, and why or at which angles."""
+        lean = self.state[names.FULL_STATE_INDEX['lean']]
+        rider = self.state[names.FULL_STATE_INDEX['rider_lean']]
+        why = self.failure or (
+            f'lean {lean:+.4f} rad ({math.degrees(lean):+.1f} deg), rider lean '
+            f'{rider:+.4f} rad ({math.degrees(rider):+.1f} deg); limits '
+            f'{self.lean_limit:.4f} and {self.rider_lean_limit:.4f} rad')
+        return f'the bicycle fell at t = {self.fall_time:.4f} s: {why}'
 
     def _failed(self, message, offset, dt):
         """Freeze the state as fallen at `offset` [s] into the step; keep the message."""
