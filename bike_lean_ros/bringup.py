@@ -33,9 +33,11 @@ import time
 
 from bike_lean_ros.core import blas, limits, names, paths
 from bike_lean_ros.core.children import die_with_parent
-from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL
+from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL, \
+    EXIT_STALLED
 from bike_lean_ros.model.parameters import ParameterError, read_yaml, ros_parameters
 from bike_lean_ros.ros import path_run
+from bike_lean_ros.ros.monitor import DEFAULT_STALL_TIMEOUT, Monitor
 
 NODES = ('plant', 'controller', 'reference')
 LINGER = 0.3   # [s wall] after the last tick is complete, before the graph stops
@@ -59,110 +61,6 @@ def graph_arguments(namespace):
     """ROS arguments of every node of the graph: its namespace, its relative clock."""
     arguments = ['--ros-args', '-r', '/clock:=clock']
     return arguments + (['-r', f'__ns:={namespace}'] if namespace else [])
-
-
-class Monitor:
-    """Follows the plant's and the controller's diagnostics of one graph."""
-
-    def __init__(self, node):
-        from diagnostic_msgs.msg import DiagnosticArray
-        self.node = node
-        namespace = node.get_namespace().rstrip('/')
-        self.plant_name = f'{namespace}/plant: bicycle'
-        self.controller_name = f'{namespace}/controller: tracking'
-        self.plant = {}         # the plant's latest diagnostic values, and 'message'
-        self.controller = {}    # the controller's
-        self.follower = {}      # the path follower's (bringup --path)
-        self.follower_name = f'{namespace}/path_follower: path'
-        node.create_subscription(DiagnosticArray, 'diagnostics', self.on_diagnostics, 100)
-
-    def on_diagnostics(self, msg):
-        for status in msg.status:
-            values = dict({v.key: v.value for v in status.values}, message=status.message)
-            if status.name == self.plant_name:
-                self.plant = values
-            elif status.name == self.controller_name:
-                self.controller = values
-            elif status.name == self.follower_name:
-                self.follower = values
-
-    def sim_time(self):
-        """Return the plant's simulation time [s] (0 before it reported)."""
-        return float(self.plant.get('time [s]', 0.0))
-
-    def finished(self):
-        """Return whether the last tick was answered and the controller reported on it."""
-        if self.plant.get('finished') != 'true':
-            return False
-        end = round(self.sim_time() * 1e9)
-        stamp = self.controller.get('last stamp [ns]', '')
-        return stamp.isdigit() and abs(int(stamp) - end) < 1000
-
-    def fell(self):
-        """Return the fall time [s] the plant reported, or None."""
-        text = self.plant.get('fall_time [s]', '')
-        return float(text) if text else None
-
-    def progress(self, wall):
-        """Return the one-line progress of the run."""
-        t = self.sim_time()
-        return (f'  t = {t:8.3f} s  x{t / wall if wall > 0 else math.nan:5.2f} real time  '
-                f'speed {_value(self.plant, "speed [m/s]"):6.3f} m/s  yaw rate '
-                f'{_value(self.controller, "yaw_rate [rad/s]"):+.4f} rad/s  '
-                f'{self.plant.get("message", "starting")}')
-
-    def summary(self, wall):
-        """Return a one-screen summary of the run (REP 103 signs)."""
-        p, c = self.plant, self.controller
-        t = self.sim_time()
-        fall = self.fell()
-        fell = ('no' if fall is None else f'yes, at t = {fall:.4f} s (lean '
-                f'{_value(p, "lean [rad]"):+.4f} rad, rider lean '
-                f'{_value(p, "rider_lean [rad]"):+.4f} rad)')
-        if p.get('integration failure'):
-            fell += f': {p["integration failure"]}'
-        return '\n'.join([
-            'bike_lean_ros run summary',
-            f'  simulated time      {t:10.3f} s in {wall:.2f} s wall '
-            f'(x{t / wall if wall > 0 else math.nan:.2f} real time; {p.get("ticks", "0")} '
-            f'ticks, {p.get("time_mode", "?")})',
-            f'  fell                {fell}',
-            f'  final speed         {_value(p, "speed [m/s]"):10.4f} m/s',
-            f'  final yaw rate      {_value(c, "yaw_rate [rad/s]"):10.4f} rad/s (reference '
-            f'{_value(c, "yaw_rate_ref [rad/s]"):.4f}, REP 103: positive turns left)',
-            f'  yaw-rate error      {_value(c, "final yaw-rate error [rad/s]"):10.4f} rad/s '
-            f'final, {_value(c, "RMS yaw-rate error [rad/s]"):.4f} rad/s RMS over '
-            f'{c.get("ticks answered", "0")} ticks',
-            f'  peak torques        {_value(c, "peak rider lean torque [N m]"):10.3f} N m '
-            f'rider lean, {_value(c, "peak rear wheel torque [N m]"):.3f} N m rear wheel',
-            f'  zero-torque ticks   {p.get("zero-torque ticks", "0"):>10}  (late ticks '
-            f'{p.get("late ticks", "0")}, re-sent states {p.get("re-sent states", "0")})']
-            + ([f'  peak steer torque   {_value(c, "peak steer torque [N m]"):10.3f} N m']
-               if _value(c, 'peak steer torque [N m]') > 0.0 else [])
-            + ([path_run.summary_line(self.follower)] if self.follower else []))
-
-    def summary_line(self, wall):
-        """Return the summary on one line, led by the graph's namespace (for a fleet)."""
-        p, c = self.plant, self.controller
-        t, fall = self.sim_time(), self.fell()
-        factor = t / wall if wall > 0 else math.nan
-        fell = 'no' if fall is None else f'at {fall:.3f} s'
-        return (f'{self.node.get_namespace()}: t {t:.3f} s (x{factor:.2f} real time), fell '
-                f'{fell}, speed '
-                f'{_value(p, "speed [m/s]"):.3f} m/s, yaw rate '
-                f'{_value(c, "yaw_rate [rad/s]"):+.4f} rad/s (ref '
-                f'{_value(c, "yaw_rate_ref [rad/s]"):+.4f}), yaw-rate error RMS '
-                f'{_value(c, "RMS yaw-rate error [rad/s]"):.4f} rad/s, peak torques '
-                f'{_value(c, "peak rider lean torque [N m]"):.2f} / '
-                f'{_value(c, "peak rear wheel torque [N m]"):.2f} N m, zero-torque ticks '
-                f'{p.get("zero-torque ticks", "0")}')
-
-
-def _value(values, key):
-    try:
-        return float(values.get(key, 'nan'))
-    except ValueError:
-        return math.nan
 
 
 def stop_children(children, timeout=5.0):
@@ -222,6 +120,12 @@ def build_parser():
                         'on markers, for RViz and Foxglove)')
     parser.add_argument('--fail-on-fall', action='store_true',
                         help=f'exit {EXIT_FELL} if the bicycle fell')
+    parser.add_argument('--stall-timeout', metavar='S', type=float,
+                        default=DEFAULT_STALL_TIMEOUT,
+                        help='wall seconds of simulation time standing still (neither paused '
+                        f'nor finished) that count as a stall (default {DEFAULT_STALL_TIMEOUT:g})')
+    parser.add_argument('--fail-on-stall', action='store_true',
+                        help=f'exit {EXIT_STALLED} if the plant stalled')
     parser.add_argument('--quiet', action='store_true', help='no progress line')
     parser.add_argument('--bicycles', metavar='N', default=None,
                         help='a fleet: N graphs under the namespaces bike0 ... bike{N-1}, '
@@ -258,6 +162,9 @@ def check_arguments(args):
                              f'{args.controller[:200]!r}')
     if args.path:
         path_run.check(args, rate)
+    if not (math.isfinite(args.stall_timeout) and 0 < args.stall_timeout <= 1e6):
+        raise ParameterError(f'--stall-timeout: expected a number of seconds in (0, 1e6], '
+                             f'got {args.stall_timeout}')
     if args.duration is not None and not (0 < args.duration <= limits.MAX_DURATION):
         raise ParameterError(f'--duration: expected a number of seconds in (0, '
                              f'{limits.MAX_DURATION:g}], got {args.duration}')
@@ -369,7 +276,7 @@ class Graph:
             else:
                 self.spawn(node)
         monitor = rclpy.create_node('bringup_monitor', context=self.context)
-        self.monitor = Monitor(monitor)
+        self.monitor = Monitor(monitor, args.stall_timeout)
         self.executor.add_node(monitor)
         if args.path:
             self.path_publisher = path_run.publish_path(monitor, args.path_data)
@@ -445,6 +352,9 @@ def follow(graph, args, stop, start):
                 graph.spin_once(0.05)
             break
         now = time.monotonic()
+        stalled = monitor.check_stall(now)
+        if stalled:
+            print(('\n' if tty else '') + stalled, file=sys.stderr, flush=True)
         if tty and now - last_print > 0.5:
             print('\r' + monitor.progress(now - start), end='', file=sys.stderr, flush=True)
             last_print = now
@@ -489,6 +399,8 @@ def main(argv=None):
         print(summary)
     if status == 0 and args.fail_on_fall and monitor.fell() is not None:
         return EXIT_FELL
+    if status == 0 and args.fail_on_stall and monitor.stall_count()[0]:
+        return EXIT_STALLED
     return status
 
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import math
 import pathlib
 
-from bike_lean_ros.core import conventions
+from bike_lean_ros.core import conventions, reports
 from bike_lean_ros.core.errors import BadInput, quote_text
 import numpy as np
 
@@ -188,9 +188,10 @@ def curves(recording, radius):
     out['yaw_rate_ref'] = _hold(stamps, yaw_events)
     out['rear_wheel_rate_ref'] = _hold(stamps, wheel_events)
     out.update(_torque_curves(recording))
-    fall_times = [fall_time(status, m.header.stamp)
+    fall_times = [plant_fall_time(report, m.header.stamp)
                   for _, m in recording.messages.get('diagnostics', ())
-                  for status in m.status if is_plant(status) and status.message == 'fallen']
+                  for _, report in reports.read_array(m, reports.PlantReport)
+                  if report.message == 'fallen']
     out['fell'] = bool(fall_times)
     out['fall_time'] = min(fall_times) if fall_times else math.nan
     return out
@@ -256,17 +257,6 @@ def _torque_curves(recording):
     return out
 
 
-def is_plant(status):
-    """Return whether a DiagnosticStatus is the plant's ('<ns>/plant: bicycle')."""
-    return status.name.endswith(': bicycle')
-
-
-def fall_time(status, stamp):
-    """Return the plant's 'fall_time [s]' of a fallen status, else its message stamp [s]."""
-    for value in status.values:
-        if value.key == 'fall_time [s]' and value.value:
-            try:
-                return float(value.value)
-            except ValueError:
-                break
-    return nanoseconds(stamp) * 1e-9
+def plant_fall_time(report, stamp):
+    """Return the fall time [s] of a fallen plant's report, else its message stamp [s]."""
+    return report.fall_time if report.fall_time is not None else nanoseconds(stamp) * 1e-9

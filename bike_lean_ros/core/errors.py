@@ -12,6 +12,7 @@ EXIT_OK = 0
 EXIT_FAILURE = 1          # something that is not the user's input went wrong
 EXIT_BAD_INPUT = 2        # a file, an option or a key that cannot be used
 EXIT_FELL = 3             # bike-lean simulate --fail-on-fall: the bicycle fell
+EXIT_STALLED = 4          # bringup --fail-on-stall: the plant's time stood still
 EXIT_INTERRUPTED = 130    # SIGINT (Ctrl-C): 128 + 2, as a shell reports it
 
 QUOTE_LIMIT = 200         # characters of a bad value an error message shows at most

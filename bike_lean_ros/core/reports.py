@@ -34,6 +34,7 @@ class PlantReport:
     message: str = ''
     time_mode: str = _key('time_mode', default='')
     time: float = _key('time [s]', '{:.6f}', 0.0)
+    stamp: int = _key('stamp [ns]', default=0)          # of the current tick
     ticks: int = _key('ticks', default=0)
     finished: bool = _key('finished', default=False)
     achieved_factor: float = _key('achieved real time factor', '{:.4f}', math.nan)

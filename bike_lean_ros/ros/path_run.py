@@ -63,9 +63,9 @@ def publish_path(node, followed):
     return publisher
 
 
-def summary_line(values):
-    """Return the summary's line of the follower's figures (its diagnostic values)."""
-    done = values.get('completion time [s]', '')
-    return (f'  path                RMS cross-track {values.get("RMS cross-track error [m]", "?")}'
-            f' m, max {values.get("max cross-track error [m]", "?")} m, '
-            + (f'completed at t = {done} s' if done else 'not completed'))
+def summary_line(report):
+    """Return the summary's line of the follower's figures (its FollowerReport)."""
+    done = report.completion_time
+    return (f'  path                RMS cross-track {report.rms_cross_track_error:.9f}'
+            f' m, max {report.max_cross_track_error:.9f} m, '
+            + (f'completed at t = {done:.6f} s' if done is not None else 'not completed'))

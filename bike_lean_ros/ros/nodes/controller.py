@@ -24,11 +24,11 @@ import time
 
 from bike_lean_ros.control import config, modes, references, tracking
 from bike_lean_ros.control.lqr import DesignError
-from bike_lean_ros.core import conventions, names
+from bike_lean_ros.core import conventions, names, reports
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import messages, node_parameters, runtime
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from bike_lean_ros.ros import diagnostics, messages, node_parameters, runtime
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -196,16 +196,12 @@ class ControllerNode(Node):
 
     def on_diagnostics(self, msg):
         """Follow the plant: reset the law's own state on a reset; report on a change."""
-        for status in msg.status:
-            if not status.name.endswith(': bicycle'):
-                continue
-            values = {v.key: v.value for v in status.values}
-            resets = values.get('resets')
-            if self.resets_seen is not None and resets != self.resets_seen:
+        for _, plant in reports.read_array(msg, reports.PlantReport):
+            if self.resets_seen is not None and plant.resets != self.resets_seen:
                 self.law.reset()
                 self.get_logger().info('plant reset: controller state reset')
-            self.resets_seen = resets
-            said = (status.message, values.get('finished'))
+            self.resets_seen = plant.resets
+            said = (plant.message, plant.finished)
             if said != self.plant_status:
                 # Finished or fallen: the tracking figures of every tick answered, now.
                 self.plant_status = said
@@ -276,27 +272,20 @@ class ControllerNode(Node):
         self.last_diagnostics = now
         t = self.tracking
         sign = conventions.YAW_SIGN
-        speed = conventions.rear_wheel_rate_to_speed(t.rear_wheel_rate, self.radius)
-        status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: tracking',
-                                  hardware_id='bike_lean_ros', level=DiagnosticStatus.OK,
-                                  message=f'{self.law.mode}')
-        status.values = [KeyValue(key=k, value=v) for k, v in (
-            ('mode', self.law.mode),
-            ('design_speed [m/s]', f'{self.settings["design_speed"]:g}'),
-            ('last stamp [ns]', '' if self.last_stamp is None else str(self.last_stamp)),
-            ('ticks answered', str(t.ticks)),
-            ('yaw_rate [rad/s]', f'{sign * t.yaw_rate:.9f}'),
-            ('yaw_rate_ref [rad/s]', f'{sign * t.yaw_rate_ref:.9f}'),
-            ('speed [m/s]', f'{speed:.9f}'),
-            ('final yaw-rate error [rad/s]', f'{sign * t.final_yaw_rate_error:.9f}'),
-            ('RMS yaw-rate error [rad/s]', f'{t.rms_yaw_rate_error:.9f}'),
-            ('peak rider lean torque [N m]', f'{t.peak_rider_lean_torque:.6f}'),
-            ('peak rear wheel torque [N m]', f'{t.peak_rear_wheel_torque:.6f}'),
-            ('peak steer torque [N m]', f'{t.peak_steer_torque:.6f}'))]
-        msg = DiagnosticArray(status=[status])
-        if self.last_stamp is not None:
-            msg.header.stamp = messages.stamp_from_nanoseconds(self.last_stamp)
-        self.diag_pub.publish(msg)
+        report = reports.ControllerReport(
+            message=self.law.mode, mode=self.law.mode,
+            design_speed=self.settings['design_speed'], last_stamp=self.last_stamp,
+            ticks=t.ticks, yaw_rate=sign * t.yaw_rate, yaw_rate_ref=sign * t.yaw_rate_ref,
+            speed=conventions.rear_wheel_rate_to_speed(t.rear_wheel_rate, self.radius),
+            final_yaw_rate_error=sign * t.final_yaw_rate_error,
+            rms_yaw_rate_error=t.rms_yaw_rate_error,
+            peak_rider_lean_torque=t.peak_rider_lean_torque,
+            peak_rear_wheel_torque=t.peak_rear_wheel_torque,
+            peak_steer_torque=t.peak_steer_torque)
+        self.diag_pub.publish(diagnostics.array_of(
+            report, self.get_fully_qualified_name(),
+            None if self.last_stamp is None
+            else messages.stamp_from_nanoseconds(self.last_stamp)))
 
 
 def main(args=None):

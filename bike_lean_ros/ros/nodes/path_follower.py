@@ -25,10 +25,10 @@ import time
 
 from bike_lean_ros.control import config
 from bike_lean_ros.control.path_following import PathFollower, PathTracking
-from bike_lean_ros.core import conventions, limits
+from bike_lean_ros.core import conventions, limits, reports
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import messages, node_parameters, path_messages, runtime
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from bike_lean_ros.ros import diagnostics, messages, node_parameters, path_messages, runtime
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import SetParametersResult
@@ -137,15 +137,13 @@ class PathFollowerNode(Node):
 
     def on_diagnostics(self, msg):
         """Follow the plant: after its reset (back to the path's start) start the path again."""
-        for status in msg.status:
-            if not status.name.endswith(': bicycle'):
-                continue
-            resets = {v.key: v.value for v in status.values}.get('resets')
-            if self.resets_seen is not None and resets != self.resets_seen and self.follower:
+        for _, plant in reports.read_array(msg, reports.PlantReport):
+            if (self.resets_seen is not None and plant.resets != self.resets_seen
+                    and self.follower):
                 self.follower.reset()
                 self.tracking = PathTracking()
                 self.get_logger().info('plant reset: the path starts again')
-            self.resets_seen = resets
+            self.resets_seen = plant.resets
 
     def on_odometry(self, msg):
         """Answer each new state with the reference of its tick; a re-sent one again."""
@@ -194,28 +192,24 @@ class PathFollowerNode(Node):
             return
         self.last_diagnostics = now
         t, follower = self.tracking, self.follower
-        level, message = ((DiagnosticStatus.WARN, 'waiting for a path') if follower is None
-                          else (DiagnosticStatus.OK, 'completed' if t.completion_time
+        level, message = ((reports.WARN, 'waiting for a path') if follower is None
+                          else (reports.OK, 'completed' if t.completion_time
                                 is not None else 'following'))
-        status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: path',
-                                  hardware_id='bike_lean_ros', level=level, message=message)
         errors = follower.errors if follower else None
         sign = conventions.YAW_SIGN
-        status.values = [KeyValue(key=k, value=v) for k, v in (
-            ('points', str(len(follower.path.s)) if follower else '0'),
-            ('length [m]', f'{follower.path.length:.6f}' if follower else ''),
-            ('speed [m/s]', f'{follower.path.speed:g}' if follower else f'{self.speed:g}'),
-            ('last stamp [ns]', '' if self.last is None else str(self.last[0])),
-            ('ticks', str(t.ticks)),
-            # REP 103 signs: positive left of the path, and heading left of its tangent.
-            ('cross-track error [m]', f'{sign * errors.cross_track:.9f}' if errors else ''),
-            ('heading error [rad]', f'{sign * errors.heading:.9f}' if errors else ''),
-            ('RMS cross-track error [m]', f'{t.rms_cross_track:.9f}'),
-            ('max cross-track error [m]', f'{t.max_cross_track:.9f}'),
-            ('completion time [s]', '' if t.completion_time is None
-             else f'{t.completion_time:.6f}'),
-            ('rejected paths', str(self.rejected)))]
-        self.diag_pub.publish(DiagnosticArray(status=[status]))
+        path = follower.path if follower else None
+        # REP 103 signs: positive left of the path, and heading left of its tangent.
+        report = reports.FollowerReport(
+            level=level, message=message, points=len(path.s) if path else 0,
+            length=path.length if path else math.nan,
+            speed=path.speed if path else self.speed,
+            last_stamp=None if self.last is None else self.last[0], ticks=t.ticks,
+            cross_track_error=sign * errors.cross_track if errors else math.nan,
+            heading_error=sign * errors.heading if errors else math.nan,
+            rms_cross_track_error=t.rms_cross_track,
+            max_cross_track_error=t.max_cross_track,
+            completion_time=t.completion_time, rejected_paths=self.rejected)
+        self.diag_pub.publish(diagnostics.array_of(report, self.get_fully_qualified_name()))
 
 
 def main(args=None):

@@ -329,6 +329,7 @@ class PlantNode(Node):
         state, ticker, counts = self.plant.state, self.ticker, self.ticker.counts
         return reports.PlantReport(
             level=level, message=message, time_mode=self.time_mode, time=ticker.time,
+            stamp=ticker.stamp_ns,
             ticks=ticker.tick, finished=ticker.finished, achieved_factor=factor,
             startup=ticker.startup_seconds(), ticking=ticker.ticking_seconds(),
             lean=state[names.FULL_STATE_INDEX['lean']],
