@@ -18,7 +18,7 @@ DEFAULT_STALL_TIMEOUT = 2.0   # [s wall] simulation time standing still this lon
 class Monitor:
     """Follows the plant's, the controller's and the follower's reports of one graph."""
 
-    def __init__(self, node, stall_timeout=DEFAULT_STALL_TIMEOUT):
+    def __init__(self, node, stall_timeout=DEFAULT_STALL_TIMEOUT, clock=time.monotonic):
         from diagnostic_msgs.msg import DiagnosticArray
         self.node = node
         self.namespace = node.get_namespace().rstrip('/')
@@ -28,7 +28,8 @@ class Monitor:
         self.stall_timeout = stall_timeout
         self.stalls = []        # wall seconds that each stall that ended lasted
         self.stalling = False   # the plant stands still now, past stall_timeout
-        self.moved = time.monotonic()   # wall time at which simulation time last moved
+        self.clock = clock
+        self.moved = clock()    # wall time at which simulation time last moved
         node.create_subscription(DiagnosticArray, 'diagnostics', self.on_diagnostics, 100)
 
     def on_diagnostics(self, msg):
@@ -37,7 +38,7 @@ class Monitor:
                 continue           # another graph's, or another node's
             if isinstance(report, reports.PlantReport):
                 if (report.stamp, report.message) != (self.plant.stamp, self.plant.message):
-                    now = time.monotonic()
+                    now = self.clock()
                     if self.stalling:
                         self.stalls.append(now - self.moved)
                         self.stalling = False
@@ -74,8 +75,8 @@ class Monitor:
 
     def stall_count(self, now=None):
         """Return (the number of stalls, the longest [s wall]), one still going included."""
-        stalls = self.stalls + ([(now or time.monotonic()) - self.moved] if self.stalling
-                                else [])
+        now = self.clock() if now is None else now
+        stalls = self.stalls + ([now - self.moved] if self.stalling else [])
         return len(stalls), max(stalls, default=0.0)
 
     def progress(self, wall):
