@@ -7,7 +7,7 @@ import subprocess
 import sys
 
 from bike_lean_ros import sim
-from bike_lean_ros.control import config, modes, scenario
+from bike_lean_ros.control import config, modes, references, scenario
 from bike_lean_ros.core import conventions, names
 from bike_lean_ros.ros import messages
 from conftest import ROOT
@@ -81,11 +81,29 @@ def yaw_of(odom):
         (o.x, o.y, o.z, o.w))[0]
 
 
-def paper_run(model):
-    """Return the ROS-free closed loop of the paper scenario and its control rate [Hz]."""
+SCENARIOS = ROOT / 'config' / 'scenarios'
+# A step to 1.2 m/s while turning: below the envelope of the paper's gains (from 4.42 m/s),
+# where their closed loop is unstable; both front ends clamp it and stay upright.
+SLOW_TURN = """duration: 4.0
+initial: {rear_wheel_rate: -21.3}
+steps:
+  - {time: 0.0, yaw_rate: 0.0, rear_wheel_rate: -21.3}
+  - {time: 1.0, yaw_rate: 0.5, speed: 1.2}
+"""
+
+
+def ros_free_run(model, path=SCENARIOS / 'paper.yaml'):
+    """
+    Return the ROS-free closed loop of a scenario as the graph runs it, and the rate [Hz].
+
+    The scenario's references are shaped as the controller node shapes them (clamped into
+    the envelope of its gains, the same function).
+    """
     settings = config.load(ROOT / 'config' / 'controller.yaml')
-    play = scenario.load(ROOT / 'config' / 'scenarios' / 'paper.yaml', model.parameters['rR'])
-    return sim.closed_loop(model, modes.build(model, settings), play, settings['rate']), \
+    play = scenario.load(path, model.parameters['rR'])
+    controller = modes.build(model, settings)
+    shaping = references.References.of_controller(model, controller, settings)
+    return sim.closed_loop(model, controller, play, settings['rate'], shaping=shaping), \
         settings['rate']
 
 
@@ -106,22 +124,51 @@ def assert_states_match(recorder, run, rate, duration):
 RESTART_TIMEOUT = 120.0   # [s] for a restarted node to answer again
 
 
-@pytest.mark.parametrize('executor', ['events', 'single'])
-def test_lockstep_run_matches_the_ros_free_loop_within_1e_9_at_every_tick(graph, free,
-                                                                          executor):
+@pytest.mark.parametrize('executor, scenario_file', [
+    ('events', 'paper.yaml'), ('single', 'paper.yaml'), ('events', 'speed_change.yaml'),
+    ('events', 'slow_turn.yaml')])
+def test_lockstep_run_matches_the_ros_free_loop_within_1e_9_at_every_tick(
+        graph, free, tmp_path, executor, scenario_file):
+    path = SCENARIOS / scenario_file
+    if scenario_file == 'slow_turn.yaml':
+        path = tmp_path / scenario_file
+        path.write_text(SLOW_TURN)
+    run, rate = ros_free_run(free, path)
+    assert not run.fallen
+    duration = scenario.load(path, free.parameters['rR']).duration
     recorder = Recorder(graph)
-    duration = 8.0
     # The probe listens too: the plant starts once both subscribers are matched.
     graph.start_node('plant', '-p', 'time_mode:=lockstep', '-p', 'start_subscribers:=2',
                      '-p', 'start_clock_subscribers:=1', '-p', f'end_time:={duration}',
-                     executor=executor)
+                     '-p', f'scenario:={path}', executor=executor)
     graph.start_node('controller', '-p', 'time_mode:=lockstep', executor=executor)
-    graph.start_node('reference', '-p', 'time_mode:=lockstep', executor=executor)
+    graph.start_node('reference', '-p', 'time_mode:=lockstep', '-p', f'scenario:={path}',
+                     executor=executor)
     last = round(duration * 1e9)
     assert graph.spin(120, until=lambda: last in recorder.joint_states
                       and last in recorder.odometry), graph.log('plant')
-    run, rate = paper_run(free)
     assert_states_match(recorder, run, rate, duration)
+    # The torques applied too (joint_states' efforts at t_k+1: those of tick k), and so the
+    # references they track (the same shaping): within 1e-9 N m at every tick, not bit for
+    # bit, as the lean reaches the controller through odom's quaternion and body rates.
+    dt_ns = round(1e9 / rate)
+    signs = conventions.JOINT_SIGNS
+    expected = run.table[:, [sim.CSV_COLUMNS.index(n) for n in names.INPUTS]]
+    worst = 0.0
+    for k in range(len(expected) - 1):
+        joint = recorder.joint_states[(k + 1) * dt_ns]
+        effort = dict(zip(joint.name, joint.effort))
+        applied = [signs[j] * effort[j] for j in conventions.TORQUE_JOINTS]
+        worst = max(worst, np.abs(np.subtract(applied, expected[k])).max())
+    assert worst < 1e-9, worst
+    # No reference is clamped but the scenario's own (speed_change starts below the
+    # envelope, slow_turn steps below it): no first-tick clamp of a default speed.
+    clamped = [line for line in graph.log('controller').splitlines()
+               if '[WARN]' in line and 'clamped' in line]
+    if scenario_file == 'paper.yaml':
+        assert not clamped, clamped
+    else:
+        assert clamped and all('speed reference 1.0 m/s' not in line for line in clamped)
 
 
 def test_positive_angular_z_turns_left_and_graphs_under_namespaces_do_not_cross_talk(graph):

@@ -1,16 +1,9 @@
-"""The reference envelope (control/references.py): stable speeds, clamped references."""
+"""Reference shaping (control/references.py): the controller node's rules, ROS-free."""
 
-import json
 import math
-import subprocess
-import sys
 
-from bike_lean_ros import sim
-from bike_lean_ros.control import config, modes, references, scenario
+from bike_lean_ros.control import config, modes, references, stability
 from bike_lean_ros.core import conventions, paths
-from bike_lean_ros.model import linear
-from conftest import ROOT
-import numpy as np
 import pytest
 
 
@@ -20,98 +13,10 @@ def settings():
 
 
 @pytest.fixture(scope='module')
-def lqr(free, settings):
-    return modes.build(free, settings)
+def lqr_envelope(free, settings):
+    return stability.envelope(free, modes.build(free, settings), settings)
 
 
-@pytest.fixture(scope='module')
-def lqr_envelope(free, lqr, settings):
-    return references.envelope(free, lqr, settings)
-
-
-def _hold(free, speed, duration=10.0, lean=0.02):
-    """Hold `speed` straight ahead from a small lean: the run of sim.closed_loop."""
-    wheel = -speed / free.parameters['rR']
-    return scenario.Scenario(duration, {'rear_wheel_rate': wheel, 'lean': lean},
-                             [(0.0, 0.0, wheel)])
-
-
-def test_papers_gains_are_unstable_at_1_m_s_so_the_envelope_starts_above_it(
-        free, lqr, lqr_envelope, settings):
-    lm = linear.linearize(free, 1.0)
-    growth = np.linalg.eigvals(lm.A - lm.B @ lqr.gains.K).real.max()
-    assert growth > 1.0       # [1/s]: the closed loop of the 7 m/s gains diverges at 1 m/s
-    assert lqr_envelope.speed_low > 1.0
-    # The paper's gains hold from about 4.4 m/s to the top of speed_range (12 m/s).
-    assert 4.0 < lqr_envelope.speed_low < 5.0
-    assert lqr_envelope.speed_high == settings['speed_range'][1]
-    assert lqr_envelope.speed_low <= settings['design_speed'] <= lqr_envelope.speed_high
-    print(f"envelope of the paper's lqr gains: {lqr_envelope.speed_low:.4f}.."
-          f'{lqr_envelope.speed_high:.4f} m/s, computed in {lqr_envelope.seconds:.3f} s')
-
-
-def test_edges_of_the_envelope_are_where_the_sampled_loop_decays_at_the_margin(
-        free, lqr, lqr_envelope, settings):
-    law = references._law(lqr)
-    plant = references._Plant(free, 12.0)
-    assert plant.exact      # A(v), G(v) quadratic in v: three linearizations give them all
-    period = 1.0 / settings['rate']
-    low = lqr_envelope.speed_low
-    margin = lqr_envelope.decay_margin
-    assert references.decay_rate(plant, law, low, period) >= margin
-    assert references.decay_rate(plant, law, low - 2 * references.EDGE_TOLERANCE,
-                                 period) < margin
-    # The polynomial A(v) is the linearization at every speed.
-    for v in (1.3, 5.55, 11.9):
-        direct = linear.linearize(free, v)
-        a, b, g = plant.at(v)
-        np.testing.assert_allclose(a, direct.A, rtol=0, atol=1e-10 * np.abs(direct.A).max())
-        np.testing.assert_allclose(g, direct.G, rtol=0, atol=1e-12)
-    # At a fast rate the sampled loop's decay is the continuous max -Re eig(A - B K).
-    lm = linear.linearize(free, 8.0)
-    continuous = -np.linalg.eigvals(lm.A - lm.B @ lqr.gains.K).real.max()
-    assert references.decay_rate(plant, law, 8.0, 1e-4) == pytest.approx(continuous, rel=1e-3)
-
-
-def test_closed_loop_at_the_lower_bound_stays_upright_and_well_below_it_falls(
-        free, lqr, lqr_envelope, settings):
-    low = lqr_envelope.speed_low
-    run = sim.closed_loop(free, lqr, _hold(free, low), settings['rate'])
-    assert not run.fallen
-    assert abs(run.column('lean')[-1]) < 0.02    # the initial lean decays
-    for speed in (1.0, low / 2):
-        run = sim.closed_loop(free, lqr, _hold(free, speed), settings['rate'])
-        assert run.fallen, speed
-
-
-def test_lqi_and_scheduled_envelopes(free, settings, lqr_envelope):
-    lqi = dict(settings, mode='lqi')
-    envelope = references.envelope(free, modes.build(free, lqi), lqi)
-    # The integrator states are in the loop: a narrower envelope than lqr's, still holding
-    # the design speed.
-    assert lqr_envelope.speed_low < envelope.speed_low <= 7.0 <= envelope.speed_high
-    scheduled = dict(settings, mode='scheduled')
-    envelope = references.envelope(free, modes.build(free, scheduled), scheduled)
-    # A gain per speed: stable over the whole speed_range.
-    assert (envelope.speed_low, envelope.speed_high) == tuple(settings['speed_range'])
-
-
-def test_no_stable_speed_is_an_error_that_says_so(free, lqr, settings):
-    slow = dict(settings, speed_range=[1.0, 3.0])
-    with pytest.raises(references.EnvelopeError, match=r'not stable .* \[1, 3\] m/s'):
-        references.envelope(free, lqr, slow)
-
-
-def test_actuator_lag_and_slow_rates_enter_the_loop(free, settings, lqr_envelope):
-    lagged = dict(settings, actuator_enabled=True, actuator_time_constant=0.2)
-    envelope = references.envelope(free, modes.build(free, lagged), lagged)
-    assert envelope.speed_low != lqr_envelope.speed_low
-    slow = dict(settings, rate=2.0)
-    with pytest.raises(references.EnvelopeError):
-        references.envelope(free, modes.build(free, slow), slow)
-
-
-# -- References: the node's rules, ROS-free --------------------------------------------------
 RADIUS = 0.3
 
 
@@ -178,20 +83,41 @@ def test_a_new_envelope_reclamps_the_request(settings, lqr_envelope):
     assert [k for k, _ in reports] == ['speed reference clamped']
 
 
-def test_the_first_reference_starts_from_the_measured_speed(settings):
-    refs = _references(settings)
-    refs.update(yaw_rate=0.0, measured_speed=6.5)
-    assert refs.speed == 6.5
-    refs = _references(settings)
-    refs.update(yaw_rate=0.0, measured_speed=-2.0)
-    assert refs.speed == 1.0
+def test_before_any_speed_reference_the_first_measured_speed_is_held(settings, lqr_envelope):
+    refs = _references(settings, lqr_envelope)
+    # A yaw rate before any state and any speed reference (the reference node's first
+    # yaw_rate_ref reaches the controller before the plant's first joint_states): nothing
+    # to track yet, and nothing clamped.
+    assert refs.update(yaw_rate=0.1) == (None, [])
+    assert refs.set_envelope(lqr_envelope) == (None, [])
+    # The first tick's measured speed is held, with the yaw rate asked for.
+    reference, reports = refs.update(measured_speed=6.5)
+    assert reports == [] and (refs.yaw_rate, refs.speed, refs.held) == (0.1, 6.5, True)
+    assert reference == (conventions.YAW_SIGN * 0.1,
+                         conventions.speed_to_rear_wheel_rate(6.5, RADIUS))
+    # Later measured speeds do not move it; a speed reference replaces it.
+    refs.update(yaw_rate=0.2, measured_speed=5.0)
+    assert (refs.yaw_rate, refs.speed) == (0.2, 6.5)
+    refs.update(speed=8.0, measured_speed=5.0)
+    assert (refs.speed, refs.held) == (8.0, False)
 
 
-def test_envelope_command_prints_the_interval():
-    result = subprocess.run([sys.executable, '-m', 'bike_lean_ros', 'envelope', '--json'],
-                            cwd=ROOT, capture_output=True, text=True)
-    assert result.returncode == 0, result.stderr
-    data = json.loads(result.stdout)
-    assert data['mode'] == 'lqr' and 4.0 < data['speed_low'] < 5.0
-    assert data['speed_high'] == 12.0
-    assert data['max_yaw_rate'] == pytest.approx(3.0 / data['speed_low'])
+def test_a_held_speed_outside_the_envelope_is_clamped_and_said_to_be_measured(
+        settings, lqr_envelope):
+    low = lqr_envelope.speed_low
+    for measured in (2.0, -2.0, 0.0):
+        refs = _references(settings, lqr_envelope)
+        (_, wheel), reports = refs.update(measured_speed=measured)
+        assert refs.speed == low
+        assert wheel == conventions.speed_to_rear_wheel_rate(low, RADIUS)
+        assert [k for k, _ in reports] == ['speed reference clamped']
+        assert reports[0][1].startswith(f'measured speed held {measured} m/s clamped to '
+                                        f'{low:.6g} m/s')
+    refs = _references(settings, lqr_envelope)
+    assert refs.update(yaw_rate=0.1, measured_speed=math.nan) == (None, [])
+
+
+def test_a_speed_reference_before_any_state_needs_no_measured_speed(settings, lqr_envelope):
+    refs = _references(settings, lqr_envelope)
+    (yaw, wheel), reports = refs.update(speed=7.0)
+    assert reports == [] and (yaw, refs.speed) == (0.0, 7.0)

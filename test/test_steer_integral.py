@@ -1,7 +1,7 @@
 """Integral action and the gain schedule of the steer modes (lean_steer, steer)."""
 
 from bike_lean_ros import sim
-from bike_lean_ros.control import config, modes, references
+from bike_lean_ros.control import config, modes, stability
 from bike_lean_ros.control.lqr import design_lqr
 from conftest import ROOT
 import numpy as np
@@ -70,8 +70,8 @@ def test_the_gain_schedule_of_a_steer_mode_holds_the_design_at_each_node(free, m
         assert np.abs(k - design.K).max() <= 1e-9 * np.abs(design.K).max()
     # One design speed (7 m/s) does not reach the slow speeds; the schedule holds them all.
     fixed = modes.build(free, settings_of(mode=mode, reference_model=False))
-    low = references.envelope(free, fixed, settings).speed_low
-    scheduled = references.envelope(free, law, settings)
+    low = stability.envelope(free, fixed, settings).speed_low
+    scheduled = stability.envelope(free, law, settings)
     assert low > 3.0
     assert (scheduled.speed_low, scheduled.speed_high) == tuple(settings['speed_range'])
 

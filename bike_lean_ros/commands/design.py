@@ -112,13 +112,13 @@ def cmd_envelope(args):
     import json
     parameters = load_parameters(args)
     settings = load_controller_settings(args)
-    from bike_lean_ros.control import modes, references
+    from bike_lean_ros.control import modes, stability
     from bike_lean_ros.control.lqr import DesignError
     model = load_model(args, parameters)
     try:
         controller = modes.build(model, settings)
-        envelope = references.envelope(model, controller, settings)
-    except (DesignError, references.EnvelopeError) as error:
+        envelope = stability.envelope(model, controller, settings)
+    except (DesignError, stability.EnvelopeError) as error:
         raise UsageError(str(error)) from None
     result = envelope.as_dict()
     if args.json:

@@ -98,6 +98,18 @@ def _check_ticks(duration, period, what):
                          f'{period:g} s; a run has at most {limits.MAX_TICKS} periods')
 
 
+class _Warnings:
+    """Prints each kind of warning once, to stderr (a run clamps the same thing each tick)."""
+
+    def __init__(self):
+        self.kinds = set()
+
+    def __call__(self, kind, message):
+        if kind not in self.kinds:
+            self.kinds.add(kind)
+            print(f'bike-lean: warning: {message}', file=sys.stderr)
+
+
 class _Run(NamedTuple):
     """A simulation ready to start: `start(sink)` runs it and returns its result."""
 
@@ -180,14 +192,18 @@ def _controlled_run(args, parameters, initial, followed):
         sim.check_steps(play.duration, period)
     except ValueError as error:
         raise UsageError(f'{what}: {error}') from None
+    from bike_lean_ros.control import references, stability
     try:
         controller = modes.build(model, settings)
-    except DesignError as error:
+        # The controller node's shaping: references clamped into the envelope of the gains.
+        shaping = references.References.of_controller(model, controller, settings)
+    except (DesignError, stability.EnvelopeError) as error:
         raise UsageError(str(error)) from None
     columns, header = sim.CSV_COLUMNS, sim.csv_header()
     if followed is None:
         return _Run(lambda sink: sim.closed_loop(model, controller, play, settings['rate'],
-                                                 on_row=sink, keep_rows=False),
+                                                 on_row=sink, keep_rows=False,
+                                                 shaping=shaping, warn=_Warnings()),
                     settings, None, columns, header)
     from bike_lean_ros.control import path_following
     from bike_lean_ros.sim import path_loop

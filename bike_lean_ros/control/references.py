@@ -1,289 +1,30 @@
 """
-The reference envelope: where a controller's closed loop is stable; reference clamping.
+Reference shaping: references as a controller takes them, clamped into its envelope.
 
-The ROS-free part of the controller node's references: the speeds at which the closed loop
-of the built gains is stable, and the acceptance and clamping of yaw-rate and speed
-references in that envelope.
-
-`envelope(model, controller, settings)` takes a controller of `modes.build` and finds,
-within settings['speed_range'], the speeds at which the linearized closed loop of *its*
-gains is stable with a margin: the upright linearization x' = A(v) x + B u (`model/linear.py`)
-sampled with a zero-order hold at the control rate, closed by the law as the controller
-evaluates it each tick (lqr: u = -K x; lqi: plus -K_i xi with xi integrating G(v) x;
-scheduled: K(v) interpolated at the speed; with the actuator, its first-order lag
-discretized as `modes.Actuator` does; saturation and the anti-windup clamp are not linear
-and are left out). A speed counts as stable when every closed-loop mode decays at least at
-DECAY_MARGIN [1/s] (|eigenvalue| <= exp(-DECAY_MARGIN T) of the sampled loop, T the control
-period; for fast rates this is max Re eig(A(v) - B K(v)) <= -DECAY_MARGIN). The interval
-kept is the stable one that holds the design speed (lqr, lqi), else the widest. Its yaw
-rate limit is the rule of the controller node, min(yaw_rate_limit,
-max_lateral_acceleration / speed), at each speed inside it.
-
-A(v), B, G(v) of the upright bicycle are polynomials in the speed (M q'' + v C1 q' +
-(g K0 + v^2 K2) q = B u, Meijaard 2007): three linearizations give every speed exactly; a
-fourth checks it (else every speed is linearized). About 0.1 s in all.
+The one shaping of every front end: the controller node applies it to each reference it
+receives, and the ROS-free closed loop (`sim.closed_loop`, `bike-lean simulate`) to the
+scenario's reference of each tick, so that both track the same reference.
 
 `References` takes references as the controller node receives them (REP 103 yaw rate
 [rad/s], speed [m/s]) and returns the model reference (yaw rate, rear wheel rate) in
 benchmark signs, with the node's rules: non-finite values, and speeds that are not
 positive, are rejected and the last good value stays; the speed is clamped into the
-envelope (or speed_range), the yaw rate to min(yaw_rate_limit, max_lateral_acceleration /
-speed), again whenever the speed changes. Each call returns what it rejected or clamped as
-(kind, message) pairs, so that the caller can throttle warnings per kind.
+envelope of the gains (`control.stability`: the speeds at which their closed loop is
+stable; or speed_range), the yaw rate to min(yaw_rate_limit, max_lateral_acceleration /
+speed), again whenever the speed changes. Until a speed reference arrives, the speed
+measured at the first tick is held (a yaw rate alone does not start a speed). Each call
+returns what it rejected or clamped as (kind, message) pairs, so that the caller can
+throttle its warnings per kind.
 """
 
 from dataclasses import dataclass, field
 import math
-import time
 
-from bike_lean_ros.core import conventions, names
-from bike_lean_ros.model import linear
-import numpy as np
-from scipy import linalg
+from bike_lean_ros.control import stability
+from bike_lean_ros.core import conventions
 
-DECAY_MARGIN = 0.1        # [1/s] the slowest closed-loop mode must decay at least this fast
-GRID_STEP = 0.1           # [m/s] spacing of the speeds tried before the edges are refined
-EDGE_TOLERANCE = 1e-4     # [m/s] how exactly each edge of a stable interval is located
-POLYNOMIAL_TOLERANCE = 1e-9   # relative misfit of the polynomial A(v) that is accepted
-
-
-class EnvelopeError(ValueError):
-    """No speed of speed_range at which the controller's closed loop is stable."""
-
-
-@dataclass(frozen=True)
-class Envelope:
-    """The stable speed interval of a controller and the yaw-rate rule applied inside it."""
-
-    speed_low: float                 # [m/s]
-    speed_high: float                # [m/s]
-    yaw_rate_limit: float            # [rad/s]
-    max_lateral_acceleration: float  # [m/s^2]
-    mode: str = ''
-    speed_range: tuple = ()          # [m/s] what the settings allowed
-    intervals: tuple = ()            # every stable interval within speed_range, [m/s]
-    decay_margin: float = DECAY_MARGIN
-    points: int = 0                  # speeds evaluated
-    seconds: float = 0.0             # wall time of the computation
-
-    def clamp_speed(self, speed):
-        """Return `speed` [m/s] clamped into [speed_low, speed_high]."""
-        return min(max(speed, self.speed_low), self.speed_high)
-
-    def yaw_rate_bound(self, speed):
-        """Largest |yaw rate| [rad/s] accepted at `speed` [m/s] (clamped into the envelope)."""
-        return min(self.yaw_rate_limit,
-                   self.max_lateral_acceleration / self.clamp_speed(speed))
-
-    @property
-    def max_yaw_rate(self):
-        """Largest |yaw rate| [rad/s] accepted anywhere in the envelope (at speed_low)."""
-        return self.yaw_rate_bound(self.speed_low)
-
-    def as_dict(self):
-        """Return a JSON-ready description."""
-        return {'mode': self.mode, 'speed_low': self.speed_low,
-                'speed_high': self.speed_high, 'speed_range': list(self.speed_range),
-                'intervals': [list(i) for i in self.intervals],
-                'decay_margin': self.decay_margin, 'yaw_rate_limit': self.yaw_rate_limit,
-                'max_lateral_acceleration': self.max_lateral_acceleration,
-                'max_yaw_rate': self.max_yaw_rate,
-                'yaw_rate_at_speed_high': self.yaw_rate_bound(self.speed_high),
-                'points': self.points, 'seconds': self.seconds}
-
-
-def range_envelope(settings, mode=''):
-    """Return the envelope of speed_range itself (no stability analysis): what the node had."""
-    low, high = settings['speed_range']
-    return Envelope(float(low), float(high), settings['yaw_rate_limit'],
-                    settings['max_lateral_acceleration'], mode=mode,
-                    speed_range=(float(low), float(high)), intervals=((low, high),))
-
-
-class _Plant:
-    """A(v), B, G(v) of the upright linearization at any speed."""
-
-    def __init__(self, model, check_speed, inputs=names.INPUTS):
-        self.inputs = tuple(inputs)
-        self.model = model
-        fits = [self._linearize(v) for v in (0.0, 1.0, 2.0)]
-        a0, a1, a2 = (f.A for f in fits)
-        g0, g1, g2 = (f.G for f in fits)
-        # p(v) = p0 + v c1 + v^2 c2 through v = 0, 1, 2.
-        self._a = (a0, (4 * a1 - 3 * a0 - a2) / 2, (a2 - 2 * a1 + a0) / 2)
-        self._g = (g0, (4 * g1 - 3 * g0 - g2) / 2, (g2 - 2 * g1 + g0) / 2)
-        self.b = fits[0].B
-        self.evaluations = 3
-        check = self._linearize(check_speed)
-        self.evaluations += 1
-        a, g = self._poly(self._a, check_speed), self._poly(self._g, check_speed)
-        scale = max(1.0, float(np.abs(check.A).max()))
-        self.exact = (np.abs(a - check.A).max() <= POLYNOMIAL_TOLERANCE * scale
-                      and np.abs(g - check.G).max() <= POLYNOMIAL_TOLERANCE * scale
-                      and np.abs(check.B - self.b).max() <= POLYNOMIAL_TOLERANCE * scale)
-
-    def _linearize(self, v):
-        """Linearize at v [m/s] with the controller's inputs (with the steer torque's)."""
-        if self.inputs == names.INPUTS:
-            return linear.linearize(self.model, v)
-        return linear.linearize(self.model, v, steer_torque=True).with_inputs(self.inputs)
-
-    @staticmethod
-    def _poly(c, v):
-        return c[0] + v * c[1] + v * v * c[2]
-
-    def at(self, v):
-        """Return (A, B, G) at speed v [m/s]."""
-        if self.exact:
-            return self._poly(self._a, v), self.b, self._poly(self._g, v)
-        self.evaluations += 1
-        lm = self._linearize(v)
-        return lm.A, lm.B, lm.G
-
-
-def _law(controller):
-    """Return (K(v), K_i or None, actuator decay or None) of a controller of modes.build."""
-    if hasattr(controller, 'gains_at'):
-        def gains(v):
-            return controller.gains_at(v)[0]
-    else:
-        fixed = np.asarray(controller.gains.K, dtype=float)
-
-        def gains(v):
-            return fixed
-    integral = getattr(controller, 'integral_gain', None)
-    actuator = getattr(controller, 'actuator', None)
-    return gains, (None if integral is None else np.asarray(integral, dtype=float)), \
-        (None if actuator is None else actuator.decay)
-
-
-def _sampled(a, b, period):
-    """Zero-order-hold discretization (Ad, Bd) of x' = A x + B u over `period` [s]."""
-    n, m = b.shape
-    block = np.zeros((n + m, n + m))
-    block[:n, :n], block[:n, n:] = a, b
-    phi = linalg.expm(block * period)
-    return phi[:n, :n], phi[:n, n:]
-
-
-def closed_loop_matrix(a, b, g, k, period, integral_gain=None, decay=None):
-    """
-    Return the one-tick transition matrix of the linearized closed loop, as the plant and law run.
-
-    States [x_k, (xi_k), (u_{k-1})]: u_k = d u_{k-1} + (1 - d)(-K x_k - K_i xi_k) with the
-    actuator (d its decay), else u_k = -K x_k - K_i xi_k; xi_{k+1} = xi_k + T G x_k;
-    x_{k+1} = Ad x_k + Bd u_k.
-    """
-    ad, bd = _sampled(a, b, period)
-    n, m = b.shape
-    p = 0 if integral_gain is None else integral_gain.shape[1]
-    # The law's command from [x, xi]: c = -[K, K_i] [x; xi].
-    gain = np.hstack([k, integral_gain]) if p else k
-    inner = np.zeros((n + p, n + p))
-    inner[:n, :n] = ad
-    if p:
-        inner[n:, :n] = period * g
-        inner[n:, n:] = np.eye(p)
-    inner_b = np.vstack([bd, np.zeros((p, m))])
-    if decay is None or decay == 0.0:
-        return inner - inner_b @ gain
-    # With the lag the applied torque u_k is a state: [x; xi; u_{k-1}].
-    size = n + p
-    full = np.zeros((size + m, size + m))
-    # u_k = d u_{k-1} - (1 - d) gain [x; xi]
-    u_from_z = -(1.0 - decay) * gain
-    u_from_u = decay * np.eye(m)
-    full[:size, :size] = inner + inner_b @ u_from_z
-    full[:size, size:] = inner_b @ u_from_u
-    full[size:, :size] = u_from_z
-    full[size:, size:] = u_from_u
-    return full
-
-
-def decay_rate(model_plant, law, v, period):
-    """Slowest decay rate [1/s] of the closed loop at speed v (negative: it grows)."""
-    gains, integral, decay = law
-    a, b, g = model_plant.at(v)
-    matrix = closed_loop_matrix(a, b, g, gains(v), period, integral, decay)
-    radius = float(np.abs(np.linalg.eigvals(matrix)).max())
-    if radius == 0.0:
-        return math.inf
-    return -math.log(radius) / period
-
-
-def envelope(model, controller, settings, margin=DECAY_MARGIN, step=GRID_STEP,
-             tolerance=EDGE_TOLERANCE):
-    """
-    Return the Envelope of a controller (of `modes.build(model, settings)`).
-
-    EnvelopeError if no speed of speed_range is stable with the margin. See the module's
-    docstring for the model of the loop.
-    """
-    started = time.perf_counter()
-    low, high = (float(s) for s in settings['speed_range'])
-    period = 1.0 / settings['rate']
-    plant = _Plant(model, high, controller.gains.inputs)
-    law = _law(controller)
-    count = max(2, int(math.ceil((high - low) / step)) + 1)
-    grid = np.linspace(low, high, count)
-    stable = [decay_rate(plant, law, v, period) >= margin for v in grid]
-    points = [len(grid)]
-
-    def is_stable(speed):
-        points[0] += 1
-        return decay_rate(plant, law, speed, period) >= margin
-    intervals = _stable_intervals(grid, stable, is_stable, tolerance)
-    points = points[0]
-    mode = getattr(controller, 'mode', settings.get('mode', ''))
-    if not intervals:
-        worst = max(grid, key=lambda v: decay_rate(plant, law, v, period))
-        raise EnvelopeError(
-            f'{mode}: the closed loop is not stable (slowest mode decaying at least '
-            f'{margin:g} /s) at any speed of speed_range [{low:g}, {high:g}] m/s (best at '
-            f'{worst:.3g} m/s: {decay_rate(plant, law, worst, period):.3g} /s)')
-    design = getattr(getattr(controller, 'gains', None), 'speed', None)
-    chosen = None
-    if mode in ('lqr', 'lqi') and design is not None:
-        chosen = next((iv for iv in intervals if iv[0] <= design <= iv[1]), None)
-    if chosen is None:
-        chosen = max(intervals, key=lambda iv: iv[1] - iv[0])
-    return Envelope(chosen[0], chosen[1], settings['yaw_rate_limit'],
-                    settings['max_lateral_acceleration'], mode=mode, speed_range=(low, high),
-                    intervals=tuple(intervals), decay_margin=margin,
-                    points=points + plant.evaluations,
-                    seconds=time.perf_counter() - started)
-
-
-def _stable_intervals(grid, stable, is_stable, tolerance):
-    """
-    Return the (low, high) speed intervals where `stable` holds on the grid.
-
-    Each edge inside the grid is bisected with `is_stable(speed)` to `tolerance`: the
-    interval ends at the last stable speed found.
-    """
-    def edge(inside, outside):
-        while abs(outside - inside) > tolerance:
-            middle = 0.5 * (inside + outside)
-            if is_stable(middle):
-                inside = middle
-            else:
-                outside = middle
-        return inside
-
-    intervals = []
-    i = 0
-    while i < len(grid):
-        if not stable[i]:
-            i += 1
-            continue
-        j = i
-        while j + 1 < len(grid) and stable[j + 1]:
-            j += 1
-        start = grid[i] if i == 0 else edge(grid[i], grid[i - 1])
-        stop = grid[j] if j == len(grid) - 1 else edge(grid[j], grid[j + 1])
-        intervals.append((float(start), float(stop)))
-        i = j + 1
-    return intervals
+SPEED = 'speed reference'
+YAW_RATE = 'yaw rate reference'
 
 
 @dataclass
@@ -291,23 +32,33 @@ class References:
     """
     Acceptance and clamping of references, as the controller node applies them (ROS-free).
 
-    `update(yaw_rate=..., speed=...)` takes a REP 103 yaw rate [rad/s] and/or a speed
-    [m/s] and returns (reference, reports): the model reference (yaw rate in benchmark
-    signs, rear wheel rate [rad/s]) and a list of (kind, message) of what was rejected or
-    clamped. The first call starts from `measured_speed` (if positive, else 1 m/s) and a
-    zero yaw rate, like the node.
+    `update(yaw_rate=..., speed=..., measured_speed=...)` takes a REP 103 yaw rate [rad/s]
+    and/or a speed [m/s] and returns (reference, reports): the model reference (yaw rate in
+    benchmark signs, rear wheel rate [rad/s]) and a list of (kind, message) of what was
+    rejected or clamped. The yaw rate starts at zero; the speed at the first speed reference
+    or, before one, at the `measured_speed` [m/s] of the first call that gives one (the
+    reference is None while neither has come).
     """
 
     settings: dict
     radius: float                       # rear wheel radius [m]
-    envelope: Envelope = None           # None: speed_range and the settings' limits
-    requested: list = field(default=None)   # [yaw rate REP 103, speed] as last asked for
+    envelope: stability.Envelope = None   # None: speed_range and the settings' limits
+    requested: list = field(default=None)   # [yaw rate REP 103, speed or None] asked for
     speed: float = field(default=None, init=False)      # [m/s] the speed reference in force
     yaw_rate: float = field(default=None, init=False)   # [rad/s] REP 103, in force
+    held: bool = field(default=False, init=False)       # the speed is the measured one
 
     def __post_init__(self):
         if self.envelope is None:
-            self.envelope = range_envelope(self.settings)
+            self.envelope = stability.range_envelope(self.settings)
+        if self.requested is None:
+            self.requested = [0.0, None]
+
+    @classmethod
+    def of_controller(cls, model, controller, settings):
+        """Return the shaping of a controller of `modes.build(model, settings)`, its envelope."""
+        return cls(settings, model.parameters['rR'],
+                   stability.envelope(model, controller, settings))
 
     @staticmethod
     def _finite(what, value, reports, positive=False):
@@ -331,45 +82,45 @@ class References:
         return value
 
     @staticmethod
-    def _clamped(what, value, low, high, unit, reports):
+    def _clamped(what, value, low, high, unit, reports, said=None):
         if low <= value <= high:
             return value
         clamped = min(max(value, low), high)
-        reports.append((f'{what} clamped', f'{what} {value} {unit} clamped to {clamped:.6g} '
-                        f'{unit}: outside [{low:.6g}, {high:.6g}]'))
+        reports.append((f'{what} clamped', f'{said or what} {value} {unit} clamped to '
+                        f'{clamped:.6g} {unit}: outside [{low:.6g}, {high:.6g}] {unit}'))
         return clamped
 
     def update(self, yaw_rate=None, speed=None, measured_speed=None):
-        """Take a REP 103 yaw rate and/or a speed; return (model reference, reports)."""
+        """Take a REP 103 yaw rate and/or a speed; return (model reference or None, reports)."""
         reports = []
-        if self.requested is None:
-            start = measured_speed if measured_speed is not None else 0.0
-            self.requested = [0.0, start if math.isfinite(start) and start > 0 else 1.0]
         if yaw_rate is not None:
-            yaw_rate = self._finite('yaw rate reference', yaw_rate, reports)
+            yaw_rate = self._finite(YAW_RATE, yaw_rate, reports)
             if yaw_rate is not None:
                 self.requested[0] = yaw_rate
         if speed is not None:
-            speed = self._finite('speed reference', speed, reports, positive=True)
+            speed = self._finite(SPEED, speed, reports, positive=True)
             if speed is not None:
-                self.requested[1] = speed
+                self.requested[1], self.held = speed, False
+        if self.requested[1] is None:
+            if measured_speed is None or not math.isfinite(measured_speed):
+                return None, reports     # no speed to hold yet
+            self.requested[1], self.held = float(measured_speed), True
         return self._reference(reports), reports
 
     def set_envelope(self, envelope):
         """Use a new envelope (after a re-design); return (reference, reports) again."""
         self.envelope = envelope
-        if self.requested is None:
+        if self.requested[1] is None:
             return None, []
         reports = []
         return self._reference(reports), reports
 
     def _reference(self, reports):
         env = self.envelope
-        speed = self._clamped('speed reference', self.requested[1], env.speed_low,
-                              env.speed_high, 'm/s', reports)
+        speed = self._clamped(SPEED, self.requested[1], env.speed_low, env.speed_high, 'm/s',
+                              reports, said='measured speed held' if self.held else None)
         limit = env.yaw_rate_bound(speed)
-        yaw = self._clamped('yaw rate reference', self.requested[0], -limit, limit, 'rad/s',
-                            reports)
+        yaw = self._clamped(YAW_RATE, self.requested[0], -limit, limit, 'rad/s', reports)
         self.speed, self.yaw_rate = speed, yaw
         return (conventions.YAW_SIGN * yaw,
                 conventions.speed_to_rear_wheel_rate(speed, self.radius))

@@ -93,6 +93,18 @@ class Scenario:
         current = self.steps[max(i, 0)]
         return current[1], current[2]
 
+    def rep103_reference(self, time, rear_wheel_radius):
+        """
+        Return the reference at `time` [s] as the nodes send it: REP 103 yaw rate, speed.
+
+        (yaw rate [rad/s], positive turns left; speed [m/s]): what the reference node
+        publishes and the controller shapes (`control.references`), and what the ROS-free
+        loop shapes in its place.
+        """
+        yaw_rate, wheel = self.reference(time)
+        return (conventions.YAW_SIGN * yaw_rate,
+                conventions.rear_wheel_rate_to_speed(wheel, rear_wheel_radius))
+
     def step_times(self):
         """Return the times [s] at which the reference changes."""
         return [s[0] for s in self.steps]

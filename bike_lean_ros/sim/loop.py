@@ -3,10 +3,12 @@
 from dataclasses import dataclass
 import math
 
-from bike_lean_ros.core import names
+from bike_lean_ros.core import conventions, names
 from bike_lean_ros.sim.columns import CSV_COLUMNS, csv_header, record
 from bike_lean_ros.sim.plant import initial_state, Plant
 import numpy as np
+
+WHEEL = names.FULL_STATE_INDEX['rear_wheel_rate']
 
 
 @dataclass
@@ -94,20 +96,46 @@ def paper_states(state):
     return state[:len(names.STATES)]
 
 
-def closed_loop(model, controller, scenario, rate, on_row=None, keep_rows=True):
+def closed_loop(model, controller, scenario, rate, on_row=None, keep_rows=True,
+                shaping=None, warn=None):
     """
     Run a scenario with a controller at `rate` [Hz], zero-order hold on the torques.
 
     The controller sees the state and outputs at the start of each tick and the reference
-    in force then; this is what the ROS graph does in lockstep. `on_row`, `keep_rows`: as
-    in `run`.
+    in force then; this is what the ROS graph does in lockstep. `shaping` (a
+    `control.references.References`, as the controller node holds one) shapes each tick's
+    reference as the node shapes the one the reference node sends (REP 103, in m/s): clamped
+    into the envelope of the gains, from the tick's state, by the same function; then the
+    graph and this loop agree at every tick, wherever the references go. `warn(kind,
+    message)` hears what it clamps. Without `shaping` the scenario's references are taken
+    as they are (a study of the law alone). The rows record the reference the controller
+    tracked. `on_row`, `keep_rows`: as in `run`.
     """
     controller.reset()
     dt = 1.0 / rate
+    tracked = {}      # time -> the reference of that tick
+
+    def reference(time, state):
+        if shaping is None:
+            return scenario.reference(time)
+        radius = shaping.radius
+        yaw_rate, speed = scenario.rep103_reference(time, radius)
+        measured = conventions.rear_wheel_rate_to_speed(state[WHEEL], radius)
+        shaped, reports = shaping.update(yaw_rate=yaw_rate, speed=speed,
+                                         measured_speed=measured)
+        for kind, message in reports:
+            if warn is not None:
+                warn(kind, message)
+        return shaped
 
     def law(time, state, outputs):
+        tracked.clear()
+        tracked[time] = reference(time, state)
         return controller(paper_states(state), measured_outputs(state, outputs),
-                          scenario.reference(time))
+                          tracked[time])
+
+    def recorded(time):
+        # A bicycle fallen at t = 0 is never controlled: its one row has the scenario's.
+        return tracked.get(time) or scenario.reference(time)
     return run(model, initial_state(model, scenario.initial), scenario.duration, dt,
-               controller=law, reference=scenario.reference, on_row=on_row,
-               keep_rows=keep_rows)
+               controller=law, reference=recorded, on_row=on_row, keep_rows=keep_rows)

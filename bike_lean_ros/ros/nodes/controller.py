@@ -22,7 +22,7 @@ import array
 import math
 import time
 
-from bike_lean_ros.control import config, modes, references, tracking
+from bike_lean_ros.control import config, modes, references, stability, tracking
 from bike_lean_ros.control.lqr import DesignError
 from bike_lean_ros.core import conventions, names
 from bike_lean_ros.model.bicycle import Bicycle
@@ -66,7 +66,7 @@ class ControllerNode(Node):
         self.joint_state = None
         self.odometry = None
         self.reference = None           # (yaw rate, wheel rate), model signs
-        self.stamped_references = {}    # lockstep: stamp ns -> reference
+        self.stamped_references = {}    # lockstep: stamp ns -> (yaw rate, speed) REP 103
         self.last_stamp = None
         self.last_command = None
         self.pending = None
@@ -107,8 +107,8 @@ class ControllerNode(Node):
         settings = config.validate(values, node_parameters.where(self))
         try:
             law = modes.build(self.model, settings)
-            return settings, law, references.envelope(self.model, law, settings)
-        except (DesignError, references.EnvelopeError) as error:
+            return settings, law, stability.envelope(self.model, law, settings)
+        except (DesignError, stability.EnvelopeError) as error:
             raise ParameterError(f'{node_parameters.where(self)}: {error}') from None
 
     def check_parameters(self, parameters):
@@ -148,12 +148,17 @@ class ControllerNode(Node):
         for kind, message in reports:
             self.warn(kind, message)
 
-    def _set_reference(self, yaw_rate=None, speed=None):
-        """Take a REP 103 yaw rate [rad/s] and/or speed [m/s]; return the model reference."""
-        measured = conventions.rear_wheel_rate_to_speed(self._measured_wheel_rate(),
-                                                        self.radius)
+    def _set_reference(self, yaw_rate=None, speed=None, measured_speed=None):
+        """
+        Take a REP 103 yaw rate [rad/s] and/or speed [m/s]; return the model reference.
+
+        None while no speed is known: no speed reference yet, and no state whose speed to
+        hold (`measured_speed` [m/s], else the last joint_states' one).
+        """
+        if measured_speed is None:
+            measured_speed = self._measured_speed()
         reference, reports = self.references.update(yaw_rate=yaw_rate, speed=speed,
-                                                    measured_speed=measured)
+                                                    measured_speed=measured_speed)
         self._warn_all(reports)
         return reference
 
@@ -168,21 +173,23 @@ class ControllerNode(Node):
 
     def on_stamped_reference(self, msg):
         stamp = messages.nanoseconds_of(msg.header.stamp)
-        self.stamped_references[stamp] = self._set_reference(yaw_rate=msg.twist.angular.z,
-                                                             speed=msg.twist.linear.x)
+        # Shaped when its tick is answered, with that tick's state.
+        self.stamped_references[stamp] = (msg.twist.angular.z, msg.twist.linear.x)
         while len(self.stamped_references) > 50:
             self.stamped_references.pop(min(self.stamped_references))
         if self.pending is not None and self.pending[0] in self.stamped_references:
             self._answer(*self.pending)
 
-    def _measured_wheel_rate(self):
+    def _measured_speed(self):
+        """Return the speed [m/s] of the last joint_states, None before one (or without it)."""
         if self.joint_state is None:
-            return 0.0
+            return None
         try:
             i = list(self.joint_state.name).index('rear_wheel')
-            return conventions.JOINT_SIGNS['rear_wheel'] * self.joint_state.velocity[i]
+            rate = conventions.JOINT_SIGNS['rear_wheel'] * self.joint_state.velocity[i]
         except (ValueError, IndexError):
-            return 0.0
+            return None
+        return conventions.rear_wheel_rate_to_speed(rate, self.radius)
 
     # -- state ----------------------------------------------------------------------------------
     def on_joint_state(self, msg):
@@ -253,12 +260,14 @@ class ControllerNode(Node):
             self.law.reset()     # the plant restarted: time went back
             self.tracking = tracking.Tracking()
             self.get_logger().info('simulation time went back: controller state reset')
+        measured = conventions.rear_wheel_rate_to_speed(float(x[WHEEL]), self.radius)
         if self.time_mode == 'lockstep':
-            reference = self.stamped_references[stamp]
+            # This tick's reference shaped with this tick's state, as sim.closed_loop does.
+            reference = self._set_reference(*self.stamped_references[stamp], measured)
         else:
-            if self.reference is None:
-                self.reference = (0.0, float(x[WHEEL]))   # hold the speed we have
             reference = self.reference
+        if reference is None:     # no speed reference yet: hold the speed of this state
+            reference = self.reference = self._set_reference(measured_speed=measured)
         torques = self.law(x, z, np.asarray(reference))
         self.last_stamp = stamp
         self.pending = None

@@ -16,7 +16,7 @@ own (use_sim_time stays false): the plant's `clock` messages are its time.
 
 
 from bike_lean_ros.control import scenario
-from bike_lean_ros.core import conventions, paths
+from bike_lean_ros.core import paths
 from bike_lean_ros.ros import messages, node_parameters, runtime
 from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node
@@ -57,9 +57,7 @@ class ReferenceNode(Node):
 
     def ros_reference(self, time):
         """Return (yaw rate REP 103 [rad/s], speed [m/s]) of the scenario at `time` [s]."""
-        yaw_rate, wheel = self.scenario.reference(time)
-        return (conventions.YAW_SIGN * yaw_rate,
-                conventions.rear_wheel_rate_to_speed(wheel, self.radius))
+        return self.scenario.rep103_reference(time, self.radius)
 
     def on_clock(self, msg):
         nanoseconds = messages.nanoseconds_of(msg.clock)
