@@ -6,7 +6,8 @@ import subprocess
 import sys
 
 from bike_lean_ros import sim
-from bike_lean_ros.core import names
+from bike_lean_ros.control import config, modes, references, scenario
+from bike_lean_ros.core import conventions, names
 from conftest import reference, ROOT
 import numpy as np
 import pytest
@@ -87,3 +88,39 @@ def test_simulate_rejects_a_bad_initial_state_with_exit_2(initial, words):
     result = bike_lean('simulate', '--duration', '1', '--initial', initial)
     assert result.returncode == 2
     assert words in result.stderr and 'Traceback' not in result.stderr
+
+
+def test_simulate_shapes_the_references_as_the_controller_node_does(tmp_path, free):
+    # speed_change starts at 4 m/s, below the envelope of the paper's gains (4.4166 m/s):
+    # clamped, as the controller node clamps it, by the same function; said once.
+    path = ROOT / 'config' / 'scenarios' / 'speed_change.yaml'
+    out = tmp_path / 'run.csv'
+    result = bike_lean('simulate', '--scenario', str(path), '--output', str(out))
+    assert result.returncode == 0, result.stderr
+    assert result.stderr.splitlines() == [
+        'bike-lean: warning: speed reference 4.0 m/s clamped to 4.4166 m/s: outside '
+        '[4.4166, 12] m/s']
+    settings = config.load(ROOT / 'config' / 'controller.yaml')
+    controller = modes.build(free, settings)
+    shaping = references.References.of_controller(free, controller, settings)
+    expected = sim.closed_loop(free, controller, scenario.load(path, free.parameters['rR']),
+                               settings['rate'], shaping=shaping).table
+    written = np.loadtxt(out, delimiter=',', skiprows=1)
+    assert np.array_equal(written, expected)      # %.17g: every bit
+    wheel_ref = written[:, sim.CSV_COLUMNS.index('rear_wheel_rate_ref')]
+    assert wheel_ref[0] == conventions.speed_to_rear_wheel_rate(
+        shaping.envelope.speed_low, free.parameters['rR'])
+
+
+def test_simulate_holds_a_step_below_the_envelope_upright(tmp_path):
+    # Unshaped, the paper's gains fall at 1.2 m/s (test_references.py); shaped, upright.
+    path = tmp_path / 'slow_turn.yaml'
+    path.write_text('duration: 8.0\ninitial: {rear_wheel_rate: -21.3}\nsteps:\n'
+                    '  - {time: 0.0, yaw_rate: 0.0, rear_wheel_rate: -21.3}\n'
+                    '  - {time: 1.0, yaw_rate: 0.2, speed: 1.2}\n')
+    result = bike_lean('simulate', '--scenario', str(path), '--fail-on-fall')
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)['event'] == 'completed'
+    assert result.stderr.splitlines() == [
+        'bike-lean: warning: speed reference 1.2 m/s clamped to 4.4166 m/s: outside '
+        '[4.4166, 12] m/s']

@@ -88,7 +88,7 @@ SLOW_TURN = """duration: 4.0
 initial: {rear_wheel_rate: -21.3}
 steps:
   - {time: 0.0, yaw_rate: 0.0, rear_wheel_rate: -21.3}
-  - {time: 1.0, yaw_rate: 0.5, speed: 1.2}
+  - {time: 1.0, yaw_rate: 0.2, speed: 1.2}
 """
 
 

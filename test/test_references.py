@@ -2,7 +2,8 @@
 
 import math
 
-from bike_lean_ros.control import config, modes, references, stability
+from bike_lean_ros import sim
+from bike_lean_ros.control import config, modes, references, scenario, stability
 from bike_lean_ros.core import conventions, paths
 import pytest
 
@@ -121,3 +122,24 @@ def test_a_speed_reference_before_any_state_needs_no_measured_speed(settings, lq
     refs = _references(settings, lqr_envelope)
     (yaw, wheel), reports = refs.update(speed=7.0)
     assert reports == [] and (yaw, refs.speed) == (0.0, 7.0)
+
+
+def test_a_step_below_the_envelope_falls_unshaped_and_is_held_upright_shaped(free, settings):
+    # 1.2 m/s while turning: the paper's gains are unstable below 4.42 m/s.
+    play = scenario.parse({'duration': 8.0, 'initial': {'rear_wheel_rate': -21.3}, 'steps': [
+        {'time': 0.0, 'yaw_rate': 0.0, 'rear_wheel_rate': -21.3},
+        {'time': 1.0, 'yaw_rate': 0.2, 'speed': 1.2}]}, free.parameters['rR'])
+    controller = modes.build(free, settings)
+    assert sim.closed_loop(free, controller, play, settings['rate']).fallen
+    shaping = references.References.of_controller(free, controller, settings)
+    warnings = []
+    run = sim.closed_loop(free, controller, play, settings['rate'], shaping=shaping,
+                          warn=lambda kind, message: warnings.append(kind))
+    assert not run.fallen
+    low = shaping.envelope.speed_low
+    assert run.column('speed')[-1] == pytest.approx(low, abs=0.05)
+    # The rows record the reference tracked; each tick from the step on clamps again.
+    wheel_ref = run.column('rear_wheel_rate_ref')
+    assert wheel_ref[-1] == conventions.speed_to_rear_wheel_rate(low, free.parameters['rR'])
+    assert set(warnings) == {'speed reference clamped'}
+    assert len(warnings) == len(run.rows) - round(1.0 * settings['rate'])
