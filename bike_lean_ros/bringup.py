@@ -250,8 +250,10 @@ def check_arguments(args):
             ros_parameters(read_yaml(path), path)
     if args.scenario:
         from bike_lean_ros.control import scenario
-        scenario.load(args.scenario, bicycle['rR'])
+        play = scenario.load(args.scenario, bicycle['rR'])
         args.scenario = str(pathlib.Path(args.scenario).resolve())
+        if args.duration is None and not args.no_reference:
+            args.duration = play.duration   # its end, as simulate's (--duration: another)
     if args.controller and args.controller not in names.CONTROLLER_MODES:
         raise ParameterError(f'--controller: expected one of '
                              f'{", ".join(names.CONTROLLER_MODES)}, got '

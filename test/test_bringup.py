@@ -9,7 +9,7 @@ import sys
 import time
 
 from bike_lean_ros import sim
-from bike_lean_ros.control import config, modes, scenario, tracking
+from bike_lean_ros.control import config, modes, references, scenario, tracking
 from bike_lean_ros.core import conventions, paths
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
@@ -96,14 +96,33 @@ def test_bringup_exits_1_naming_a_node_that_died(tmp_path):
         assert not [c for c in children if pids.alive(c)]
 
 
-def paper_tracking():
-    """Return the tracking figures of the ROS-free closed loop of the paper scenario."""
+def ros_free_tracking(name='paper.yaml'):
+    """
+    Return the tracking figures of the ROS-free closed loop of a shipped scenario.
+
+    Its references shaped as the controller node shapes them (the same function).
+    """
     parameters = BicycleParameters.from_yaml(paths.config_file('bicycle.yaml'))
     model = Bicycle(parameters)
     settings = config.load(paths.config_file('controller.yaml'))
-    play = scenario.load(paths.config_file('scenarios/paper.yaml'), parameters['rR'])
-    run = sim.closed_loop(model, modes.build(model, settings), play, settings['rate'])
+    play = scenario.load(paths.config_file(f'scenarios/{name}'), parameters['rR'])
+    controller = modes.build(model, settings)
+    shaping = references.References.of_controller(model, controller, settings)
+    run = sim.closed_loop(model, controller, play, settings['rate'], shaping=shaping)
     return tracking.of_run(run)
+
+
+def assert_summary_is(text, expected):
+    """The summary's figures are the ROS-free run's (printed to 4 and 3 decimals)."""
+    values = summary_values(text)
+    # REP 103 signs flip the yaw-rate error.
+    assert values['final_error'] == pytest.approx(
+        conventions.YAW_SIGN * expected.final_yaw_rate_error, abs=5e-5)
+    assert values['rms'] == pytest.approx(expected.rms_yaw_rate_error, abs=5e-5)
+    assert values['peak_rider'] == pytest.approx(expected.peak_rider_lean_torque, abs=5e-4)
+    assert values['peak_wheel'] == pytest.approx(expected.peak_rear_wheel_torque, abs=5e-4)
+    assert f'over {expected.ticks} ticks' in text
+    assert values['zero_torque'] == 0
 
 
 @pytest.mark.parametrize('processes', ['one', 'per-node'])
@@ -111,17 +130,18 @@ def test_lockstep_summary_is_the_ros_free_runs_over_every_tick(tmp_path, process
     with running_bringup(tmp_path, '--mode', 'lockstep', '--duration', '8', '--processes',
                          processes) as (process, log, _):
         assert process.wait(300) == 0, log.read_text()
-    values = summary_values(log.read_text())
-    expected = paper_tracking()
-    assert values['time'] == 8.0
-    # Printed to 4 and 3 decimals; REP 103 signs flip the yaw-rate error.
-    assert values['final_error'] == pytest.approx(
-        conventions.YAW_SIGN * expected.final_yaw_rate_error, abs=5e-5)
-    assert values['rms'] == pytest.approx(expected.rms_yaw_rate_error, abs=5e-5)
-    assert values['peak_rider'] == pytest.approx(expected.peak_rider_lean_torque, abs=5e-4)
-    assert values['peak_wheel'] == pytest.approx(expected.peak_rear_wheel_torque, abs=5e-4)
-    assert f'over {expected.ticks} ticks' in log.read_text()
-    assert values['zero_torque'] == 0
+    assert summary_values(log.read_text())['time'] == 8.0
+    assert_summary_is(log.read_text(), ros_free_tracking())
+
+
+def test_a_scenario_ends_at_its_end_with_the_summary_of_simulate(tmp_path):
+    # speed_change starts at 4 m/s, below the envelope of the gains: both front ends clamp
+    # it, by the same function. No --duration: the scenario's 12 s, as simulate runs.
+    with running_bringup(tmp_path, '--mode', 'lockstep', '--scenario',
+                         paths.config_file('scenarios/speed_change.yaml')) as (process, log, _):
+        assert process.wait(300) == 0, log.read_text()
+    assert summary_values(log.read_text())['time'] == 12.0
+    assert_summary_is(log.read_text(), ros_free_tracking('speed_change.yaml'))
 
 
 def test_a_fall_is_in_the_summary_and_fail_on_fall_exits_3(tmp_path):
