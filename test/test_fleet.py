@@ -14,7 +14,7 @@ import subprocess
 import sys
 
 from bike_lean_ros import sim
-from bike_lean_ros.control import config, fleet, modes, scenario, tracking
+from bike_lean_ros.control import config, fleet, modes, references, scenario, tracking
 from bike_lean_ros.core import paths
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import ParameterError
@@ -104,7 +104,9 @@ def ros_free_tracking(path, parameters):
     model = Bicycle(parameters)
     settings = config.load(paths.config_file('controller.yaml'))
     play = dataclasses.replace(scenario.load(path, parameters['rR']), duration=2.0)
-    run = sim.closed_loop(model, modes.build(model, settings), play, settings['rate'])
+    controller = modes.build(model, settings)
+    shaping = references.References.of_controller(model, controller, settings)
+    run = sim.closed_loop(model, controller, play, settings['rate'], shaping=shaping)
     return tracking.of_run(run)
 
 
@@ -121,11 +123,10 @@ def test_a_fleet_file_runs_each_bicycle_under_its_namespace(tmp_path, parameters
            for line in lines]
     for line in lines:
         assert 't 2.000 s' in line and 'fell no' in line and 'zero-torque ticks 0' in line
-    # Each graph's own figures: its scenario's ROS-free run (printed to 4 decimals). bike1's
-    # speed_change differs from its ROS-free run by 1e-3 in one graph alone too (bringup
-    # --scenario config/scenarios/speed_change.yaml: 0.1473 against 0.1484 rad/s, not a
-    # fleet matter); its line is its own, not its neighbours'.
-    for k in (0, 2):
+    # Each graph's own figures: its scenario's ROS-free run (printed to 4 decimals), its
+    # references shaped as the controller shapes them (bike1's speed_change starts below the
+    # envelope of the gains).
+    for k in range(3):
         expected = ros_free_tracking(written[k], parameters).rms_yaw_rate_error
         assert rms[k] == pytest.approx(expected, abs=5e-5), lines[k]
     assert rms[0] != rms[1] != rms[2] and rms[1] > 0.1, lines

@@ -152,11 +152,9 @@ class ControllerNode(Node):
         """
         Take a REP 103 yaw rate [rad/s] and/or speed [m/s]; return the model reference.
 
-        None while no speed is known: no speed reference yet, and no state whose speed to
-        hold (`measured_speed` [m/s], else the last joint_states' one).
+        None while no speed reference has come: a tick answered then holds the speed of its
+        state (`measured_speed` [m/s]).
         """
-        if measured_speed is None:
-            measured_speed = self._measured_speed()
         reference, reports = self.references.update(yaw_rate=yaw_rate, speed=speed,
                                                     measured_speed=measured_speed)
         self._warn_all(reports)
@@ -179,17 +177,6 @@ class ControllerNode(Node):
             self.stamped_references.pop(min(self.stamped_references))
         if self.pending is not None and self.pending[0] in self.stamped_references:
             self._answer(*self.pending)
-
-    def _measured_speed(self):
-        """Return the speed [m/s] of the last joint_states, None before one (or without it)."""
-        if self.joint_state is None:
-            return None
-        try:
-            i = list(self.joint_state.name).index('rear_wheel')
-            rate = conventions.JOINT_SIGNS['rear_wheel'] * self.joint_state.velocity[i]
-        except (ValueError, IndexError):
-            return None
-        return conventions.rear_wheel_rate_to_speed(rate, self.radius)
 
     # -- state ----------------------------------------------------------------------------------
     def on_joint_state(self, msg):
