@@ -421,13 +421,14 @@ def test_ros2_param_set_acts_or_is_refused_with_a_reason(graph):
     graph.start_node('controller')
     assert graph.spin(30, until=lambda: len(recorder.torques) > 20), graph.log('plant')
     refused = [
-        ('controller', 'design_speed', -5.0, 'design_speed: must be positive'),
+        # Out of the descriptor's range: rcl refuses it, naming the range.
+        ('controller', 'design_speed', -5.0, 'design_speed out of range Min: 0.5, Max: 30'),
         ('controller', 'mode', 'bogus', 'mode: expected one of lqr, lqi, scheduled'),
         ('controller', 'input_weights', [0.0, 1.0], 'input_weights: must be positive'),
         ('controller', 'rate', 100.0, 'read-only'),
         ('controller', 'mR', 10.0, 'read-only'),
-        ('plant', 'lean_limit', -1.0, 'lean_limit: must be a positive number'),
-        ('plant', 'real_time_factor', math.nan, 'real_time_factor: must be a positive'),
+        ('plant', 'lean_limit', -1.0, 'lean_limit out of range Min: 0.001'),
+        ('plant', 'real_time_factor', math.nan, 'real_time_factor out of range'),
         ('plant', 'time_mode', 'lockstep', 'read-only'),
     ]
     for node, name, value, reason in refused:

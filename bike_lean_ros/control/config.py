@@ -2,7 +2,8 @@
 The controller's settings: one table of names, defaults, units and checks.
 
 `config/controller.yaml` holds them (plain or ROS params-file YAML); the ROS controller
-node declares the same names from this table. The defaults are the paper's design.
+node declares the same names from this table (and the other nodes' parameters are
+`Setting`s too: ros/declarations.py). The defaults are the paper's design.
 """
 
 from dataclasses import dataclass
@@ -24,7 +25,12 @@ MAX_YAW_RATE, MAX_SCHEDULE_POINTS = limits.MAX_YAW_RATE, limits.MAX_SCHEDULE_POI
 
 @dataclass(frozen=True)
 class Setting:
-    """One controller setting: its default, what it means, its bounds, a list's length."""
+    """
+    One setting: its default, what it means, its bounds, a list's length, its choices.
+
+    A ROS node declares it with these bounds as the range of its ParameterDescriptor (the
+    closed interval [low, high]; an open `low` is refused by hand as well).
+    """
 
     name: str
     default: object
@@ -34,13 +40,18 @@ class Setting:
     high: float = None         # every number <= high
     low_open: bool = False     # low excluded (then 'must be positive' for low = 0)
     unit: str = ''
+    read_only: bool = False    # a ROS parameter fixed for the node's life
+    choices: tuple = ()        # the accepted strings of a string setting
 
 
 SETTINGS = (
     Setting('mode', 'lqr', 'controller mode: lqr (the paper), lqi (integral action), '
             'scheduled (gains interpolated over speed), lean_steer (lqr with the steer '
-            'torque too) or steer (steer and rear wheel torque, the rider passive)'),
-    Setting('rate', 200.0, 'control rate [Hz]', low=MIN_RATE, high=MAX_RATE, unit='Hz'),
+            'torque too) or steer (steer and rear wheel torque, the rider passive)',
+            choices=MODES),
+    # The control period is the graph's (the plant steps at it), not the controller's.
+    Setting('rate', 200.0, 'control rate [Hz]', low=MIN_RATE, high=MAX_RATE, unit='Hz',
+            read_only=True),
     Setting('design_speed', 7.0, 'linearization speed of the lqr and lqi designs [m/s]',
             low=MIN_DESIGN_SPEED, high=MAX_SPEED, unit='m/s'),
     Setting('output_weights', [10000.0, 100.0],
@@ -114,7 +125,7 @@ def bounds_text(setting):
     return f'{bracket}{setting.low:g}, {high}' + (f' {setting.unit}' if setting.unit else '')
 
 
-def _check_bounds(setting, value, source):
+def check_bounds(setting, value, source):
     """Raise ParameterError if a number of `value` is outside the setting's bounds."""
     if setting.low is None:
         return
@@ -157,7 +168,7 @@ def validate(values, source='<controller settings>'):
         else:
             value = check_number(value, source, name)
         if not isinstance(value, (bool, str)):
-            _check_bounds(setting, value, source)
+            check_bounds(setting, value, source)
         out[name] = value
     low, high, points = out['schedule_speeds']
     if not (low < high and points >= 2 and float(points).is_integer()):

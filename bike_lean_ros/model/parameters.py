@@ -37,6 +37,21 @@ INERTIAS = {
 }
 
 
+def bounds(name):
+    """
+    Return (low, high), the closed interval a parameter must lie in on its own (SI units).
+
+    What else `BicycleParameters` requires (positive definite inertias, the triangle
+    inequality, lam strictly inside (-pi/2, pi/2), the rider's mass centre above the hinge)
+    takes more than one number or an open bound and is checked there.
+    """
+    if name in MASSES + LENGTHS_POSITIVE + ('g',):
+        return SMALLEST_POSITIVE, PARAMETER_BOUND
+    if name == 'lam':
+        return -math.pi / 2, math.pi / 2
+    return -PARAMETER_BOUND, PARAMETER_BOUND
+
+
 class ParameterError(BadInput):
     """A parameter or configuration file that cannot be used; the message names file and key."""
 

@@ -39,8 +39,6 @@ from std_msgs.msg import Float64
 
 WHEEL = names.STATE_INDEX['rear_wheel_rate']
 DIAGNOSTICS_PERIOD = 1.0   # [s wall]
-# Settings fixed for the node's life: the period is the graph's, not the controller's.
-READ_ONLY = ('rate',)
 
 
 class ControllerNode(Node):
@@ -51,11 +49,12 @@ class ControllerNode(Node):
     def __init__(self, **node_options):
         super().__init__(self.NAME, **node_options)
         self.exit_status = None
+        node_parameters.hold_sim_time(self)
         parameters = node_parameters.declare_bicycle_parameters(self)
         self.time_mode = node_parameters.declare_time_mode(self)
-        values = {s.name: node_parameters.declare(self, s.name, s.default, s.description,
-                                                  read_only=s.name in READ_ONLY)
-                  for s in config.SETTINGS}
+        values = node_parameters.declare_settings(
+            self, config.SETTINGS,
+            validate=lambda values: config.validate(values, node_parameters.where(self)))
         self.model = Bicycle(parameters)
         self.radius = parameters['rR']
         self.settings, self.law, envelope = self.design(values)

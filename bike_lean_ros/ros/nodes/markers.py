@@ -37,12 +37,10 @@ import time
 
 from bike_lean_ros.core import conventions, names
 from bike_lean_ros.model import geometry, visual
-from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import messages, node_parameters, runtime
+from bike_lean_ros.ros import declarations, messages, node_parameters, runtime
 from geometry_msgs.msg import Point
 from nav_msgs.msg import Odometry
 import numpy as np
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock as SteadyClock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
@@ -132,17 +130,10 @@ class MarkersNode(Node):
     def __init__(self, **node_options):
         super().__init__(self.NAME, **node_options)
         self.exit_status = None
+        node_parameters.hold_sim_time(self)
         self.parameters = node_parameters.declare_bicycle_parameters(self)
-        rate = node_parameters.declare(
-            self, 'marker_rate', visual.DEFAULT_RATE, 'markers per second of simulated '
-            f'time [Hz], in (0, {visual.MAX_MARKER_RATE:g}] (live)')
-        points = node_parameters.declare(
-            self, 'track_points', visual.DEFAULT_TRACK_POINTS, 'most points of the ground '
-            f'track, in [{visual.MIN_TRACK_POINTS}, {visual.MAX_TRACK_POINTS}] (live)')
-        for name, value in (('marker_rate', rate), ('track_points', points)):
-            reason = self.refusal(name, value)
-            if reason:
-                raise ParameterError(f'{node_parameters.where(self)}: {name}: {reason}')
+        values = node_parameters.declare_settings(self, declarations.MARKERS_SETTINGS)
+        rate, points = values['marker_rate'], values['track_points']
         self.clock = visual.MarkerClock(rate)
         self.track = visual.GroundTrack(points, point=lambda x, y, z: Point(x=x, y=y, z=z))
         self.warn = node_parameters.Warnings(self.get_logger())
@@ -164,34 +155,17 @@ class MarkersNode(Node):
         self.get_logger().info(f'markers at {rate:g} Hz of simulated time, ground track of '
                                f'at most {points} points')
 
-    @staticmethod
-    def refusal(name, value):
-        """Return why `value` cannot be `name` (marker_rate, track_points), or ''."""
-        if name == 'marker_rate':
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
-                    math.isfinite(value) and 0 < value <= visual.MAX_MARKER_RATE):
-                return f'must be a number in (0, {visual.MAX_MARKER_RATE:g}] Hz, got ' \
-                    f'{value!r:.100}'
-        elif name == 'track_points':
-            if isinstance(value, bool) or not isinstance(value, int) or not (
-                    visual.MIN_TRACK_POINTS <= value <= visual.MAX_TRACK_POINTS):
-                return f'must be an integer in [{visual.MIN_TRACK_POINTS}, ' \
-                    f'{visual.MAX_TRACK_POINTS}], got {value!r:.100}'
-        return ''
-
     def check_parameters(self, parameters):
-        """Validate live changes of marker_rate and track_points; apply them if valid."""
-        for parameter in parameters:
-            reason = self.refusal(parameter.name, parameter.value)
-            if reason:
-                return SetParametersResult(successful=False, reason=f'{parameter.name}: '
-                                           f'{reason}; kept the old value')
+        """Refuse what the ranges cannot (marker_rate 0); apply marker_rate and track_points."""
+        result = node_parameters.check_live(self, parameters, declarations.MARKERS_SETTINGS)
+        if not result.successful:
+            return result
         for parameter in parameters:
             if parameter.name == 'marker_rate':
-                self.clock = visual.MarkerClock(float(parameter.value))
+                self.clock = visual.MarkerClock(parameter.value)
             elif parameter.name == 'track_points':
                 self.track.resize(parameter.value)
-        return SetParametersResult(successful=True)
+        return result
 
     def handle_signals(self):
         """Take SIGINT and SIGTERM: drain, then stop (a second signal: stop at once)."""

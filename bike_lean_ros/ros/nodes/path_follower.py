@@ -23,11 +23,11 @@ bringup's summary prints.
 import math
 import time
 
-from bike_lean_ros.control import config
 from bike_lean_ros.control.path_following import PathFollower, PathTracking
-from bike_lean_ros.core import conventions, limits
+from bike_lean_ros.core import conventions
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import messages, node_parameters, path_messages, runtime
+from bike_lean_ros.ros import declarations, messages, node_parameters, path_messages, \
+    runtime
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry, Path
@@ -46,20 +46,14 @@ class PathFollowerNode(Node):
     def __init__(self, **node_options):
         super().__init__(self.NAME, **node_options)
         self.exit_status = None
+        node_parameters.hold_sim_time(self)
         parameters = node_parameters.declare_bicycle_parameters(self)
         self.radius = parameters['rR']
         self.time_mode = node_parameters.declare_time_mode(self)
-        self.period = 1.0 / node_parameters.declare_rate(
-            self, 'the follower integrates its cross-track error once a control period')
-        self.mode = node_parameters.declare(
-            self, 'mode', 'lean_steer', "the inner loop's controller mode (controller.yaml), "
-            'which the outer loop is tuned for', read_only=True)
-        if self.mode not in config.MODES:
-            raise ParameterError(f'{node_parameters.where(self)}: mode: expected one of '
-                                 f'{", ".join(config.MODES)}, got {self.mode!r:.200}')
-        self.speed = node_parameters.declare(self, 'speed', 5.0, 'speed [m/s] to ride the '
-                                             'path at (a nav_msgs/Path carries none; live)')
-        self._check_speed(self.speed)
+        values = node_parameters.declare_settings(
+            self, (declarations.FOLLOWER_RATE, *declarations.FOLLOWER_SETTINGS))
+        self.period = 1.0 / values['rate']
+        self.mode, self.speed = values['mode'], values['speed']
         self.warn = node_parameters.Warnings(self.get_logger())
         self.path_msg = None       # the last good path message
         self.follower = None
@@ -83,12 +77,6 @@ class PathFollowerNode(Node):
         self.get_logger().info(f'following paths at {self.speed:g} m/s for the {self.mode} '
                                f'inner loop, {self.time_mode}; waiting for a path')
 
-    def _check_speed(self, speed):
-        if not (math.isfinite(speed) and limits.MIN_SPEED <= speed <= limits.MAX_SPEED):
-            raise ParameterError(f'{node_parameters.where(self)}: speed: must be in '
-                                 f'[{limits.MIN_SPEED:g}, {limits.MAX_SPEED:g}] m/s, got '
-                                 f'{speed!r:.200}')
-
     def _follower(self, msg, speed):
         """Return a PathFollower of a path message at `speed`; ParameterError if unusable."""
         path = path_messages.path_from_message(msg, speed)
@@ -99,9 +87,8 @@ class PathFollowerNode(Node):
         for parameter in parameters:
             if parameter.name != 'speed':
                 continue
+            speed = parameter.value     # a float in range: rcl checks it (declarations)
             try:
-                speed = node_parameters.as_float(parameter.value, 'speed', 'speed')
-                self._check_speed(speed)
                 follower = (self._follower(self.path_msg, speed) if self.path_msg is not None
                             else None)
             except ParameterError as error:

@@ -31,12 +31,10 @@ from bike_lean_ros.core import conventions, names, paths
 from bike_lean_ros.core.errors import EXIT_FAILURE
 from bike_lean_ros.model.bicycle import Bicycle, PitchError
 from bike_lean_ros.model.layout import COORDINATE_INDEX
-from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import messages, node_parameters, runtime
+from bike_lean_ros.ros import declarations, messages, node_parameters, runtime
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 import numpy as np
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -118,76 +116,20 @@ class PlantNode(Node):
                              parameters['rR']).initial
 
     def _declare_settings(self):
-        d = node_parameters.declare
-        values = {
-            'real_time_factor': d(self, 'real_time_factor', 1.0, 'realtime and paced: '
-                                  'simulated seconds per wall second (live)'),
-            'lean_limit': d(self, 'lean_limit', sim.DEFAULT_LEAN_LIMIT,
-                            '|lean| [rad] at which the bicycle has fallen (live)'),
-            'rider_lean_limit': d(self, 'rider_lean_limit', sim.DEFAULT_RIDER_LEAN_LIMIT,
-                                  '|rider lean| [rad] relative to the frame at which the '
-                                  'rider has fallen (live)'),
-            'watchdog_ticks': d(self, 'watchdog_ticks', 3, 'realtime: ticks without a fresh '
-                                'command before the plant applies zero torque (live)'),
-            'scenario': d(self, 'scenario', '', 'scenario file whose initial state starts '
-                          'the run (empty: config/scenarios/paper.yaml)', read_only=True),
-            'path': d(self, 'path', '', 'path file (config/paths) whose first point starts '
-                      "the run, upright at its speed, in place of the scenario's initial "
-                      'state (empty: none)', read_only=True),
-            'end_time': d(self, 'end_time', 0.0, 'simulated time [s] at which the plant '
-                          'stops advancing (0: never)', read_only=True),
-            'start_subscribers': d(self, 'start_subscribers', 1, 'joint_states and odom '
-                                   'subscribers to wait for before the first tick',
-                                   read_only=True),
-            'start_odom_subscribers': d(self, 'start_odom_subscribers', 0, 'odom '
-                                        'subscribers to wait for before the first tick (a '
-                                        'path follower too)', read_only=True),
-            'start_clock_subscribers': d(self, 'start_clock_subscribers', 0, 'clock '
-                                         'subscribers to wait for before the first tick',
-                                         read_only=True),
-            'start_timeout': d(self, 'start_timeout', 60.0, 'wall seconds to wait for the '
-                               'controller and subscribers before giving up (0: forever)',
-                               read_only=True),
-            'resend_period': d(self, 'resend_period', 1.0, 'lockstep and paced: wall '
-                               'seconds before an unanswered state is published again (live)'),
-            'diagnostics_period': d(self, 'diagnostics_period', 1.0, 'wall seconds between '
-                                    'diagnostics (also sent at once on a change; live)'),
-        }
-        source = node_parameters.where(self)
-        for name in LIVE_POSITIVE:
-            check_positive(source, name, values[name])
-        for name in ('watchdog_ticks', 'start_subscribers'):
-            check_count(source, name, values[name], 1)
-        for name in ('start_clock_subscribers', 'start_odom_subscribers'):
-            check_count(source, name, values[name], 0)
-        for name in ('end_time', 'start_timeout'):
-            if not (math.isfinite(values[name]) and 0.0 <= values[name] <= 1e9):
-                raise ParameterError(f'{source}: {name}: must be a number in [0, 1e9], got '
-                                     f'{values[name]!r}')
-        return values
+        """Declare the plant's settings (declarations.PLANT_SETTINGS) with their ranges."""
+        return node_parameters.declare_settings(self, declarations.PLANT_SETTINGS)
 
     # -- parameters at run time ---------------------------------------------------------------
     def check_parameters(self, parameters):
-        """Refuse a live change that is not valid; read-only ones rclpy refuses itself."""
-        for parameter in parameters:
-            try:
-                value = parameter.value
-                if parameter.name in LIVE_POSITIVE:
-                    check_positive(parameter.name, parameter.name,
-                                   node_parameters.as_float(value, parameter.name, parameter.name))
-                elif parameter.name == 'watchdog_ticks':
-                    check_count(parameter.name, parameter.name, value, 1)
-            except ParameterError as error:
-                return SetParametersResult(successful=False, reason=str(error))
-        return SetParametersResult(successful=True)
+        """Refuse what a range cannot; rcl refuses read-only, out-of-range and mistyped ones."""
+        return node_parameters.check_live(self, parameters, declarations.PLANT_SETTINGS)
 
     def apply_parameters(self, parameters):
         """Apply live changes: limits and the watchdog at once, a new rate on the timer."""
+        live = {s.name for s in declarations.PLANT_SETTINGS if not s.read_only}
         for parameter in parameters:
-            if parameter.name in LIVE_POSITIVE or parameter.name == 'watchdog_ticks':
-                value = parameter.value
-                self.settings[parameter.name] = (value if parameter.name == 'watchdog_ticks'
-                                                 else float(value))
+            if parameter.name in live:
+                self.settings[parameter.name] = parameter.value
         self.plant.lean_limit = self.settings['lean_limit']
         self.plant.rider_lean_limit = self.settings['rider_lean_limit']
         if any(p.name == 'real_time_factor' for p in parameters) and self.tick_timer:
@@ -456,19 +398,6 @@ class PlantNode(Node):
             ('re-sent states', str(self.counts['resends'])),
             ('integration failure', self.plant.failure or ''))]
         return status
-
-
-def check_positive(source, name, value):
-    """Raise ParameterError unless `value` is a finite positive number."""
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-        raise ParameterError(f'{source}: {name}: must be a positive number, got {value!r}')
-
-
-def check_count(source, name, value, minimum):
-    """Raise ParameterError unless `value` is a whole number >= minimum."""
-    if not (isinstance(value, int) and not isinstance(value, bool) and value >= minimum):
-        raise ParameterError(f'{source}: {name}: must be a whole number >= {minimum}, got '
-                             f'{value!r:.200}')
 
 
 def main(args=None):

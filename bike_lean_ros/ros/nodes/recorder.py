@@ -31,7 +31,7 @@ import time
 
 from bike_lean_ros.analysis.bags import EXPECTED_TYPES
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import node_parameters, runtime
+from bike_lean_ros.ros import declarations, node_parameters, runtime
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
@@ -159,21 +159,14 @@ class RecorderNode(Node):
         super().__init__(self.NAME, parameter_overrides=[
             Parameter('use_sim_time', Parameter.Type.BOOL, True)], **node_options)
         self.exit_status = None
-        path = node_parameters.declare(self, 'path', '',
-                                       'bag directory to create (must not exist)')
-        storage = node_parameters.declare(self, 'storage', 'mcap',
-                                          'storage plugin: mcap or sqlite3')
-        wait_for = node_parameters.declare(
-            self, 'wait_for', '', 'comma-separated topics whose publishers must be seen '
-            'before joint_states and odom are subscribed (the lockstep start of the plant waits '
-            'for those subscribers; empty: subscribe at once)')
-        where = f'ROS parameters of {self.get_fully_qualified_name()}'
+        node_parameters.hold_sim_time(self)
+        values = node_parameters.declare_settings(self, declarations.RECORDER_SETTINGS)
+        path, storage, wait_for = values['path'], values['storage'], values['wait_for']
+        where = node_parameters.where(self)
         if not path:
             raise ParameterError(f'{where}: path: the bag directory is required')
         if pathlib.Path(path).exists():
             raise ParameterError(f'{where}: path: {path} exists already; not overwriting it')
-        if storage not in STORAGES:
-            raise ParameterError(f'{where}: storage: expected mcap or sqlite3, got {storage!r}')
         self.wait_for = [t.strip() for t in wait_for.split(',') if t.strip()]
         unknown = sorted(set(self.wait_for) - {t for t, _, _ in TOPICS})
         if unknown:

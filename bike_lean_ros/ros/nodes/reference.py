@@ -11,13 +11,13 @@ tick ahead (on /clock t, the reference of t + 1/rate; on the first /clock also t
 so that the controller has it when the state of that tick arrives and this node is not on
 the path of every tick. In realtime and paced the controller takes the latest reference
 (this node's or anyone's), so only changes and the heartbeat go out. It needs no clock of its
-own (use_sim_time stays false): the plant's `clock` messages are its time.
+own: the plant's `clock` messages are its time (use_sim_time true is refused).
 """
 
 
 from bike_lean_ros.control import scenario
 from bike_lean_ros.core import conventions, paths
-from bike_lean_ros.ros import messages, node_parameters, runtime
+from bike_lean_ros.ros import declarations, messages, node_parameters, runtime
 from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -32,14 +32,13 @@ class ReferenceNode(Node):
     def __init__(self, **node_options):
         super().__init__(self.NAME, **node_options)
         self.exit_status = None
+        node_parameters.hold_sim_time(self)
         parameters = node_parameters.declare_bicycle_parameters(self)
         self.time_mode = node_parameters.declare_time_mode(self)
-        path = node_parameters.declare(self, 'scenario', '',
-                                       'scenario file (empty: config/scenarios/paper.yaml)',
-                                       read_only=True)
+        values = node_parameters.declare_settings(
+            self, (declarations.SCENARIO, declarations.REFERENCE_RATE))
+        path, rate = values['scenario'], values['rate']
         self.radius = parameters['rR']
-        rate = node_parameters.declare_rate(
-            self, 'lockstep sends the stamped reference of each tick one tick ahead')
         self.period_ns = round(1e9 / rate)
         self.sent_ahead = None    # [ns] stamp of the last reference sent a tick ahead
         self.scenario = scenario.load(path or paths.config_file('scenarios/paper.yaml'),
