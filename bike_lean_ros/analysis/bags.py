@@ -14,25 +14,14 @@ from dataclasses import dataclass
 import math
 import pathlib
 
-from bike_lean_ros.core import conventions
+from bike_lean_ros.core import conventions, topics
 from bike_lean_ros.core.errors import BadInput, quote_text
 import numpy as np
 
 REFERENCE_TOPICS = ('yaw_rate_ref', 'speed_ref', 'cmd_vel', 'reference')
-# The message type of every topic that replay, plot and compare read (by base name); a bag
-# whose topic of that name has another type is refused, naming the topic and both types.
-EXPECTED_TYPES = {
-    'clock': 'rosgraph_msgs/msg/Clock',
-    'joint_states': 'sensor_msgs/msg/JointState',
-    'odom': 'nav_msgs/msg/Odometry',
-    'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
-    'torque_cmd': 'sensor_msgs/msg/JointState',
-    'yaw_rate_ref': 'std_msgs/msg/Float64',
-    'speed_ref': 'std_msgs/msg/Float64',
-    'cmd_vel': 'geometry_msgs/msg/Twist',
-    'reference': 'geometry_msgs/msg/TwistStamped',
-    'markers': 'visualization_msgs/msg/MarkerArray',
-}
+# The message type of every topic of the graph (by base name): a bag whose topic of that
+# name has another type is refused, naming the topic and both types.
+EXPECTED_TYPES = topics.TYPES
 
 
 class BagError(BadInput):
@@ -109,7 +98,8 @@ def nanoseconds(stamp):
 
 # What the plant publishes every control period, all with the stamp of that tick
 # (diagnostics go out once a wall second and on a change, not per tick).
-PER_TICK_TOPICS = ('clock', 'joint_states', 'odom')
+PER_TICK_TOPICS = tuple(t.name for t in topics.CATALOGUE
+                        if t.per_tick and t.publishers == ('plant',))
 
 
 def gaps(recording, period_ns):

@@ -165,12 +165,12 @@ def _cell(value):
 
 
 def _rows(settings):
-    yield '| name | type | default | range | read-only | description |'
+    yield '| name | type | default | range | set | description |'
     yield '|---|---|---|---|---|---|'
     for s in settings:
         yield (f'| `{s.name}` | {type_name(s.default)} | {_cell(s.default)} | '
-               f'{range_text(s).replace("|", "/")} | {"yes" if s.read_only else "live"} | '
-               f'{s.description.replace("|", "/")} |')
+               f'{range_text(s)} | {"at start" if s.read_only else "live"} | '
+               f'{s.description.replace("|", chr(92) + "|")} |')
 
 
 def markdown():
@@ -180,9 +180,9 @@ def markdown():
              '', '# Parameters', '',
              "Every node's ROS parameters, as `ros2 param describe` shows them: the range is "
              "the ParameterDescriptor's (rcl refuses a value outside it, with its reason; an "
-             'open bound such as `(0, 10]` is refused by the node as well), `live` ones '
-             'may be set while the node runs (`ros2 param set`), read-only ones only at the '
-             'start (`--ros-args -p name:=value` or `--params-file`). A value that is out '
+             'open bound such as `(0, 10]` is refused by the node as well); `live` ones '
+             'may be set while the node runs (`ros2 param set`), the read-only ones `at '
+             'start` only (`--ros-args -p name:=value` or `--params-file`). A value that is out '
              'of range at the start stops the node with one line naming the node, the '
              'parameter, the value and the range (exit 2).', '']
     for node, settings in NODES.items():

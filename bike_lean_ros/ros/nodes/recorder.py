@@ -29,12 +29,10 @@ import signal
 import sys
 import time
 
-from bike_lean_ros.analysis.bags import EXPECTED_TYPES
+from bike_lean_ros.core import topics
 from bike_lean_ros.model.parameters import ParameterError
 from bike_lean_ros.ros import declarations, node_parameters, runtime
-from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Twist, TwistStamped
-from nav_msgs.msg import Odometry
+from bike_lean_ros.ros.replay import message_class
 from rclpy.clock import Clock as SteadyClock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -43,23 +41,15 @@ from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, \
     QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64
-from visualization_msgs.msg import MarkerArray
 
-# Every topic of the graph (relative names), its rclpy type and its Jazzy type name (the
-# names, as bag readers expect them: bags.EXPECTED_TYPES).
-_CLASSES = {'clock': Clock, 'joint_states': JointState, 'odom': Odometry,
-            'diagnostics': DiagnosticArray, 'torque_cmd': JointState, 'yaw_rate_ref': Float64,
-            'speed_ref': Float64, 'cmd_vel': Twist, 'reference': TwistStamped,
-            'markers': MarkerArray}
-TOPICS = tuple((topic, _CLASSES[topic], msgtype) for topic, msgtype in EXPECTED_TYPES.items())
+# Every recorded topic of the graph: (relative name, rclpy class, Jazzy type name).
+TOPICS = tuple((name, message_class(topics.TYPES[name]), topics.TYPES[name])
+               for name in topics.RECORDED)
 # The topics the plant's lockstep start counts subscribers of: subscribed last (see wait_for).
 GATED = ('joint_states', 'odom')
 # Topics with one message a tick, each stamped first thing (Clock.clock, or Header.stamp):
 # the CDR bytes 4..12 after the encapsulation header are the stamp.
-STAMPED_PER_TICK = ('clock', 'joint_states', 'odom', 'torque_cmd', 'reference')
+STAMPED_PER_TICK = topics.PER_TICK
 STAMP_BYTES = slice(4, 12)
 RECENT = 16   # stamps remembered per topic (a re-send repeats the last one or two)
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
