@@ -29,12 +29,10 @@ import signal
 import sys
 import time
 
-from bike_lean_ros.analysis.bags import EXPECTED_TYPES
+from bike_lean_ros.core import topics
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import node_parameters, runtime
-from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Twist, TwistStamped
-from nav_msgs.msg import Odometry
+from bike_lean_ros.ros import declarations, node_parameters, runtime
+from bike_lean_ros.ros.replay import message_class
 from rclpy.clock import Clock as SteadyClock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -43,23 +41,15 @@ from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, \
     QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64
-from visualization_msgs.msg import MarkerArray
 
-# Every topic of the graph (relative names), its rclpy type and its Jazzy type name (the
-# names, as bag readers expect them: bags.EXPECTED_TYPES).
-_CLASSES = {'clock': Clock, 'joint_states': JointState, 'odom': Odometry,
-            'diagnostics': DiagnosticArray, 'torque_cmd': JointState, 'yaw_rate_ref': Float64,
-            'speed_ref': Float64, 'cmd_vel': Twist, 'reference': TwistStamped,
-            'markers': MarkerArray}
-TOPICS = tuple((topic, _CLASSES[topic], msgtype) for topic, msgtype in EXPECTED_TYPES.items())
+# Every recorded topic of the graph: (relative name, rclpy class, Jazzy type name).
+TOPICS = tuple((name, message_class(topics.TYPES[name]), topics.TYPES[name])
+               for name in topics.RECORDED)
 # The topics the plant's lockstep start counts subscribers of: subscribed last (see wait_for).
 GATED = ('joint_states', 'odom')
 # Topics with one message a tick, each stamped first thing (Clock.clock, or Header.stamp):
 # the CDR bytes 4..12 after the encapsulation header are the stamp.
-STAMPED_PER_TICK = ('clock', 'joint_states', 'odom', 'torque_cmd', 'reference')
+STAMPED_PER_TICK = topics.PER_TICK
 STAMP_BYTES = slice(4, 12)
 RECENT = 16   # stamps remembered per topic (a re-send repeats the last one or two)
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
@@ -159,21 +149,14 @@ class RecorderNode(Node):
         super().__init__(self.NAME, parameter_overrides=[
             Parameter('use_sim_time', Parameter.Type.BOOL, True)], **node_options)
         self.exit_status = None
-        path = node_parameters.declare(self, 'path', '',
-                                       'bag directory to create (must not exist)')
-        storage = node_parameters.declare(self, 'storage', 'mcap',
-                                          'storage plugin: mcap or sqlite3')
-        wait_for = node_parameters.declare(
-            self, 'wait_for', '', 'comma-separated topics whose publishers must be seen '
-            'before joint_states and odom are subscribed (the lockstep start of the plant waits '
-            'for those subscribers; empty: subscribe at once)')
-        where = f'ROS parameters of {self.get_fully_qualified_name()}'
+        node_parameters.hold_sim_time(self)
+        values = node_parameters.declare_settings(self, declarations.RECORDER_SETTINGS)
+        path, storage, wait_for = values['path'], values['storage'], values['wait_for']
+        where = node_parameters.where(self)
         if not path:
             raise ParameterError(f'{where}: path: the bag directory is required')
         if pathlib.Path(path).exists():
             raise ParameterError(f'{where}: path: {path} exists already; not overwriting it')
-        if storage not in STORAGES:
-            raise ParameterError(f'{where}: storage: expected mcap or sqlite3, got {storage!r}')
         self.wait_for = [t.strip() for t in wait_for.split(',') if t.strip()]
         unknown = sorted(set(self.wait_for) - {t for t, _, _ in TOPICS})
         if unknown:
