@@ -23,20 +23,18 @@ subscriptions per tick stay off the graph's interpreter (`--no-markers`: not at 
 """
 
 import argparse
-import math
 import os
-import pathlib
 import signal
 import subprocess
 import sys
 import time
 
-from bike_lean_ros.core import blas, limits, names, paths
+from bike_lean_ros.core import blas, names, paths
 from bike_lean_ros.core.children import die_with_parent
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL, \
     EXIT_STALLED
-from bike_lean_ros.model.parameters import ParameterError, read_yaml, ros_parameters
-from bike_lean_ros.ros import path_run
+from bike_lean_ros.model.parameters import ParameterError
+from bike_lean_ros.ros import path_run, plant_gate
 from bike_lean_ros.ros.monitor import DEFAULT_STALL_TIMEOUT, Monitor
 
 NODES = ('plant', 'controller', 'reference')
@@ -138,78 +136,9 @@ def build_parser():
 
 
 def check_arguments(args):
-    """Check every option before any node starts; ParameterError names the bad one."""
-    params_dir = pathlib.Path(args.params)
-    if not params_dir.is_dir():
-        raise ParameterError(f'--params: {str(params_dir)[:200]}: not a directory')
-    from bike_lean_ros.control import config
-    from bike_lean_ros.model.parameters import BicycleParameters
-    bicycle = BicycleParameters.from_yaml(params_dir / 'bicycle.yaml')
-    rate = config.defaults()['rate']
-    if (params_dir / 'controller.yaml').is_file():
-        rate = config.load(params_dir / 'controller.yaml')['rate']
-    for node in ('plant', 'reference', 'markers'):
-        path = params_dir / f'{node}.yaml'
-        if path.is_file():       # the node checks its values; here, that the file reads
-            ros_parameters(read_yaml(path), path)
-    if args.scenario:
-        from bike_lean_ros.control import scenario
-        play = scenario.load(args.scenario, bicycle['rR'])
-        args.scenario = str(pathlib.Path(args.scenario).resolve())
-        if args.duration is None and not args.no_reference:
-            args.duration = play.duration   # its end, as simulate's (--duration: another)
-    if args.controller and args.controller not in names.CONTROLLER_MODES:
-        raise ParameterError(f'--controller: expected one of '
-                             f'{", ".join(names.CONTROLLER_MODES)}, got '
-                             f'{args.controller[:200]!r}')
-    if args.path:
-        path_run.check(args, rate)
-    if not (math.isfinite(args.stall_timeout) and 0 < args.stall_timeout <= 1e6):
-        raise ParameterError(f'--stall-timeout: expected a number of seconds in (0, 1e6], '
-                             f'got {args.stall_timeout}')
-    if args.duration is not None and not (0 < args.duration <= limits.MAX_DURATION):
-        raise ParameterError(f'--duration: expected a number of seconds in (0, '
-                             f'{limits.MAX_DURATION:g}], got {args.duration}')
-    if args.record:
-        record = pathlib.Path(args.record)
-        if record.exists():
-            raise ParameterError(f'--record: {args.record[:200]} exists already; not '
-                                 'overwriting it')
-        parent = record.resolve().parent
-        if not parent.is_dir():
-            raise ParameterError(f'--record: {str(parent)[:200]}: no such directory')
-        if not os.access(parent, os.W_OK | os.X_OK):
-            raise ParameterError(f'--record: {str(parent)[:200]}: not writable')
-        args.record = str(record.resolve())
-    if args.namespace:
-        from rclpy.exceptions import InvalidNamespaceException
-        from rclpy.validate_namespace import validate_namespace
-        namespace = args.namespace if args.namespace.startswith('/') else '/' + args.namespace
-        try:
-            validate_namespace(namespace)
-        except InvalidNamespaceException as error:
-            reason = str(error).splitlines()[0]
-            raise ParameterError(f'--namespace: {args.namespace[:200]!r}: {reason}') from None
-        args.namespace = namespace
-    if args.fleet or args.bicycles is not None:
-        check_fleet(args, bicycle)
-    return params_dir
-
-
-def check_fleet(args, bicycle):
-    """Check --bicycles and --fleet; set args.fleet_bicycles (ParameterError if bad)."""
-    from bike_lean_ros.control.fleet import MAX_BICYCLES
-    from bike_lean_ros.ros import fleet
-    if args.bicycles is not None:
-        text = str(args.bicycles).strip()
-        if not text.isdigit() or not 1 <= int(text) <= MAX_BICYCLES:
-            raise ParameterError(f'--bicycles: expected an integer in [1, {MAX_BICYCLES}], '
-                                 f'got {text[:50]!r}')
-        args.bicycles = int(text)
-    if args.fleet and args.scenario:
-        raise ParameterError('--scenario: not with --fleet (the fleet file names the '
-                             'scenario of each bicycle)')
-    args.fleet_bicycles = fleet.bicycles_of(args, bicycle)
+    """Check every option before any node starts: the RunDescription (ParameterError)."""
+    from bike_lean_ros.ros.run_description import describe
+    return describe(args)
 
 
 class Graph:
@@ -217,9 +146,9 @@ class Graph:
 
     path_publisher = None     # bringup --path: the latched publisher of the path
 
-    def __init__(self, args, params_dir):
-        self.args = args
-        self.params_dir = params_dir
+    def __init__(self, run):
+        self.args = run         # the RunDescription: never changed
+        self.params_dir = run.params
         self.children = {}      # name -> Popen (per-node nodes, the recorder)
         self.nodes = {}         # name -> Node built here
         self.context = self.executor = self.monitor = None
@@ -231,22 +160,10 @@ class Graph:
         return tuple(n for n in NODES if not (n == 'reference' and args.no_reference))
 
     def extra(self, node):
-        """Arguments that bringup adds for `node`: what the plant's start waits for."""
+        """Return the arguments that the run gives `node` (the plant's: its own rules)."""
         args = self.args
         if node == 'plant':
-            # The reference node follows the clock; in lockstep without it, whoever sends
-            # the stamped references does (bike-lean replay). The recorder has two clock
-            # subscriptions: its own and its use_sim_time's.
-            references = not args.path and (not args.no_reference or args.mode == 'lockstep')
-            clocks = (1 if references else 0) + (2 if args.record else 0)
-            subscribers = 1 + bool(args.record) + (not args.no_markers)
-            extra = ['-p', f'start_subscribers:={subscribers}',
-                     '-p', f'start_clock_subscribers:={clocks}']
-            if args.path:
-                extra += path_run.plant_arguments(args)
-            if args.duration is not None:
-                extra += ['-p', f'end_time:={float(args.duration)}']
-            return extra
+            return plant_gate.arguments(args)
         if node == 'recorder':
             waits = ['clock', 'diagnostics', 'torque_cmd']
             if args.mode == 'lockstep' and not args.no_reference:
@@ -373,14 +290,14 @@ def main(argv=None):
     start = time.monotonic()
     args = build_parser().parse_args(argv)
     try:
-        params_dir = check_arguments(args)
+        args = check_arguments(args)
     except ParameterError as error:
         print(f'bringup: error: {error}', file=sys.stderr)
         return EXIT_BAD_INPUT
-    if getattr(args, 'fleet_bicycles', None):
+    if args.fleet_bicycles:
         from bike_lean_ros.ros import fleet
-        return fleet.run(args, params_dir, args.fleet_bicycles, stop)
-    graph = Graph(args, params_dir)
+        return fleet.run(args, stop)
+    graph = Graph(args)
     status = 0
     try:
         from bike_lean_ros.ros import runtime

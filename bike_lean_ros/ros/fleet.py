@@ -31,7 +31,7 @@ import time
 
 from bike_lean_ros.control import fleet
 from bike_lean_ros.core.children import die_with_parent
-from bike_lean_ros.core.errors import EXIT_FAILURE, EXIT_FELL
+from bike_lean_ros.core.errors import EXIT_FAILURE, EXIT_FELL, EXIT_STALLED
 
 CHECK_PERIOD = 0.05   # [s wall] how often the bicycles' processes are looked at
 STOP_WAIT = 20.0      # [s wall] for a bicycle's graph to stop on SIGINT before SIGKILL
@@ -60,7 +60,8 @@ def child_command(args, namespace, scenario_path, params_dir):
         command += ['--duration', repr(float(args.duration))]
     if args.record:
         command += ['--record', bag_of(args.record, namespace)]
-    for flag in ('no_reference', 'no_markers', 'fail_on_fall'):
+    command += ['--stall-timeout', repr(float(args.stall_timeout))]
+    for flag in ('no_reference', 'no_markers', 'fail_on_fall', 'fail_on_stall'):
         if getattr(args, flag):
             command.append('--' + flag.replace('_', '-'))
     return command
@@ -93,7 +94,7 @@ class Fleet:
         """Return (namespace, status) of a bicycle whose graph exited with an error, or None."""
         for ns, process in self.processes.items():
             status = process.poll()
-            if status not in (None, 0, EXIT_FELL):
+            if status not in (None, 0, EXIT_FELL, EXIT_STALLED):
                 return ns, status
         return None
 
@@ -127,14 +128,14 @@ class Fleet:
         return '\n'.join(lines)
 
 
-def run(args, params_dir, bicycles, stop):
+def run(args, stop):
     """Run the fleet until every graph ends, one fails or a signal comes; the exit status."""
     started = time.monotonic()
     with tempfile.TemporaryDirectory(prefix='bike_fleet_') as workdir:
-        group = Fleet(bicycles, workdir)
+        group = Fleet(args.fleet_bicycles, workdir)
         status = 0
         try:
-            group.start(args, params_dir)
+            group.start(args, args.params)
             while not stop and not group.done():
                 failed = group.failed()
                 if failed:
@@ -148,7 +149,8 @@ def run(args, params_dir, bicycles, stop):
             signal.signal(signal.SIGTERM, signal.SIG_IGN)
             group.stop()
             print(group.summary(time.monotonic() - started))
-        if status == 0 and not stop and any(p.returncode == EXIT_FELL
-                                            for p in group.processes.values()):
-            status = EXIT_FELL
+        for outcome in (EXIT_FELL, EXIT_STALLED):   # a fall first, as one bringup does
+            if status == 0 and not stop and any(p.returncode == outcome
+                                                for p in group.processes.values()):
+                status = outcome
     return status

@@ -19,7 +19,7 @@ AFTER_THE_END = 5.0    # [s] of the run after the path's length at its speed (si
 
 
 def check(args, rate):
-    """Check --path and what goes with it; fill args.path_data, the mode and the duration."""
+    """Check --path and what goes with it; return the path, its data, controller, duration."""
     if args.scenario:
         raise ParameterError('--path and --scenario: give one (a path sets the references '
                              'and the start)')
@@ -28,21 +28,14 @@ def check(args, rate):
                              'the references)')
     from bike_lean_ros.control import path
     try:
-        args.path_data = path.load(args.path)
+        followed = path.load(args.path)
     except ParameterError as error:
         raise ParameterError(f'--path: {error}') from None
-    args.path = str(pathlib.Path(args.path).resolve())
-    args.controller = args.controller or 'lean_steer'
-    if args.duration is None:
-        followed = args.path_data
-        args.duration = round((followed.length / followed.speed + AFTER_THE_END)
-                              * rate) / rate
-
-
-def plant_arguments(args):
-    """Return the plant's extra ROS arguments: start on the path; wait for the follower."""
-    return ['-p', f'path:={args.path}',
-            '-p', f'start_odom_subscribers:={2 + bool(args.record)}']
+    duration = args.duration
+    if duration is None:
+        duration = round((followed.length / followed.speed + AFTER_THE_END) * rate) / rate
+    return {'path': str(pathlib.Path(args.path).resolve()), 'path_data': followed,
+            'controller': args.controller or 'lean_steer', 'duration': duration}
 
 
 def node_arguments(node, args):
