@@ -203,11 +203,6 @@ def hold_sim_time(node):
     _hold_sim_time(node, value, why)
 
 
-def refuse_sim_time(node, why):
-    """Refuse use_sim_time true on a node that owns or ignores /clock: at start and live."""
-    _hold_sim_time(node, False, why)
-
-
 def _hold_sim_time(node, value, why):
     """Raise ParameterError unless use_sim_time is `value`; refuse a live change with `why`."""
     words = f'use_sim_time: must be {str(value).lower()}: {why}'

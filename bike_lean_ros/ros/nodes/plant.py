@@ -32,6 +32,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
 HOUSEKEEPING = 0.05   # [s wall] period of the start check, re-sends and diagnostics
+START_GRACE = 2.0     # [s wall] for subscribers that discovery shows to match before tick 0
 # What the ticker's phase says in diagnostics: (level, message).
 PHASE_STATUS = {Phase.WAITING: reports.WARN, Phase.RUNNING: reports.OK,
                 Phase.PAUSED: reports.OK, Phase.STALE: reports.WARN,
@@ -45,8 +46,7 @@ class PlantNode(Node):
 
     def __init__(self, **node_options):
         super().__init__(self.NAME, **node_options)
-        node_parameters.refuse_sim_time(self, 'the plant publishes the clock; it cannot run '
-                                        'on one')
+        node_parameters.hold_sim_time(self)
         self.exit_status = None
         parameters = node_parameters.declare_bicycle_parameters(self)
         self.time_mode = node_parameters.declare_time_mode(self)
@@ -64,6 +64,7 @@ class PlantNode(Node):
                              resend_period=self.settings['resend_period'],
                              start_timeout=self.settings['start_timeout'])
         self.fall_reported = False
+        self.gate_ready = None           # wall time at which the start had what it waits for
         self.last_diagnostics = (-math.inf, None)   # (wall time, what it said)
         self.factor = (time.monotonic(), 0, math.nan)  # (wall, tick, achieved factor)
 
@@ -140,10 +141,27 @@ class PlantNode(Node):
             missing.append(f'{want} clock subscribers ({have} so far)')
         return ', '.join(missing)
 
+    def unmatched(self):
+        """Return the topics of which discovery knows a subscriber not yet matched to us."""
+        return [topic for topic, publisher in (('clock', self.clock_pub),
+                                               ('joint_states', self.joint_pub),
+                                               ('odom', self.odom_pub))
+                if publisher.get_subscription_count() < self.count_subscribers(topic)]
+
     def try_start(self):
         """Open the start gate once everything it waits for is there; give up on timeout."""
         missing = self.waiting_for()
         if not missing:
+            # Every subscriber that is there already gets tick 0 (a recorder started before
+            # the graph): wait for the matching, a while (an incompatible QoS never matches).
+            unmatched = self.unmatched()
+            if self.gate_ready is None:
+                self.gate_ready = time.monotonic()
+            if unmatched and time.monotonic() - self.gate_ready < START_GRACE:
+                return
+            if unmatched:
+                self.warn('unmatched', f'starting without the subscribers of '
+                          f'{", ".join(unmatched)} that did not match in {START_GRACE:g} s')
             self.get_logger().info('started: publishing tick 0')
             self.act(self.ticker.open_gate())
             self.start_ticking()
@@ -151,6 +169,8 @@ class PlantNode(Node):
             self.get_logger().error(f'gave up after {self.ticker.start_timeout:g} s waiting '
                                     f'for {missing}')
             self.exit_status = EXIT_FAILURE
+        else:
+            self.gate_ready = None
 
     def start_ticking(self):
         """Realtime and paced: the wall timer of the control period at real_time_factor."""
