@@ -113,7 +113,7 @@ def ros_free_tracking(name='paper.yaml'):
 
 
 def assert_summary_is(text, expected):
-    """The summary's figures are the ROS-free run's (printed to 4 and 3 decimals)."""
+    """Assert that the summary shows the ROS-free run's figures (to 4 and 3 decimals)."""
     values = summary_values(text)
     # REP 103 signs flip the yaw-rate error.
     assert values['final_error'] == pytest.approx(

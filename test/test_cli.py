@@ -8,6 +8,7 @@ import sys
 from bike_lean_ros import sim
 from bike_lean_ros.control import config, modes, references, scenario
 from bike_lean_ros.core import conventions, names
+from bike_lean_ros.model.bicycle import Bicycle
 from conftest import reference, ROOT
 import numpy as np
 import pytest
@@ -90,7 +91,7 @@ def test_simulate_rejects_a_bad_initial_state_with_exit_2(initial, words):
     assert words in result.stderr and 'Traceback' not in result.stderr
 
 
-def test_simulate_shapes_the_references_as_the_controller_node_does(tmp_path, free):
+def test_simulate_shapes_the_references_as_the_controller_node_does(tmp_path, parameters):
     # speed_change starts at 4 m/s, below the envelope of the paper's gains (4.4166 m/s):
     # clamped, as the controller node clamps it, by the same function; said once.
     path = ROOT / 'config' / 'scenarios' / 'speed_change.yaml'
@@ -100,6 +101,9 @@ def test_simulate_shapes_the_references_as_the_controller_node_does(tmp_path, fr
     assert result.stderr.splitlines() == [
         'bike-lean: warning: speed reference 4.0 m/s clamped to 4.4166 m/s: outside '
         '[4.4166, 12] m/s']
+    # A model of its own, as the command's: one that ran before may start a pitch solve
+    # elsewhere (the same run to about 1e-15, not bit for bit).
+    free = Bicycle(parameters)
     settings = config.load(ROOT / 'config' / 'controller.yaml')
     controller = modes.build(free, settings)
     shaping = references.References.of_controller(free, controller, settings)
