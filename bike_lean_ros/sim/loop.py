@@ -106,9 +106,9 @@ def closed_loop(model, controller, scenario, rate, on_row=None, keep_rows=True,
     `control.references.References`, as the controller node holds one) shapes each tick's
     reference as the node shapes the one the reference node sends (REP 103, in m/s): clamped
     into the envelope of the gains, from the tick's state, by the same function; then the
-    graph and this loop agree at every tick, wherever the references go. `warn(kind,
-    message)` hears what it clamps. Without `shaping` the scenario's references are taken
-    as they are (a study of the law alone). The rows record the reference the controller
+    graph and this loop agree at every tick, wherever the references go (a fresh one per
+    run: it keeps what was asked). `warn(kind, message)` hears what it clamps. Without
+    `shaping` the scenario's references are taken as they are (a study of the law alone). The rows record the reference the controller
     tracked. `on_row`, `keep_rows`: as in `run`.
     """
     controller.reset()
