@@ -93,10 +93,7 @@ def test_simulate_rejects_a_bad_initial_state_with_exit_2(initial, words):
 
 def test_simulate_shapes_the_references_as_the_controller_node_does(tmp_path, parameters):
     # speed_change starts at 4 m/s, below the envelope of the paper's gains (4.4166 m/s):
-    # clamped, as the controller node clamps it, by the same function; said once. A model
-    # of its own, as the command builds one: the pitch solve starts from the model's last
-    # pitch, so a model that ran before gives the same states within 1e-15, not bit for bit.
-    free = Bicycle(parameters)
+    # clamped, as the controller node clamps it, by the same function; said once.
     path = ROOT / 'config' / 'scenarios' / 'speed_change.yaml'
     out = tmp_path / 'run.csv'
     result = bike_lean('simulate', '--scenario', str(path), '--output', str(out))
@@ -104,6 +101,9 @@ def test_simulate_shapes_the_references_as_the_controller_node_does(tmp_path, pa
     assert result.stderr.splitlines() == [
         'bike-lean: warning: speed reference 4.0 m/s clamped to 4.4166 m/s: outside '
         '[4.4166, 12] m/s']
+    # A model of its own, as the command's: one that ran before may start a pitch solve
+    # elsewhere (the same run to about 1e-15, not bit for bit).
+    free = Bicycle(parameters)
     settings = config.load(ROOT / 'config' / 'controller.yaml')
     controller = modes.build(free, settings)
     shaping = references.References.of_controller(free, controller, settings)
