@@ -58,6 +58,34 @@ class BenchError(RuntimeError):
     """A benchmark step that could not be measured (a process failed); the message says why."""
 
 
+class ShortRun(BenchError):
+    """A run that ended before the probe saw enough of it (its subscriptions came late)."""
+
+
+RETRIES = 2          # longer runs after a ShortRun
+LONGER = 3.0         # each retry runs this many times longer
+
+
+def long_enough(name, duration, run):
+    """
+    Return `run(duration)`, run again LONGER times as long after each ShortRun (RETRIES).
+
+    A probe's subscriptions are matched only some time after a graph starts (discovery:
+    seconds on a loaded machine) and a lockstep run is as short as the machine is fast, so
+    the run length follows the machine: figures say which duration they are of.
+    """
+    for attempt in range(RETRIES + 1):
+        try:
+            return run(duration, attempt)
+        except ShortRun as short:
+            if attempt == RETRIES:
+                raise
+            log(f'{name}: {short}; again, {LONGER:g}x as long (--duration '
+                f'{duration * LONGER:g})')
+            duration *= LONGER
+    raise AssertionError('unreachable')
+
+
 @dataclass
 class Row:
     """One line of the table: a measured value beside its reference and their ratio."""

@@ -27,13 +27,15 @@ import sys
 import tempfile
 import time
 
-from bike_lean_ros.bench.common import BenchError, log, row, table
+from bike_lean_ros.bench.common import BenchError, log, long_enough, row, ShortRun, table
 from bike_lean_ros.bench.processes import bringup_command, Probe, ros_env, start, stop, tail
 import numpy as np
 import psutil
 
 TARGET_FACTOR = 0.95
 CPU_SAMPLE = 0.5      # [s wall] between CPU samples of the fleet's processes
+MIN_WINDOW = 2.0      # [s wall] all bicycles ticking, at least (statuses come at 1 Hz)
+WINDOW = 5.0          # [s wall] the lockstep fleets' runs are made this long, at least
 SIZES = {
     'full': {'markers': 20.0, 'markers_rounds': 2, 'lockstep': 20.0,
              'fleets': (1, 2, 3, 4, 6), 'paced': 15.0, 'paced_max': 8,
@@ -95,7 +97,19 @@ def _tree_cpu(pid):
 
 
 def run_fleet(tmp, name, count, mode, duration, extra=()):
-    """Run `bringup --bicycles count` to its end; return the common window's figures."""
+    """
+    Run `bringup --bicycles count` to its end; return the common window's figures.
+
+    A window too short to measure (a fast machine, a late probe) runs again, longer
+    (common.long_enough); 'duration' in the figures is the run's.
+    """
+    return long_enough(name, duration, lambda duration, attempt: dict(_run_fleet_once(
+        tmp, f'{name}_{attempt}' if attempt else name, count, mode, duration, extra),
+        duration=duration))
+
+
+def _run_fleet_once(tmp, name, count, mode, duration, extra):
+    """One run of run_fleet."""
     namespaces = [f'/bike{k}' for k in range(count)]
     probe = FleetProbe(namespaces)
     command = bringup_command(mode, duration, ['--bicycles', str(count), *extra])
@@ -125,12 +139,11 @@ def run_fleet(tmp, name, count, mode, duration, extra=()):
 def window_figures(samples, cpu, name):
     """Return ticks/s, the slowest factor and CPU/sim-s over the window where all tick."""
     if not all(len(s) >= 2 for s in samples.values()):
-        raise BenchError(f'{name}: too few plant statuses ({[len(s) for s in samples.values()]})')
+        raise ShortRun(f'{name}: too few plant statuses ({[len(s) for s in samples.values()]})')
     start = max(s[0][0] for s in samples.values())
     end = min(s[-1][0] for s in samples.values())
-    if end - start < 1.0:
-        raise BenchError(f'{name}: the bicycles ticked together for {end - start:.2f} s only: '
-                         'make the runs longer')
+    if end - start < MIN_WINDOW:
+        raise ShortRun(f'{name}: the bicycles ticked together for {end - start:.2f} s only')
     ticks, factors, simulated = 0.0, [], 0.0
     for series in samples.values():
         t, k, s = (np.array(c) for c in zip(*series))
@@ -148,7 +161,7 @@ def window_figures(samples, cpu, name):
 
 def bench_markers(tmp, sizes):
     """Lockstep ticks/s of one graph with and without the markers node, alternating."""
-    best = {'with': math.nan, 'without': math.nan}
+    best = {'with': math.nan, 'without': math.nan, 'factor': math.nan}
     for round_ in range(sizes['markers_rounds']):
         for label, extra in (('with', ()), ('without', ('--no-markers',))):
             log(f'9. markers round {round_ + 1}: lockstep {sizes["markers"]:g} s {label} the '
@@ -156,24 +169,35 @@ def bench_markers(tmp, sizes):
             figures = run_fleet(tmp, f'markers_{label}_{round_}', 1, 'lockstep',
                                 sizes['markers'], extra)
             best[label] = np.nanmax([best[label], figures['ticks_per_s']])
+            if label == 'without':
+                best['factor'] = np.nanmax([best['factor'], figures['slowest_factor']])
     return [row('9', f'lockstep ticks per second, one graph with the markers node (30 Hz '
                 f'of simulated time; best of {sizes["markers_rounds"]})', best['with'],
                 'ticks/s', 'the same graph, --no-markers (alternating rounds)', best['without'],
                 note='the markers node runs in a process of its own; ratio 1 = no cost')], best
 
 
-def bench_lockstep_fleets(tmp, sizes):
-    """Lockstep ticks/s of the whole fleet against N."""
+def bench_lockstep_fleets(tmp, sizes, factor=math.nan):
+    """
+    Lockstep ticks/s of the whole fleet against N.
+
+    The runs last sizes['lockstep'] simulated seconds, or longer, so that one bicycle at
+    the real-time `factor` measured in lockstep (the markers rows) ticks WINDOW wall s.
+    """
     measured = {}
+    duration = sizes['lockstep']
+    if math.isfinite(factor):
+        duration = max(duration, float(np.ceil(WINDOW * factor)))
     for count in sizes['fleets']:
         log(f'9. fleet lockstep: bringup --bicycles {count} --mode lockstep --duration '
-            f'{sizes["lockstep"]:g}')
+            f'{duration:g}')
         measured[count] = run_fleet(tmp, f'fleet_lockstep_{count}', count, 'lockstep',
-                                    sizes['lockstep'])
+                                    duration)
     one = measured[min(measured)]['ticks_per_s']
     rows = [row('9', f'lockstep, {n} bicycles: ticks per second of the whole fleet',
                 m['ticks_per_s'], 'ticks/s', f'{n} x one bicycle (linear scaling)', n * one,
-                note=f'window {m["window_s"]:.1f} s with all ticking; slowest bicycle '
+                note=f'{m["duration"]:g} s runs; window {m["window_s"]:.1f} s with all ticking; '
+                f'slowest bicycle '
                 f'x{m["slowest_factor"]:.2f} real time; markers on')
             for n, m in measured.items()]
     return rows, measured
@@ -255,7 +279,8 @@ def fleet_rows(tmp, size='full', ros=True):
     if ros:
         ros_env()
         marker_rows, raw['markers'] = bench_markers(tmp, sizes)
-        lockstep_rows, raw['lockstep'] = bench_lockstep_fleets(tmp, sizes)
+        lockstep_rows, raw['lockstep'] = bench_lockstep_fleets(tmp, sizes,
+                                                               raw['markers']['factor'])
         paced_rows, raw['paced'] = bench_paced_capacity(tmp, sizes)
         rows += marker_rows + lockstep_rows + paced_rows
     sweep_rows, raw['sweep'] = bench_sweep(sizes)

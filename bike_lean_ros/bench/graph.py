@@ -7,7 +7,8 @@ import re
 import subprocess
 import time
 
-from bike_lean_ros.bench.common import BenchError, BUSY, EXECUTOR_NAMES, LATE, log, PING_COUNT, row
+from bike_lean_ros.bench.common import BenchError, BUSY, EXECUTOR_NAMES, LATE, log, \
+    long_enough, PING_COUNT, row, ShortRun
 from bike_lean_ros.bench.processes import bringup_command, busy_processes, cpu_seconds, \
     helper_command, node_pids, Probe, ros_env, rss_mb, start, stop, tail
 from bike_lean_ros.core import names
@@ -69,9 +70,22 @@ def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node
     """
     Run one bringup to its end with a probe on its diagnostics (and /clock); return figures.
 
-    The window of the per-tick and CPU figures runs from the plant's first status after its
-    start (tick 0, sent at once on the change from waiting) to its 'finished' status (the
-    last tick answered), both seen at the probe; RSS is sampled every `sample` s wall.
+    A run that ended before the probe saw a status after its start (or a realtime run's
+    ticks) is run again, longer (common.long_enough); `duration` in the figures is the run's.
+    """
+    return long_enough(name, duration, lambda duration, attempt: _run_graph_once(
+        tmp, f'{name}_{attempt}' if attempt else name, mode, duration, extra, busy, clock,
+        per_node, rate, sample))
+
+
+def _run_graph_once(tmp, name, mode, duration, extra, busy, clock, per_node, rate, sample):
+    """
+    One run of run_graph.
+
+    The window of the per-tick and CPU figures runs from the plant's start (its log line
+    'started: publishing tick 0', tick 0 at simulated time 0, read from the run's own
+    output) to its 'finished' status (the last tick answered) as the probe saw it; CPU is
+    sampled all along and interpolated at the start; RSS is sampled every `sample` s wall.
     """
     probe = Probe(f'bench_{name}')
     probe.follow_diagnostics()
@@ -85,11 +99,10 @@ def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node
     def on_plant(now, values):
         if values['message'].startswith('waiting') or 'end' in window:
             return
-        seen = (now, _number(values, 'time [s]'), {n: cpu_seconds(p) for n, p in pids.items()})
-        window.setdefault('start', seen)
-        window['last'] = seen
+        window['last'] = (now, _number(values, 'time [s]'),
+                          {n: cpu_seconds(p) for n, p in pids.items()})
         if values.get('finished') == 'true':
-            window['end'] = seen
+            window['end'] = window['last']
     probe.on_plant = on_plant
     with busy_processes(busy):
         wall_start = time.time()
@@ -98,20 +111,28 @@ def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node
         try:
             if per_node:
                 pids.update(node_pids(process))
-            wall, exited, rss = _watch(process, probe, pids, name, log_path,
-                                       120.0 + 20.0 * duration, sample)
+            wall, exited, rss, cpu = _watch(process, probe, pids, name, log_path,
+                                            120.0 + 20.0 * duration, sample)
         finally:
             stop(process, [p for n, p in pids.items() if n != 'bringup'])
             probe.close()
     if process.returncode != 0:
         raise BenchError(f'{name}: bringup exited {process.returncode}:\n{tail(log_path)}')
-    if 'start' not in window or window['last'] is window['start']:
-        raise BenchError(f'{name}: the probe saw no plant status after the start '
-                         f'({len(probe.plant)} plant statuses)')
     started = started_at(log_path)
+    if started is None:
+        raise BenchError(f"{name}: no 'started: publishing tick 0' in the log:\n"
+                         f'{tail(log_path)}')
+    # The log's stamps are the system clock's; the probe's, perf_counter's.
+    begin = started - time.time() + time.perf_counter()
+    if 'last' not in window or not window['last'][1] > 0.0:
+        raise ShortRun(f'the probe saw no plant status after the start ({len(probe.plant)} '
+                       'plant statuses): its subscription came after the run')
+    if clock and len([a for a in probe.arrivals if a[1] > 0]) < 10:
+        raise ShortRun(f'the probe saw {len(probe.arrivals)} ticks on /clock only')
+    window['start'] = (begin, 0.0, {n: _interpolate(cpu[n], begin) for n in pids})
     figures = _window_figures(window, probe, pids, rate)
     figures.update({
-        'wall_total_s': wall, 'startup_s': (started - wall_start) if started else math.nan,
+        'wall_total_s': wall, 'startup_s': started - wall_start,
         'shutdown_s': exited - window['end'][0], 'rss_mb': rss, 'processes': sorted(pids),
         'busy': busy, 'mode': mode, 'duration': duration})
     if clock:
@@ -119,17 +140,37 @@ def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node
     return figures
 
 
+CPU_SAMPLE = 0.05     # [s wall] between CPU samples (the window's start is interpolated)
+
+
+def _interpolate(samples, at):
+    """Return the CPU seconds at perf_counter `at` from (perf_counter, seconds) samples."""
+    times, values = zip(*samples)
+    return float(np.interp(at, times, values))
+
+
 def _watch(process, probe, pids, name, log_path, timeout, sample):
-    """Spin the probe until bringup exits; return its wall time, exit time and peak RSS."""
+    """
+    Spin the probe until bringup exits; sample CPU and RSS.
+
+    Returns its wall time, exit time, peak RSS and the CPU samples (per process:
+    (perf_counter, seconds)).
+    """
     perf_start = time.perf_counter()
     deadline = time.monotonic() + timeout
-    next_sample = 0.0
-    rss = {}
+    next_sample = next_cpu = 0.0
+    rss, cpu = {}, {n: [] for n in pids}
     while process.poll() is None:
         if time.monotonic() > deadline:
             raise BenchError(f'{name}: bringup did not finish:\n{tail(log_path)}')
         probe.spin(0.02)
         now = time.monotonic()
+        if now >= next_cpu:
+            for n, p in pids.items():
+                value = cpu_seconds(p)
+                if math.isfinite(value):
+                    cpu[n].append((time.perf_counter(), value))
+            next_cpu = now + CPU_SAMPLE
         if now >= next_sample:
             for n, p in pids.items():
                 value = rss_mb(p)
@@ -140,13 +181,13 @@ def _watch(process, probe, pids, name, log_path, timeout, sample):
     exited = time.perf_counter()
     for _ in range(10):      # what is still on its way to the probe
         probe.spin(0.02)
-    return wall, exited, rss
+    return wall, exited, rss, cpu
 
 
 def _window_figures(window, probe, pids, rate):
     """Return the figures of the window from the plant's first status to its last tick."""
-    # The finished status can be lost with the graph that stops at once when it sees it:
-    # then the window ends at the last status seen (at most diagnostics_period before).
+    # The finished status can be lost with the graph that stops soon after it: then the
+    # window ends at the last status seen (at most diagnostics_period before).
     end_seen = 'end' in window
     window.setdefault('end', window['last'])
     (t0, s0, cpu0), (t1, s1, cpu1) = window['start'], window['end']
