@@ -256,7 +256,21 @@ def _say_interrupted(error):
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     print(f'bike-lean: {error if isinstance(error, Interrupted) else "interrupted"}',
           file=sys.stderr)
+    _forget_the_interrupt()
     return EXIT_INTERRUPTED
+
+
+def _forget_the_interrupt():
+    """
+    Keep `python -m bike_lean_ros` from dying of SIGINT once the interrupt is handled.
+
+    A KeyboardInterrupt that leaves code run by exec() or eval() of a string (dataclasses
+    and namedtuple make their methods so, while a module loads) sets CPython's flag of an
+    unhandled KeyboardInterrupt, even when this module catches it afterwards; after `-m`,
+    CPython then ends the process by SIGINT instead of with its exit status (130). Each
+    exec of a string starts by clearing that flag: an empty one does only that.
+    """
+    exec('')
 
 
 def main(argv=None):

@@ -10,6 +10,7 @@ import os
 import pathlib
 import signal
 import subprocess
+import sys
 import time
 
 from bike_lean_ros import sim
@@ -179,3 +180,19 @@ def _maps_numpy(pid):
         return 'numpy' in pathlib.Path(f'/proc/{pid}/maps').read_text()
     except OSError:
         return False
+
+
+def test_an_interrupt_caught_after_exec_of_a_string_still_exits_130(tmp_path):
+    # A KeyboardInterrupt that leaves exec() of a string (as while a dataclass or a
+    # namedtuple is made during an import) sets CPython's flag of an unhandled interrupt;
+    # after `python -m`, CPython killed itself with SIGINT (-2) although main returned 130.
+    (tmp_path / 'interrupted_in_exec.py').write_text(
+        'import sys\n'
+        'from bike_lean_ros import cli\n'
+        "cli.resolve = lambda args: lambda a: exec('raise KeyboardInterrupt')\n"
+        "sys.exit(cli.main(['linearize', '--speed', '5']))\n")
+    result = subprocess.run([sys.executable, '-m', 'interrupted_in_exec'], cwd=ROOT,
+                            capture_output=True, text=True, timeout=TIMEOUT,
+                            env=dict(os.environ, PYTHONPATH=str(tmp_path)))
+    assert result.returncode == 130, result
+    assert result.stderr == 'bike-lean: interrupted\n'
