@@ -32,6 +32,7 @@ import sys
 import time
 
 from bike_lean_ros.core import blas, limits, names, paths
+from bike_lean_ros.core.arguments import Parser
 from bike_lean_ros.core.children import die_with_parent
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL
 from bike_lean_ros.model.parameters import ParameterError, read_yaml, ros_parameters
@@ -186,7 +187,7 @@ def stop_children(children, timeout=5.0):
 
 def build_parser():
     """Return the argument parser of bringup."""
-    parser = argparse.ArgumentParser(prog='bringup', description=__doc__.splitlines()[1])
+    parser = Parser(prog='bringup', description=__doc__.splitlines()[1])   # one-line errors
     parser.add_argument('--mode', choices=names.TIME_MODES, default='paced',
                         help='paced: lockstep paced to the wall clock (default); lockstep: '
                         'deterministic, as fast as the machine allows; realtime: wall-clock '
@@ -279,7 +280,7 @@ def check_arguments(args):
         try:
             validate_namespace(namespace)
         except InvalidNamespaceException as error:
-            reason = str(error).splitlines()[0]
+            reason = str(error).splitlines()[0].rstrip().rstrip(':')   # rclpy's ends in ':'
             raise ParameterError(f'--namespace: {args.namespace[:200]!r}: {reason}') from None
         args.namespace = namespace
     if args.fleet or args.bicycles is not None:

@@ -1,8 +1,18 @@
-"""Shared fixtures: the models, and the published reference data in test/data."""
+"""
+Shared fixtures: the models, the published reference data in test/data; the markers.
+
+Every test that starts a ROS process is marked `graph`: by the fixtures that start them
+(GRAPH_FIXTURES, at collection) or by hand (a module's pytestmark, a parametrization). A
+test without the marker runs with test/no_ros on PYTHONPATH: a process of it that starts
+rclpy fails and the test with it, so `-m "not graph"` starts no ROS process. Tests marked
+`slow` get SLOW_TIMEOUT instead of pytest.ini's timeout.
+"""
 
 import json
+import os
 import pathlib
 import signal
+import sys
 
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
@@ -12,6 +22,11 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 REFERENCE = ROOT / 'test' / 'data'
 BICYCLE_YAML = ROOT / 'config' / 'bicycle.yaml'
+NO_ROS = ROOT / 'test' / 'no_ros'          # its sitecustomize refuses rclpy.init
+# Fixtures that start ROS processes (test/graph_util.Graph, test/bag_util.Processes, the
+# module's recorded bag); a test that uses one, even through another fixture, is `graph`.
+GRAPH_FIXTURES = {'graph', 'processes', 'paper_run'}
+SLOW_TIMEOUT = 1200     # [s] of a test marked slow (pytest.ini: the others)
 
 
 def reference(name):
@@ -29,6 +44,36 @@ def pytest_configure(config):
     # wait in vain for it to end.
     if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
         signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark `graph` the tests that use a fixture starting ROS processes; time the slow."""
+    for item in items:
+        if GRAPH_FIXTURES & set(getattr(item, 'fixturenames', ())):
+            item.add_marker(pytest.mark.graph)
+        if item.get_closest_marker('slow') and not item.get_closest_marker('timeout'):
+            item.add_marker(pytest.mark.timeout(SLOW_TIMEOUT))
+
+
+@pytest.fixture(autouse=True)
+def _no_ros_unless_graph(request, monkeypatch, tmp_path_factory):
+    """In a test not marked `graph`: no rclpy.init, here or in a process it starts."""
+    if request.node.get_closest_marker('graph'):
+        yield
+        return
+    log = tmp_path_factory.getbasetemp() / 'rclpy_started_outside_graph_tests.log'
+    before = log.read_text() if log.exists() else ''
+    monkeypatch.setenv('BIKE_LEAN_TEST_NO_ROS', str(log))
+    monkeypatch.setenv('PYTHONPATH', os.pathsep.join(
+        [str(NO_ROS)] + [p for p in [os.environ.get('PYTHONPATH')] if p]))
+    if 'rclpy.context' in sys.modules:
+        def refuse(*args, **kwargs):
+            raise RuntimeError('rclpy.init in a test not marked graph (test/conftest.py)')
+        monkeypatch.setattr(sys.modules['rclpy.context'].Context, 'init', refuse)
+    yield
+    started = (log.read_text() if log.exists() else '')[len(before):]
+    if started:
+        pytest.fail(f'a test not marked graph started ROS processes: {started.strip()}')
 
 
 @pytest.fixture(scope='session')

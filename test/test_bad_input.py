@@ -230,6 +230,13 @@ def _option_cases(tmp):
     yield 'replay --namespace', ['replay', tmp, '--namespace', 'a b'], [
         'argument --namespace', 'not a valid ROS namespace']
     yield 'no subcommand', [], ['the following arguments are required']
+    yield 'an unknown option and no subcommand', ['--bogus'], [
+        'unrecognized arguments: --bogus']
+    yield 'an unknown option and a required one missing', ['linearize', '--bogus'], [
+        'unrecognized arguments: --bogus']
+    for command in ('plot', 'compare'):     # the bag is checked before --out is made
+        yield f'{command} of a missing bag', [command, tmp / 'no_bag', '--out',
+                                              tmp / f'never_{command}'], ['no_bag']
     yield 'simulate without --duration', ['simulate'], ['--duration is required']
 
 
@@ -294,6 +301,24 @@ def test_nothing_was_written_by_the_bad_inputs(results):
     assert (tmp / 'existing.csv').read_text() == 'keep me\n'
     assert not (tmp / 'never_figures').exists() or not any((tmp / 'never_figures').iterdir())
     assert not (tmp / 'no_dir').exists()
+    assert not (tmp / 'never_plot').exists() and not (tmp / 'never_compare').exists()
+
+
+@pytest.mark.parametrize('args, words', [
+    (['--bogus'], 'unrecognized arguments: --bogus'),
+    (['--mode', 'fast'], "argument --mode: invalid choice: 'fast'"),
+    (['--duration', 'soon'], "argument --duration: invalid float value: 'soon'"),
+    (['--namespace', 'bad ns'], "--namespace: 'bad ns': Invalid namespace: namespace must "
+     "not contain characters other than alphanumerics, '_', or '/'"),
+])
+def test_bringup_argument_errors_are_one_line_and_exit_2(args, words):
+    result = subprocess.run([sys.executable, '-m', 'bike_lean_ros.bringup', *args], cwd=ROOT,
+                            capture_output=True, text=True, timeout=TIMEOUT)
+    assert result.returncode == 2, result
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f'bringup: error: {words}'), result.stderr
+    assert not lines[0].endswith(':'), lines[0]
+    assert result.stdout == ''
 
 
 # -- what is not an error --------------------------------------------------------------------

@@ -127,7 +127,30 @@ def test_graph_items_give_every_row_and_leave_no_process(tmp_path, monkeypatch):
     for kind in ('events', 'single'):
         assert len(raw['lockstep']['round_trips_s'][kind]) == GRAPH_SIZES['pings']
     lines = report.target_lines(raw)
-    assert len(lines) == 11 and all(('(met)' in x) != ('NOT met' in x) for x in lines)
+    assert len(lines) == 11, lines
+    assert all(x.endswith(' (met)') or x.endswith(' (NOT met)') for x in lines), lines
+
+
+def test_target_lines_say_met_or_not_met_by_the_figure_and_its_limit():
+    # Figures on both sides of each limit: which lines are met is known beforehand.
+    def raw(good):
+        one = {'per_tick_s': 1.5e-3 if good else 2.5e-3, 'duration': 10.0,
+               'wall_total_s': 1.0 if good else 4.0, 'startup_s': 1.0 if good else 2.0}
+        paced = {'fell': not good, 'zero_torque_ticks': 0 if good else 3,
+                 'rss_mb': {'bringup': 200.0 if good else 400.0}}
+        realtime = {'ticks_at_probe': {'late_percent': 0.1 if good else 1.0,
+                                       'jitter_p99': 0.5e-3 if good else 2e-3}}
+        return {'lockstep': {'runs': {'lockstep_events_one': one,
+                                      'lockstep_events_one_long': one},
+                             'round_trips_s': {'events': [1e-3] * 3}},
+                'timing': {'runs': {'paced': paced, 'paced_busy': paced,
+                                    'realtime': realtime}}}
+    good, bad = report.target_lines(raw(True)), report.target_lines(raw(False))
+    assert len(good) == len(bad) == 11
+    assert all(line.endswith(' (met)') for line in good), good
+    assert all(line.endswith(' (NOT met)') for line in bad), bad
+    assert '- target lockstep tick <= 2x the bare EventsExecutor round trip: 1.5 x (met)' \
+        in good, good
 
 
 def test_arrival_statistics_count_late_ticks_and_jitter():

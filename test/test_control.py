@@ -41,7 +41,14 @@ def paper_run(free, settings):
     return _run(free, settings, 'lqr')
 
 
-def test_design_reproduces_the_papers_printed_gain_magnitudes(gains):
+def test_design_is_consistent_with_the_papers_decoded_gain_magnitudes(gains):
+    """
+    A consistency check, not a validation against independent digits.
+
+    The extraction of Eqns 13-15 lost every zero and sign; where a digit was ambiguous
+    ('12.4' or '120.4', '1.' or '10.') the reading that agrees with this design was taken,
+    so agreement shows that the design fits the printed magnitudes, not that they prove it.
+    """
     printed = reference('peterson_hubbard_2008.json')['controller'][
         'printed_gain_magnitudes_row_tau_phi_r']
     # The extraction dropped every 0: 12.4 is read as 120.4, '1.87' as 10.87, '1.' as 10.

@@ -128,7 +128,8 @@ def test_a_fleet_file_runs_each_bicycle_under_its_namespace(tmp_path, parameters
     for k in (0, 2):
         expected = ros_free_tracking(written[k], parameters).rms_yaw_rate_error
         assert rms[k] == pytest.approx(expected, abs=5e-5), lines[k]
-    assert rms[0] != rms[1] != rms[2] and rms[1] > 0.1, lines
+    # Three different figures, each pair compared (bike1's against both).
+    assert len(set(rms)) == 3 and rms[1] > 0.1, lines
 
 
 @pytest.mark.graph

@@ -154,7 +154,10 @@ def test_positive_angular_z_turns_left_and_graphs_under_namespaces_do_not_cross_
         assert np.sign(yaw) == np.sign(yaw_rate), (ns, yaw)
         assert np.sign(odom.pose.pose.position.y) == np.sign(yaw_rate), ns
         assert abs(odom.twist.twist.angular.z) > 0.05
-        assert recorders[ns].status() != 'fallen'
+        # Running and upright ('fallen' holds until a reset; realtime may say 'stale command'
+        # for a moment on a loaded machine).
+        assert graph.spin(10, until=lambda: recorders[ns].status() == 'OK'), (
+            ns, recorders[ns].status())
 
 
 def test_bad_references_are_rejected_or_clamped_and_the_controller_lives_on(graph):
@@ -187,7 +190,8 @@ def test_bad_references_are_rejected_or_clamped_and_the_controller_lives_on(grap
     assert controller.poll() is None
     # The clamped references (12 m/s, 0.25 rad/s) are ones the bicycle can follow.
     graph.spin(3.0)
-    assert recorder.status() != 'fallen'
+    # Running and upright ('fallen' holds until a reset).
+    assert graph.spin(10, until=lambda: recorder.status() == 'OK'), recorder.status()
 
 
 class StandIn:
@@ -275,7 +279,7 @@ def test_a_fallen_bicycle_freezes_is_logged_once_and_reset_recovers_it(graph):
     future = client.call_async(Trigger.Request())
     assert graph.spin(10, until=future.done)
     assert future.result().success
-    assert graph.spin(10, until=lambda: recorder.status() != 'fallen')
+    assert graph.spin(10, until=lambda: recorder.status() == 'OK'), recorder.status()
     assert recorder.value('resets') == '1'
     assert abs(float(recorder.value('lean [rad]'))) < 0.01    # upright again, moving on
 
@@ -447,4 +451,5 @@ def test_ros2_param_set_acts_or_is_refused_with_a_reason(graph):
     # The graph ran on through all of it.
     count = len(recorder.torques)
     assert graph.spin(30, until=lambda: len(recorder.torques) > count + 50)
-    assert recorder.status() != 'fallen'
+    # Running and upright ('fallen' holds until a reset).
+    assert graph.spin(10, until=lambda: recorder.status() == 'OK'), recorder.status()

@@ -1,5 +1,6 @@
 """The nonlinear model against published numbers (Meijaard 2007, Basu-Mandal 2007, the paper)."""
 
+import dataclasses
 import json
 
 from bike_lean_ros import sim
@@ -22,7 +23,11 @@ def test_split_rear_body_adds_up_to_the_benchmark_body_b(parameters, whipple):
     np.testing.assert_allclose(inertia, expected, rtol=0, atol=1e-14)
 
 
-def test_table2_inertias_round_to_the_printed_values(parameters):
+def test_table2_inertias_are_consistent_with_the_printed_values(parameters):
+    """
+    A consistency check: the exact rule that splits the benchmark body was chosen to round
+    to Table 2's (decoded) printed inertias; this keeps the two in agreement.
+    """
     table2 = reference('peterson_hubbard_2008.json')['table2_extended_parameters']
     for body, key in (('BF', 'frame_with_rider_legs_BF'), ('BR', 'rider_upper_body_BR')):
         printed = np.array(table2[key]['I_about_own_com'])
@@ -157,12 +162,16 @@ def test_compiled_integrator_follows_scipys_dop853_step_for_step(parameters):
     """The plant's compiled DOP853 against scipy's solve_ivp, same tolerances."""
     settings = config.load(paths.config_file('controller.yaml'))
     play = scenario.load(paths.config_file('scenarios/paper.yaml'), parameters['rR'])
+    # The steps at 1 s and the 1 s of transient after them (the pure-Python integrator
+    # takes tens of ms a step: the whole 8 s took minutes on a loaded machine).
+    play = dataclasses.replace(play, duration=2.0)
     runs = []
     for compiled in (True, False):
         model = Bicycle(parameters, compiled=compiled)
         runs.append(sim.closed_loop(model, modes.build(model, settings), play,
                                     settings['rate']).table)
     assert runs[0].shape == runs[1].shape
+    assert runs[0][-1, 0] == pytest.approx(2.0)      # the steps and 1 s after them
     columns = [sim.CSV_COLUMNS.index(n) for n in names.FULL_STATES]
     assert np.abs(runs[0][:, columns] - runs[1][:, columns]).max() < 1e-9
 

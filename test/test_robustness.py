@@ -158,7 +158,8 @@ def test_fuzzed_references_and_commands_are_rejected_and_nothing_dies(graph):
                   'more like it held back'):
         assert words in log, words
     assert 'Traceback' not in log and 'Traceback' not in graph.log('plant')
-    assert recorder.status() != 'fallen'
+    # Running and upright ('fallen' holds until a reset).
+    assert graph.spin(10, until=lambda: recorder.status() == 'OK'), recorder.status()
 
 
 # torque_cmd messages the plant must reject (and count), keeping its last good command.
@@ -217,13 +218,23 @@ def test_each_node_killed_and_restarted_during_a_run_recovers(graph):
     graph.start_node('reference')
     assert graph.spin(30, until=lambda: len(recorder.torques) > 100)
     events = []
-    for name in ('controller', 'reference', 'plant'):
+    reset = graph.node.create_client(Trigger, 'plant/reset')
+    for resets, name in enumerate(('controller', 'reference', 'plant'), start=1):
         graph.kill(name, signal.SIGKILL)
         events.append(f'{name} killed')
         graph.start_node(name)
         count = len(recorder.torques)
-        if name == 'plant':
-            graph.spin(2.0)     # the bicycle may have fallen meanwhile; start it over
+        assert graph.spin(30, until=lambda: len(recorder.torques) > count + 100), name
+        # Without torques the bicycle may have fallen meanwhile: start it over by the
+        # plant's reset (the counts of a restarted plant start at 0).
+        resets = 1 if name == 'plant' else resets
+        assert reset.wait_for_service(timeout_sec=30), name
+        future = reset.call_async(Trigger.Request())
+        assert graph.spin(30, until=future.done) and future.result().success, name
+        assert graph.spin(30, until=lambda: recorder.diagnostics and recorder.value(
+            'resets') == str(resets) and recorder.status() == 'OK'), (name, recorder.status())
+        assert abs(float(recorder.value('lean [rad]'))) < 0.05, name     # upright again
+        count = len(recorder.torques)
         assert graph.spin(30, until=lambda: len(recorder.torques) > count + 100), name
         events.append(f'{name} back')
     print('robustness: restarts: ' + ', '.join(events))

@@ -221,6 +221,7 @@ def cmd_steer_report(args):
     play = scenario.load(paths.config_file('scenarios/paper.yaml'), parameters['rR'])
     model = Bicycle(parameters)
     table = zeros.table(model, SPEEDS)
+    os.makedirs(args.out, exist_ok=True)      # checked by the command line, made here
     with open(os.path.join(args.out, 'zeros.md'), 'w', encoding='utf-8') as f:
         f.write(zeros.markdown(table))
     _zeros_figure(table, os.path.join(args.out, 'zeros.png'))

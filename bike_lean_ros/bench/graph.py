@@ -246,8 +246,8 @@ def bench_lockstep(tmp, sizes, rate):
         rows.append(row('4', f'lockstep tick: wall time per control tick ({run["duration"]:g} s'
                         f' at {rate:g} Hz, {label})', run['per_tick_s'] * 1e3, 'ms',
                         'bare EventsExecutor JointState round trip (above)', floor * 1e3,
-                        note=f'{run["ticks"]} ticks between the first plant status after the '
-                        f'start and the finished one, at a probe; {run["resent_states"]} '
+                        note=f'{run["ticks"]} ticks from the plant start (its log line) to '
+                        f'its finished status at a probe; {run["resent_states"]} '
                         f're-sent states{target}'))
     for name, limit in (('lockstep_events_one', 3.0), ('lockstep_events_one_long', 8.0)):
         run = runs[name]
@@ -344,8 +344,8 @@ def bench_timing(tmp, sizes, rate):
         rows.append(row('5', f'paced {rate:g} Hz, {run["duration"]:g} s ({beside}): achieved '
                         'real time factor', run['factor'], 'x real time',
                         'real_time_factor asked for', 1.0,
-                        note=f"simulated / wall time between the plant's first status after the "
-                        f'start and its finished one; the plant reported '
+                        note="simulated / wall time from the plant's start (its log line) to "
+                        f'its finished status at a probe; the plant reported '
                         f'{min(reported, default=math.nan):.3f}..'
                         f'{max(reported, default=math.nan):.3f} per second; falls '
                         f'{int(run["fell"])}, zero-torque ticks {run["zero_torque_ticks"]}, '

@@ -9,6 +9,7 @@ import argparse
 import math
 import os
 import re
+import sys
 
 from bike_lean_ros.core import errors, limits, names
 from bike_lean_ros.core.errors import BadInput, EXIT_BAD_INPUT, quote
@@ -19,9 +20,39 @@ class UsageError(BadInput):
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse with errors on one line (no usage block): 'prog: error: ...', exit 2."""
+    """
+    argparse with errors on one line (no usage block): 'prog: error: ...', exit 2.
+
+    An unknown option is named even when a required argument is missing too (argparse
+    reports only the missing one: `bike-lean --bogus` said "required: COMMAND").
+    """
+
+    _given = ()
+
+    def parse_known_args(self, args=None, namespace=None):
+        self._given = list(sys.argv[1:] if args is None else args)
+        return super().parse_known_args(args, namespace)
+
+    def _unknown_options(self):
+        """Return the arguments given that look like options this parser does not know."""
+        known = self._option_string_actions
+        unknown = []
+        for text in self._given:
+            name = text.split('=', 1)[0]
+            if not text.startswith('-') or text == '--' or name in known \
+                    or self._negative_number_matcher.match(text):
+                continue
+            if self.allow_abbrev and name.startswith('--') and any(
+                    option.startswith(name) for option in known):
+                continue       # an abbreviation argparse takes
+            unknown.append(text)
+        return unknown
 
     def error(self, message):
+        if message.startswith('the following arguments are required'):
+            unknown = self._unknown_options()
+            if unknown:
+                message = f'unrecognized arguments: {" ".join(unknown)}'
         # Cut any long quoted value argparse echoes (an invalid choice, unknown arguments).
         message = re.sub(r"'([^']{%d,})'" % errors.QUOTE_LIMIT,
                          lambda m: quote(m.group(1)), errors.one_line(message, 10 ** 6))
@@ -91,16 +122,24 @@ def namespace(text):
 
 # -- outputs: checked before anything runs ---------------------------------------------------
 def check_output_dir(path, option='--out'):
-    """Create the output directory if missing; BadInput if it cannot be one."""
+    """
+    Check that the output directory is one or can be made; BadInput if not.
+
+    Creates nothing: the command makes the directory when it writes into it, after its
+    inputs were checked (a missing bag leaves no empty --out behind).
+    """
     if os.path.lexists(path) and not os.path.isdir(path):
         raise UsageError(f'{option}: {path} exists and is not a directory')
-    try:
-        os.makedirs(path, exist_ok=True)
-    except OSError as error:
-        raise UsageError(f'{option}: cannot create the directory {path}: '
-                         f'{error.strerror or error}') from None
-    if not os.access(path, os.W_OK | os.X_OK):
-        raise UsageError(f'{option}: {path}: the directory is not writable')
+    existing = os.path.abspath(path)
+    while not os.path.lexists(existing):
+        existing = os.path.dirname(existing)
+    if not os.path.isdir(existing):
+        raise UsageError(f'{option}: cannot create the directory {path}: {existing} is not '
+                         'a directory')
+    if not os.access(existing, os.W_OK | os.X_OK):
+        what = 'the directory is not writable' if existing == os.path.abspath(path) else \
+            f'cannot create it in {existing}: permission denied'
+        raise UsageError(f'{option}: {path}: {what}')
 
 
 def check_output_file(path, force, option='--output'):
