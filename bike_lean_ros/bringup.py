@@ -30,6 +30,7 @@ import sys
 import time
 
 from bike_lean_ros.core import blas, names, paths
+from bike_lean_ros.core.arguments import Parser
 from bike_lean_ros.core.children import die_with_parent
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL, \
     EXIT_STALLED
@@ -82,13 +83,14 @@ def stop_children(children, timeout=5.0):
 
 def build_parser():
     """Return the argument parser of bringup."""
-    parser = argparse.ArgumentParser(prog='bringup', description=__doc__.splitlines()[1])
+    parser = Parser(prog='bringup', description=__doc__.splitlines()[1])   # one-line errors
     parser.add_argument('--mode', choices=names.TIME_MODES, default='paced',
                         help='paced: lockstep paced to the wall clock (default); lockstep: '
                         'deterministic, as fast as the machine allows; realtime: wall-clock '
                         'ticks with the latest command (late commands give zero torque)')
     parser.add_argument('--duration', type=float, default=None,
-                        help='stop after this simulated time [s] (default: run until Ctrl-C)')
+                        help='stop after this simulated time [s] (default: the end of --scenario, '
+                        'else run until Ctrl-C)')
     parser.add_argument('--scenario', default='',
                         help='scenario file for the reference node and the initial state '
                         '(default config/scenarios/paper.yaml)')

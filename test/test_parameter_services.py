@@ -141,6 +141,9 @@ def test_use_sim_time_is_refused_live_with_the_reason(nodes):
     ('recorder', 'storage: zip',
      'recorder: error: ROS parameters of /recorder: storage: expected one of mcap, sqlite3, '
      "got 'zip'"),
+    ('plant', 'use_sim_time: true',
+     'plant: error: ROS parameters of /plant: use_sim_time: must be false: the plant '
+     'publishes the clock; it cannot run on one'),
 ])
 def test_a_params_file_value_out_of_range_stops_the_node_in_one_line(graph, node, text, line):
     params = graph.tmp_path / 'bad.yaml'

@@ -122,8 +122,9 @@ def closed_loop(model, controller, scenario, rate, on_row=None, keep_rows=True,
     into the envelope of the gains, from the tick's state, by the same function; then the
     graph and this loop agree at every tick, wherever the references go (a fresh one per
     run: it keeps what was asked). `warn(kind, message)` hears what it clamps. Without
-    `shaping` the scenario's references are taken as they are (a study of the law alone). The rows record the reference the controller
-    tracked. `on_row`, `keep_rows`: as in `run`.
+    `shaping` the scenario's references are taken as they are (a study of the law alone).
+    The rows record the reference the controller tracked. `on_row`, `keep_rows`: as in
+    `run`.
     """
     controller.reset()
     dt = 1.0 / rate
