@@ -29,6 +29,7 @@ import time
 
 from bike_lean_ros.bench.common import BenchError, log, long_enough, row, ShortRun, table
 from bike_lean_ros.bench.processes import bringup_command, Probe, ros_env, start, stop, tail
+from bike_lean_ros.core import reports
 import numpy as np
 import psutil
 
@@ -46,13 +47,6 @@ SIZES = {
 }
 
 
-def _number(values, key):
-    try:
-        return float(values.get(key, 'nan'))
-    except (TypeError, ValueError):
-        return math.nan
-
-
 class FleetProbe(Probe):
     """A probe on the diagnostics of every bicycle: (arrival, ticks, sim time) per plant."""
 
@@ -68,14 +62,11 @@ class FleetProbe(Probe):
 
     def on_status(self, ns, msg):
         now = time.perf_counter()
-        for status in msg.status:
-            if not status.name.endswith('plant: bicycle') or status.message.startswith(
-                    'waiting'):
+        for _, report in reports.read_array(msg, reports.PlantReport):
+            if report.message.startswith('waiting'):
                 continue
-            values = {v.key: v.value for v in status.values}
-            self.samples[ns].append((now, _number(values, 'ticks'),
-                                     _number(values, 'time [s]')))
-            if values.get('finished') == 'true':
+            self.samples[ns].append((now, report.ticks, report.time))
+            if report.finished:
                 self.finished.setdefault(ns, now)
 
 

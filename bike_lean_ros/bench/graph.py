@@ -58,13 +58,6 @@ def started_at(log_path):
     return float(match.group(1)) if match else None
 
 
-def _number(values, key, default=math.nan):
-    try:
-        return float(values.get(key, default))
-    except (TypeError, ValueError):
-        return default
-
-
 def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node=False,
               rate=200.0, sample=0.5):
     """
@@ -96,12 +89,11 @@ def _run_graph_once(tmp, name, mode, duration, extra, busy, clock, per_node, rat
     log_path = tmp / f'{name}.log'
     window, pids = {}, {}
 
-    def on_plant(now, values):
-        if values['message'].startswith('waiting') or 'end' in window:
+    def on_plant(now, report):
+        if report.message.startswith('waiting') or 'end' in window:
             return
-        window['last'] = (now, _number(values, 'time [s]'),
-                          {n: cpu_seconds(p) for n, p in pids.items()})
-        if values.get('finished') == 'true':
+        window['last'] = (now, report.time, {n: cpu_seconds(p) for n, p in pids.items()})
+        if report.finished:
             window['end'] = window['last']
     probe.on_plant = on_plant
     with busy_processes(busy):
@@ -192,7 +184,7 @@ def _window_figures(window, probe, pids, rate):
     window.setdefault('end', window['last'])
     (t0, s0, cpu0), (t1, s1, cpu1) = window['start'], window['end']
     last = probe.plant[-1][1]
-    factors = [_number(v, 'achieved real time factor') for t, v in probe.plant
+    factors = [report.achieved_factor for t, report in probe.plant
                if t0 < t <= t1]
     ticks = round((s1 - s0) * 1e9 / round(1e9 / rate))
     return {
@@ -200,10 +192,8 @@ def _window_figures(window, probe, pids, rate):
         'per_tick_s': (t1 - t0) / ticks if ticks else math.nan,
         'factor': (s1 - s0) / (t1 - t0) if t1 > t0 else math.nan,
         'reported_factors': factors,
-        'late_ticks': int(_number(last, 'late ticks', 0)),
-        'zero_torque_ticks': int(_number(last, 'zero-torque ticks', 0)),
-        'resent_states': int(_number(last, 're-sent states', 0)),
-        'fell': bool(last.get('fall_time [s]')), 'final_ticks': int(_number(last, 'ticks', 0)),
+        'late_ticks': last.late, 'zero_torque_ticks': last.zero_torque,
+        'resent_states': last.resent, 'fell': last.fallen, 'final_ticks': last.ticks,
         'cpu_s': {n: cpu1[n] - cpu0[n] for n in pids},
         'cpu_per_simulated_s': {n: (cpu1[n] - cpu0[n]) / (s1 - s0) if s1 > s0 else math.nan
                                 for n in pids},

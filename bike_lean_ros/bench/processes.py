@@ -14,6 +14,7 @@ import sys
 import time
 
 from bike_lean_ros.bench.common import BenchError, GRAPH_NODES
+from bike_lean_ros.core import reports
 import psutil
 
 
@@ -141,9 +142,9 @@ class Probe:
         # (arrival perf_counter [s], stamp [ns], source timestamp [ns, the publisher's
         # system clock]) of each new stamp
         self.arrivals = []
-        self.plant = []        # (arrival perf_counter [s], values) of the plant's statuses
+        self.plant = []        # (arrival perf_counter [s], PlantReport) of the plant's
         self.controller = []   # the same of the controller's
-        self.on_plant = None   # called with (arrival, values) of each plant status
+        self.on_plant = None   # called with (arrival, PlantReport) of each plant status
 
     def follow_clock(self, topic='clock'):
         """Record the arrival (and source time) of every /clock message with a new stamp."""
@@ -162,14 +163,13 @@ class Probe:
 
         def on_diagnostics(msg):
             now = time.perf_counter()
-            for status in msg.status:
-                values = dict({v.key: v.value for v in status.values}, message=status.message)
-                if status.name.endswith(': bicycle'):
-                    self.plant.append((now, values))
+            for _, report in reports.read_array(msg):
+                if isinstance(report, reports.PlantReport):
+                    self.plant.append((now, report))
                     if self.on_plant is not None:
-                        self.on_plant(now, values)
-                elif status.name.endswith(': tracking'):
-                    self.controller.append((now, values))
+                        self.on_plant(now, report)
+                elif isinstance(report, reports.ControllerReport):
+                    self.controller.append((now, report))
         self.node.create_subscription(DiagnosticArray, 'diagnostics', on_diagnostics, 100)
 
     def spin(self, timeout):
