@@ -208,3 +208,79 @@ def test_stamps_are_whole_periods_of_nanoseconds():
     assert ticker.stamp_ns == 3 * 6_666_667
     with pytest.raises(ValueError, match='time mode'):
         Ticker('fast', RATE)
+
+
+# -- a recorder holds lockstep and paced time -----------------------------------------------
+def recorded(ticker, ticks_behind=0):
+    """The recorder's progress: it has written every per-tick topic up to that tick."""
+    return ticker.on_progress((ticker.tick - ticks_behind) * PERIOD_NS)
+
+
+def test_lockstep_holds_a_step_lag_ticks_ahead_of_the_recorder_and_steps_on_its_progress():
+    ticker, clock = started('lockstep')
+    assert ticker.hold_for(3).do is Do.NOTHING
+    for _ in range(2):                       # nothing written: ticks 0, 1, 2 may go out
+        assert answer(ticker).do is Do.STEP
+    assert answer(ticker).do is Do.NOTHING   # tick 3 would be the fourth unwritten: held
+    assert ticker.tick == 2 and ticker.holding and ticker.counts.held == 1
+    assert ticker.recorder_behind == 3
+    assert ticker.housekeeping().do is Do.NOTHING and answer(ticker).do is Do.NOTHING
+    decision = ticker.on_progress(0)         # tick 0 written: the step goes
+    assert decision.do is Do.STEP and decision.torques == TORQUES and ticker.tick == 3
+    assert ticker.on_progress(0).do is Do.NOTHING     # once
+    assert answer(ticker).do is Do.NOTHING and ticker.counts.held == 2
+    assert recorded(ticker).do is Do.STEP and ticker.counts.held == 2
+
+
+def test_paced_holds_too_and_steps_on_progress_once_the_tick_is_due():
+    ticker, clock = started('paced')
+    ticker.hold_for(1)
+    answer(ticker)
+    assert ticker.wall_tick().do is Do.NOTHING and ticker.counts.held == 1
+    assert ticker.on_progress(0).do is Do.STEP and ticker.tick == 1
+    answer(ticker)
+    assert ticker.on_progress(PERIOD_NS).do is Do.NOTHING     # answered, not due yet
+    assert ticker.wall_tick().do is Do.STEP
+
+
+def test_realtime_and_no_recorder_never_hold():
+    ticker, clock = started('realtime')
+    ticker.hold_for(1)
+    answer(ticker)
+    for _ in range(3):
+        assert ticker.wall_tick().do is Do.STEP
+    ticker, clock = started('lockstep')
+    ticker.hold_for(1)
+    answer(ticker)
+    assert answer(ticker).do is Do.NOTHING
+    assert ticker.hold_for(0).do is Do.STEP           # the recorder went: time goes on
+    assert answer(ticker).do is Do.STEP
+
+
+def test_a_paused_plant_stays_paused_when_the_recorder_catches_up():
+    ticker, clock = started('lockstep')
+    ticker.hold_for(2)
+    answer(ticker)
+    answer(ticker)
+    ticker.pause(True)
+    assert recorded(ticker).do is Do.NOTHING and ticker.tick == 1
+    assert ticker.pause(False).do is Do.STEP
+
+
+def test_a_recorded_run_is_finished_once_the_recorder_wrote_the_last_tick():
+    ticker, clock = started('lockstep', end_time=0.01)
+    ticker.hold_for(5)
+    answer(ticker)
+    answer(ticker)
+    answer(ticker)
+    assert ticker.at_end and ticker.answered and not ticker.finished
+    assert ticker.phase() is Phase.RUNNING
+    recorded(ticker, 1)
+    assert not ticker.finished
+    assert recorded(ticker).do is Do.NOTHING and ticker.finished and ticker.tick == 2
+    ticker, clock = started('realtime', end_time=0.005)     # realtime waits for nobody
+    ticker.hold_for(5)
+    answer(ticker)
+    ticker.wall_tick()
+    answer(ticker)
+    assert ticker.finished

@@ -27,6 +27,13 @@ is published again (lockstep and paced, and realtime before its first command). 
 ends at `end_time` (0: never): no step past it, and it is `finished` once the command of
 that last tick has come. Pause holds time; reset keeps it running.
 
+A recorder holds lockstep and paced time (`hold_for`): while the plant is `recorder_lag`
+ticks or more ahead of the last stamp the recorder has written of every per-tick topic
+(`on_progress`), the step waits, and it follows at once when the progress comes; the run
+is finished only once the recorder has written its last tick. A lockstep run is as fast as
+its slowest recorder, never faster than the publishers' history (`topics.TICK_DEPTH`) can
+hold for it. Realtime does not wait: the recorder keeps up or loses messages, counted.
+
 Time is counted in ticks; a tick's stamp is `tick x period_ns`, `period_ns` the control
 period rounded to a nanosecond, as every node of the graph counts it.
 """
@@ -82,6 +89,13 @@ class Counts:
     ignored: int = 0       # commands for another stamp than the current tick's, or early
     rejected: int = 0      # commands the node could not read (counted by `reject`)
     resets: int = 0
+    held: int = 0          # steps held back until the recorder caught up
+
+
+# Ticks a lockstep or paced plant may run ahead of its recorder: well below the per-tick
+# publishers' history (TICK_DEPTH, 1000), so that no tick falls out unread, and well above
+# the recorder's progress period, so that a recorder that keeps up never holds a step.
+RECORDER_LAG = 200
 
 
 def period_ns(rate):
@@ -121,6 +135,9 @@ class Ticker:
         self.start_wall = None              # wall time of tick 0
         self.last_step_wall = None
         self.last_publish = -math.inf
+        self.recorder_lag = 0               # 0: no recorder to wait for (hold_for)
+        self.recorded_ns = None             # the recorder's progress (on_progress)
+        self.holding = False                # a step waits for the recorder
 
     # -- time ---------------------------------------------------------------------------------
     @property
@@ -144,9 +161,26 @@ class Ticker:
         return self.command is not None and self.command[0] == self.stamp_ns
 
     @property
+    def waits_for_recorder(self):
+        """Return whether time waits for a recorder (lockstep and paced, with hold_for)."""
+        return self.recorder_lag > 0 and self.mode != 'realtime'
+
+    @property
+    def recorder_behind(self):
+        """Return how many ticks the recorder's progress is behind the current tick."""
+        recorded = -1 if self.recorded_ns is None else self.recorded_ns // self.period_ns
+        return self.tick - recorded
+
+    @property
+    def held(self):
+        """Return whether the next step must wait for the recorder."""
+        return self.waits_for_recorder and self.recorder_behind >= self.recorder_lag
+
+    @property
     def finished(self):
-        """Return whether the run is over: at end_time, and its last tick answered."""
-        return self.at_end and self.answered
+        """Return whether the run is over: at end_time, its last tick answered (recorded)."""
+        return (self.at_end and self.answered
+                and not (self.waits_for_recorder and self.recorder_behind > 0))
 
     def phase(self):
         """Return where the run is (WAITING, RUNNING, PAUSED, STALE, FINISHED)."""
@@ -200,7 +234,7 @@ class Ticker:
         if stamp_ns != self.stamp_ns or self.paused or self.at_end:
             return NOTHING
         if self.mode == 'lockstep' or (self.mode == 'paced' and self.due):
-            return self._step(self.command[1])
+            return self._step_unless_held()
         return NOTHING
 
     def wall_tick(self):
@@ -209,7 +243,8 @@ class Ticker:
             return NOTHING
         if self.mode == 'paced':
             if self.answered:
-                return self._step(self.command[1])
+                self.due = True           # if held: step once the recorder caught up
+                return self._step_unless_held()
             if not self.due:
                 self.counts.late += 1
                 self.due = True           # step as soon as the command comes
@@ -239,7 +274,7 @@ class Ticker:
         self.paused = bool(paused)
         if (not self.paused and self.started and self.answered and not self.at_end
                 and self.mode == 'lockstep'):
-            return self._step(self.command[1])
+            return self._step_unless_held()
         return NOTHING
 
     def reset(self):
@@ -248,11 +283,40 @@ class Ticker:
         self.applied = (0.0,) * len(self.applied)
         return self._publish() if self.started else NOTHING
 
+    def hold_for(self, lag_ticks):
+        """Wait for a recorder: hold steps `lag_ticks` ahead of its progress (0: no recorder)."""
+        self.recorder_lag = int(lag_ticks)
+        return self._release()
+
+    def on_progress(self, stamp_ns):
+        """Take the recorder's progress: it has written every per-tick topic to `stamp_ns`."""
+        self.recorded_ns = int(stamp_ns)
+        return self._release()
+
     # -- decisions ------------------------------------------------------------------------------
+    def _step_unless_held(self):
+        """Step with the current tick's command (lockstep, paced) unless the recorder lags."""
+        if self.held:
+            if not self.holding:
+                self.holding = True
+                self.counts.held += 1
+            return NOTHING
+        return self._step(self.command[1])
+
+    def _release(self):
+        """Take the step a hold kept back, if it may go now."""
+        if (not self.holding or self.held or not self.started or self.paused
+                or self.at_end or not self.answered):
+            return NOTHING
+        if self.mode == 'lockstep' or (self.mode == 'paced' and self.due):
+            return self._step_unless_held()
+        return NOTHING
+
     def _step(self, torques):
         self.applied = torques
         self.tick += 1
         self.due = False
+        self.holding = False
         self.last_step_wall = self.clock()
         self.last_publish = self.last_step_wall
         return Decision(Do.STEP, torques)
