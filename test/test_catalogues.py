@@ -10,7 +10,7 @@ from conftest import ROOT
 import pytest
 from test_architecture import imported_modules
 
-README_ROW = re.compile(r'^\| `([a-z_]+)` \| ([a-z_]+(?:/msg)?/[A-Za-z0-9]+) \|')
+README_ROW = re.compile(r'^\| `([a-z_/]+)` \| ([a-z_]+(?:/msg)?/[A-Za-z0-9]+) \|')
 
 
 def test_the_readme_topic_table_lists_exactly_the_catalogue_with_its_types():

@@ -212,7 +212,7 @@ def test_stamps_are_whole_periods_of_nanoseconds():
 
 # -- a recorder holds lockstep and paced time -----------------------------------------------
 def recorded(ticker, ticks_behind=0):
-    """The recorder's progress: it has written every per-tick topic up to that tick."""
+    """Report the recorder written up to `ticks_behind` ticks before the current one."""
     return ticker.on_progress((ticker.tick - ticks_behind) * PERIOD_NS)
 
 

@@ -50,6 +50,7 @@ class PlantReport:
     zero_torque: int = _key('zero-torque ticks', default=0)
     late: int = _key('late ticks', default=0)
     resent: int = _key('re-sent states', default=0)
+    held: int = _key('steps held for the recorder', default=0)
     failure: str = _key('integration failure', default='')
 
     @property

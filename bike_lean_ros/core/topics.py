@@ -30,6 +30,7 @@ class Topic:
 
 
 TICK_DEPTH = 1000     # the per-tick topics: a lockstep burst must not push out a tick unread
+PROGRESS = 'recorder/progress'
 
 CATALOGUE = (
     Topic('clock', 'rosgraph_msgs/msg/Clock', TICK_DEPTH, ('plant',), True,
@@ -64,6 +65,9 @@ CATALOGUE = (
     Topic('path', 'nav_msgs/msg/Path', 1, ('bringup --path', 'you'), False,
           'the path to follow, frame odom: its poses are the points [m]', 'transient_local',
           recorded=False),
+    Topic(PROGRESS, 'builtin_interfaces/msg/Time', 1, ('recorder',), False,
+          'the last stamp the recorder has written of every per-tick topic; a lockstep or '
+          'paced plant holds its step while too far ahead of it', recorded=False),
 )
 BY_NAME = {topic.name: topic for topic in CATALOGUE}
 # The types of the topics by name, as bag readers expect them.

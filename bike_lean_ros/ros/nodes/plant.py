@@ -10,7 +10,8 @@ publisher) and the subscribers of the run (`start_*`) are matched; after `start_
 wall seconds of waiting the node gives up (exit 1). Diagnostics (`core.reports.PlantReport`)
 go out once a `diagnostics_period` (wall) and at once when the status changes (the
 diagnostic_updater convention). Services: ~/reset (back to the initial state, time runs on)
-and ~/pause.
+and ~/pause. While a recorder is there (a `recorder/progress` publisher), a lockstep or
+paced step waits for it (`Ticker.hold_for`, `follow_recorder`).
 """
 
 import math
@@ -18,12 +19,13 @@ import time
 
 from bike_lean_ros import sim
 from bike_lean_ros.control import scenario
-from bike_lean_ros.core import conventions, names, paths, reports
+from bike_lean_ros.core import conventions, names, paths, reports, topics
 from bike_lean_ros.core.errors import EXIT_FAILURE
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.ros import declarations, diagnostics, messages, node_parameters, runtime
 from bike_lean_ros.sim.loop import advance
-from bike_lean_ros.sim.ticker import Do, Phase, Ticker
+from bike_lean_ros.sim.ticker import Do, Phase, RECORDER_LAG, Ticker
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -80,6 +82,7 @@ class PlantNode(Node):
         self.create_service(SetBool, '~/pause', self.on_pause)
         self.tick_timer = None
         self.create_timer(HOUSEKEEPING, self.housekeeping)
+        self.follow_recorder()
         self.add_on_set_parameters_callback(self.check_parameters)
         self.add_post_set_parameters_callback(self.apply_parameters)
         self.get_logger().info(f'{self.time_mode} at {rate:g} Hz; waiting for '
@@ -198,6 +201,19 @@ class PlantNode(Node):
             self.act(self.ticker.housekeeping())
         self.publish_diagnostics()
 
+    # -- the recorder ---------------------------------------------------------------------------
+    def follow_recorder(self):
+        """While a recorder is there (a recorder/progress publisher), steps wait for it."""
+        messages.quiet_subscription(self, Time, topics.PROGRESS, self.on_progress, 1)
+        self.create_timer(HOUSEKEEPING, lambda: self.act(self.ticker.hold_for(
+            RECORDER_LAG if self.count_publishers(topics.PROGRESS) else 0)))
+
+    def on_progress(self, msg):
+        """Take the progress of the recorder (written to this stamp): a held step may go."""
+        self.act(self.ticker.on_progress(messages.nanoseconds_of(msg)))
+        if self.ticker.finished:
+            self.publish_diagnostics()    # the last tick is written: finished
+
     def report_fall(self):
         """Log the fall once, at error level, with its time and angles."""
         self.fall_reported = True
@@ -277,7 +293,7 @@ class PlantNode(Node):
                 state[names.FULL_STATE_INDEX['rear_wheel_rate']], self.model.parameters['rR']),
             fall_time=self.plant.fall_time, resets=counts.resets, rejected=counts.rejected,
             ignored=counts.ignored, zero_torque=counts.zero_torque, late=counts.late,
-            resent=counts.resent, failure=self.plant.failure or '')
+            resent=counts.resent, held=counts.held, failure=self.plant.failure or '')
 
 
 def main(args=None):

@@ -21,11 +21,18 @@ per topic. A `path` that exists
 already is refused (exit 2), never overwritten. A state the plant sent again (to a
 controller that restarted) and the answer to it are recorded once: on the per-tick topics
 a message with the stamp of the one before it is not written again.
+
+The recorder tells the graph how far it has written (`recorder/progress`,
+builtin_interfaces/Time): the last stamp written of every per-tick topic it has seen, once
+every PROGRESS_EVERY per-tick messages and, if it moved since, on a PROGRESS_PERIOD wall
+timer. A lockstep or paced plant holds its step while it is too far ahead of that
+(`sim.ticker`), so that the publishers' history never drops a tick the bag has not got.
 """
 
 import collections
 import pathlib
 import signal
+import struct
 import sys
 import time
 
@@ -33,6 +40,7 @@ from bike_lean_ros.core import topics
 from bike_lean_ros.model.parameters import ParameterError
 from bike_lean_ros.ros import declarations, node_parameters, runtime
 from bike_lean_ros.ros.replay import message_class
+from builtin_interfaces.msg import Time
 from rclpy.clock import Clock as SteadyClock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -63,6 +71,8 @@ QUIET = 0.3    # [s wall] without a message after SIGINT / SIGTERM: everything i
 DRAIN = 10.0   # [s wall] at most between SIGINT / SIGTERM and closing the bag (a recorder
 #                behind a fast lockstep run on a busy machine takes seconds to catch up)
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+PROGRESS_EVERY = 16     # per-tick messages written between two progress messages (3 ticks)
+PROGRESS_PERIOD = 0.02  # [s wall] a progress that moved goes out at least this often
 
 # Bags still open, closed by main()'s finally whatever happened to the node.
 _OPEN = []
@@ -87,6 +97,12 @@ def canonical_cdr(raw, msgtype, typestore=TYPESTORE):
     except Exception as error:   # struct.error, UnicodeDecodeError, SerdeError, ...
         raise ValueError(f'cannot parse {msgtype}: {error}') from None
     return bytes(typestore.serialize_cdr(message, msgtype, little_endian=little))
+
+
+def stamp_nanoseconds(data):
+    """Return the stamp [ns] of a per-tick message's plain CDR bytes (its first field)."""
+    seconds, nanoseconds = struct.unpack('<iI' if data[1] == 1 else '>iI', data[STAMP_BYTES])
+    return seconds * 1_000_000_000 + nanoseconds
 
 
 def _time(duration):
@@ -172,6 +188,11 @@ class RecorderNode(Node):
         self.all_seen = None
         self.last_message = time.monotonic()
         self.stop_requested = None
+        # First, so that whoever discovers the recorder's subscriptions finds it too.
+        self.progress_pub = self.create_publisher(Time, topics.PROGRESS,
+                                                  topics.BY_NAME[topics.PROGRESS].depth)
+        self.written = {}              # per-tick topic -> last stamp [ns] written
+        self.progress = (None, 0)      # (stamp [ns] published last, written since)
         for topic, cls, _ in TOPICS:
             if topic not in GATED or not self.wait_for:
                 self._subscribe(topic, cls)
@@ -183,6 +204,7 @@ class RecorderNode(Node):
         signal.signal(signal.SIGINT, self.on_signal)
         signal.signal(signal.SIGTERM, self.on_signal)
         self.create_timer(0.1, self.stop_when_drained, clock=steady)
+        self.create_timer(PROGRESS_PERIOD, self.publish_progress, clock=steady)
         self.get_logger().info(f'recording {len(TOPICS)} topics into {path} ({storage})')
 
     def _subscribe(self, topic, cls):
@@ -246,6 +268,7 @@ class RecorderNode(Node):
                 self.duplicates += 1      # a re-sent tick: in the bag once
                 return
             recent.append(stamp)
+            self.written[topic] = stamp_nanoseconds(data)
         now = self.get_clock().now().nanoseconds
         if topic == 'clock':
             message = TYPESTORE.deserialize_cdr(data, msgtype)
@@ -261,6 +284,21 @@ class RecorderNode(Node):
         elif now < self.first_clock:
             now = self.first_clock   # the node's clock has not taken the first /clock yet
         self._write(topic, now, data)
+        if topic in STAMPED_PER_TICK:
+            published, since = self.progress
+            self.progress = (published, since + 1)
+            if since + 1 >= PROGRESS_EVERY:
+                self.publish_progress()
+
+    def publish_progress(self):
+        """Publish the last stamp written of every per-tick topic seen, if it moved."""
+        if not self.written:
+            return
+        stamp = min(self.written.values())
+        if stamp != self.progress[0]:
+            self.progress_pub.publish(Time(sec=stamp // 1_000_000_000,
+                                           nanosec=stamp % 1_000_000_000))
+        self.progress = (stamp, 0)
 
     def _write(self, topic, timestamp, data):
         name = self.topic_names[topic]
