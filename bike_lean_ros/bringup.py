@@ -365,10 +365,24 @@ def follow(graph, args, stop, start):
     return 0
 
 
+def recording_note(path, plant, one_line):
+    """Return what the closed bag lacks of the plant's ticks, for the summary."""
+    from bike_lean_ros.analysis import bags
+    started = not plant.message.startswith(('waiting', 'starting'))
+    try:
+        lost = bags.lost_text(bags.lost_ticks(path, plant.ticks + 1 if started else 0))
+    except bags.BagError as error:
+        lost = str(error)
+    if one_line:
+        return f', recorded ticks lost {lost}'
+    return f'\n  recorded ticks lost {lost:>10}  (of clock, joint_states, odom, in {path})'
+
+
 def main(argv=None):
     """Run the graph; returns the exit status."""
     blas.single_threaded()   # before the nodes load numpy
-    from bike_lean_ros.ros.runtime import StopFlag
+    from bike_lean_ros.ros.runtime import StopFlag, use_dds_profile
+    use_dds_profile()        # before any participant, here or in the children
     stop = StopFlag()      # from here on a signal only asks the loops to stop
     start = time.monotonic()
     args = build_parser().parse_args(argv)
@@ -397,6 +411,8 @@ def main(argv=None):
         report = monitor and (monitor.summary_line if args.summary_line else monitor.summary)
         summary = report(time.monotonic() - start) if monitor else None
         graph.stop()
+    if summary and args.record:
+        summary += recording_note(args.record, monitor.plant, args.summary_line)
     if summary:
         print(summary)
     if status == 0 and args.fail_on_fall and monitor.fell() is not None:

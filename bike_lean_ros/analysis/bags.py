@@ -132,6 +132,37 @@ def gaps(recording, period_ns):
     return missing
 
 
+def lost_ticks(path, ticks):
+    """
+    Return {topic: messages missing} of the plant's per-tick topics in the bag at `path`.
+
+    From the bag's metadata (no message is read): each of PER_TICK_TOPICS should hold
+    `ticks` messages (tick 0 to the plant's last, each once), or as many as the fullest of
+    them (the plant may have ticked on after its last report). BagError if unreadable.
+    """
+    from rosbags.rosbag2 import Reader
+    try:
+        with Reader(pathlib.Path(path)) as reader:
+            counts = dict.fromkeys(PER_TICK_TOPICS, 0)
+            for connection in reader.connections:
+                name = base_name(connection.topic)
+                if name in counts:
+                    counts[name] += connection.msgcount
+    except Exception as error:   # rosbags, mcap, yaml: all mean unreadable
+        raise BagError(f'{path}: not a readable bag ({type(error).__name__})') from None
+    expected = max(ticks, *counts.values())
+    return {name: expected - count for name, count in counts.items()}
+
+
+def lost_text(lost):
+    """Return a recording's losses (`lost_ticks`) in words: 'none', or 'N (clock N, ...)'."""
+    missing = {name: n for name, n in lost.items() if n}
+    if not missing:
+        return 'none'
+    return (f'{sum(missing.values())} tick messages ('
+            + ', '.join(f'{name} {n}' for name, n in missing.items()) + ')')
+
+
 def _by_stamp(messages):
     """Return {header stamp ns: message}, the last of each stamp (re-sends are copies)."""
     return {nanoseconds(m.header.stamp): m for _, m in messages}
