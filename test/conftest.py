@@ -12,7 +12,6 @@ import json
 import os
 import pathlib
 import signal
-import sys
 
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
@@ -66,14 +65,30 @@ def _no_ros_unless_graph(request, monkeypatch, tmp_path_factory):
     monkeypatch.setenv('BIKE_LEAN_TEST_NO_ROS', str(log))
     monkeypatch.setenv('PYTHONPATH', os.pathsep.join(
         [str(NO_ROS)] + [p for p in [os.environ.get('PYTHONPATH')] if p]))
-    if 'rclpy.context' in sys.modules:
-        def refuse(*args, **kwargs):
-            raise RuntimeError('rclpy.init in a test not marked graph (test/conftest.py)')
-        monkeypatch.setattr(sys.modules['rclpy.context'].Context, 'init', refuse)
+    import rclpy.context        # in this process too (the import starts nothing)
+
+    def refuse(*args, **kwargs):
+        raise RuntimeError('rclpy.init in a test not marked graph (test/conftest.py)')
+    monkeypatch.setattr(rclpy.context.Context, 'init', refuse)
     yield
     started = (log.read_text() if log.exists() else '')[len(before):]
     if started:
         pytest.fail(f'a test not marked graph started ROS processes: {started.strip()}')
+
+
+@pytest.fixture(scope='session')
+def derivation():
+    """Return codegen.generate_eom.derive()'s result, derived once per session (~20 s)."""
+    from bike_lean_ros.codegen import generate_eom
+    return generate_eom.derive()
+
+
+@pytest.fixture
+def derived(derivation, monkeypatch):
+    """Make generate_eom.derive() return the session's derivation (for the bench's use)."""
+    from bike_lean_ros.codegen import generate_eom
+    monkeypatch.setattr(generate_eom, 'derive', lambda: derivation)
+    return derivation
 
 
 @pytest.fixture(scope='session')

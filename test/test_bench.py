@@ -23,7 +23,7 @@ SIZES = {'calls': 20, 'repeats': 1, 'schedule': True, 'paper_duration': 0.2,
 GRID = {'rates': (100.0, 200.0), 'durations': (0.1, 0.2)}
 
 
-def test_ros_free_items_give_every_row_with_positive_finite_figures(tmp_path):
+def test_ros_free_items_give_every_row_with_positive_finite_figures(tmp_path, derived):
     model, settings, parameters = common.setup()
     rows, raw = report.ros_free_rows(model, settings, parameters, SIZES, GRID)
 
@@ -58,7 +58,7 @@ def test_cli_startup_row_times_help_against_importing_rclpy():
     assert math.isfinite(r.ratio) and r.ratio > 0
 
 
-def test_lambdified_reference_evaluates_the_same_terms():
+def test_lambdified_reference_evaluates_the_same_terms(derived):
     model, _, _ = common.setup()
     reference, derive_seconds, lambdify_seconds = micro.lambdified_terms()
     state = micro.sample_state(model)
@@ -97,6 +97,7 @@ def _children():
 
 
 @pytest.mark.graph
+@pytest.mark.slow
 def test_graph_items_give_every_row_and_leave_no_process(tmp_path, monkeypatch):
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domains.of_this_test()))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')

@@ -7,13 +7,18 @@ import sys
 from conftest import ROOT
 
 
-def test_generator_reproduces_the_committed_module(tmp_path):
-    output = tmp_path / '_generated_eom.py'
-    env = dict(os.environ, PYTHONHASHSEED='0')
-    subprocess.run([sys.executable, '-m', 'bike_lean_ros.codegen.generate_eom', '--output',
-                    str(output)], check=True, cwd=ROOT, env=env, capture_output=True)
+def test_generator_reproduces_the_committed_module(tmp_path, request):
     committed = ROOT / 'bike_lean_ros' / 'model' / '_generated_eom.py'
-    assert output.read_text() == committed.read_text()
+    if os.environ.get('PYTHONHASHSEED') == '0':     # scripts/test: as the generator runs
+        from bike_lean_ros.codegen import generate_eom
+        text = generate_eom.generate(request.getfixturevalue('derivation'))
+    else:     # sympy's printing order may follow the hash seed: the generator fixes it
+        output = tmp_path / '_generated_eom.py'
+        subprocess.run([sys.executable, '-m', 'bike_lean_ros.codegen.generate_eom',
+                        '--output', str(output)], check=True, cwd=ROOT,
+                       env=dict(os.environ, PYTHONHASHSEED='0'), capture_output=True)
+        text = output.read_text()
+    assert text == committed.read_text()
 
 
 def test_generated_module_is_marked_generated():

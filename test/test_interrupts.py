@@ -76,7 +76,7 @@ def test_ctrl_c_during_simulate_keeps_the_rows_and_exits_130(tmp_path):
 
 @pytest.mark.parametrize('args, ready', [
     (['simulate', '--controller', 'lqr', '--duration', 3600], None),
-    (['bench', '--quick'], 'bench:'),
+    pytest.param(['bench', '--quick'], 'bench:', marks=pytest.mark.graph),   # ROS runs
     (['figures', '--out', '{tmp}/figures'], None),
     (['simulate', '--duration', 1000, '--dt', 0.001], None),
 ])
@@ -137,6 +137,7 @@ def test_an_import_error_of_its_own_is_an_internal_error(monkeypatch, capsys):
     assert capsys.readouterr().err.startswith('bike-lean: internal error: ImportError: no module')
 
 
+@pytest.mark.graph      # replay starts rclpy
 def test_ctrl_c_during_replay_exits_130_in_one_line(tmp_path):
     from rosbags.typesys import get_typestore, Stores
     float64 = get_typestore(Stores.ROS2_JAZZY).types['std_msgs/msg/Float64']

@@ -25,8 +25,10 @@ def test_split_rear_body_adds_up_to_the_benchmark_body_b(parameters, whipple):
 
 def test_table2_inertias_are_consistent_with_the_printed_values(parameters):
     """
-    A consistency check: the exact rule that splits the benchmark body was chosen to round
-    to Table 2's (decoded) printed inertias; this keeps the two in agreement.
+    A consistency check, not a validation against independent digits.
+
+    The exact rule that splits the benchmark body was chosen to round to Table 2's
+    (decoded) printed inertias; this keeps the two in agreement.
     """
     table2 = reference('peterson_hubbard_2008.json')['table2_extended_parameters']
     for body, key in (('BF', 'frame_with_rider_legs_BF'), ('BR', 'rider_upper_body_BR')):

@@ -47,6 +47,7 @@ def rss_kb(pid):
     return psutil.Process(pid).memory_info().rss // 1024
 
 
+@pytest.mark.slow
 def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
     recorder = PlantRecorder(graph)
     bag = tmp_path / 'soak_bag'

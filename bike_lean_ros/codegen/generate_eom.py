@@ -277,11 +277,11 @@ def _emit_function(name, args, doc, matrices, shapes_comment, nonzero_name=None)
     return '\n'.join(lines), positions
 
 
-def generate():
-    """Return the source text of the generated module."""
+def generate(model=None):
+    """Return the source text of the generated module (of `derive()`'s result `model`)."""
     import sympy as sm
 
-    model = derive()
+    model = derive() if model is None else model
     config = ('lean', 'pitch', 'steer', 'rider_lean')
     rates = tuple(name + '_d' for name in COORDINATES)
     # The yaw enters only through the contact velocity (dx/dt, dy/dt in N seen in A).
