@@ -35,7 +35,7 @@ from bike_lean_ros.core import blas, limits, names, paths
 from bike_lean_ros.core.children import die_with_parent
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL
 from bike_lean_ros.model.parameters import ParameterError, read_yaml, ros_parameters
-from bike_lean_ros.ros import path_run
+from bike_lean_ros.ros import path_run, view_run
 
 NODES = ('plant', 'controller', 'reference')
 LINGER = 0.3   # [s wall] after the last tick is complete, before the graph stops
@@ -230,6 +230,7 @@ def build_parser():
                         help="the fleet's bicycles: scenario and initial state of each "
                         '(YAML, e.g. config/fleets/three.yaml)')
     parser.add_argument('--summary-line', action='store_true', help=argparse.SUPPRESS)
+    view_run.add_arguments(parser)
     return parser
 
 
@@ -330,7 +331,8 @@ class Graph:
             # subscriptions: its own and its use_sim_time's.
             references = not args.path and (not args.no_reference or args.mode == 'lockstep')
             clocks = (1 if references else 0) + (2 if args.record else 0)
-            subscribers = 1 + bool(args.record) + (not args.no_markers)
+            subscribers = (1 + bool(args.record) + (not args.no_markers)
+                           + view_run.subscribers(args))
             extra = ['-p', f'start_subscribers:={subscribers}',
                      '-p', f'start_clock_subscribers:={clocks}']
             if args.path:
@@ -462,12 +464,13 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
         params_dir = check_arguments(args)
+        view = view_run.start(args, params_dir, graph_arguments(args.namespace))
     except ParameterError as error:
         print(f'bringup: error: {error}', file=sys.stderr)
         return EXIT_BAD_INPUT
     if getattr(args, 'fleet_bicycles', None):
         from bike_lean_ros.ros import fleet
-        return fleet.run(args, params_dir, args.fleet_bicycles, stop)
+        return view_run.hold(view, stop, fleet.run(args, params_dir, args.fleet_bicycles, stop))
     graph = Graph(args, params_dir)
     status = 0
     try:
@@ -476,7 +479,7 @@ def main(argv=None):
             graph.start()
         except (ParameterError, *runtime.rcl_errors()) as error:
             print(f'bringup: error: {runtime.ros_error_line(error)}', file=sys.stderr)
-            return EXIT_BAD_INPUT
+            return view_run.hold(view, stop, EXIT_BAD_INPUT)
         status = follow(graph, args, stop, start)
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -488,8 +491,8 @@ def main(argv=None):
     if summary:
         print(summary)
     if status == 0 and args.fail_on_fall and monitor.fell() is not None:
-        return EXIT_FELL
-    return status
+        status = EXIT_FELL
+    return view_run.hold(view, stop, status)
 
 
 if __name__ == '__main__':

@@ -172,7 +172,7 @@ def _add_ros_commands(command):
 
 
 def _add_bag_commands(command):
-    """Add plot and compare (of bags)."""
+    """Add plot, compare and view (of bags)."""
     with_params = command.with_params
     bag_params = 'bicycle parameter file, for the rear wheel radius of the speed references'
     p = with_params(command('plot', 'bike_lean_ros.analysis.plots:cmd_plot',
@@ -185,6 +185,15 @@ def _add_bag_commands(command):
                             'bag'), bag_params)
     p.add_argument('bags', nargs='+', help='rosbag2 bag directories')
     p.add_argument('--out', default='', help='also write overlay PNGs into this directory')
+    p = with_params(command('view', 'bike_lean_ros.analysis.view_bag:cmd_view',
+                            "the live view's 3D bicycle and plots of a bag, in a browser "
+                            '(Rerun web viewer; needs the view extra)'), 'bicycle parameter file')
+    p.add_argument('bag', help="rosbag2 bag directory, or a fleet's --record directory")
+    p.add_argument('--view-port', default='0', metavar='PORT',
+                   help='port of the web viewer (default 0: a free one)')
+    p.add_argument('--view-host', default='127.0.0.1', metavar='HOST',
+                   help='address to listen on (default 127.0.0.1: this machine only; '
+                   '0.0.0.0 shows the run to every host that reaches this one)')
 
 
 def _add_scale_commands(command):

@@ -102,7 +102,12 @@ def read_csv(path):
 def read_bag(path, model):
     """Return the run of a bag in model signs: odom, joint_states and torque_cmd by stamp."""
     from bike_lean_ros.analysis import bags
-    recording = bags.read(path)
+    return bag_states(bags.read(path), model, path)[0]
+
+
+def bag_states(recording, model, path):
+    """Return (the states of `read_bag`, `bags.curves`) of a bag's recording."""
+    from bike_lean_ros.analysis import bags
     radius = model.parameters['rR']
     run = bags.curves(recording, radius)
     if len(run['time']) < 2:
@@ -121,7 +126,7 @@ def read_bag(path, model):
     # The torque applied over the step that ended at each stamp (joint_states' effort).
     out['rider_lean_torque'] = run['effort_rider_lean']
     out['rear_wheel_torque'] = run['effort_rear_wheel']
-    return out
+    return out, run
 
 
 def load(path, model):

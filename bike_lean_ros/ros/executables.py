@@ -24,6 +24,7 @@ EXECUTABLES = {
     'path_follower': 'bike_lean_ros.ros.nodes.path_follower:main',
     'recorder': 'bike_lean_ros.ros.nodes.recorder:main',
     'markers': 'bike_lean_ros.ros.nodes.markers:main',
+    'viewer': 'bike_lean_ros.ros.nodes.viewer:main',
     'bringup': 'bike_lean_ros.bringup:main',
 }
 
