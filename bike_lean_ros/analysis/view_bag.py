@@ -71,6 +71,7 @@ def log_run(sink, bike, parameters, states, curves, points):
     from bike_lean_ros.core import names
     every = [layout.S[k] for k in ('x', 'y', 'yaw', 'lean', 'steer', 'rider_lean')]
     frames, plots = visual.MarkerClock(layout.FRAME_RATE), visual.MarkerClock(layout.PLOT_RATE)
+    tracks = visual.MarkerClock(1.0 / layout.TRACK_PERIOD)
     track = visual.GroundTrack()
     stamps = np.round(states['time'] * 1e9).astype(np.int64)
     chosen = [i for i, stamp in enumerate(stamps) if plots.due(int(stamp))]
@@ -88,7 +89,8 @@ def log_run(sink, bike, parameters, states, curves, points):
                 shapes = layout.shapes(parameters, state, states['pitch'][i])
             except (ValueError, ArithmeticError):
                 continue
-            sink.log_frame(bike, states['time'][i], shapes, list(track.points))
+            drawn = track.points if tracks.due(int(stamp)) or i == len(stamps) - 1 else None
+            sink.log_frame(bike, states['time'][i], shapes, drawn)
 
 
 def cmd_view(args):

@@ -25,6 +25,11 @@ APPLICATION = 'bike_lean_ros'
 TIMELINE = 'sim_time'
 FRAME_RATE = 30.0           # [frames per second] of the 3D view, at most (wall time live)
 PLOT_RATE = 100.0           # [Hz of simulated time] of the plots' samples, at most
+# The ground track and the plot samples go out less often than frames: each is one message
+# of many points, and a browser takes a few large messages faster than many small ones.
+TRACK_PERIOD = 0.2          # [s] between two logs of the ground track (wall live; bag: sim)
+TRACK_POINTS = 500          # most points of the logged track (the newest kept whole)
+PLOT_PERIOD = 0.25          # [s wall] between two batches of live plot samples
 GROUND_HALF_SIZE = 40.0     # [m] of the ground plane about the origin
 HEAD_RADIUS = geometry.HEAD
 WHEEL_WIDTH = 0.05          # [m] of a wheel's disc
@@ -108,7 +113,8 @@ def follow_entity(bikes):
 class Shape:
     """
     One drawn part in REP 103: 'disc' and 'cylinder' (centre, quaternion x y z w about the
-    part's own z, radius, length), 'ball' (centre, radius) or 'strip' (points).
+    part's own z, radius, length), 'ball' (centre, radius), 'strip' (points), or the rear
+    contact point (kind 'point', not drawn: the camera follows it).
     """
 
     part: str
@@ -136,9 +142,21 @@ def shapes(parameters, state, pitch):
             out.append(Shape(marker.ns, 'strip', points=marker.points))
     head = geometry.outline(parameters, state, pitch)['head'].mean(axis=0)
     out.append(Shape('head', 'ball', tuple(geometry.to_rep103(head)), radius=HEAD_RADIUS))
+    out.append(Shape('contact', 'point', points=((*contact_point(state), 0.0),)))
     if not all(math.isfinite(v) for s in out for v in (*s.centre, *np.ravel(s.points))):
         raise ValueError('a pose with non-finite coordinates')
     return out
+
+
+def thin_track(points, most=TRACK_POINTS):
+    """Return at most `most` of the track's points: every k-th of the older half, the newest."""
+    points = list(points)
+    if len(points) <= most:
+        return points
+    half = most // 2
+    old, new = points[:-half], points[-half:]
+    step = -(-len(old) // (most - half))
+    return old[::step] + new
 
 
 def contact_point(state):

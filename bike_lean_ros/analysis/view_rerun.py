@@ -340,12 +340,14 @@ class Sink:
                         colors=[series.colour], names=[series.label], widths=[1.5]),
                         static=True)
 
-    def log_frame(self, bike, time_s, shapes, track=()):
-        """Log one frame of a bicycle at simulation time `time_s` [s]."""
+    def log_frame(self, bike, time_s, shapes, track=None):
+        """Log one frame of a bicycle at simulation time `time_s` [s] (and the track)."""
         rr = self.rr
         self.stream.set_time(layout.TIMELINE, duration=float(time_s))
         colour = layout.COLOURS
         for shape in shapes:
+            if shape.kind == 'point':
+                continue
             entity = layout.world_entity(bike, shape.part)
             if shape.kind in ('disc', 'cylinder'):
                 self.log(entity, rr.Cylinders3D(
@@ -359,12 +361,13 @@ class Sink:
             else:
                 self.log(entity, rr.LineStrips3D([shape.points], colors=[colour[shape.part]],
                                                  radii=[layout.STRIP_RADIUS]))
-        x, y, *_ = track[-1] if len(track) else (0.0, 0.0)
+        contact = [s.points[0] for s in shapes if s.part == 'contact']
+        x, y, _ = contact[0] if contact else (0.0, 0.0, 0.0)
         self.log(layout.world_entity(bike, 'follow'), rr.Transform3D(translation=(x, y, 0.0)))
-        if len(track) >= 2:
+        if track is not None and len(track) >= 2:
             self.log(layout.world_entity(bike, 'track'), rr.LineStrips3D(
-                [[(x, y, 0.0) for x, y, *_ in track]], colors=[colour['track']],
-                radii=[layout.TRACK_RADIUS]))
+                [[(x, y, 0.0) for x, y, *_ in layout.thin_track(track)]],
+                colors=[colour['track']], radii=[layout.TRACK_RADIUS]))
 
     def log_path(self, bike, points):
         """Log a path to follow (REP 103 (x, y) points), static."""

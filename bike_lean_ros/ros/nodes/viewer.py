@@ -19,6 +19,7 @@ zero. A Rerun server that exits stops the node with one error line (exit 1).
 import collections
 import math
 import sys
+import time
 
 from bike_lean_ros.analysis import view_layout as layout
 from bike_lean_ros.analysis import view_rerun
@@ -120,6 +121,7 @@ class ViewerNode(Node):
         self.sink = view_rerun.Sink(self.server.grpc_url, [b.name for b in self.bicycles])
         for namespace, bicycle in zip(namespaces, self.bicycles):
             self.subscribe(namespace.rstrip('/') + '/' if namespace else '', bicycle)
+        self.next_track = self.next_plots = time.monotonic()
         self.create_timer(1.0 / layout.FRAME_RATE, self.draw,
                           clock=SteadyClock(clock_type=ClockType.STEADY_TIME))
         print(f'viewer: open {self.server.url}', flush=True)
@@ -183,6 +185,13 @@ class ViewerNode(Node):
             print(f'viewer: error: {self.server.exit_reason()}', file=sys.stderr)
             self.exit_status = EXIT_FAILURE
             return
+        now = time.monotonic()
+        track = now >= self.next_track
+        plots = now >= self.next_plots
+        if track:
+            self.next_track = now + layout.TRACK_PERIOD
+        if plots:
+            self.next_plots = now + layout.PLOT_PERIOD
         for bike in self.bicycles:
             if bike.latest is not None:
                 time_s, state, pitch = bike.latest
@@ -192,9 +201,10 @@ class ViewerNode(Node):
                 except (ValueError, ArithmeticError) as error:
                     self.warn('pose', f'{bike.name}: state not drawn: {error}')
                 else:
-                    self.sink.log_frame(bike.name, time_s, shapes, list(bike.track.points))
-            times, samples = bike.take_samples()
-            self.sink.log_plots(bike.name, times, samples)
+                    self.sink.log_frame(bike.name, time_s, shapes,
+                                        bike.track.points if track else None)
+            if plots:
+                self.sink.log_plots(bike.name, *bike.take_samples())
 
     def destroy_node(self):
         """Send what was logged, then stop the Rerun server."""
