@@ -65,7 +65,9 @@ setup(
     maintainer_email='maintainers@bike-lean-ros.invalid',
     description='Bicycle with a leaning rider: plant, controller and reference nodes.',
     license='Apache-2.0',
-    extras_require={'test': ['pytest']},
+    # The live view (bringup --view, bike-lean view): tested with requirements-view.txt's pin;
+    # the view code follows the Rerun 0.41 API.
+    extras_require={'test': ['pytest'], 'view': ['rerun-sdk>=0.41,<0.42']},
     entry_points={
         'console_scripts': [
             f'{name} = {target}' for name, target in sorted(CONSOLE_SCRIPTS.items())

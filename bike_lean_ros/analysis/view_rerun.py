@@ -35,8 +35,8 @@ from bike_lean_ros.core.errors import BadInput
 import numpy as np
 
 RERUN_VERSION = '0.41'       # the API this module is written against (requirements-view.txt)
-INSTALL = ("pip install 'bike_lean_ros[view]' (or pip install -r requirements-view.txt; "
-           'bash scripts/main --view installs it into .venv)')
+INSTALL = ("pip install 'bike_lean_ros[view]' (in a checkout: bash scripts/main --view "
+           'installs it into .venv)')
 SERVER_MEMORY = '1GiB'       # what the server keeps for browsers that come late
 START_TIMEOUT = 60.0         # [s wall] for the server to listen
 LOOPBACK = ('127.0.0.1', 'localhost', '::1')
