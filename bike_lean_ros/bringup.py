@@ -331,8 +331,7 @@ class Graph:
             # subscriptions: its own and its use_sim_time's.
             references = not args.path and (not args.no_reference or args.mode == 'lockstep')
             clocks = (1 if references else 0) + (2 if args.record else 0)
-            subscribers = (1 + bool(args.record) + (not args.no_markers)
-                           + view_run.subscribers(args))
+            subscribers = 1 + bool(args.record) + (not args.no_markers)
             extra = ['-p', f'start_subscribers:={subscribers}',
                      '-p', f'start_clock_subscribers:={clocks}']
             if args.path:

@@ -4,10 +4,10 @@
 `start` checks the options (one line, exit 2: no Rerun SDK, a bad `--view-port` or
 `--view-host`, a port in use, a viewer that exits before it listens), starts
 `python -m bike_lean_ros.ros.nodes.viewer` for the graph (or, with `--bicycles`, for every
-bicycle of the fleet), waits for the URL it prints and prints it. The plant of a single graph
-waits for the viewer's subscriptions (`subscribers`), so that the view has the run from its
-first tick; the viewer itself is never waited for again. A viewer that exits during the run
-gives one warning and the run goes on. `hold` keeps the view open after the run (its summary
+bicycle of the fleet), waits for the URL it prints (after its subscriptions are made) and
+prints it, all before any node of the graph starts, so that the viewer is matched by the
+time the plant's first tick goes out. The plant never waits for the viewer: a viewer that
+exits, even before the first tick, gives one warning and the run goes on. `hold` keeps the view open after the run (its summary
 printed) until SIGINT or SIGTERM, then stops the viewer.
 """
 
@@ -39,11 +39,6 @@ def add_arguments(parser):
     parser.add_argument('--view-host', metavar='HOST', default='127.0.0.1',
                         help='address the viewer listens on (default 127.0.0.1: this machine '
                         'only; 0.0.0.0 shows the run to every host that reaches this one)')
-
-
-def subscribers(args):
-    """Return the plant's extra state subscribers: the viewer of a single graph."""
-    return int(bool(getattr(args, 'view', False)) and not getattr(args, 'fleet_bicycles', None))
 
 
 class View:
