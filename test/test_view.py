@@ -7,7 +7,7 @@ import sys
 
 from bike_lean_ros.analysis import view_layout as layout
 from bike_lean_ros.core import names
-from cli_util import command, run, write_bag
+from cli_util import run, write_bag
 from conftest import ROOT
 import domains
 import numpy as np

@@ -89,8 +89,8 @@ def log_run(sink, bike, parameters, states, curves, points):
                 shapes = layout.shapes(parameters, state, states['pitch'][i])
             except (ValueError, ArithmeticError):
                 continue
-            drawn = track.points if tracks.due(int(stamp)) or i == len(stamps) - 1 else None
-            sink.log_frame(bike, states['time'][i], shapes, drawn)
+            sink.log_frame(bike, states['time'][i], shapes, track.points,
+                           tracks.due(int(stamp)) or i == len(stamps) - 1)
 
 
 def cmd_view(args):

@@ -29,6 +29,7 @@ PLOT_RATE = 100.0           # [Hz of simulated time] of the plots' samples, at m
 # of many points, and a browser takes a few large messages faster than many small ones.
 TRACK_PERIOD = 0.2          # [s] between two logs of the ground track (wall live; bag: sim)
 TRACK_POINTS = 500          # most points of the logged track (the newest kept whole)
+TAIL_POINTS = 150           # newest track points sent with every frame (3 m at 0.02 m)
 PLOT_PERIOD = 0.25          # [s wall] between two batches of live plot samples
 GROUND_HALF_SIZE = 40.0     # [m] of the ground plane about the origin
 HEAD_RADIUS = geometry.HEAD
@@ -112,9 +113,11 @@ def follow_entity(bikes):
 @dataclass
 class Shape:
     """
-    One drawn part in REP 103: 'disc' and 'cylinder' (centre, quaternion x y z w about the
-    part's own z, radius, length), 'ball' (centre, radius), 'strip' (points), or the rear
-    contact point (kind 'point', not drawn: the camera follows it).
+    One drawn part of the bicycle in REP 103.
+
+    Kinds: 'disc' and 'cylinder' (centre, quaternion x y z w about the part's own z,
+    radius, length), 'ball' (centre, radius), 'strip' (points), or the rear contact point
+    ('point', not drawn: the camera follows it).
     """
 
     part: str

@@ -233,8 +233,8 @@ class Server:
         return '127.0.0.1' if self.host in ANY_HOST else self.host
 
     def listening(self, port):
-        with contextlib.suppress(OSError), socket.create_connection((self.local_host(), port),
-                                                                     0.5):
+        address = (self.local_host(), port)
+        with contextlib.suppress(OSError), socket.create_connection(address, 0.5):
             return True
         return False
 
@@ -340,8 +340,13 @@ class Sink:
                         colors=[series.colour], names=[series.label], widths=[1.5]),
                         static=True)
 
-    def log_frame(self, bike, time_s, shapes, track=None):
-        """Log one frame of a bicycle at simulation time `time_s` [s] (and the track)."""
+    def log_frame(self, bike, time_s, shapes, track=(), whole_track=True):
+        """
+        Log one frame of a bicycle at simulation time `time_s` [s], and its ground track.
+
+        The newest part of the track goes with every frame, all of it (thinned:
+        `view_layout.thin_track`) if `whole_track`.
+        """
         rr = self.rr
         self.stream.set_time(layout.TIMELINE, duration=float(time_s))
         colour = layout.COLOURS
@@ -364,10 +369,13 @@ class Sink:
         contact = [s.points[0] for s in shapes if s.part == 'contact']
         x, y, _ = contact[0] if contact else (0.0, 0.0, 0.0)
         self.log(layout.world_entity(bike, 'follow'), rr.Transform3D(translation=(x, y, 0.0)))
-        if track is not None and len(track) >= 2:
-            self.log(layout.world_entity(bike, 'track'), rr.LineStrips3D(
-                [[(x, y, 0.0) for x, y, *_ in layout.thin_track(track)]],
-                colors=[colour['track']], radii=[layout.TRACK_RADIUS]))
+        track = list(track)
+        for part, points, due in (('track', layout.thin_track(track), whole_track),
+                                  ('track_tail', track[-layout.TAIL_POINTS:], True)):
+            if due and len(points) >= 2:
+                self.log(layout.world_entity(bike, part), rr.LineStrips3D(
+                    [[(x, y, 0.0) for x, y, *_ in points]], colors=[colour['track']],
+                    radii=[layout.TRACK_RADIUS]))
 
     def log_path(self, bike, points):
         """Log a path to follow (REP 103 (x, y) points), static."""

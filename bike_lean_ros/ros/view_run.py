@@ -7,8 +7,8 @@
 bicycle of the fleet), waits for the URL it prints (after its subscriptions are made) and
 prints it, all before any node of the graph starts, so that the viewer is matched by the
 time the plant's first tick goes out. The plant never waits for the viewer: a viewer that
-exits, even before the first tick, gives one warning and the run goes on. `hold` keeps the view open after the run (its summary
-printed) until SIGINT or SIGTERM, then stops the viewer.
+exits, even before the first tick, gives one warning and the run goes on. `hold` keeps the
+view open after the run (its summary printed) until SIGINT or SIGTERM, then stops the viewer.
 """
 
 import contextlib
@@ -114,7 +114,8 @@ def start(args, params_dir, ros_arguments):
         view_rerun.free_port(args.view_host, port=args.view_port)
     except BadInput as error:
         raise ParameterError(str(error)) from None
-    view = View(subprocess.Popen(viewer_command(args, params_dir, ros_arguments), stdin=subprocess.DEVNULL,
+    command = viewer_command(args, params_dir, ros_arguments)
+    view = View(subprocess.Popen(command, stdin=subprocess.DEVNULL,
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                  start_new_session=True, env=dict(os.environ),
                                  preexec_fn=die_with_parent()))

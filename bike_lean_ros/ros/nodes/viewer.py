@@ -201,8 +201,7 @@ class ViewerNode(Node):
                 except (ValueError, ArithmeticError) as error:
                     self.warn('pose', f'{bike.name}: state not drawn: {error}')
                 else:
-                    self.sink.log_frame(bike.name, time_s, shapes,
-                                        bike.track.points if track else None)
+                    self.sink.log_frame(bike.name, time_s, shapes, bike.track.points, track)
             if plots:
                 self.sink.log_plots(bike.name, *bike.take_samples())
 
