@@ -94,7 +94,7 @@ def test_every_node_module_and_bringup_is_an_executable():
     nodes = {path.stem for path in (ROOT / PACKAGE / 'ros' / 'nodes').glob('*.py')
              if 'runtime.run(' in path.read_text()}
     assert nodes == {'plant', 'controller', 'reference', 'recorder', 'path_follower',
-                     'markers'}
+                     'markers', 'viewer'}
     for name in nodes:
         assert EXECUTABLES[name] == f'{PACKAGE}.ros.nodes.{name}:main'
     assert EXECUTABLES['bringup'] == f'{PACKAGE}.bringup:main'
@@ -122,6 +122,9 @@ def test_console_script_runs_its_command_from_the_prefix(prefix, tmp_path, name,
     assert result.stdout.startswith(usage)
 
 
+OPTIONAL_LIBRARIES = {'rerun': ('rerun-sdk', 'view')}
+
+
 def test_install_requires_and_package_xml_name_every_imported_library(prefix):
     imported = set()
     for path in (ROOT / PACKAGE).rglob('*.py'):
@@ -131,10 +134,16 @@ def test_install_requires_and_package_xml_name_every_imported_library(prefix):
             elif isinstance(node, ast.ImportFrom) and node.level == 0:
                 imported.add(node.module.split('.')[0])
     imported -= set(sys.stdlib_module_names) | {PACKAGE}
+    metadata = next(_site_packages(prefix).glob(f'{PACKAGE}-*.dist-info')) / 'METADATA'
+    # Optional libraries come with an extra (the live view: rerun-sdk, `.[view]`).
+    for module, (pip_name, extra) in OPTIONAL_LIBRARIES.items():
+        assert module in imported, f'OPTIONAL_LIBRARIES names an unused library: {module}'
+        assert re.search(rf'^Requires-Dist: {pip_name}\b.*extra == "{extra}"',
+                         metadata.read_text(), re.M), f'{pip_name} missing from the {extra} extra'
+        imported.discard(module)
     manifest = ET.parse(ROOT / 'package.xml').getroot()
     keys = {e.text for e in manifest if e.tag in ('depend', 'exec_depend')}
     comments = ' '.join(re.findall(r'<!--(.*?)-->', (ROOT / 'package.xml').read_text(), re.S))
-    metadata = next(_site_packages(prefix).glob(f'{PACKAGE}-*.dist-info')) / 'METADATA'
     requires = {re.split(r'[ ;<>=!~]', line.split(':', 1)[1].strip())[0]
                 for line in metadata.read_text().splitlines()
                 if line.startswith('Requires-Dist:') and 'extra ==' not in line}
