@@ -35,7 +35,7 @@ from bike_lean_ros.core.children import die_with_parent
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL, \
     EXIT_STALLED
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import path_run, plant_gate
+from bike_lean_ros.ros import path_run, plant_gate, view_run
 from bike_lean_ros.ros.monitor import DEFAULT_STALL_TIMEOUT, Monitor
 
 NODES = ('plant', 'controller', 'reference')
@@ -134,6 +134,7 @@ def build_parser():
                         help="the fleet's bicycles: scenario and initial state of each "
                         '(YAML, e.g. config/fleets/three.yaml)')
     parser.add_argument('--summary-line', action='store_true', help=argparse.SUPPRESS)
+    view_run.add_arguments(parser)
     return parser
 
 
@@ -307,12 +308,13 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
         args = check_arguments(args)
+        view = view_run.start(args, args.params, graph_arguments(args.namespace))
     except ParameterError as error:
         print(f'bringup: error: {error}', file=sys.stderr)
         return EXIT_BAD_INPUT
     if args.fleet_bicycles:
         from bike_lean_ros.ros import fleet
-        return fleet.run(args, stop)
+        return view_run.hold(view, stop, fleet.run(args, stop))
     graph = Graph(args)
     status = 0
     try:
@@ -321,7 +323,7 @@ def main(argv=None):
             graph.start()
         except (ParameterError, *runtime.rcl_errors()) as error:
             print(f'bringup: error: {runtime.ros_error_line(error)}', file=sys.stderr)
-            return EXIT_BAD_INPUT
+            return view_run.hold(view, stop, EXIT_BAD_INPUT)
         status = follow(graph, args, stop, start)
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -335,10 +337,10 @@ def main(argv=None):
     if summary:
         print(summary)
     if status == 0 and args.fail_on_fall and monitor.fell() is not None:
-        return EXIT_FELL
-    if status == 0 and args.fail_on_stall and monitor.stall_count()[0]:
-        return EXIT_STALLED
-    return status
+        status = EXIT_FELL
+    elif status == 0 and args.fail_on_stall and monitor.stall_count()[0]:
+        status = EXIT_STALLED
+    return view_run.hold(view, stop, status)
 
 
 if __name__ == '__main__':

@@ -42,6 +42,9 @@ class RunDescription:
     fleet: str = ''
     fleet_bicycles: tuple = ()      # the fleet's bicycles (control.fleet), if a fleet
     summary_line: bool = False
+    view: bool = False              # bringup --view (ros/view_run.py checks the rest)
+    view_port: str = '0'
+    view_host: str = '127.0.0.1'
     rate: float = 200.0             # [Hz] the control rate of controller.yaml
 
     @property
