@@ -43,7 +43,7 @@ class RunDescription:
     fleet_bicycles: tuple = ()      # the fleet's bicycles (control.fleet), if a fleet
     summary_line: bool = False
     view: bool = False              # bringup --view (ros/view_run.py checks the rest)
-    view_port: str = '0'
+    view_port: object = '0'         # checked: the port number (0: a free one)
     view_host: str = '127.0.0.1'
     rate: float = 200.0             # [Hz] the control rate of controller.yaml
 
@@ -95,6 +95,8 @@ def describe(args):
         values['record'] = check_record(args.record)
     if args.namespace:
         values['namespace'] = check_namespace(args.namespace)
+    from bike_lean_ros.ros import view_run
+    values.update(view_run.check(args))
     run = RunDescription(**values)
     if args.fleet or args.bicycles is not None:
         run = check_fleet(run, bicycle)

@@ -101,16 +101,25 @@ def viewer_command(args, params_dir, ros_arguments):
             args.executor] + arguments
 
 
-def start(args, params_dir, ros_arguments):
-    """Start the viewer for `bringup --view` and print its URL; None without --view."""
+def check(args):
+    """Check --view's options: return the checked {view_port, view_host} (ParameterError)."""
     if not getattr(args, 'view', False):
-        return None
+        return {}
     try:
         why = view_rerun.available()
         if why:
             raise view_rerun.ViewError(f'--view: {why}')
-        args.view_port = view_rerun.check_port(args.view_port)
-        args.view_host = view_rerun.check_host(args.view_host)
+        return {'view_port': view_rerun.check_port(args.view_port),
+                'view_host': view_rerun.check_host(args.view_host)}
+    except BadInput as error:
+        raise ParameterError(str(error)) from None
+
+
+def start(args, params_dir, ros_arguments):
+    """Start the viewer for `bringup --view` and print its URL; None without --view."""
+    if not args.view:
+        return None
+    try:
         view_rerun.free_port(args.view_host, port=args.view_port)
     except BadInput as error:
         raise ParameterError(str(error)) from None
