@@ -15,7 +15,8 @@ node and exits 0; a node that dies stops the rest and exits 1 naming it; `--fail
 exits 3 if the bicycle fell. `--record PATH` also runs the recorder node in a process of its
 own (a rosbag2 bag at PATH, stopped last so that it keeps all the others sent);
 `--no-reference` leaves the references to another publisher (`bike-lean replay`).
-`--controller MODE` selects the controller's mode; `--path FILE` runs the path_follower in
+`--controller MODE` selects the controller's mode (`external`: no controller node, yours
+answers: docs/your-controller.md); `--path FILE` runs the path_follower in
 place of the reference node (`ros/path_run.py`). The markers node (`markers`,
 visualization_msgs/MarkerArray) always runs in a process of its own, so that its two
 subscriptions per tick stay off the graph's interpreter (`--no-markers`: not at all).
@@ -40,6 +41,8 @@ from bike_lean_ros.ros.monitor import DEFAULT_STALL_TIMEOUT, Monitor
 NODES = ('plant', 'controller', 'reference')
 LINGER = 0.3   # [s wall] after the last tick is complete, before the graph stops
 CHECK_PERIOD = 0.02   # [s wall] how often the run's end, a dead node and progress are looked at
+EXTERNAL_HINT = ('start one beside bringup, e.g. `python examples/pd_lean_controller.py` '
+                 '(docs/your-controller.md)')
 
 
 def node_arguments(node, params_dir, mode, scenario, extra=()):
@@ -107,7 +110,8 @@ def build_parser():
                         'which must not exist')
     parser.add_argument('--controller', metavar='MODE', default='',
                         help='controller mode: lqr, lqi, scheduled, lean_steer or steer '
-                        "(default: controller.yaml's; lean_steer with --path)")
+                        "(default: controller.yaml's; lean_steer with --path); external: "
+                        'no controller node, your own publishes torque_cmd')
     parser.add_argument('--path', metavar='FILE', default='',
                         help='follow this path file (config/paths/*.yaml): the path_follower '
                         'node in place of the reference node, the path published on `path`')
@@ -157,7 +161,8 @@ class Graph:
         args = self.args
         if args.path:
             return ('plant', 'controller', 'path_follower')
-        return tuple(n for n in NODES if not (n == 'reference' and args.no_reference))
+        return tuple(n for n in NODES if not (n == 'reference' and args.no_reference)
+                     and not (n == 'controller' and args.external))
 
     def extra(self, node):
         """Return the arguments that the run gives `node` (the plant's: its own rules)."""
@@ -173,7 +178,8 @@ class Graph:
             return ['-p', f'path:={args.record}', '-p', f'wait_for:={",".join(waits)}']
         if node in ('controller', 'path_follower') and args.path:
             return path_run.node_arguments(node, args)
-        return ['-p', f'mode:={args.controller}'] if args.controller else []
+        return ['-p', f'mode:={args.controller}'] if node == 'controller' and args.controller \
+            else []
 
     def start(self):
         """Start the recorder and the nodes; build the monitor (and the nodes, if here)."""
@@ -195,7 +201,7 @@ class Graph:
             else:
                 self.spawn(node)
         monitor = rclpy.create_node('bringup_monitor', context=self.context)
-        self.monitor = Monitor(monitor, args.stall_timeout)
+        self.monitor = Monitor(monitor, args.stall_timeout, external=args.external)
         self.executor.add_node(monitor)
         if args.path:
             self.path_publisher = path_run.publish_path(monitor, args.path_data)
@@ -262,6 +268,8 @@ def follow(graph, args, stop, start):
         if dead:
             print(f'\nbringup: error: node {dead[0]} exited with status {dead[1]}; '
                   'stopping the graph', file=sys.stderr)
+            if args.external and dead[0] == 'plant' and not monitor.plant.ticks:
+                print(f'bringup: no controller appeared: {EXTERNAL_HINT}', file=sys.stderr)
             return EXIT_FAILURE
         if args.duration is not None and monitor.finished():
             # A little more, so that the last messages reach every subscriber (the
@@ -297,6 +305,9 @@ def main(argv=None):
     if args.fleet_bicycles:
         from bike_lean_ros.ros import fleet
         return fleet.run(args, stop)
+    if args.external:
+        print(f'bringup: --controller external: the plant holds time at 0 until your '
+              f'controller publishes torque_cmd; {EXTERNAL_HINT}', file=sys.stderr, flush=True)
     graph = Graph(args)
     status = 0
     try:

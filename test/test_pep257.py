@@ -7,7 +7,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 # Explicit paths, so that .venv and build/ are never linted.
-PATHS = [str(ROOT / p) for p in ('bike_lean_ros', 'test', 'setup.py')]
+PATHS = [str(ROOT / p) for p in ('bike_lean_ros', 'examples', 'test', 'setup.py')]
 
 
 @pytest.mark.linter

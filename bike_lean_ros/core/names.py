@@ -73,6 +73,9 @@ MODE_INPUTS = {
     'steer': STEER_INPUTS,
 }
 CONTROLLER_MODES = tuple(MODE_INPUTS)
+# bringup --controller external: no controller node; yours publishes torque_cmd
+# (docs/your-controller.md).
+EXTERNAL_CONTROLLER = 'external'
 # The sets of torques a controller drives (and torque_cmd may carry): the paper's two, all
 # three, or the steer mode's.
 INPUT_SETS = tuple(dict.fromkeys(MODE_INPUTS.values()))

@@ -46,7 +46,7 @@ CATALOGUE = (
     Topic('diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 100,
           ('plant', 'controller', 'path_follower'), False,
           "each node's status and figures, once a wall second and at once on a change"),
-    Topic('torque_cmd', 'sensor_msgs/msg/JointState', TICK_DEPTH, ('controller',), True,
+    Topic('torque_cmd', 'sensor_msgs/msg/JointState', TICK_DEPTH, ('controller', 'you'), True,
           'efforts [N m] of rider_lean and rear_wheel (and steer in the modes with the '
           'steer torque), joint signs, stamped with the state it answers'),
     Topic('yaw_rate_ref', 'std_msgs/msg/Float64', 10, ('reference', 'path_follower', 'you'),

@@ -18,13 +18,15 @@ DEFAULT_STALL_TIMEOUT = 2.0   # [s wall] simulation time standing still this lon
 class Monitor:
     """Follows the plant's, the controller's and the follower's reports of one graph."""
 
-    def __init__(self, node, stall_timeout=DEFAULT_STALL_TIMEOUT, clock=time.monotonic):
+    def __init__(self, node, stall_timeout=DEFAULT_STALL_TIMEOUT, clock=time.monotonic,
+                 external=False):
         from diagnostic_msgs.msg import DiagnosticArray
         self.node = node
         self.namespace = node.get_namespace().rstrip('/')
         self.plant = reports.PlantReport(message='starting')
         self.controller = reports.ControllerReport()
         self.follower = None    # the path follower's report (bringup --path)
+        self.external = external   # the controller is the user's: it reports nothing
         self.stall_timeout = stall_timeout
         self.stalls = []        # wall seconds that each stall that ended lasted
         self.stalling = False   # the plant stands still now, past stall_timeout
@@ -55,7 +57,8 @@ class Monitor:
 
     def finished(self):
         """Return whether the last tick was answered and the controller reported on it."""
-        return self.plant.finished and self.controller.last_stamp == self.plant.stamp
+        return self.plant.finished and (self.external
+                                        or self.controller.last_stamp == self.plant.stamp)
 
     def fell(self):
         """Return the fall time [s] the plant reported, or None."""
@@ -95,6 +98,14 @@ class Monitor:
         if p.failure:
             fell += f': {p.failure}'
         stalls, longest = self.stall_count()
+        tracking = [f'  controller          {"external":>10}  (yours: its figures are its own)'
+                    ] if self.external else [
+            f'  final yaw rate      {c.yaw_rate:10.4f} rad/s (reference '
+            f'{c.yaw_rate_ref:.4f}, REP 103: positive turns left)',
+            f'  yaw-rate error      {c.final_yaw_rate_error:10.4f} rad/s '
+            f'final, {c.rms_yaw_rate_error:.4f} rad/s RMS over {c.ticks} ticks',
+            f'  peak torques        {c.peak_rider_lean_torque:10.3f} N m '
+            f'rider lean, {c.peak_rear_wheel_torque:.3f} N m rear wheel']
         return '\n'.join([
             'bike_lean_ros run summary',
             f'  simulated time      {p.time:10.3f} s in {p.ticking:.2f} s wall of ticking '
@@ -102,15 +113,9 @@ class Monitor:
             f'  wall time           {wall:10.2f} s in all (start-up to tick 0 '
             f'{p.startup:.2f} s)',
             f'  fell                {fell}',
-            f'  final speed         {p.speed:10.4f} m/s',
-            f'  final yaw rate      {c.yaw_rate:10.4f} rad/s (reference '
-            f'{c.yaw_rate_ref:.4f}, REP 103: positive turns left)',
-            f'  yaw-rate error      {c.final_yaw_rate_error:10.4f} rad/s '
-            f'final, {c.rms_yaw_rate_error:.4f} rad/s RMS over {c.ticks} ticks',
-            f'  peak torques        {c.peak_rider_lean_torque:10.3f} N m '
-            f'rider lean, {c.peak_rear_wheel_torque:.3f} N m rear wheel',
+            f'  final speed         {p.speed:10.4f} m/s'] + tracking + [
             f'  zero-torque ticks   {p.zero_torque:>10}  (late ticks {p.late}, re-sent '
-            f'states {p.resent}, ignored commands {p.ignored})',
+            f'states {p.resent}, ignored commands {p.ignored}, rejected {p.rejected})',
             f'  stalled             {stalls:>10}  (longest {longest:.1f} s wall)']
             + ([f'  peak steer torque   {c.peak_steer_torque:10.3f} N m']
                if c.peak_steer_torque > 0.0 else [])

@@ -9,7 +9,9 @@ passes the run and never counts another node's subscriptions. ROS-free and light
 imports it before any node.
 """
 
-# The subscriptions each of the run's other nodes holds on the plant's topics.
+# The subscriptions each of the run's other nodes holds on the plant's topics. The
+# controller is bringup's or, with --controller external, yours: one joint_states and odom
+# subscription either way (docs/your-controller.md).
 STATE_SUBSCRIBERS = {'controller': 1, 'recorder': 1, 'markers': 1}   # joint_states and odom
 ODOM_SUBSCRIBERS = {'path_follower': 1}                            # odom alone, besides
 # The recorder follows /clock twice: its own subscription and its use_sim_time's.

@@ -45,6 +45,11 @@ class RunDescription:
     rate: float = 200.0             # [Hz] the control rate of controller.yaml
 
     @property
+    def external(self):
+        """Return whether the controller is the user's own (--controller external)."""
+        return self.controller == names.EXTERNAL_CONTROLLER
+
+    @property
     def references(self):
         """Return whether a node of the graph follows the plant's clock for the references."""
         return not self.path and (not self.no_reference or self.mode == 'lockstep')
@@ -74,10 +79,12 @@ def describe(args):
         values['scenario'] = str(pathlib.Path(args.scenario).resolve())
         if args.duration is None and not args.no_reference:
             values['duration'] = play.duration   # its end, as simulate's (--duration: another)
-    if args.controller and args.controller not in names.CONTROLLER_MODES:
-        raise ParameterError(f'--controller: expected one of '
-                             f'{", ".join(names.CONTROLLER_MODES)}, got '
+    accepted = names.CONTROLLER_MODES + (names.EXTERNAL_CONTROLLER,)
+    if args.controller and args.controller not in accepted:
+        raise ParameterError(f'--controller: expected one of {", ".join(accepted)}, got '
                              f'{args.controller[:200]!r}')
+    if args.controller == names.EXTERNAL_CONTROLLER:
+        check_external(args)
     if args.path:
         from bike_lean_ros.ros import path_run
         values.update(path_run.check(args, rate))
@@ -96,6 +103,15 @@ def describe(args):
     if args.fleet or args.bicycles is not None:
         run = check_fleet(run, bicycle)
     return run
+
+
+def check_external(args):
+    """Refuse what --controller external does not go with (ParameterError)."""
+    for option, given in (('--path', args.path), ('--fleet', args.fleet),
+                          ('--bicycles', args.bicycles is not None)):
+        if given:
+            raise ParameterError(f'--controller external: not with {option} (one graph, '
+                                 'its references from the reference node or from you)')
 
 
 def check_record(record):
