@@ -1,16 +1,14 @@
 """
 The plant node: integrates the nonlinear bicycle; its ticker owns simulation time.
 
-A ROS shell around `sim.Plant` (the step) and `sim.Ticker` (the time rules of lockstep,
-paced and realtime, the start hold, the watchdog, re-sends, pause, reset and the end: see
+A ROS shell around `sim.Plant` (the step) and `sim.Ticker` (the time rules: see
 `sim/ticker.py`): it feeds the ticker the commands from `torque_cmd`, the ticks of its wall
 timer and its services, does what the ticker decides (step, publish) and publishes, with one
-stamp, clock, joint_states and odom. The start gate opens when the controller (a torque_cmd
-publisher) and the subscribers of the run (`start_*`) are matched; after `start_timeout`
-wall seconds of waiting the node gives up (exit 1). Diagnostics (`core.reports.PlantReport`)
-go out once a `diagnostics_period` (wall) and at once when the status changes (the
-diagnostic_updater convention). Services: ~/reset (back to the initial state, time runs on)
-and ~/pause.
+stamp, clock, joint_states and odom; after `start_timeout` wall seconds of waiting for its
+start gate it gives up (exit 1). The protocol of a tick, what the plant waits for and what a
+controller answers: docs/time-modes.md. Diagnostics (`core.reports.PlantReport`) go out once
+a `diagnostics_period` (wall) and at once when the status changes (the diagnostic_updater
+convention). Services: ~/reset (back to the initial state, time runs on) and ~/pause.
 """
 
 import math
