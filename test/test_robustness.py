@@ -2,7 +2,7 @@
 The robustness suite, short versions (the full lengths run in `bike-lean bench --soak`).
 
 Each test counts what it tried and what broke, and prints a line `robustness: ...` that the
-README quotes.
+table of docs/robustness.md describes.
 """
 
 import itertools
