@@ -7,7 +7,8 @@ import re
 import subprocess
 import time
 
-from bike_lean_ros.bench.common import BenchError, BUSY, EXECUTOR_NAMES, LATE, log, PING_COUNT, row
+from bike_lean_ros.bench.common import BenchError, BUSY, EXECUTOR_NAMES, LATE, log, \
+    long_enough, PING_COUNT, row, ShortRun
 from bike_lean_ros.bench.processes import bringup_command, busy_processes, cpu_seconds, \
     helper_command, node_pids, Probe, ros_env, rss_mb, start, stop, tail
 from bike_lean_ros.core import names
@@ -57,21 +58,27 @@ def started_at(log_path):
     return float(match.group(1)) if match else None
 
 
-def _number(values, key, default=math.nan):
-    try:
-        return float(values.get(key, default))
-    except (TypeError, ValueError):
-        return default
-
-
 def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node=False,
               rate=200.0, sample=0.5):
     """
     Run one bringup to its end with a probe on its diagnostics (and /clock); return figures.
 
-    The window of the per-tick and CPU figures runs from the plant's first status after its
-    start (tick 0, sent at once on the change from waiting) to its 'finished' status (the
-    last tick answered), both seen at the probe; RSS is sampled every `sample` s wall.
+    A run that ended before the probe saw a status after its start (or a realtime run's
+    ticks) is run again, longer (common.long_enough); `duration` in the figures is the run's.
+    """
+    return long_enough(name, duration, lambda duration, attempt: _run_graph_once(
+        tmp, f'{name}_{attempt}' if attempt else name, mode, duration, extra, busy, clock,
+        per_node, rate, sample))
+
+
+def _run_graph_once(tmp, name, mode, duration, extra, busy, clock, per_node, rate, sample):
+    """
+    One run of run_graph.
+
+    The window of the per-tick and CPU figures runs from the plant's start (its log line
+    'started: publishing tick 0', tick 0 at simulated time 0, read from the run's own
+    output) to its 'finished' status (the last tick answered) as the probe saw it; CPU is
+    sampled all along and interpolated at the start; RSS is sampled every `sample` s wall.
     """
     probe = Probe(f'bench_{name}')
     probe.follow_diagnostics()
@@ -82,14 +89,12 @@ def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node
     log_path = tmp / f'{name}.log'
     window, pids = {}, {}
 
-    def on_plant(now, values):
-        if values['message'].startswith('waiting') or 'end' in window:
+    def on_plant(now, report):
+        if report.message.startswith('waiting') or 'end' in window:
             return
-        seen = (now, _number(values, 'time [s]'), {n: cpu_seconds(p) for n, p in pids.items()})
-        window.setdefault('start', seen)
-        window['last'] = seen
-        if values.get('finished') == 'true':
-            window['end'] = seen
+        window['last'] = (now, report.time, {n: cpu_seconds(p) for n, p in pids.items()})
+        if report.finished:
+            window['end'] = window['last']
     probe.on_plant = on_plant
     with busy_processes(busy):
         wall_start = time.time()
@@ -98,20 +103,28 @@ def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node
         try:
             if per_node:
                 pids.update(node_pids(process))
-            wall, exited, rss = _watch(process, probe, pids, name, log_path,
-                                       120.0 + 20.0 * duration, sample)
+            wall, exited, rss, cpu = _watch(process, probe, pids, name, log_path,
+                                            120.0 + 20.0 * duration, sample)
         finally:
             stop(process, [p for n, p in pids.items() if n != 'bringup'])
             probe.close()
     if process.returncode != 0:
         raise BenchError(f'{name}: bringup exited {process.returncode}:\n{tail(log_path)}')
-    if 'start' not in window or window['last'] is window['start']:
-        raise BenchError(f'{name}: the probe saw no plant status after the start '
-                         f'({len(probe.plant)} plant statuses)')
     started = started_at(log_path)
+    if started is None:
+        raise BenchError(f"{name}: no 'started: publishing tick 0' in the log:\n"
+                         f'{tail(log_path)}')
+    # The log's stamps are the system clock's; the probe's, perf_counter's.
+    begin = started - time.time() + time.perf_counter()
+    if 'last' not in window or not window['last'][1] > 0.0:
+        raise ShortRun(f'the probe saw no plant status after the start ({len(probe.plant)} '
+                       'plant statuses): its subscription came after the run')
+    if clock and len([a for a in probe.arrivals if a[1] > 0]) < 10:
+        raise ShortRun(f'the probe saw {len(probe.arrivals)} ticks on /clock only')
+    window['start'] = (begin, 0.0, {n: _interpolate(cpu[n], begin) for n in pids})
     figures = _window_figures(window, probe, pids, rate)
     figures.update({
-        'wall_total_s': wall, 'startup_s': (started - wall_start) if started else math.nan,
+        'wall_total_s': wall, 'startup_s': started - wall_start,
         'shutdown_s': exited - window['end'][0], 'rss_mb': rss, 'processes': sorted(pids),
         'busy': busy, 'mode': mode, 'duration': duration})
     if clock:
@@ -119,17 +132,37 @@ def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node
     return figures
 
 
+CPU_SAMPLE = 0.05     # [s wall] between CPU samples (the window's start is interpolated)
+
+
+def _interpolate(samples, at):
+    """Return the CPU seconds at perf_counter `at` from (perf_counter, seconds) samples."""
+    times, values = zip(*samples)
+    return float(np.interp(at, times, values))
+
+
 def _watch(process, probe, pids, name, log_path, timeout, sample):
-    """Spin the probe until bringup exits; return its wall time, exit time and peak RSS."""
+    """
+    Spin the probe until bringup exits; sample CPU and RSS.
+
+    Returns its wall time, exit time, peak RSS and the CPU samples (per process:
+    (perf_counter, seconds)).
+    """
     perf_start = time.perf_counter()
     deadline = time.monotonic() + timeout
-    next_sample = 0.0
-    rss = {}
+    next_sample = next_cpu = 0.0
+    rss, cpu = {}, {n: [] for n in pids}
     while process.poll() is None:
         if time.monotonic() > deadline:
             raise BenchError(f'{name}: bringup did not finish:\n{tail(log_path)}')
         probe.spin(0.02)
         now = time.monotonic()
+        if now >= next_cpu:
+            for n, p in pids.items():
+                value = cpu_seconds(p)
+                if math.isfinite(value):
+                    cpu[n].append((time.perf_counter(), value))
+            next_cpu = now + CPU_SAMPLE
         if now >= next_sample:
             for n, p in pids.items():
                 value = rss_mb(p)
@@ -140,18 +173,18 @@ def _watch(process, probe, pids, name, log_path, timeout, sample):
     exited = time.perf_counter()
     for _ in range(10):      # what is still on its way to the probe
         probe.spin(0.02)
-    return wall, exited, rss
+    return wall, exited, rss, cpu
 
 
 def _window_figures(window, probe, pids, rate):
     """Return the figures of the window from the plant's first status to its last tick."""
-    # The finished status can be lost with the graph that stops at once when it sees it:
-    # then the window ends at the last status seen (at most diagnostics_period before).
+    # The finished status can be lost with the graph that stops soon after it: then the
+    # window ends at the last status seen (at most diagnostics_period before).
     end_seen = 'end' in window
     window.setdefault('end', window['last'])
     (t0, s0, cpu0), (t1, s1, cpu1) = window['start'], window['end']
     last = probe.plant[-1][1]
-    factors = [_number(v, 'achieved real time factor') for t, v in probe.plant
+    factors = [report.achieved_factor for t, report in probe.plant
                if t0 < t <= t1]
     ticks = round((s1 - s0) * 1e9 / round(1e9 / rate))
     return {
@@ -159,10 +192,8 @@ def _window_figures(window, probe, pids, rate):
         'per_tick_s': (t1 - t0) / ticks if ticks else math.nan,
         'factor': (s1 - s0) / (t1 - t0) if t1 > t0 else math.nan,
         'reported_factors': factors,
-        'late_ticks': int(_number(last, 'late ticks', 0)),
-        'zero_torque_ticks': int(_number(last, 'zero-torque ticks', 0)),
-        'resent_states': int(_number(last, 're-sent states', 0)),
-        'fell': bool(last.get('fall_time [s]')), 'final_ticks': int(_number(last, 'ticks', 0)),
+        'late_ticks': last.late, 'zero_torque_ticks': last.zero_torque,
+        'resent_states': last.resent, 'fell': last.fallen, 'final_ticks': last.ticks,
         'cpu_s': {n: cpu1[n] - cpu0[n] for n in pids},
         'cpu_per_simulated_s': {n: (cpu1[n] - cpu0[n]) / (s1 - s0) if s1 > s0 else math.nan
                                 for n in pids},
@@ -205,8 +236,8 @@ def bench_lockstep(tmp, sizes, rate):
         rows.append(row('4', f'lockstep tick: wall time per control tick ({run["duration"]:g} s'
                         f' at {rate:g} Hz, {label})', run['per_tick_s'] * 1e3, 'ms',
                         'bare EventsExecutor JointState round trip (above)', floor * 1e3,
-                        note=f'{run["ticks"]} ticks between the first plant status after the '
-                        f'start and the finished one, at a probe; {run["resent_states"]} '
+                        note=f'{run["ticks"]} ticks from the plant start (its log line) to '
+                        f'its finished status at a probe; {run["resent_states"]} '
                         f're-sent states{target}'))
     for name, limit in (('lockstep_events_one', 3.0), ('lockstep_events_one_long', 8.0)):
         run = runs[name]
@@ -303,8 +334,8 @@ def bench_timing(tmp, sizes, rate):
         rows.append(row('5', f'paced {rate:g} Hz, {run["duration"]:g} s ({beside}): achieved '
                         'real time factor', run['factor'], 'x real time',
                         'real_time_factor asked for', 1.0,
-                        note=f"simulated / wall time between the plant's first status after the "
-                        f'start and its finished one; the plant reported '
+                        note="simulated / wall time from the plant's start (its log line) to "
+                        f'its finished status at a probe; the plant reported '
                         f'{min(reported, default=math.nan):.3f}..'
                         f'{max(reported, default=math.nan):.3f} per second; falls '
                         f'{int(run["fell"])}, zero-torque ticks {run["zero_torque_ticks"]}, '
