@@ -11,7 +11,6 @@ process group at the end. The links between the pages are checked too.
 """
 
 import os
-import pathlib
 import re
 import signal
 import subprocess

@@ -135,6 +135,7 @@ def test_the_pd_example_rides_upright_from_a_lean_in_the_graph(graph, tmp_path):
     assert abs(lean) < 2e-3, lean       # from 0.05 rad
 
 
+@pytest.mark.graph
 def test_external_without_a_controller_names_what_the_plant_waits_for(tmp_path):
     params = tmp_path / 'params'
     shutil.copytree(ROOT / 'config', params)
