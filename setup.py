@@ -35,7 +35,8 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', sorted(glob('config/*.yaml'))),
+        ('share/' + package_name + '/config',
+         sorted(glob('config/*.yaml')) + ['config/fastdds.xml']),
         ('share/' + package_name + '/config/scenarios',
          sorted(glob('config/scenarios/*.yaml'))),
         ('share/' + package_name + '/config/paths', sorted(glob('config/paths/*.yaml'))),
@@ -65,7 +66,9 @@ setup(
     maintainer_email='maintainers@bike-lean-ros.invalid',
     description='Bicycle with a leaning rider: plant, controller and reference nodes.',
     license='Apache-2.0',
-    extras_require={'test': ['pytest']},
+    # The live view (bringup --view, bike-lean view): tested with requirements-view.txt's pin;
+    # the view code follows the Rerun 0.41 API.
+    extras_require={'test': ['pytest'], 'view': ['rerun-sdk>=0.41,<0.42']},
     entry_points={
         'console_scripts': [
             f'{name} = {target}' for name, target in sorted(CONSOLE_SCRIPTS.items())

@@ -36,7 +36,7 @@ from bike_lean_ros.core.children import die_with_parent
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL, \
     EXIT_STALLED
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import path_run, plant_gate
+from bike_lean_ros.ros import path_run, plant_gate, view_run
 from bike_lean_ros.ros.monitor import DEFAULT_STALL_TIMEOUT, Monitor
 
 NODES = ('plant', 'controller', 'reference')
@@ -138,6 +138,7 @@ def build_parser():
                         help="the fleet's bicycles: scenario and initial state of each "
                         '(YAML, e.g. config/fleets/three.yaml)')
     parser.add_argument('--summary-line', action='store_true', help=argparse.SUPPRESS)
+    view_run.add_arguments(parser)
     return parser
 
 
@@ -292,21 +293,36 @@ def follow(graph, args, stop, start):
     return 0
 
 
+def recording_note(path, plant, one_line):
+    """Return what the closed bag lacks of the plant's ticks, for the summary."""
+    from bike_lean_ros.analysis import bags
+    started = not plant.message.startswith(('waiting', 'starting'))
+    try:
+        lost = bags.lost_text(bags.lost_ticks(path, plant.ticks + 1 if started else 0))
+    except bags.BagError as error:
+        lost = str(error)
+    if one_line:
+        return f', recorded ticks lost {lost}'
+    return f'\n  recorded ticks lost {lost:>10}  (of clock, joint_states, odom, in {path})'
+
+
 def main(argv=None):
     """Run the graph; returns the exit status."""
     blas.single_threaded()   # before the nodes load numpy
-    from bike_lean_ros.ros.runtime import StopFlag
+    from bike_lean_ros.ros.runtime import StopFlag, use_dds_profile
+    use_dds_profile()        # before any participant, here or in the children
     stop = StopFlag()      # from here on a signal only asks the loops to stop
     start = time.monotonic()
     args = build_parser().parse_args(argv)
     try:
         args = check_arguments(args)
+        view = view_run.start(args, args.params, graph_arguments(args.namespace))
     except ParameterError as error:
         print(f'bringup: error: {error}', file=sys.stderr)
         return EXIT_BAD_INPUT
     if args.fleet_bicycles:
         from bike_lean_ros.ros import fleet
-        return fleet.run(args, stop)
+        return view_run.hold(view, stop, fleet.run(args, stop))
     if args.external:
         print(f'bringup: --controller external: the plant holds time at 0 until your '
               f'controller publishes torque_cmd; {EXTERNAL_HINT}', file=sys.stderr, flush=True)
@@ -318,7 +334,7 @@ def main(argv=None):
             graph.start()
         except (ParameterError, *runtime.rcl_errors()) as error:
             print(f'bringup: error: {runtime.ros_error_line(error)}', file=sys.stderr)
-            return EXIT_BAD_INPUT
+            return view_run.hold(view, stop, EXIT_BAD_INPUT)
         status = follow(graph, args, stop, start)
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -327,13 +343,15 @@ def main(argv=None):
         report = monitor and (monitor.summary_line if args.summary_line else monitor.summary)
         summary = report(time.monotonic() - start) if monitor else None
         graph.stop()
+    if summary and args.record:
+        summary += recording_note(args.record, monitor.plant, args.summary_line)
     if summary:
         print(summary)
     if status == 0 and args.fail_on_fall and monitor.fell() is not None:
-        return EXIT_FELL
-    if status == 0 and args.fail_on_stall and monitor.stall_count()[0]:
-        return EXIT_STALLED
-    return status
+        status = EXIT_FELL
+    elif status == 0 and args.fail_on_stall and monitor.stall_count()[0]:
+        status = EXIT_STALLED
+    return view_run.hold(view, stop, status)
 
 
 if __name__ == '__main__':
