@@ -335,3 +335,34 @@ def test_colcon_symlink_install_runs_the_nodes_from_the_workspace_source(tmp_pat
                             cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert result.returncode == 2, result.stderr
     assert 'mR: must be positive' in result.stderr
+
+
+def test_the_installed_commands_run_without_a_ros_set_up(tmp_path):
+    # .venv is what `pip install .` makes of an environment (scripts/_env.sh does it): with
+    # no AMENT_PREFIX_PATH the ROS-free commands find their config, the nodes rclpy's.
+    env = {k: v for k, v in os.environ.items() if k != 'AMENT_PREFIX_PATH'}
+    bin_dir = Path(sys.prefix) / 'bin'
+    result = subprocess.run([str(bin_dir / 'bike-lean'), 'linearize', '--speed', '5', '--json'],
+                            env=env, cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)['speed'] == 5.0
+    out = tmp_path / 'run.csv'
+    result = subprocess.run([str(bin_dir / 'bike-lean'), 'simulate', '--duration', '0.5',
+                             '--output', str(out)], env=env, cwd=tmp_path,
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert len(out.read_text().splitlines()) == 1 + 101
+
+
+@pytest.mark.graph
+def test_an_installed_node_starts_without_a_ros_set_up(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k != 'AMENT_PREFIX_PATH'}
+    env.update(ROS_DOMAIN_ID=str(domains.of_this_test()),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    plant = Path(sys.prefix) / 'lib' / PACKAGE / 'plant'
+    result = subprocess.run([str(plant), '--ros-args', '-p', 'start_timeout:=1.0'], env=env,
+                            cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    # Alone, it waits for a controller, then gives up (exit 1): rclpy came up without one.
+    assert result.returncode == 1, result.stderr
+    assert 'gave up after 1 s waiting for the controller' in result.stderr
+    assert 'Traceback' not in result.stderr
