@@ -1,12 +1,13 @@
 """
-The plant's parameters for a run that bringup describes: its start gate, its path, its end.
+The plant's parameters for a run that bringup describes: its start gate, its start, its end.
 
 The plant holds simulation time at 0 until the controller (a torque_cmd publisher) and the
 subscribers of its state and clock that the run's other nodes need from tick 0 are matched
 (`start_*` parameters; see `ros/nodes/plant.py`). Which they are follows from the run
 (`ros/run_description.RunDescription`); the plant's own rules are here, so that bringup
-passes the run and never counts another node's subscriptions. ROS-free and light: bringup
-imports it before any node.
+passes the run and never counts another node's subscriptions. `missing` and `unmatched`
+check the gate on the plant node (its graph queries, duck-typed). Light and without rclpy:
+bringup imports it before any node.
 """
 
 # The subscriptions each of the run's other nodes holds on the plant's topics. The
@@ -16,6 +17,17 @@ STATE_SUBSCRIBERS = {'controller': 1, 'recorder': 1, 'markers': 1}   # joint_sta
 ODOM_SUBSCRIBERS = {'path_follower': 1}                            # odom alone, besides
 # The recorder follows /clock twice: its own subscription and its use_sim_time's.
 CLOCK_SUBSCRIBERS = {'reference': 1, 'recorder': 2}
+
+
+def initial_values(settings, rear_wheel_radius):
+    """Return the state the plant starts from: its path's start, or its scenario's initial."""
+    if settings['path']:
+        from bike_lean_ros.control import path, path_following
+        return path_following.start_state(path.load(settings['path']), rear_wheel_radius)
+    from bike_lean_ros.control import scenario
+    from bike_lean_ros.core import paths
+    return scenario.load(settings['scenario'] or paths.config_file('scenarios/paper.yaml'),
+                         rear_wheel_radius).initial
 
 
 def members(run):
@@ -55,3 +67,27 @@ def arguments(run):
     for name, value in parameters(run).items():
         arguments += ['-p', f'{name}:={value}']
     return arguments
+
+
+def missing(node, settings):
+    """Return what the plant's start still waits for, in words ('' when nothing)."""
+    found = []
+    if node.count_publishers('torque_cmd') < 1:
+        found.append('the controller (a torque_cmd publisher)')
+    want = settings['start_subscribers']
+    have = min(node.count_subscribers('joint_states'), node.count_subscribers('odom'))
+    if have < want:
+        found.append(f'{want} joint_states and odom subscribers ({have} so far)')
+    want, have = settings['start_odom_subscribers'], node.count_subscribers('odom')
+    if have < want:
+        found.append(f'{want} odom subscribers ({have} so far)')
+    want, have = settings['start_clock_subscribers'], node.count_subscribers('clock')
+    if have < want:
+        found.append(f'{want} clock subscribers ({have} so far)')
+    return ', '.join(found)
+
+
+def unmatched(node, publishers):
+    """Return the topics of (topic, publisher) with a subscriber discovered but not matched."""
+    return [topic for topic, publisher in publishers
+            if publisher.get_subscription_count() < node.count_subscribers(topic)]

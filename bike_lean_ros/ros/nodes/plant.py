@@ -17,11 +17,11 @@ import math
 import time
 
 from bike_lean_ros import sim
-from bike_lean_ros.control import scenario
-from bike_lean_ros.core import conventions, names, paths, reports, topics
+from bike_lean_ros.core import conventions, names, reports, topics
 from bike_lean_ros.core.errors import EXIT_FAILURE
 from bike_lean_ros.model.bicycle import Bicycle
-from bike_lean_ros.ros import declarations, diagnostics, messages, node_parameters, runtime
+from bike_lean_ros.ros import declarations, diagnostics, messages, node_parameters, \
+    plant_gate, runtime
 from bike_lean_ros.sim.loop import advance
 from bike_lean_ros.sim.ticker import Do, Phase, RECORDER_LAG, Ticker
 from builtin_interfaces.msg import Time
@@ -52,18 +52,16 @@ class PlantNode(Node):
         parameters = node_parameters.declare_bicycle_parameters(self)
         self.time_mode = node_parameters.declare_time_mode(self)
         rate = node_parameters.declare_rate(self, 'the plant steps once a control period')
-        self.settings = self._declare_settings()
+        self.settings = node_parameters.declare_settings(self, declarations.PLANT_SETTINGS)
         self.model = Bicycle(parameters)
         self.warn = node_parameters.Warnings(self.get_logger())
-        start = sim.initial_state(self.model, self._initial(parameters))
+        start = plant_gate.initial_values(self.settings, parameters['rR'])
+        start = sim.initial_state(self.model, start)
         self.plant = sim.Plant(self.model, start,
                                lean_limit=self.settings['lean_limit'],
                                rider_lean_limit=self.settings['rider_lean_limit'])
-        self.ticker = Ticker(self.time_mode, rate, end_time=self.settings['end_time'],
-                             real_time_factor=self.settings['real_time_factor'],
-                             watchdog_ticks=self.settings['watchdog_ticks'],
-                             resend_period=self.settings['resend_period'],
-                             start_timeout=self.settings['start_timeout'])
+        self.ticker = Ticker(self.time_mode, rate, **{name: self.settings[name] for name in (
+            'end_time', 'real_time_factor', 'watchdog_ticks', 'resend_period', 'start_timeout')})
         self.fall_reported = False
         self.gate_ready = None           # wall time at which the start had what it waits for
         self.last_diagnostics = (-math.inf, None)   # (wall time, what it said)
@@ -90,20 +88,6 @@ class PlantNode(Node):
         if self.plant.check_start():     # past a limit, or no pitch grounds the front wheel
             self.report_fall()
 
-    def _initial(self, parameters):
-        """Return the initial state values: a path's start, or the scenario's initial state."""
-        if self.settings['path']:
-            from bike_lean_ros.control import path, path_following
-            return path_following.start_state(path.load(self.settings['path']),
-                                              parameters['rR'])
-        return scenario.load(self.settings['scenario']
-                             or paths.config_file('scenarios/paper.yaml'),
-                             parameters['rR']).initial
-
-    def _declare_settings(self):
-        """Declare the plant's settings (declarations.PLANT_SETTINGS) with their ranges."""
-        return node_parameters.declare_settings(self, declarations.PLANT_SETTINGS)
-
     # -- parameters at run time ---------------------------------------------------------------
     def check_parameters(self, parameters):
         """Refuse what a range cannot; rcl refuses read-only, out-of-range and mistyped ones."""
@@ -127,28 +111,7 @@ class PlantNode(Node):
     # -- start ----------------------------------------------------------------------------------
     def waiting_for(self):
         """Return what the start still waits for, in words ('' when nothing)."""
-        missing = []
-        if self.count_publishers('torque_cmd') < 1:
-            missing.append('the controller (a torque_cmd publisher)')
-        want = self.settings['start_subscribers']
-        have = min(self.count_subscribers('joint_states'), self.count_subscribers('odom'))
-        if have < want:
-            missing.append(f'{want} joint_states and odom subscribers ({have} so far)')
-        want, have = self.settings['start_odom_subscribers'], self.count_subscribers('odom')
-        if have < want:
-            missing.append(f'{want} odom subscribers ({have} so far)')
-        want = self.settings['start_clock_subscribers']
-        have = self.count_subscribers('clock')
-        if have < want:
-            missing.append(f'{want} clock subscribers ({have} so far)')
-        return ', '.join(missing)
-
-    def unmatched(self):
-        """Return the topics of which discovery knows a subscriber not yet matched to us."""
-        return [topic for topic, publisher in (('clock', self.clock_pub),
-                                               ('joint_states', self.joint_pub),
-                                               ('odom', self.odom_pub))
-                if publisher.get_subscription_count() < self.count_subscribers(topic)]
+        return plant_gate.missing(self, self.settings)
 
     def try_start(self):
         """Open the start gate once everything it waits for is there; give up on timeout."""
@@ -156,7 +119,9 @@ class PlantNode(Node):
         if not missing:
             # Every subscriber that is there already gets tick 0 (a recorder started before
             # the graph): wait for the matching, a while (an incompatible QoS never matches).
-            unmatched = self.unmatched()
+            unmatched = plant_gate.unmatched(self, (('clock', self.clock_pub),
+                                                    ('joint_states', self.joint_pub),
+                                                    ('odom', self.odom_pub)))
             if self.gate_ready is None:
                 self.gate_ready = time.monotonic()
             if unmatched and time.monotonic() - self.gate_ready < START_GRACE:
