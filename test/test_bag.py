@@ -23,7 +23,7 @@ from bag_util import assert_each_tick_once, bike_lean, bringup, DURATION, graph_
     TOLERANCE
 from bike_lean_ros.analysis import bags
 from bike_lean_ros.control import scenario
-from bike_lean_ros.core import conventions, names, paths
+from bike_lean_ros.core import conventions, names, paths, reports
 from bike_lean_ros.model.parameters import BicycleParameters
 import domains
 import numpy as np
@@ -179,41 +179,40 @@ def test_count_of_each_topic_equals_the_count_published(recording, paper_run):
     assert 2 <= diagnostics <= 2 * math.ceil(wall) + 8, (diagnostics, wall)
 
 
-def _statuses(recording, suffix):
-    """Return the values (and 'message') of every recorded DiagnosticStatus named *suffix."""
-    return [dict({v.key: v.value for v in status.values}, message=status.message)
-            for _, m in recording.messages['diagnostics'] for status in m.status
-            if status.name.endswith(suffix)]
+def _reports(recording, report_class):
+    """Return every recorded report of `report_class` (core.reports), in order."""
+    return [r for _, m in recording.messages['diagnostics']
+            for _, r in reports.read_array(m, report_class)]
 
 
 @pytest.mark.graph
 def test_the_last_diagnostics_report_the_finished_run_and_its_tracking_figures(
         recording, ros_free_run):
     from bike_lean_ros.control import tracking
-    plant = _statuses(recording, '/plant: bicycle')
-    controller = _statuses(recording, '/controller: tracking')
+    plant = _reports(recording, reports.PlantReport)
+    controller = _reports(recording, reports.ControllerReport)
     assert plant and controller
     last = plant[-1]
-    assert last['message'] == 'finished' and last['finished'] == 'true', last
-    assert int(last['ticks']) == TICKS - 1
-    assert float(last['time [s]']) == DURATION
-    assert last['fall_time [s]'] == '' and last['zero-torque ticks'] == '0'
-    assert last['rejected commands'] == '0'
+    assert last.message == 'finished' and last.finished, last
+    assert last.ticks == TICKS - 1 and last.stamp == round(DURATION * 1e9)
+    assert last.time == DURATION
+    assert last.fall_time is None and last.zero_torque == 0
+    assert last.rejected == 0 and last.ignored == 0
     # The controller's last report covers every tick it answered: 0 .. 8 s.
     final = controller[-1]
-    assert int(final['ticks answered']) == TICKS
-    assert int(final['last stamp [ns]']) == round(DURATION * 1e9)
+    assert final.ticks == TICKS
+    assert final.last_stamp == round(DURATION * 1e9)
     run, _ = ros_free_run
     expected = tracking.of_run(run)
     assert expected.ticks == TICKS
-    assert float(final['RMS yaw-rate error [rad/s]']) == pytest.approx(
+    assert final.rms_yaw_rate_error == pytest.approx(
         expected.rms_yaw_rate_error, abs=TOLERANCE)
     sign = conventions.YAW_SIGN
-    assert float(final['final yaw-rate error [rad/s]']) == pytest.approx(
+    assert final.final_yaw_rate_error == pytest.approx(
         sign * expected.final_yaw_rate_error, abs=TOLERANCE)
-    assert float(final['peak rider lean torque [N m]']) == pytest.approx(
+    assert final.peak_rider_lean_torque == pytest.approx(
         expected.peak_rider_lean_torque, abs=1e-6)
-    assert float(final['peak rear wheel torque [N m]']) == pytest.approx(
+    assert final.peak_rear_wheel_torque == pytest.approx(
         expected.peak_rear_wheel_torque, abs=1e-6)
 
 

@@ -10,11 +10,12 @@ import time
 
 from bike_lean_ros import sim
 from bike_lean_ros.control import config, modes, references, scenario, tracking
-from bike_lean_ros.core import conventions, paths
+from bike_lean_ros.core import conventions, paths, reports
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
+from bike_lean_ros.ros import diagnostics as diagnostics_msgs
 from conftest import ROOT
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from graph_util import Graph
 from nav_msgs.msg import Odometry
 import pids
@@ -167,9 +168,9 @@ def test_the_monitor_ignores_another_graphs_odom_and_diagnostics(tmp_path):
         diagnostics = graph.node.create_publisher(DiagnosticArray, 'diagnostics', 10)
         foreign = Odometry()
         foreign.header.stamp.sec = 500
-        status = DiagnosticStatus(name='/other/plant: bicycle', message='finished', values=[
-            KeyValue(key='finished', value='true'), KeyValue(key='time [s]', value='500.0')])
-        impostor = DiagnosticArray(status=[status])
+        other = reports.PlantReport(message='finished', finished=True, time=500.0,
+                                    stamp=500 * 10**9)
+        impostor = diagnostics_msgs.array_of(other, '/other/plant')
         impostor.header.stamp.sec = 500
 
         def publish():

@@ -8,7 +8,7 @@ import sys
 
 from bike_lean_ros import sim
 from bike_lean_ros.control import config, modes, references, scenario
-from bike_lean_ros.core import conventions, names
+from bike_lean_ros.core import conventions, names, reports
 from bike_lean_ros.ros import messages
 from conftest import ROOT
 from diagnostic_msgs.msg import DiagnosticArray
@@ -48,8 +48,8 @@ class Recorder:
         self.odometry[messages.nanoseconds_of(msg.header.stamp)] = msg
 
     def on_diag(self, msg):
-        # The plant's status (the controller reports its own on the same topic).
-        self.diagnostics += [s for s in msg.status if s.name.endswith('plant: bicycle')]
+        # The plant's reports (the controller reports its own on the same topic).
+        self.diagnostics += [r for _, r in reports.read_array(msg, reports.PlantReport)]
 
     def latest_odom(self):
         return self.odometry[max(self.odometry)] if self.odometry else None
@@ -57,8 +57,9 @@ class Recorder:
     def status(self):
         return self.diagnostics[-1].message if self.diagnostics else None
 
-    def value(self, key):
-        return {v.key: v.value for v in self.diagnostics[-1].values}[key]
+    def report(self):
+        """Return the plant's latest PlantReport (core.reports)."""
+        return self.diagnostics[-1]
 
     def full_state(self, stamp):
         """Rebuild the model's full state vector from the messages of one stamp."""
@@ -276,7 +277,7 @@ def test_bad_torque_commands_are_ignored_and_stale_commands_give_zero_torque(gra
                             (['rider_lean', 'steer'], [0.0, 0.0])):   # no mode's set
         stand_in.send(names_, efforts, 0)
     assert graph.spin(10, until=lambda: recorder.diagnostics
-                      and recorder.value('rejected commands') == '4'), graph.log('plant')
+                      and recorder.report().rejected == 4), graph.log('plant')
     assert max(recorder.odometry) == 0, 'the plant stepped without a valid command'
     log = graph.log('plant')
     assert "torque_cmd ignored: joint names ['rider_lean', 'wheel']" in log
@@ -290,11 +291,11 @@ def test_bad_torque_commands_are_ignored_and_stale_commands_give_zero_torque(gra
     stand_in.efforts = [0.0, 5.0]        # rear wheel torque, so that zero is visible
     assert graph.spin(10, until=lambda: recorder.joint_states[max(recorder.joint_states)]
                       .effort[2] == 5.0)    # applied as commanded (topic signs both)
-    before = int(recorder.value('zero-torque ticks'))   # a probe under load can be late
+    before = recorder.report().zero_torque   # a probe under load can be late
     stand_in.answering = False
     assert graph.spin(10, until=lambda: recorder.status() == 'stale command'), \
         graph.log('plant')
-    assert graph.spin(10, until=lambda: int(recorder.value('zero-torque ticks')) > before)
+    assert graph.spin(10, until=lambda: recorder.report().zero_torque > before)
     # Zero torque applied, once the answers still in the probe's queue are through.
     assert graph.spin(10, until=lambda: all(recorder.joint_states[t].effort[2] == 0.0
                                             for t in sorted(recorder.joint_states)[-3:]))
@@ -310,12 +311,12 @@ def test_a_fallen_bicycle_freezes_is_logged_once_and_reset_recovers_it(graph):
     # From a small rider lean, the uncontrolled leaning rider falls within seconds.
     graph.start_node('plant', '-p', f'scenario:={start}')
     assert graph.spin(60, until=lambda: recorder.status() == 'fallen'), graph.log('plant')
-    lean_at_fall = recorder.value('lean [rad]')
-    fall_time = float(recorder.value('fall_time [s]'))
+    lean_at_fall = recorder.report().lean
+    fall_time = recorder.report().fall_time
     assert 0.0 < fall_time < 10.0
     ticks = len(recorder.odometry)
     assert graph.spin(10, until=lambda: len(recorder.odometry) > ticks + 20)
-    assert recorder.value('lean [rad]') == lean_at_fall      # frozen
+    assert recorder.report().lean == lean_at_fall      # frozen
     times = sorted(recorder.odometry)
     assert times[-1] > times[-10]                              # still publishing
     log = graph.log('plant')
@@ -327,8 +328,8 @@ def test_a_fallen_bicycle_freezes_is_logged_once_and_reset_recovers_it(graph):
     assert graph.spin(10, until=future.done)
     assert future.result().success
     assert graph.spin(10, until=lambda: recorder.status() == 'OK'), recorder.status()
-    assert recorder.value('resets') == '1'
-    assert abs(float(recorder.value('lean [rad]'))) < 0.01    # upright again, moving on
+    assert recorder.report().resets == 1
+    assert abs(recorder.report().lean) < 0.01    # upright again, moving on
 
 
 def test_killed_nodes_rejoin_the_running_graph(graph):
@@ -437,11 +438,11 @@ def test_diagnostics_keep_coming_while_paused(graph, executor):
     assert graph.spin(30, until=lambda: recorder.odometry and max(recorder.odometry) > 0.2e9)
     assert call(graph, SetBool, 'plant/pause', SetBool.Request(data=True)).success
     assert graph.spin(10, until=lambda: recorder.status() == 'paused')
-    count, ticks = len(recorder.diagnostics), recorder.value('ticks')
+    count, ticks = len(recorder.diagnostics), recorder.report().ticks
     assert graph.spin(10, until=lambda: len(recorder.diagnostics) >= count + 3)
-    assert recorder.status() == 'paused' and recorder.value('ticks') == ticks   # no step
+    assert recorder.status() == 'paused' and recorder.report().ticks == ticks   # no step
     assert call(graph, SetBool, 'plant/pause', SetBool.Request(data=False)).success
-    assert graph.spin(10, until=lambda: recorder.value('ticks') != ticks
+    assert graph.spin(10, until=lambda: recorder.report().ticks != ticks
                       and recorder.status() == 'OK')
 
 

@@ -30,18 +30,6 @@ RATE = config.load(ROOT / 'config' / 'controller.yaml')['rate']   # [Hz]
 REAL_TIME_FACTOR = 0.5   # of the realtime soak test: see there
 
 
-class PlantRecorder(Recorder):
-    """
-    Like test_graph's Recorder, but its status and values are the plant's only.
-
-    The controller publishes its own DiagnosticStatus ('<ns>/controller: tracking') on the
-    same diagnostics topic; the last message received may be either.
-    """
-
-    def on_diag(self, msg):
-        self.diagnostics += [s for s in msg.status if s.name.endswith(': bicycle')]
-
-
 def rss_kb(pid):
     """Return the resident memory of a process [kB]."""
     return psutil.Process(pid).memory_info().rss // 1024
@@ -49,7 +37,7 @@ def rss_kb(pid):
 
 @pytest.mark.slow
 def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
-    recorder = PlantRecorder(graph)
+    recorder = Recorder(graph)
     bag = tmp_path / 'soak_bag'
     graph.start_node('recorder', '-p', f'path:={bag}')
     # The plant starts once the controller, this probe and the recorder all take the states.
@@ -72,7 +60,7 @@ def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
     growth = {n: rss_kb(graph.processes[n].pid) / memory_start[n] - 1 for n in memory_start
               if n not in died}
     errors = [n for n in graph.processes if 'Traceback' in graph.log(n)]
-    zero_torque = recorder.value('zero-torque ticks')
+    zero_torque = recorder.report().zero_torque
     print(f'robustness: 30 s realtime (x{REAL_TIME_FACTOR}), {changes} random cmd_vel '
           f'changes, nodes died: {len(died)}, tracebacks: {len(errors)}, falls: {falls} '
           f'(zero-torque ticks {zero_torque}, load average {os.getloadavg()[0]:.1f}), '
@@ -130,7 +118,7 @@ def check_soak_bag(recording, changes):
 
 
 def test_fuzzed_references_and_commands_are_rejected_and_nothing_dies(graph):
-    recorder = PlantRecorder(graph)
+    recorder = Recorder(graph)
     graph.start_node('plant', '-p', 'real_time_factor:=0.5')
     graph.start_node('controller')
     yaw = graph.node.create_publisher(Float64, 'yaw_rate_ref', 10)
@@ -145,10 +133,10 @@ def test_fuzzed_references_and_commands_are_rejected_and_nothing_dies(graph):
     steady.linear.x = 6.5
     cmd.publish(steady)
     # Diagnostics come once a second and on a change: wait for the count to be reported.
-    graph.spin(10, until=lambda: recorder.value('rejected commands') == str(len(BAD_COMMANDS)))
+    graph.spin(10, until=lambda: recorder.report().rejected == len(BAD_COMMANDS))
     graph.spin(3.0)     # a window in which the bicycle, on the steady reference, stays up
     died = [n for n, p in graph.processes.items() if p.poll() is not None]
-    rejected = int(recorder.value('rejected commands'))
+    rejected = recorder.report().rejected
     log = graph.log('controller')
     print(f'robustness: fuzz, {tried} bad or odd inputs ({10000} cmd_vel in {burst:.2f} s), '
           f'torque_cmd rejected by the plant: {rejected}/{len(BAD_COMMANDS)}, nodes died: '
@@ -213,7 +201,7 @@ def publish_a_cmd_vel_burst(graph, cmd):
 
 
 def test_each_node_killed_and_restarted_during_a_run_recovers(graph):
-    recorder = PlantRecorder(graph)
+    recorder = Recorder(graph)
     graph.start_node('plant')
     graph.start_node('controller')
     graph.start_node('reference')
@@ -232,9 +220,9 @@ def test_each_node_killed_and_restarted_during_a_run_recovers(graph):
         assert reset.wait_for_service(timeout_sec=30), name
         future = reset.call_async(Trigger.Request())
         assert graph.spin(30, until=future.done) and future.result().success, name
-        assert graph.spin(30, until=lambda: recorder.diagnostics and recorder.value(
-            'resets') == str(resets) and recorder.status() == 'OK'), (name, recorder.status())
-        assert abs(float(recorder.value('lean [rad]'))) < 0.05, name     # upright again
+        assert graph.spin(30, until=lambda: recorder.diagnostics and recorder.report(
+            ).resets == resets and recorder.status() == 'OK'), (name, recorder.status())
+        assert abs(recorder.report().lean) < 0.05, name     # upright again
         count = len(recorder.torques)
         assert graph.spin(30, until=lambda: len(recorder.torques) > count + 100), name
         events.append(f'{name} back')

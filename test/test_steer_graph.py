@@ -7,7 +7,7 @@ import sys
 
 from bike_lean_ros import sim
 from bike_lean_ros.control import config, modes, path, path_following, scenario
-from bike_lean_ros.core import conventions, names
+from bike_lean_ros.core import conventions, names, reports
 from bike_lean_ros.ros import messages, path_messages
 from bike_lean_ros.sim import path_loop
 from conftest import ROOT
@@ -72,7 +72,7 @@ def test_the_plant_takes_two_or_three_efforts_and_rejects_others(graph):
                             (['rear_wheel', 'steer'], [0.0, math.inf])):
         stand_in.send(names_, efforts, 0)
     assert graph.spin(30, until=lambda: recorder.diagnostics
-                      and recorder.value('rejected commands') == '4'), graph.log('plant')
+                      and recorder.report().rejected == 4), graph.log('plant')
     assert max(recorder.odometry) == 0, 'the plant stepped without a valid command'
     # The steer mode's two (the rider's hinge passive), then all three: the plant steps on
     # them, and joint_states' steer effort is the steer torque applied (topic signs both).
@@ -119,8 +119,7 @@ def follower_diagnostics(graph):
     seen = []
 
     def on_diag(msg):
-        seen.extend({v.key: v.value for v in s.values} | {'message': s.message}
-                    for s in msg.status if s.name.endswith('path_follower: path'))
+        seen.extend(r for _, r in reports.read_array(msg, reports.FollowerReport))
     graph.node.create_subscription(DiagnosticArray, 'diagnostics', on_diag, 100)
     return seen
 
@@ -147,15 +146,13 @@ def test_lockstep_path_following_matches_simulate_path_within_1e_9(graph, free):
     assert_path_states_match(recorder, run.run, rate, duration)
     summary = run.summary()
     assert summary['completion_time'] is not None and summary['rms_cross_track_error'] < 0.1
-    assert graph.spin(30, until=lambda: diagnostics and diagnostics[-1]['message']
-                      == 'completed' and diagnostics[-1]['ticks'] == str(
-                          round(summary['completion_time'] * rate) + 1))
+    assert graph.spin(30, until=lambda: diagnostics and diagnostics[-1].message
+                      == 'completed' and diagnostics[-1].ticks
+                      == round(summary['completion_time'] * rate) + 1)
     figures = diagnostics[-1]
-    assert abs(float(figures['RMS cross-track error [m]'])
-               - summary['rms_cross_track_error']) < 1e-9
-    assert abs(float(figures['max cross-track error [m]'])
-               - summary['max_cross_track_error']) < 1e-9
-    assert abs(float(figures['completion time [s]']) - summary['completion_time']) < 1e-6
+    assert abs(figures.rms_cross_track_error - summary['rms_cross_track_error']) < 1e-9
+    assert abs(figures.max_cross_track_error - summary['max_cross_track_error']) < 1e-9
+    assert abs(figures.completion_time - summary['completion_time']) < 1e-6
 
 
 def bad_paths(good):
@@ -191,13 +188,13 @@ def test_bad_path_messages_are_rejected_and_the_last_good_path_stays(graph):
     for _, msg in faults:
         latched.publish(msg)
         graph.spin(1.1)   # one warning line a kind a second: let each be heard
-    assert graph.spin(30, until=lambda: diagnostics and diagnostics[-1][
-        'rejected paths'] == str(len(faults))), graph.log('path_follower')
+    assert graph.spin(30, until=lambda: diagnostics and diagnostics[-1].rejected_paths
+                      == len(faults)), graph.log('path_follower')
     log = graph.log('path_follower')
     for what, _ in faults:
         assert any(what in line and 'path ignored' in line and 'the last good path stays'
                    in line for line in log.splitlines()), (what, log)
-    assert diagnostics[-1]['points'] == str(len(good.s))
+    assert diagnostics[-1].points == len(good.s)
     # It still follows the good path: on its start, heading along it, it asks for a yaw
     # rate near zero (the straight lead-in), REP 103.
     odom = messages.new_odometry()
