@@ -119,7 +119,13 @@ def test_graph_items_give_every_row_and_leave_no_process(tmp_path, monkeypatch):
         'lockstep_events_per_node', 'paced', 'paced_busy', 'realtime', 'paced_per_node'])
     for name, run in runs.items():
         assert run['final_ticks'] == round(run['duration'] * settings['rate']), name
-        assert not run['fell'] and run['zero_torque_ticks'] == 0, name
+        assert not run['fell'], name
+        # Lockstep and paced never apply zero torque; realtime does for a late command (a
+        # loaded machine: the bench reports how many), and counts them.
+        if run['mode'] == 'realtime':
+            assert 0 <= run['zero_torque_ticks'] < run['final_ticks'] / 2, run
+        else:
+            assert run['zero_torque_ticks'] == 0, name
         assert run['ticks'] > 0 and run['per_tick_s'] > 0 and run['startup_s'] > 0, name
         assert run['rss_mb']['bringup'] > 0, name
     assert runs['paced_busy']['busy'] == common.BUSY

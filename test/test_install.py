@@ -273,6 +273,7 @@ def _check_colcon_install(install, workspace):
     return prefix, executables, env, module
 
 
+@pytest.mark.graph     # it starts the installed nodes
 def test_colcon_build_installs_nodes_that_ros2_run_finds_and_starts(tmp_path):
     workspace = tmp_path / 'ws'
     install = _colcon_build(workspace)
@@ -310,6 +311,7 @@ def test_colcon_build_installs_nodes_that_ros2_run_finds_and_starts(tmp_path):
             process.wait(10)
 
 
+@pytest.mark.graph     # it starts the installed nodes
 def test_colcon_symlink_install_runs_the_nodes_from_the_workspace_source(tmp_path):
     workspace = tmp_path / 'ws'
     install = _colcon_build(workspace, '--symlink-install')
