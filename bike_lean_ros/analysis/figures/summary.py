@@ -4,9 +4,11 @@ summary.md of `bike-lean figures`: the measured numbers beside the paper's, in s
 Every number of ours is of `measure.measure` (computed in the run); the paper's are PAPER's.
 """
 
+import pathlib
+
 from bike_lean_ros.analysis.figures.paper import DESIGN_SPEED, fmt, fmt_complex, fmt_error, \
     LONG_DURATION, PAPER, PAPER_DURATION, SPEEDS, TABLE_HEADINGS
-from bike_lean_ros.core import names
+from bike_lean_ros.core import names, paths
 import numpy as np
 
 
@@ -15,8 +17,8 @@ def summary_markdown(measured, step_time, sources):
     lines = [
         '# Peterson & Hubbard 2008, reproduced',
         '',
-        f'Parameters: `{sources["params"]}`; controller settings: '
-        f'`{sources["controller"]}`; control and sampling rate {sources["rate"]:g} Hz. '
+        f'Parameters: `{_shown(sources["params"])}`; controller settings: '
+        f'`{_shown(sources["controller"])}`; control and sampling rate {sources["rate"]:g} Hz. '
         'Benchmark signs (x forward, y right, z down; a positive yaw rate turns right; '
         'a negative rear wheel rate rolls forward), SI units. Every number of ours below '
         'was computed in this run.',
@@ -28,6 +30,13 @@ def summary_markdown(measured, step_time, sources):
     lines += _torques_table(measured['torques'], sources['actuator'])
     lines += _speed_change_table(measured['speed_change'], sources['speed_change'])
     return '\n'.join(lines) + '\n'
+
+
+def _shown(path):
+    """Return a file as the summary names it: the package's own by its config/ name."""
+    path = pathlib.Path(path).resolve()
+    config = paths.config_dir().resolve()
+    return f'config/{path.relative_to(config)}' if path.is_relative_to(config) else path.name
 
 
 def _section(number, paper, header):
