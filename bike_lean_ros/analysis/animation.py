@@ -28,6 +28,7 @@ DPI = 80                    # 576 x 480 pixels
 MAX_CSV_BYTES = 1 << 30     # a CSV of simulate at 200 Hz for an hour is about 0.5 GiB
 NEEDED = ('time', 'x', 'y', 'yaw', 'lean', 'steer', 'rider_lean', 'pitch',
           'rider_lean_torque', 'rear_wheel_torque')
+OPTIONAL = ('steer_torque',)  # read when the CSV has it (zero otherwise)
 VIEW = 1.5                  # [m] half width of the view around the bicycle
 HEIGHT = 1.8                # [m] of the view
 ELEVATION = 22.0            # [deg]
@@ -77,6 +78,8 @@ def read_csv(path):
                     raise AnimationError(f'{path}: no column {column!r} (expected a CSV of '
                                          'bike-lean simulate --output)')
                 index[name] = header.index(column)
+            read = NEEDED + tuple(n for n in OPTIONAL if names.column(n) in header)
+            index.update((n, header.index(names.column(n))) for n in read if n not in index)
             rows = []
             for number, fields in enumerate(reader, start=2):
                 if len(fields) != len(header):
@@ -85,7 +88,7 @@ def read_csv(path):
                     raise AnimationError(f'{path}: line {number}: {len(fields)} fields, '
                                          f'the header has {len(header)}')
                 try:
-                    rows.append([float(fields[index[name]]) for name in NEEDED])
+                    rows.append([float(fields[index[name]]) for name in read])
                 except ValueError:
                     raise AnimationError(f'{path}: line {number}: not a number: '
                                          f'{quote_text(",".join(fields), 120)}') from None
@@ -96,7 +99,9 @@ def read_csv(path):
     if len(rows) < 2:
         raise AnimationError(f'{path}: fewer than two rows to animate')
     table = np.array(rows, dtype=float)
-    return {name: table[:, i] for i, name in enumerate(NEEDED)}
+    out = {name: table[:, i] for i, name in enumerate(read)}
+    out.setdefault('steer_torque', np.zeros(len(table)))
+    return out
 
 
 def read_bag(path, model):
@@ -126,6 +131,7 @@ def bag_states(recording, model, path):
     # The torque applied over the step that ended at each stamp (joint_states' effort).
     out['rider_lean_torque'] = run['effort_rider_lean']
     out['rear_wheel_torque'] = run['effort_rear_wheel']
+    out['steer_torque'] = np.nan_to_num(run['effort_steer'])
     return out, run
 
 
@@ -167,15 +173,18 @@ def _style_3d(ax):
 
 
 def _torque_strip(strip, run):
-    """Draw both torques of the run under the view; return the time cursor (a line)."""
+    """Draw the run's torques under the view (the steer torque if any); return the cursor."""
     time = run['time']
     strip.plot(time, run['rider_lean_torque'], label='rider lean torque', color='tab:green')
     strip.plot(time, run['rear_wheel_torque'], label='rear wheel torque', color='tab:orange')
+    steer = run.get('steer_torque')
+    if steer is not None and np.any(steer != 0.0):
+        strip.plot(time, steer, label='steer torque', color='tab:purple')
     strip.set_xlim(time[0], time[-1])
     strip.set_xlabel('time [s]')
     strip.set_ylabel('torque [N m]')
     strip.grid(alpha=0.3)
-    strip.legend(loc='upper right', fontsize=8, ncol=2)
+    strip.legend(loc='upper right', fontsize=8, ncol=3)
     cursor = strip.axvline(time[0], color='black', lw=1.0)
     return cursor
 
