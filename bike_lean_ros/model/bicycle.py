@@ -39,9 +39,23 @@ _CONFIG_COORDINATES = list(CONFIG_COORDINATES)
 _COMPILED = {}   # kernels and dop853, imported on first use (numba costs ~0.5 s and RSS)
 
 
+def _say_if_compiling():
+    """Say on stderr, once, that numba compiles the kernels now (a cache that is empty)."""
+    import os
+    import pathlib
+    import sys
+    here = pathlib.Path(__file__).resolve().parent
+    where = pathlib.Path(os.environ['NUMBA_CACHE_DIR']) if os.environ.get('NUMBA_CACHE_DIR') \
+        else here / '__pycache__'
+    if not any(where.rglob('kernels*.nbi')) if where.is_dir() else True:
+        print('bike_lean_ros: compiling the plant\'s numba kernels (once, 20 s or so; later '
+              'starts load them from the cache)', file=sys.stderr, flush=True)
+
+
 def kernels():
     """Return the module of compiled kernels, importing it (and numba) on first use."""
     if 'kernels' not in _COMPILED:
+        _say_if_compiling()
         from bike_lean_ros.model import kernels as module
         _COMPILED['kernels'] = module
     return _COMPILED['kernels']
