@@ -67,6 +67,11 @@ class Graph:
                           namespace=namespace,
                           args=('--executor', executor))
 
+    def wait_matched(self, *publishers, seconds=30):
+        """Spin until each probe publisher has matched a subscriber; return whether it did."""
+        return self.spin(seconds, until=lambda: all(p.get_subscription_count() >= 1
+                                                    for p in publishers))
+
     def log(self, name):
         """Return what process `name` printed so far."""
         return self.logs[name].read_text()

@@ -217,6 +217,7 @@ def test_bad_references_are_rejected_or_clamped_and_the_controller_lives_on(grap
     speed = graph.node.create_publisher(Float64, 'speed_ref', 10)
     cmd = graph.node.create_publisher(Twist, 'cmd_vel', 10)
     assert graph.spin(30, until=lambda: len(recorder.torques) > 50)
+    assert graph.wait_matched(yaw, speed, cmd)   # volatile: nothing sent before is kept
     bad = [(yaw, math.nan), (yaw, math.inf), (yaw, 50.0), (speed, -math.inf),
            (speed, -3.0), (speed, 1e9)]
     for publisher, value in bad:

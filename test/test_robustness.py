@@ -127,8 +127,7 @@ def test_fuzzed_references_and_commands_are_rejected_and_nothing_dies(graph):
     torque = graph.node.create_publisher(JointState, 'torque_cmd', 10)
     assert graph.spin(30, until=lambda: len(recorder.torques) > 100)
     # Volatile topics: what goes out before a publisher has matched its subscriber is lost.
-    assert graph.spin(30, until=lambda: all(p.get_subscription_count() >= 1
-                                            for p in (yaw, speed, cmd, torque)))
+    assert graph.wait_matched(yaw, speed, cmd, torque)
     tried = publish_bad_references(graph, yaw, speed, torque)
     tried_burst, burst = publish_a_cmd_vel_burst(graph, cmd)
     tried += tried_burst
