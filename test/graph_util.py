@@ -72,6 +72,32 @@ class Graph:
         return self.spin(seconds, until=lambda: all(p.get_subscription_count() >= 1
                                                     for p in publishers))
 
+    def call(self, service_type, name, request, seconds=60):
+        """Call a service of the graph from the probe and return its response."""
+        client = self.node.create_client(service_type, name)
+        assert client.wait_for_service(timeout_sec=seconds), name
+        future = client.call_async(request)
+        assert self.spin(seconds, until=future.done), name
+        return future.result()
+
+    def set_parameter(self, node, name, value):
+        """Set one parameter with the node's set_parameters service (as `ros2 param set`)."""
+        from rclpy.parameter import Parameter
+        from rcl_interfaces.srv import SetParameters
+        request = SetParameters.Request(
+            parameters=[Parameter(name, value=value).to_parameter_msg()])
+        return self.call(SetParameters, f'{node}/set_parameters', request).results[0]
+
+    def get_parameter(self, node, name):
+        """Return one parameter's value with the node's get_parameters service."""
+        import rcl_interfaces.msg
+        from rclpy.parameter import Parameter
+        from rcl_interfaces.srv import GetParameters
+        response = self.call(GetParameters, f'{node}/get_parameters',
+                             GetParameters.Request(names=[name]))
+        return Parameter.from_parameter_msg(
+            rcl_interfaces.msg.Parameter(name=name, value=response.values[0])).value
+
     def log(self, name):
         """Return what process `name` printed so far."""
         return self.logs[name].read_text()

@@ -17,9 +17,6 @@ from graph_util import Graph
 from nav_msgs.msg import Odometry
 import numpy as np
 import pytest
-import rcl_interfaces.msg
-from rcl_interfaces.srv import GetParameters, SetParameters
-from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -422,42 +419,20 @@ def test_the_plant_holds_time_at_zero_until_the_controller_is_there_then_gives_u
     assert not clocks and not recorder.odometry
 
 
-def call(graph, service_type, name, request):
-    """Call a service of the graph from the probe and return its response."""
-    client = graph.node.create_client(service_type, name)
-    assert client.wait_for_service(timeout_sec=30), name
-    future = client.call_async(request)
-    assert graph.spin(30, until=future.done), name
-    return future.result()
-
-
 @pytest.mark.parametrize('executor', ['events', 'single'])
 def test_diagnostics_keep_coming_while_paused(graph, executor):
     recorder = Recorder(graph)
     StandIn(graph, recorder)
     graph.start_node('plant', '-p', 'diagnostics_period:=0.2', executor=executor)
     assert graph.spin(30, until=lambda: recorder.odometry and max(recorder.odometry) > 0.2e9)
-    assert call(graph, SetBool, 'plant/pause', SetBool.Request(data=True)).success
+    assert graph.call(SetBool, 'plant/pause', SetBool.Request(data=True)).success
     assert graph.spin(10, until=lambda: recorder.status() == 'paused')
     count, ticks = len(recorder.diagnostics), recorder.report().ticks
     assert graph.spin(10, until=lambda: len(recorder.diagnostics) >= count + 3)
     assert recorder.status() == 'paused' and recorder.report().ticks == ticks   # no step
-    assert call(graph, SetBool, 'plant/pause', SetBool.Request(data=False)).success
+    assert graph.call(SetBool, 'plant/pause', SetBool.Request(data=False)).success
     assert graph.spin(10, until=lambda: recorder.report().ticks != ticks
                       and recorder.status() == 'OK')
-
-
-def set_parameter(graph, node, name, value):
-    """Set one parameter with the node's set_parameters service (as `ros2 param set`)."""
-    request = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
-    return call(graph, SetParameters, f'{node}/set_parameters', request).results[0]
-
-
-def get_parameter(graph, node, name):
-    response = call(graph, GetParameters, f'{node}/get_parameters',
-                    GetParameters.Request(names=[name]))
-    return Parameter.from_parameter_msg(
-        rcl_interfaces.msg.Parameter(name=name, value=response.values[0])).value
 
 
 def test_ros2_param_set_acts_or_is_refused_with_a_reason(graph):
@@ -477,19 +452,19 @@ def test_ros2_param_set_acts_or_is_refused_with_a_reason(graph):
         ('plant', 'time_mode', 'lockstep', 'read-only'),
     ]
     for node, name, value, reason in refused:
-        result = set_parameter(graph, node, name, value)
+        result = graph.set_parameter(node, name, value)
         assert not result.successful and reason in result.reason, (name, result.reason)
-    assert get_parameter(graph, 'controller', 'design_speed') == 7.0   # old value kept
-    result = set_parameter(graph, 'controller', 'design_speed', 6)    # an int is a number
+    assert graph.get_parameter('controller', 'design_speed') == 7.0   # old value kept
+    result = graph.set_parameter('controller', 'design_speed', 6)    # an int is a number
     assert result.successful, result.reason
     assert graph.spin(10, until=lambda: 're-designed: lqr at design speed 6 m/s'
                       in graph.log('controller'))
-    assert get_parameter(graph, 'controller', 'design_speed') == 6
-    result = set_parameter(graph, 'controller', 'mode', 'lqi')
+    assert graph.get_parameter('controller', 'design_speed') == 6
+    result = graph.set_parameter('controller', 'mode', 'lqi')
     assert result.successful, result.reason
     assert graph.spin(10, until=lambda: 're-designed: lqi' in graph.log('controller'))
-    assert set_parameter(graph, 'plant', 'real_time_factor', 0.5).successful
-    assert get_parameter(graph, 'plant', 'real_time_factor') == 0.5
+    assert graph.set_parameter('plant', 'real_time_factor', 0.5).successful
+    assert graph.get_parameter('plant', 'real_time_factor') == 0.5
     # The graph ran on through all of it.
     count = len(recorder.torques)
     assert graph.spin(30, until=lambda: len(recorder.torques) > count + 50)

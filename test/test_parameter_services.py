@@ -6,9 +6,7 @@ from bike_lean_ros.control import config
 from bike_lean_ros.core import topics
 from bike_lean_ros.ros import declarations
 import pytest
-import rcl_interfaces.msg
-from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, \
-    SetParameters
+from rcl_interfaces.srv import DescribeParameters, ListParameters
 from rclpy.parameter import Parameter
 
 pytestmark = pytest.mark.graph
@@ -17,31 +15,10 @@ TIMEOUT = 60   # [s] a node starting on a loaded machine
 RCLPY_OWN = ['use_sim_time', 'start_type_description_service']
 
 
-def call(graph, service_type, name, request):
-    """Call a service of a node from the probe and return the response."""
-    client = graph.node.create_client(service_type, name)
-    assert client.wait_for_service(timeout_sec=TIMEOUT), name
-    future = client.call_async(request)
-    assert graph.spin(TIMEOUT, until=future.done), name
-    return future.result()
-
-
 def describe(graph, node, names):
-    response = call(graph, DescribeParameters, f'/{node}/describe_parameters',
-                    DescribeParameters.Request(names=names))
+    response = graph.call(DescribeParameters, f'/{node}/describe_parameters',
+                          DescribeParameters.Request(names=names))
     return dict(zip(names, response.descriptors))
-
-
-def set_parameter(graph, node, name, value):
-    request = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
-    return call(graph, SetParameters, f'/{node}/set_parameters', request).results[0]
-
-
-def get_parameter(graph, node, name):
-    response = call(graph, GetParameters, f'/{node}/get_parameters',
-                    GetParameters.Request(names=[name]))
-    return Parameter.from_parameter_msg(
-        rcl_interfaces.msg.Parameter(name=name, value=response.values[0])).value
 
 
 @pytest.fixture
@@ -70,8 +47,8 @@ def check_descriptors(graph, node, settings):
 
 def test_every_parameter_is_described_with_its_range(nodes):
     for node in ('plant', 'controller', 'reference'):
-        listed = call(nodes, ListParameters, f'/{node}/list_parameters',
-                      ListParameters.Request()).result.names
+        listed = nodes.call(ListParameters, f'/{node}/list_parameters',
+                            ListParameters.Request()).result.names
         table = [s.name for s in declarations.NODES[node]]
         bicycle = [s.name for s in declarations.bicycle()]
         assert sorted(listed) == sorted(table + bicycle + RCLPY_OWN), node
@@ -101,25 +78,25 @@ def test_a_value_out_of_range_is_refused_by_rcl_naming_the_range_and_the_old_one
         ('controller', 'rate', 100.0, 'read-only'),
     ]
     for node, name, value, reason in refused:
-        before = get_parameter(nodes, node, name)
-        result = set_parameter(nodes, node, name, value)
+        before = nodes.get_parameter('/' + node, name)
+        result = nodes.set_parameter('/' + node, name, value)
         assert not result.successful and reason in result.reason, (name, result.reason)
-        assert get_parameter(nodes, node, name) == before, name
+        assert nodes.get_parameter('/' + node, name) == before, name
     # An integer is a number: taken as the float, in range.
-    assert set_parameter(nodes, 'plant', 'real_time_factor', 2).successful
-    assert get_parameter(nodes, 'plant', 'real_time_factor') == 2.0
-    assert not set_parameter(nodes, 'plant', 'real_time_factor', 2000).successful
+    assert nodes.set_parameter('/plant', 'real_time_factor', 2).successful
+    assert nodes.get_parameter('/plant', 'real_time_factor') == 2.0
+    assert not nodes.set_parameter('/plant', 'real_time_factor', 2000).successful
 
 
 def test_use_sim_time_is_refused_live_with_the_reason(nodes):
     for node, words in (('plant', 'use_sim_time: must be false: the plant publishes the clock'),
                         ('reference', 'use_sim_time: must be false: the reference node takes '
                          'simulation time from the clock messages')):
-        result = set_parameter(nodes, node, 'use_sim_time', True)
+        result = nodes.set_parameter('/' + node, 'use_sim_time', True)
         assert not result.successful and words in result.reason, result.reason
-        assert get_parameter(nodes, node, 'use_sim_time') is False
+        assert nodes.get_parameter('/' + node, 'use_sim_time') is False
     # The plant runs on: it still answers (and still waits for its subscribers).
-    assert set_parameter(nodes, 'plant', 'diagnostics_period', 0.5).successful
+    assert nodes.set_parameter('/plant', 'diagnostics_period', 0.5).successful
 
 
 @pytest.mark.parametrize('node, text, line', [
