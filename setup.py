@@ -36,7 +36,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config',
-         sorted(glob('config/*.yaml')) + ['config/fastdds.xml']),
+         sorted(glob('config/*.yaml'))),
         ('share/' + package_name + '/config/scenarios',
          sorted(glob('config/scenarios/*.yaml'))),
         ('share/' + package_name + '/config/paths', sorted(glob('config/paths/*.yaml'))),

@@ -309,8 +309,7 @@ def recording_note(path, plant, one_line):
 def main(argv=None):
     """Run the graph; returns the exit status."""
     blas.single_threaded()   # before the nodes load numpy
-    from bike_lean_ros.ros.runtime import StopFlag, use_dds_profile
-    use_dds_profile()        # before any participant, here or in the children
+    from bike_lean_ros.ros.runtime import StopFlag
     stop = StopFlag()      # from here on a signal only asks the loops to stop
     start = time.monotonic()
     args = build_parser().parse_args(argv)

@@ -83,7 +83,7 @@ def test_install_contains_marker_package_xml_and_every_config_yaml(prefix):
     assert (prefix / 'share/ament_index/resource_index/packages' / PACKAGE).is_file()
     assert (prefix / 'share' / PACKAGE / 'package.xml').is_file()
     share_config = prefix / 'share' / PACKAGE / 'config'
-    for pattern in ('*.yaml', '*.xml', 'scenarios/*.yaml'):
+    for pattern in ('*.yaml', 'scenarios/*.yaml'):
         for source in sorted((ROOT / 'config').glob(pattern)):
             relative = source.relative_to(ROOT / 'config')
             assert (share_config / relative).is_file(), f'{relative} not installed'

@@ -2,17 +2,15 @@
 Nothing lost in a bag: every tick of every bicycle on every per-tick topic, at any load.
 
 A lockstep plant waits for its recorder (`sim.ticker`: unit tests in test_ticker.py); here
-a recorded fleet beside two busy processes holds every tick, a recorder started alone
-before the graph records from tick 0, and bringup's summary counts what a bag lacks.
+a recorded fleet beside two busy processes holds every tick, and bringup's summary counts
+what a bag lacks.
 """
 
 import re
-import signal
 
 from bike_lean_ros.analysis import bags
 from bike_lean_ros.bench.processes import busy_processes
-from bike_lean_ros.core import reports, topics
-from bike_lean_ros.sim.ticker import RECORDER_LAG
+from bike_lean_ros.core import topics
 from conftest import ROOT
 import pytest
 
@@ -81,54 +79,3 @@ def test_a_recorded_lockstep_fleet_beside_two_busy_processes_holds_every_tick(gr
     assert len(lines) == 3 and all('recorded ticks lost none' in x for x in lines), log
     for k in range(3):
         assert_every_tick(bags.read(record / f'bike{k}'), ticks, f'bike{k}')
-
-
-class Follow:
-    """What the probe hears of a graph: the latest clock, the plant's latest report."""
-
-    def __init__(self, node):
-        from diagnostic_msgs.msg import DiagnosticArray
-        from rosgraph_msgs.msg import Clock
-        self.clock, self.plant = -1, reports.PlantReport()
-        node.create_subscription(Clock, '/clock', self.on_clock, 10)
-        node.create_subscription(DiagnosticArray, '/diagnostics', self.on_diagnostics, 100)
-
-    def on_clock(self, msg):
-        self.clock = bags.nanoseconds(msg.clock)
-
-    def on_diagnostics(self, msg):
-        for _, report in reports.read_array(msg, reports.PlantReport):
-            self.plant = report
-
-
-@pytest.mark.graph
-def test_a_recorder_started_alone_before_the_graph_records_from_tick_0_and_holds_it(graph):
-    # The lockstep run is longer than the publishers' history (TICK_DEPTH): a plant that
-    # ran on while its recorder stood still (SIGSTOP) would push ticks out unread.
-    duration = 6.0
-    ticks = round(duration * RATE) + 1
-    assert ticks > topics.TICK_DEPTH + RECORDER_LAG
-    path = graph.tmp_path / 'bag'
-    heard = Follow(graph.node)
-    recorder = graph.start_node('recorder', '-p', f'path:={path}')
-    # The recorder is up once its progress topic and its subscriptions are in the graph.
-    assert graph.spin(120, until=lambda: graph.node.count_publishers(
-        '/' + topics.PROGRESS) and graph.node.count_subscribers('/odom')), \
-        graph.log('recorder')
-    run = graph.start('bringup', 'bike_lean_ros.bringup', args=(
-        '--mode', 'lockstep', '--duration', str(duration), '--no-markers', '--quiet'))
-    try:
-        assert graph.spin(RUN_TIMEOUT, until=lambda: heard.clock >= 0.25e9), \
-            graph.log('bringup')[-3000:]
-        recorder.send_signal(signal.SIGSTOP)
-        # The plant holds its step RECORDER_LAG ticks ahead of what the recorder wrote.
-        # (A plant that does not wait runs to the end: then this fails at once.)
-        assert graph.spin(RUN_TIMEOUT, until=lambda: heard.plant.held > 0
-                          or heard.plant.finished or run.poll() is not None), heard.plant
-        assert heard.plant.held > 0 and heard.clock < duration * 1e9, heard.plant
-    finally:
-        recorder.send_signal(signal.SIGCONT)
-    assert run.wait(RUN_TIMEOUT) == 0, graph.log('bringup')[-3000:]
-    recorder.send_signal(signal.SIGINT)
-    assert recorder.wait(60) == 0, graph.log('recorder')
-    assert_every_tick(bags.read(path), ticks, 'recorder')

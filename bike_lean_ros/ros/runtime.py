@@ -13,33 +13,17 @@ seconds), so that a tick's messages all go out or none do.
 """
 
 import argparse
-import os
 import signal
 import sys
 import time
 
-from bike_lean_ros.core import names, paths
+from bike_lean_ros.core import names
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT
 from bike_lean_ros.model.parameters import ParameterError
 
 EXECUTORS = names.EXECUTORS
 STOP_POLL = 0.1    # [s wall] how often the spin looks whether a signal asked it to stop
 CHECK_PERIOD = 0.02   # [s wall] how often it looks whether the node is done or rclpy is down
-
-
-DDS_PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
-
-
-def use_dds_profile(environ=os.environ):
-    """Give this process and its children config/fastdds.xml, unless a profile is set."""
-    if any(environ.get(name) for name in DDS_PROFILE_VARIABLES):
-        return
-    try:
-        profile = paths.config_file('fastdds.xml')
-    except LookupError:     # installed without its share/ directory: Fast DDS's defaults
-        return
-    if profile.is_file():
-        environ[DDS_PROFILE_VARIABLES[0]] = str(profile)
 
 
 def rcl_errors():
@@ -144,7 +128,6 @@ def run(node_class, args=None):
     try:
         # --help prints help and starts nothing; an unknown option is one line, exit 2.
         options = parser.parse_args(remove_ros_args(args)[1:])
-        use_dds_profile()
         rclpy.init(args=relative_clock(args), signal_handler_options=SignalHandlerOptions.NO)
     except RCL_ERRORS as error:     # a params file that does not parse, a bad remap
         print(f'{name}: error: {ros_error_line(error)}', file=sys.stderr)

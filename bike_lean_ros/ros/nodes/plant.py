@@ -34,6 +34,9 @@ from std_srvs.srv import SetBool, Trigger
 
 HOUSEKEEPING = 0.05   # [s wall] period of the start check, re-sends and diagnostics
 START_GRACE = 2.0     # [s wall] for subscribers that discovery shows to match before tick 0
+# [s wall] the least time from the node's start to tick 0: discovery finds the nodes already
+# there (a recorder started before the graph) in well under this, on localhost.
+START_SETTLE = 0.3
 # What the ticker's phase says in diagnostics: (level, message).
 PHASE_STATUS = {Phase.WAITING: reports.WARN, Phase.RUNNING: reports.OK,
                 Phase.PAUSED: reports.OK, Phase.STALE: reports.WARN,
@@ -116,6 +119,8 @@ class PlantNode(Node):
     def try_start(self):
         """Open the start gate once everything it waits for is there; give up on timeout."""
         missing = self.waiting_for()
+        if not missing and self.ticker.startup_seconds() < START_SETTLE:
+            return
         if not missing:
             # Every subscriber that is there already gets tick 0 (a recorder started before
             # the graph): wait for the matching, a while (an incompatible QoS never matches).
