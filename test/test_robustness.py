@@ -202,6 +202,24 @@ def publish_a_cmd_vel_burst(graph, cmd):
     return tried, burst
 
 
+def call_reset(graph, attempts=3, seconds=10.0):
+    """Call plant/reset; return whether it answered (a new client each try: see below)."""
+    # A SIGKILLed plant's service stays in discovery until its lease ends, so a client can
+    # find the service 'ready' and send its request before the new plant's server matched
+    # it: that request is lost (volatile). A new client, a new try: the reset counts then
+    # at least once more (the test asks for >=).
+    for _ in range(attempts):
+        client = graph.node.create_client(Trigger, 'plant/reset')
+        try:
+            if client.wait_for_service(timeout_sec=seconds):
+                future = client.call_async(Trigger.Request())
+                if graph.spin(seconds, until=future.done) and future.result().success:
+                    return True
+        finally:
+            graph.node.destroy_client(client)
+    return False
+
+
 def test_each_node_killed_and_restarted_during_a_run_recovers(graph):
     recorder = Recorder(graph)
     graph.start_node('plant')
@@ -209,7 +227,6 @@ def test_each_node_killed_and_restarted_during_a_run_recovers(graph):
     graph.start_node('reference')
     assert graph.spin(30, until=lambda: len(recorder.torques) > 100)
     events = []
-    reset = graph.node.create_client(Trigger, 'plant/reset')
     for resets, name in enumerate(('controller', 'reference', 'plant'), start=1):
         graph.kill(name, signal.SIGKILL)
         events.append(f'{name} killed')
@@ -219,11 +236,9 @@ def test_each_node_killed_and_restarted_during_a_run_recovers(graph):
         # Without torques the bicycle may have fallen meanwhile: start it over by the
         # plant's reset (the counts of a restarted plant start at 0).
         resets = 1 if name == 'plant' else resets
-        assert reset.wait_for_service(timeout_sec=30), name
-        future = reset.call_async(Trigger.Request())
-        assert graph.spin(30, until=future.done) and future.result().success, name
+        assert call_reset(graph), name
         assert graph.spin(30, until=lambda: recorder.diagnostics and recorder.report(
-            ).resets == resets and recorder.status() == 'OK'), (name, recorder.status())
+            ).resets >= resets and recorder.status() == 'OK'), (name, recorder.status())
         assert abs(recorder.report().lean) < 0.05, name     # upright again
         count = len(recorder.torques)
         assert graph.spin(30, until=lambda: len(recorder.torques) > count + 100), name
