@@ -209,6 +209,10 @@ def test_bad_options_are_refused_before_any_node_starts(tmp_path):
         (['--namespace', 'bad name!'], '--namespace:'),
         (['--record', str(tmp_path / 'missing' / 'bag')], '--record:'),
         (['--params', str(tmp_path / 'nowhere')], '--params:'),
+        (['--stall-timeout', 'nan'], '--stall-timeout: expected a number of seconds in (0, '),
+        (['--stall-timeout', '0'], '--stall-timeout:'),
+        (['--stall-timeout', '-inf'], '--stall-timeout:'),
+        (['--stall-timeout', '1e300'], '--stall-timeout:'),
     ]
     for args, message in cases:
         result = subprocess.run([sys.executable, '-m', 'bike_lean_ros.bringup', *args],

@@ -88,3 +88,49 @@ def test_no_module_outside_core_reports_spells_a_diagnostics_key():
     found = [(str(p.relative_to(ROOT)), key) for p in readers for key in spelled
              if key in p.read_text()]
     assert not found, found
+
+
+class FakeNode:
+    """What bringup's monitor asks of its node: a namespace and a subscription."""
+
+    def __init__(self, namespace='/bike1'):
+        self.namespace, self.callback = namespace, None
+
+    def get_namespace(self):
+        return self.namespace
+
+    def create_subscription(self, message_type, topic, callback, depth):
+        self.callback = callback
+
+
+def plant_array(node, **values):
+    """Return a DiagnosticArray-like message of a plant's report."""
+    return SimpleNamespace(status=[as_message(reports.PlantReport(**values), node)])
+
+
+def test_the_monitor_counts_a_plant_that_stands_still_and_not_one_that_waits_or_pauses():
+    from bike_lean_ros.ros.monitor import Monitor
+    now = [0.0]
+    node = FakeNode()
+    monitor = Monitor(node, stall_timeout=2.0, clock=lambda: now[0])
+    node.callback(plant_array('/bike1/plant', message='waiting for the controller'))
+    now[0] = 10.0
+    assert monitor.check_stall(now[0]) is None                 # waiting is not a stall
+    for stamp in range(1, 4):                                  # ticking: time moves
+        now[0] += 1.0
+        node.callback(plant_array('/bike1/plant', message='OK', time=stamp, stamp=stamp))
+        assert monitor.check_stall(now[0]) is None
+    now[0] += 2.5                                              # it stands still
+    line = monitor.check_stall(now[0])
+    assert line == ('bringup: warning: /bike1/plant stands still at t = 3.000 s: its '
+                    'simulation time has not advanced for 2.5 s wall (OK)')
+    assert monitor.check_stall(now[0] + 1.0) is None           # said once a stall
+    now[0] += 1.5
+    assert monitor.stall_count(now[0]) == (1, 4.0)             # still going
+    node.callback(plant_array('/bike1/plant', message='OK', time=4.0, stamp=4))
+    assert monitor.stall_count(now[0] + 9.0) == (1, 4.0)       # it ended
+    node.callback(plant_array('/bike1/plant', message='paused', time=4.0, stamp=4))
+    now[0] += 10.0
+    assert monitor.check_stall(now[0]) is None                 # paused is not a stall
+    node.callback(plant_array('/other/plant', message='OK', time=9.0, stamp=9))
+    assert monitor.plant.time == 4.0                           # another graph's plant
