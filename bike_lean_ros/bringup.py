@@ -35,12 +35,12 @@ from bike_lean_ros.core.arguments import Parser
 from bike_lean_ros.core.children import die_with_parent
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL, \
     EXIT_STALLED
+from bike_lean_ros.core.quick_exit import exit_now
 from bike_lean_ros.model.parameters import ParameterError
 from bike_lean_ros.ros import path_run, plant_gate, view_run
 from bike_lean_ros.ros.monitor import DEFAULT_STALL_TIMEOUT, Monitor
 
 NODES = ('plant', 'controller', 'reference')
-LINGER = 0.3   # [s wall] after the last tick is complete, before the graph stops
 CHECK_PERIOD = 0.02   # [s wall] how often the run's end, a dead node and progress are looked at
 EXTERNAL_HINT = ('start one beside bringup, e.g. `python examples/pd_lean_controller.py` '
                  '(docs/your-controller.md)')
@@ -65,17 +65,29 @@ def graph_arguments(namespace):
     return arguments + (['-r', f'__ns:={namespace}'] if namespace else [])
 
 
-def stop_children(children, timeout=5.0):
-    """SIGINT every child still running, then SIGTERM and SIGKILL the stubborn ones."""
-    for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
-        alive = [p for p in children.values() if p.poll() is None]
-        if not alive:
-            return
-        for p in alive:
+def signal_children(children, sig=signal.SIGINT):
+    """Send `sig` to every child still running (stop_children then waits for them)."""
+    for p in children.values():
+        if p.poll() is None:
             try:
                 p.send_signal(sig)
             except ProcessLookupError:
                 pass
+
+
+def stop_children(children, timeout=5.0, signalled=False):
+    """
+    SIGINT every child still running, then SIGTERM and SIGKILL the stubborn ones.
+
+    `signalled`: `signal_children` has sent the SIGINT already (a second one would ask a
+    node to stop at once, without draining).
+    """
+    for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
+        alive = [p for p in children.values() if p.poll() is None]
+        if not alive:
+            return
+        if not (signalled and sig == signal.SIGINT):
+            signal_children({p.pid: p for p in alive}, sig)
         deadline = time.monotonic() + wait
         for p in alive:
             try:
@@ -246,7 +258,13 @@ class Graph:
 
     def stop(self):
         """Stop the nodes, then the recorder last (it keeps what the others sent)."""
-        stop_children({n: p for n, p in self.children.items() if n != 'recorder'})
+        from bike_lean_ros.ros import runtime
+        # The last tick's messages reach every subscriber (the recorder, the markers node, a
+        # probe in another process) before the nodes go: as long as one has not
+        # acknowledged them.
+        runtime.flush(self.nodes.values())
+        others = {n: p for n, p in self.children.items() if n != 'recorder'}
+        signal_children(others)      # they stop beside this process's own teardown
         for node in self.nodes.values():
             node.destroy_node()
         if self.executor is not None:
@@ -255,6 +273,7 @@ class Graph:
             self.monitor.node.destroy_node()
         if self.context is not None:
             self.context.try_shutdown()
+        stop_children(others, signalled=True)
         stop_children(self.children)
 
 
@@ -275,11 +294,6 @@ def follow(graph, args, stop, start):
                 print(f'bringup: no controller appeared: {EXTERNAL_HINT}', file=sys.stderr)
             return EXIT_FAILURE
         if args.duration is not None and monitor.finished():
-            # A little more, so that the last messages reach every subscriber (the
-            # recorder, a probe in another process) before the nodes stop.
-            linger = time.monotonic() + LINGER
-            while time.monotonic() < linger:
-                graph.spin_once(0.05)
             break
         now = time.monotonic()
         stalled = monitor.check_stall(now)
@@ -353,5 +367,10 @@ def main(argv=None):
     return view_run.hold(view, stop, status)
 
 
+def entry():
+    """Run bringup as its executable: main, then end the process at once (core/quick_exit.py)."""
+    exit_now(main())
+
+
 if __name__ == '__main__':
-    sys.exit(main())
+    entry()

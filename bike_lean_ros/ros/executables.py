@@ -25,7 +25,7 @@ EXECUTABLES = {
     'recorder': 'bike_lean_ros.ros.nodes.recorder:main',
     'markers': 'bike_lean_ros.ros.nodes.markers:main',
     'viewer': 'bike_lean_ros.ros.nodes.viewer:main',
-    'bringup': 'bike_lean_ros.bringup:main',
+    'bringup': 'bike_lean_ros.bringup:entry',
 }
 
 # Commands on PATH. bike-lean-bringup is `bringup` under a name that cannot clash with
@@ -33,7 +33,7 @@ EXECUTABLES = {
 # command line it is the one way to start the whole graph from a shell.
 CONSOLE_SCRIPTS = {
     'bike-lean': 'bike_lean_ros.cli:main',
-    'bike-lean-bringup': 'bike_lean_ros.bringup:main',
+    'bike-lean-bringup': 'bike_lean_ros.bringup:entry',
 }
 
 TRAMPOLINE_TEMPLATE = """\
@@ -53,10 +53,12 @@ exec "$python" -c '{code}' "$0" "$@"
 def trampoline(name, target):
     """Return the sh trampoline text that runs ``target`` ('module:func')."""
     module, func = target.split(':')
-    # Like a console script: no cwd on sys.path, argv[0] is the script path.
+    # Like a console script: no cwd on sys.path, argv[0] is the script path; the process
+    # ends at once when the node has cleaned up (bike_lean_ros/core/quick_exit.py).
     code = (
         'import sys; sys.path[:] = [p for p in sys.path if p]; '
         'sys.argv[:2] = sys.argv[1:2]; '
-        f'from {module} import {func}; sys.exit({func}())'
+        'from bike_lean_ros.core.quick_exit import exit_now; '
+        f'from {module} import {func}; exit_now({func}())'
     )
     return TRAMPOLINE_TEMPLATE.format(package=PACKAGE, name=name, code=code)

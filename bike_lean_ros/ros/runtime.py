@@ -19,11 +19,13 @@ import time
 
 from bike_lean_ros.core import names
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT
+from bike_lean_ros.core.quick_exit import exit_now  # noqa: F401 (the nodes' __main__)
 from bike_lean_ros.model.parameters import ParameterError
 
 EXECUTORS = names.EXECUTORS
 STOP_POLL = 0.1    # [s wall] how often the spin looks whether a signal asked it to stop
 CHECK_PERIOD = 0.02   # [s wall] how often it looks whether the node is done or rclpy is down
+FLUSH_TIMEOUT = 0.3   # [s wall] the longest a stop waits for subscribers to have the last messages
 
 
 def rcl_errors():
@@ -149,6 +151,33 @@ def run(node_class, args=None):
         if executor is not None:
             executor.shutdown()
         if node is not None:
+            flush([node])
             node.destroy_node()
         rclpy.try_shutdown()
     return status
+
+
+def flush(nodes, seconds=FLUSH_TIMEOUT):
+    """
+    Wait until every subscriber has acknowledged what the nodes' reliable publishers sent.
+
+    At the end of a run the last tick's messages may still be on their way to a subscriber
+    in another process (the recorder, a probe); a reliable publisher knows when each of its
+    subscribers has them (`Publisher.wait_for_all_acked`). Waits at most `seconds` in all
+    (a subscriber that is gone or stuck does not hold the stop); returns whether all were
+    acknowledged.
+    """
+    from rclpy.duration import Duration
+    from rclpy.qos import ReliabilityPolicy
+    deadline = time.monotonic() + seconds
+    acked = True
+    for node in nodes:
+        for publisher in list(node.publishers):
+            if publisher.qos_profile.reliability != ReliabilityPolicy.RELIABLE:
+                continue
+            left = max(0.0, deadline - time.monotonic())
+            try:
+                acked = publisher.wait_for_all_acked(Duration(seconds=left)) and acked
+            except Exception:    # noqa: B902 (a publisher already destroyed: nothing to wait for)
+                continue
+    return acked

@@ -289,4 +289,4 @@ def main(args=None):
 
 
 if __name__ == '__main__':
-    raise SystemExit(main())
+    runtime.exit_now(main())

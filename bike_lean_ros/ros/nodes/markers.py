@@ -26,16 +26,16 @@ logged (once a second per kind) and dropped; the last good state stays. It is no
 plant's tick path: nobody waits for it. To keep up with a lockstep run it takes both topics
 raw (serialized): per tick it reads only the stamp (the first field of both messages' CDR),
 and deserializes the two messages of the ticks it draws. SIGINT or SIGTERM first lets it
-draw what is still queued (until nothing arrived for QUIET s, at most DRAIN s), as the
+draw what is still queued (`core/drain.py`, at most DRAIN s), as the
 recorder does, so that a recorded run has its last frames.
 """
 
 import math
 import signal
 import struct
-import time
 
-from bike_lean_ros.core import conventions, names
+from bike_lean_ros.core import conventions, drain, names
+from bike_lean_ros.core.drain import Drain
 from bike_lean_ros.model import geometry, visual
 from bike_lean_ros.ros import declarations, messages, node_parameters, runtime
 from geometry_msgs.msg import Point
@@ -61,7 +61,6 @@ MARKER_QUEUE = 300            # arrays kept for a slow subscriber: 10 s at 30 Hz
 # Messages of one topic kept waiting for the other's: the executor may take one topic's
 # burst before the other's (64 lost frames of a loaded lockstep fleet).
 UNPAIRED = QUEUE
-QUIET = 0.3                   # [s wall] without a message after a stop signal: all drawn
 DRAIN = 5.0                   # [s wall] at most between the stop signal and the exit
 
 
@@ -148,9 +147,8 @@ class MarkersNode(Node):
             self.create_subscription(message_type, topic, callback, QUEUE, raw=True,
                                      event_callbacks=messages.QUIET_SUBSCRIPTION)
         self.add_on_set_parameters_callback(self.check_parameters)
-        self.last_message = time.monotonic()
-        self.stop_requested = None
-        self.create_timer(0.1, self.stop_when_drained,
+        self.drain = Drain(DRAIN)
+        self.create_timer(drain.CHECK, self.stop_when_drained,
                           clock=SteadyClock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'markers at {rate:g} Hz of simulated time, ground track of '
                                f'at most {points} points')
@@ -170,18 +168,16 @@ class MarkersNode(Node):
     def handle_signals(self):
         """Take SIGINT and SIGTERM: drain, then stop (a second signal: stop at once)."""
         def on_signal(signum, frame):
-            if self.stop_requested is not None:
+            if not self.drain.request():
                 raise KeyboardInterrupt
-            self.stop_requested = time.monotonic()
         signal.signal(signal.SIGINT, on_signal)
         signal.signal(signal.SIGTERM, on_signal)
 
     def stop_when_drained(self):
-        """After a stop signal, end the spin once nothing more arrives (or DRAIN passed)."""
-        if self.stop_requested is not None:
-            now = time.monotonic()
-            if now - self.last_message >= QUIET or now - self.stop_requested >= DRAIN:
-                self.context.try_shutdown()
+        """After a stop signal, end the spin once everything sent is drawn (core/drain.py)."""
+        if self.drain.done(self.count_publishers('joint_states')
+                           + self.count_publishers('odom')):
+            self.context.try_shutdown()
 
     def on_joint_states(self, raw):
         self._pair(self.joint_states, self.odometry, raw, joint_first=True)
@@ -191,7 +187,7 @@ class MarkersNode(Node):
 
     def _pair(self, mine, other, raw, joint_first):
         """Keep a message until the other one of its stamp comes; then maybe draw them."""
-        self.last_message = time.monotonic()
+        self.drain.took_message()
         try:
             stamp = stamp_of(raw)
         except messages.BadMessage as error:
@@ -253,4 +249,4 @@ def main(args=None):
 
 
 if __name__ == '__main__':
-    raise SystemExit(main())
+    runtime.exit_now(main())

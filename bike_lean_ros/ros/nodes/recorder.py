@@ -15,10 +15,10 @@ parsed with the Jazzy typestore and written re-serialized by rosbags: byte for b
 what rosbags would write, padding zeroed, and the same values.
 
 Messages are written as they arrive. SIGINT or SIGTERM first drains what is still queued
-(until nothing has arrived for QUIET seconds, at most DRAIN seconds; a second signal stops
-at once), then closes the bag (metadata.yaml) with everything received, and logs the counts
-per topic. A `path` that exists
-already is refused (exit 2), never overwritten. A state the plant sent again (to a
+(`core/drain.py`: until nothing has arrived for a while, sooner once every publisher has
+gone, at most DRAIN seconds; a second signal stops at once), then closes the bag
+(metadata.yaml) with everything received, and logs the counts per topic. A `path` that
+exists already is refused (exit 2), never overwritten. A state the plant sent again (to a
 controller that restarted) and the answer to it are recorded once: on the per-tick topics
 a message with the stamp of the one before it is not written again.
 
@@ -36,7 +36,8 @@ import struct
 import sys
 import time
 
-from bike_lean_ros.core import topics
+from bike_lean_ros.core import drain, topics
+from bike_lean_ros.core.drain import Drain
 from bike_lean_ros.model.parameters import ParameterError
 from bike_lean_ros.ros import declarations, node_parameters, runtime
 from bike_lean_ros.ros.replay import message_class
@@ -67,7 +68,6 @@ QUEUE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                    reliability=ReliabilityPolicy.RELIABLE,
                    durability=DurabilityPolicy.VOLATILE)
 SETTLE = 0.5   # [s wall] after every awaited publisher is seen, before subscribing GATED
-QUIET = 0.3    # [s wall] without a message after SIGINT / SIGTERM: everything is in
 DRAIN = 10.0   # [s wall] at most between SIGINT / SIGTERM and closing the bag (a recorder
 #                behind a fast lockstep run on a busy machine takes seconds to catch up)
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -186,8 +186,7 @@ class RecorderNode(Node):
         self.duplicates = 0
         self.recent = {topic: collections.deque(maxlen=RECENT) for topic in STAMPED_PER_TICK}
         self.all_seen = None
-        self.last_message = time.monotonic()
-        self.stop_requested = None
+        self.drain = Drain(DRAIN)
         # First, so that whoever discovers the recorder's subscriptions finds it too.
         self.progress_pub = self.create_publisher(Time, topics.PROGRESS,
                                                   topics.BY_NAME[topics.PROGRESS].depth)
@@ -203,7 +202,7 @@ class RecorderNode(Node):
         # what is still queued; the wall timer wakes the executor so that they run.
         signal.signal(signal.SIGINT, self.on_signal)
         signal.signal(signal.SIGTERM, self.on_signal)
-        self.create_timer(0.1, self.stop_when_drained, clock=steady)
+        self.create_timer(drain.CHECK, self.stop_when_drained, clock=steady)
         self.create_timer(PROGRESS_PERIOD, self.publish_progress, clock=steady)
         self.get_logger().info(f'recording {len(TOPICS)} topics into {path} ({storage})')
 
@@ -229,16 +228,13 @@ class RecorderNode(Node):
 
     def on_signal(self, signum, frame):
         """First SIGINT / SIGTERM: drain and stop; a second one: stop now."""
-        if self.stop_requested is not None:
+        if not self.drain.request():
             raise KeyboardInterrupt
-        self.stop_requested = time.monotonic()
 
     def stop_when_drained(self):
-        """After a stop request, end the spin once nothing more arrives (or DRAIN passed)."""
-        if self.stop_requested is None:
-            return
-        now = time.monotonic()
-        if now - self.last_message >= QUIET or now - self.stop_requested >= DRAIN:
+        """After a stop request, end the spin once everything sent is in (core/drain.py)."""
+        if self.drain.done(sum(self.count_publishers(name)
+                               for name in self.topic_names.values())):
             self.context.try_shutdown()
 
     def offered_qos(self, topic, quiet=False):
@@ -253,7 +249,7 @@ class RecorderNode(Node):
 
     def on_message(self, topic, raw):
         """Write one received message (raw CDR) with its receive time."""
-        self.last_message = time.monotonic()
+        self.drain.took_message()
         msgtype = self.types[topic]
         try:
             data = canonical_cdr(raw, msgtype)
@@ -341,4 +337,4 @@ def main(args=None):
 
 
 if __name__ == '__main__':
-    raise SystemExit(main())
+    runtime.exit_now(main())

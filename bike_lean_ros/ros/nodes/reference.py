@@ -95,4 +95,4 @@ def main(args=None):
 
 
 if __name__ == '__main__':
-    raise SystemExit(main())
+    runtime.exit_now(main())
