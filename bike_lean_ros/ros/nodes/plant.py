@@ -152,13 +152,14 @@ class PlantNode(Node):
 
     # -- what drives the ticker -------------------------------------------------------------------
     def act(self, decision):
-        """Do what the ticker decided: step (then publish), publish, or nothing."""
+        """Do what the ticker decided: step (then publish), publish, or nothing; return it."""
         if decision.do is Do.STEP:
             advance(self.plant, self.ticker, decision.torques)
             if self.plant.fallen and not self.fall_reported:
                 self.report_fall()
         if decision:
             self.publish()
+        return decision
 
     def on_timer(self):
         """Realtime and paced: the wall time of the current tick has come."""
@@ -186,8 +187,10 @@ class PlantNode(Node):
             return
         if not self.ticker.started:
             self.try_start()
-        else:
-            self.act(self.ticker.housekeeping())
+        elif self.act(self.ticker.housekeeping()):
+            self.warn('resent', f'state at t = {self.ticker.time:.3f} s sent again: no '
+                      f'torque_cmd answered it for {self.ticker.resend_period:g} s '
+                      f'(torque_cmd publishers: {self.count_publishers("torque_cmd")})')
         self.publish_diagnostics()
 
     # -- the recorder ---------------------------------------------------------------------------
