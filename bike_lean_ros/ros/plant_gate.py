@@ -6,7 +6,8 @@ subscribers of its state and clock that the run's other nodes need from tick 0 a
 (`start_*` parameters; see `ros/nodes/plant.py`). Which they are follows from the run
 (`ros/run_description.RunDescription`); the plant's own rules are here, so that bringup
 passes the run and never counts another node's subscriptions. `missing` and `unmatched`
-check the gate on the plant node (its graph queries, duck-typed). Light and without rclpy:
+check the gate on the plant node (its graph queries, duck-typed) and `Gate` says when it
+opens. Light and without rclpy:
 bringup imports it before any node.
 """
 
@@ -91,3 +92,48 @@ def unmatched(node, publishers):
     """Return the topics of (topic, publisher) with a subscriber discovered but not matched."""
     return [topic for topic, publisher in publishers
             if publisher.get_subscription_count() < node.count_subscribers(topic)]
+
+
+def seen(node, publishers):
+    """Return what the plant sees of the graph: nodes, and subscribers discovered, matched."""
+    return (tuple(sorted(node.get_node_names_and_namespaces())),
+            tuple((node.count_subscribers(topic), publisher.get_subscription_count())
+                  for topic, publisher in publishers))
+
+
+class Gate:
+    """
+    When the plant may publish tick 0, once what the run needs is there (`missing`).
+
+    Every subscriber already in the graph gets tick 0 (a recorder started before the graph,
+    a probe): discovery shows it in stages (its node, then its subscriptions, then the
+    match), so the gate opens once what the plant sees of the graph (`seen`) has stayed
+    the same for `settle` seconds with every discovered subscriber matched, at least
+    `settle` seconds after the plant's start, and at the latest `grace` seconds after the
+    run's members were all there (an incompatible QoS never matches). `clock()` gives
+    wall seconds.
+    """
+
+    def __init__(self, settle, grace, clock):
+        self.settle = settle
+        self.grace = grace
+        self.clock = clock
+        self.created = clock()
+        self.ready = None          # wall time at which nothing the run needs was missing
+        self.seen = None
+        self.since = None          # wall time since which `seen` has not changed
+
+    def check(self, missing, now_seen, unmatched_topics):
+        """Return 'wait', 'open' or 'late' (open, with subscribers that did not match)."""
+        now = self.clock()
+        if now_seen != self.seen:
+            self.seen, self.since = now_seen, now
+        if missing:
+            self.ready = None
+            return 'wait'
+        if self.ready is None:
+            self.ready = now
+        settled = now - self.since >= self.settle and now - self.created >= self.settle
+        if settled and not unmatched_topics:
+            return 'open'
+        return 'late' if now - self.ready >= self.grace else 'wait'

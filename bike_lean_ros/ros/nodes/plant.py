@@ -34,8 +34,9 @@ from std_srvs.srv import SetBool, Trigger
 
 HOUSEKEEPING = 0.05   # [s wall] period of the start check, re-sends and diagnostics
 START_GRACE = 2.0     # [s wall] for subscribers that discovery shows to match before tick 0
-# [s wall] the least time from the node's start to tick 0: discovery finds the nodes already
-# there (a recorder started before the graph) in well under this, on localhost.
+# [s wall] what the plant sees of the graph stays the same this long before tick 0 (and the
+# least time from the node's start to it): discovery of the nodes already there (a recorder
+# started before the graph) is done (ros/plant_gate.Gate).
 START_SETTLE = 0.3
 # What the ticker's phase says in diagnostics: (level, message).
 PHASE_STATUS = {Phase.WAITING: reports.WARN, Phase.RUNNING: reports.OK,
@@ -66,7 +67,7 @@ class PlantNode(Node):
         self.ticker = Ticker(self.time_mode, rate, **{name: self.settings[name] for name in (
             'end_time', 'real_time_factor', 'watchdog_ticks', 'resend_period', 'start_timeout')})
         self.fall_reported = False
-        self.gate_ready = None           # wall time at which the start had what it waits for
+        self.gate = plant_gate.Gate(START_SETTLE, START_GRACE, time.monotonic)
         self.last_diagnostics = (-math.inf, None)   # (wall time, what it said)
         self.factor = (time.monotonic(), 0, math.nan)  # (wall, tick, achieved factor)
 
@@ -119,30 +120,21 @@ class PlantNode(Node):
     def try_start(self):
         """Open the start gate once everything it waits for is there; give up on timeout."""
         missing = self.waiting_for()
-        if not missing and self.ticker.startup_seconds() < START_SETTLE:
-            return
-        if not missing:
-            # Every subscriber that is there already gets tick 0 (a recorder started before
-            # the graph): wait for the matching, a while (an incompatible QoS never matches).
-            unmatched = plant_gate.unmatched(self, (('clock', self.clock_pub),
-                                                    ('joint_states', self.joint_pub),
-                                                    ('odom', self.odom_pub)))
-            if self.gate_ready is None:
-                self.gate_ready = time.monotonic()
-            if unmatched and time.monotonic() - self.gate_ready < START_GRACE:
-                return
-            if unmatched:
-                self.warn('unmatched', f'starting without the subscribers of '
-                          f'{", ".join(unmatched)} that did not match in {START_GRACE:g} s')
+        publishers = (('clock', self.clock_pub), ('joint_states', self.joint_pub),
+                      ('odom', self.odom_pub))
+        unmatched = plant_gate.unmatched(self, publishers)
+        said = self.gate.check(missing, plant_gate.seen(self, publishers), unmatched)
+        if said == 'late':
+            self.warn('unmatched', f'starting without the subscribers of '
+                      f'{", ".join(unmatched)} that did not match in {START_GRACE:g} s')
+        if said != 'wait':
             self.get_logger().info('started: publishing tick 0')
             self.act(self.ticker.open_gate())
             self.start_ticking()
-        elif self.ticker.gave_up():
+        elif missing and self.ticker.gave_up():
             self.get_logger().error(f'gave up after {self.ticker.start_timeout:g} s waiting '
                                     f'for {missing}')
             self.exit_status = EXIT_FAILURE
-        else:
-            self.gate_ready = None
 
     def start_ticking(self):
         """Realtime and paced: the wall timer of the control period at real_time_factor."""
