@@ -87,7 +87,7 @@ def test_bench_subcommand_takes_its_options():
 # Short, but long enough (a few seconds of wall time) for the probe's diagnostics
 # subscription to be matched while the run lasts: a lockstep tick takes about 2 ms.
 GRAPH_SIZES = {'pings': 20, 'lockstep': 10.0, 'lockstep_long': 10.0, 'paced': 3.0,
-               'realtime': 4.0, 'ticker': 0.3, 'per_node': 4.0}
+               'realtime': 4.0, 'ticker': 0.3, 'per_node': 4.0, 'whole_pairs': 1}
 
 
 def _children():
@@ -108,7 +108,7 @@ def test_graph_items_give_every_row_and_leave_no_process(tmp_path, monkeypatch):
         left = _children()
     assert not left, left
     labels = [r.label for r in rows]
-    assert [r.item for r in rows] == ['4'] * 9 + ['5'] * 8 + ['6'] * 7, labels
+    assert [r.item for r in rows] == ['4'] * 10 + ['5'] * 8 + ['6'] * 7, labels
     for r in rows:
         assert math.isfinite(r.value) and r.value >= 0, r
     # Every run reached its end, upright, on every tick asked for.
@@ -134,7 +134,10 @@ def test_graph_items_give_every_row_and_leave_no_process(tmp_path, monkeypatch):
     for kind in ('events', 'single'):
         assert len(raw['lockstep']['round_trips_s'][kind]) == GRAPH_SIZES['pings']
     lines = report.target_lines(raw)
-    assert len(lines) == 11, lines
+    assert len(lines) == 13, lines
+    whole = raw['lockstep']['whole']
+    assert len(whole['walls_s']['graph']) == len(whole['walls_s']['simulate']) == 1
+    assert whole['ratio'] == whole['walls_s']['graph'][0] / whole['walls_s']['simulate'][0]
     assert all(x.endswith(' (met)') or x.endswith(' (NOT met)') for x in lines), lines
 
 
@@ -147,13 +150,14 @@ def test_target_lines_say_met_or_not_met_by_the_figure_and_its_limit():
                  'rss_mb': {'bringup': 200.0 if good else 400.0}}
         realtime = {'ticks_at_probe': {'late_percent': 0.1 if good else 1.0,
                                        'jitter_p99': 0.5e-3 if good else 2e-3}}
+        whole = {'ratio': 1.5 if good else 2.5, 'graph_s': 1.8 if good else 2.2}
         return {'lockstep': {'runs': {'lockstep_events_one': one,
                                       'lockstep_events_one_long': one},
-                             'round_trips_s': {'events': [1e-3] * 3}},
+                             'round_trips_s': {'events': [1e-3] * 3}, 'whole': whole},
                 'timing': {'runs': {'paced': paced, 'paced_busy': paced,
                                     'realtime': realtime}}}
     good, bad = report.target_lines(raw(True)), report.target_lines(raw(False))
-    assert len(good) == len(bad) == 11
+    assert len(good) == len(bad) == 13
     assert all(line.endswith(' (met)') for line in good), good
     assert all(line.endswith(' (NOT met)') for line in bad), bad
     assert '- target lockstep tick <= 2x the bare EventsExecutor round trip: 1.5 x (met)' \

@@ -128,6 +128,12 @@ def test_fuzzed_references_and_commands_are_rejected_and_nothing_dies(graph):
     assert graph.spin(30, until=lambda: len(recorder.torques) > 100)
     # Volatile topics: what goes out before a publisher has matched its subscriber is lost.
     assert graph.wait_matched(yaw, speed, cmd, torque)
+    # ...and before the subscriber has matched the publisher (the other half of discovery):
+    # the plant has once it counts a command of ours, one for a tick far ahead (ignored).
+    ahead = JointState(name=['rider_lean', 'rear_wheel'], effort=[0.0, 0.0])
+    ahead.header.stamp.sec = 10**6
+    assert graph.spin(30, until=lambda: torque.publish(ahead) or (
+        recorder.diagnostics and recorder.report().ignored > 0)), graph.log('plant')
     tried = publish_bad_references(graph, yaw, speed, torque)
     tried_burst, burst = publish_a_cmd_vel_burst(graph, cmd)
     tried += tried_burst
@@ -135,7 +141,7 @@ def test_fuzzed_references_and_commands_are_rejected_and_nothing_dies(graph):
     steady.linear.x = 6.5
     cmd.publish(steady)
     # Diagnostics come once a second and on a change: wait for the count to be reported.
-    graph.spin(10, until=lambda: recorder.report().rejected == len(BAD_COMMANDS))
+    graph.spin(10, until=lambda: recorder.report().rejected >= len(BAD_COMMANDS))
     graph.spin(3.0)     # a window in which the bicycle, on the steady reference, stays up
     died = [n for n, p in graph.processes.items() if p.poll() is not None]
     rejected = recorder.report().rejected

@@ -16,7 +16,10 @@ ratio of the two:
    on EventsExecutor (and on SingleThreadedExecutor, for context; the graph on that
    executor and with a process per node too); the wall time of `bash scripts/main`
    (`bringup --mode lockstep --duration 8`) and of a 60 s run, start-up included, against
-   real time; the start-up, bringup's start to the plant's first tick;
+   real time; the start-up, bringup's start to the plant's first tick; the 8 s lockstep
+   bringup as a whole process against `bike-lean simulate --controller lqr --duration 8`
+   (the same physics and control without ROS), run in turn, the median of the pairs'
+   ratios;
 5. the paced graph at 200 Hz, quiet and beside two CPU-bound processes (the achieved real
    time factor, falls, zero-torque and late ticks), and the realtime graph: late ticks and
    jitter of its /clock against a bare rclpy 200 Hz wall timer in its own process,

@@ -42,14 +42,15 @@ GROWTH_GRID = {
 }
 # Durations [s simulated] of the graph runs: lockstep (the 8 s of `bash scripts/main`) and
 # lockstep_long, paced (quiet, and beside BUSY busy processes), realtime and its reference
-# timer (ticker), per_node (the paced run with a process per node, for RSS and CPU).
+# timer (ticker), per_node (the paced run with a process per node, for RSS and CPU);
+# whole_pairs: lockstep bringup and `simulate` as whole processes, in turn.
 SIZES = {
     'full': {'calls': 2000, 'repeats': 7, 'pings': PING_COUNT, 'schedule': True,
              'lockstep': 8.0, 'lockstep_long': 60.0, 'paced': 60.0, 'realtime': 60.0,
-             'ticker': 30.0, 'per_node': 20.0},
+             'ticker': 30.0, 'per_node': 20.0, 'whole_pairs': 5},
     'quick': {'calls': 300, 'repeats': 3, 'pings': 300, 'schedule': True,
               'lockstep': 8.0, 'lockstep_long': 10.0, 'paced': 10.0, 'realtime': 10.0,
-              'ticker': 5.0, 'per_node': 5.0},
+              'ticker': 5.0, 'per_node': 5.0, 'whole_pairs': 2},
 }
 GRAPH_RUNS = ('lockstep_long', 'paced', 'realtime', 'ticker', 'per_node')
 

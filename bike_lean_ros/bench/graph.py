@@ -5,6 +5,7 @@ import math
 import pathlib
 import re
 import subprocess
+import sys
 import time
 
 from bike_lean_ros.bench.common import BenchError, BUSY, EXECUTOR_NAMES, LATE, log, \
@@ -201,9 +202,46 @@ def _window_figures(window, probe, pids, rate):
     }
 
 
+def bench_whole_run(tmp, duration, pairs):
+    """
+    Item 4: `bringup --mode lockstep` as a whole process against `bike-lean simulate`.
+
+    The same physics and control without ROS, run in turn (A B A B ..., `pairs` of each) so
+    that a drift of the machine's speed reaches both alike; returns the median wall times
+    [s] and the median of the pairs' ratios.
+    """
+    log(f'4. whole process: bringup --mode lockstep --duration {duration:g} against '
+        f'simulate --controller lqr --duration {duration:g}, {pairs} pairs')
+    graph_command = bringup_command('lockstep', duration)      # markers included
+    walls = {'graph': [], 'simulate': []}
+    for k in range(pairs):
+        simulate = [sys.executable, '-m', 'bike_lean_ros', 'simulate', '--controller', 'lqr',
+                    '--duration', f'{duration:g}', '--out', str(tmp / f'whole_{k}.csv')]
+        for name, command in (('graph', graph_command), ('simulate', simulate)):
+            began = time.monotonic()
+            with open(tmp / f'whole_{name}.log', 'ab') as out:
+                status = subprocess.run(command, stdout=out, stderr=subprocess.STDOUT,
+                                        env=ros_env(), timeout=300).returncode
+            if status != 0:
+                raise BenchError(f'whole process: {name} exited {status}:\n'
+                                 f'{tail(tmp / f"whole_{name}.log")}')
+            walls[name].append(time.monotonic() - began)
+    ratios = [g / s for g, s in zip(walls['graph'], walls['simulate'])]
+    return {'duration': duration, 'walls_s': walls, 'ratio': float(np.median(ratios)),
+            'graph_s': float(np.median(walls['graph'])),
+            'simulate_s': float(np.median(walls['simulate']))}
+
+
 def bench_lockstep(tmp, sizes, rate):
     """Item 4: lockstep runs (one process on each executor, per-node) and the references."""
     rows = []
+    whole = bench_whole_run(tmp, sizes['lockstep'], sizes['whole_pairs'])
+    rows.append(row('4', f'whole process: `bringup --mode lockstep --duration '
+                    f'{whole["duration"]:g}`, wall time (median)',
+                    whole['graph_s'], 's', f'`bike-lean simulate --controller lqr --duration '
+                    f'{whole["duration"]:g}` (no ROS), the same', whole['simulate_s'],
+                    note=f'{len(whole["walls_s"]["graph"])} pairs run in turn; median ratio '
+                    f'of the pairs {whole["ratio"]:.2f}; targets <= 2x and <= 2.0 s quiet'))
     floors = {kind: bench_round_trip(tmp, sizes['pings'], kind) for kind in names.EXECUTORS}
     floor = floors['events'][0]
     short, long_ = sizes['lockstep'], sizes['lockstep_long']
@@ -255,7 +293,7 @@ def bench_lockstep(tmp, sizes, rate):
                     note="from the plant's log line 'started: publishing tick 0'; "
                     'target <= 1.5 s'))
     raw = {'round_trips_s': {k: v[1] for k, v in floors.items()},
-           'runs': {n: _strip(r) for n, r in runs.items()}}
+           'runs': {n: _strip(r) for n, r in runs.items()}, 'whole': whole}
     return rows, raw, long_run
 
 

@@ -79,7 +79,7 @@ class PlantNode(Node):
         self.diag_pub = messages.quiet_publisher(self, DiagnosticArray, 'diagnostics', 100)
         # Deep: the controller's 200 Hz answers and anyone else's commands share the one
         # reader history; none may be dropped unseen (each bad one is counted).
-        self.create_subscription(JointState, 'torque_cmd', self.on_command, 100)
+        self.create_subscription(JointState, 'torque_cmd', self.on_command, topics.TICK_DEPTH)
         self.create_service(Trigger, '~/reset', self.on_reset)
         self.create_service(SetBool, '~/pause', self.on_pause)
         self.tick_timer = None
