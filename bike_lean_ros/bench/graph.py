@@ -207,8 +207,8 @@ def bench_whole_run(tmp, duration, pairs):
     Item 4: `bringup --mode lockstep` as a whole process against `bike-lean simulate`.
 
     The same physics and control without ROS, run in turn (A B A B ..., `pairs` of each) so
-    that a drift of the machine's speed reaches both alike; returns the median wall times
-    [s] and the median of the pairs' ratios.
+    that a drift of the machine's speed reaches both alike; returns its row and the figures
+    (the median wall times [s], the median of the pairs' ratios).
     """
     log(f'4. whole process: bringup --mode lockstep --duration {duration:g} against '
         f'simulate --controller lqr --duration {duration:g}, {pairs} pairs')
@@ -227,21 +227,21 @@ def bench_whole_run(tmp, duration, pairs):
                                  f'{tail(tmp / f"whole_{name}.log")}')
             walls[name].append(time.monotonic() - began)
     ratios = [g / s for g, s in zip(walls['graph'], walls['simulate'])]
-    return {'duration': duration, 'walls_s': walls, 'ratio': float(np.median(ratios)),
-            'graph_s': float(np.median(walls['graph'])),
-            'simulate_s': float(np.median(walls['simulate']))}
+    whole = {'duration': duration, 'walls_s': walls, 'ratio': float(np.median(ratios)),
+             'graph_s': float(np.median(walls['graph'])),
+             'simulate_s': float(np.median(walls['simulate']))}
+    return row('4', f'whole process: `bringup --mode lockstep --duration {duration:g}`, wall '
+               'time (median)', whole['graph_s'], 's', '`bike-lean simulate --controller lqr '
+               f'--duration {duration:g}` (no ROS), the same', whole['simulate_s'],
+               note=f'{pairs} pairs run in turn; median ratio of the pairs '
+               f'{whole["ratio"]:.2f}; targets <= 2x and <= 2.0 s quiet'), whole
 
 
 def bench_lockstep(tmp, sizes, rate):
     """Item 4: lockstep runs (one process on each executor, per-node) and the references."""
     rows = []
-    whole = bench_whole_run(tmp, sizes['lockstep'], sizes['whole_pairs'])
-    rows.append(row('4', f'whole process: `bringup --mode lockstep --duration '
-                    f'{whole["duration"]:g}`, wall time (median)',
-                    whole['graph_s'], 's', f'`bike-lean simulate --controller lqr --duration '
-                    f'{whole["duration"]:g}` (no ROS), the same', whole['simulate_s'],
-                    note=f'{len(whole["walls_s"]["graph"])} pairs run in turn; median ratio '
-                    f'of the pairs {whole["ratio"]:.2f}; targets <= 2x and <= 2.0 s quiet'))
+    whole_row, whole = bench_whole_run(tmp, sizes['lockstep'], sizes['whole_pairs'])
+    rows.append(whole_row)
     floors = {kind: bench_round_trip(tmp, sizes['pings'], kind) for kind in names.EXECUTORS}
     floor = floors['events'][0]
     short, long_ = sizes['lockstep'], sizes['lockstep_long']
