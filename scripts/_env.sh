@@ -68,9 +68,21 @@ _bike_env() {
         printf '%s\n' "$want" > "$stamp"
     fi
     # The tests start nodes from the checkout (its modules come first on their path): warm
-    # the checkout's own numba cache too (under a second when it is current).
-    (cd "$root" && AMENT_PREFIX_PATH="$venv" "$venv/bin/python" -m bike_lean_ros.model.warm_up) \
-        >&2 || return 1
+    # the checkout's own numba cache too, when its sources or their times changed since (as
+    # numba's cache index tells staleness) or the cache is gone; a second saved each time.
+    local kernels=(kernels dop853 _generated_eom) name
+    stamp="$venv/.checkout-kernels"
+    for name in "${kernels[@]}"; do
+        want="$want $(stat -c '%Y %s' "$root/bike_lean_ros/model/$name.py" 2>/dev/null)"
+        compgen -G "$root/bike_lean_ros/model/__pycache__/$name.*.nbi" >/dev/null \
+            || want="$want no-cache"
+    done
+    if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
+        rm -f "$stamp"
+        (cd "$root" && AMENT_PREFIX_PATH="$venv" "$venv/bin/python" \
+            -m bike_lean_ros.model.warm_up) >&2 || return 1
+        printf '%s\n' "$want" > "$stamp"
+    fi
 
     export AMENT_PREFIX_PATH="$venv"
     export VIRTUAL_ENV="$venv"
