@@ -15,6 +15,7 @@ z down, positive yaw turns right).
 """
 
 import cmath
+import functools
 import math
 from typing import NamedTuple
 
@@ -27,7 +28,6 @@ from bike_lean_ros.model.layout import ANGLE_COORDINATES, ANGLE_STATES, \
     VELOCITY_NONZERO, VELOCITY_SIZE
 from bike_lean_ros.model.status import Status
 import numpy as np
-from scipy import linalg
 
 _REAL = eom.build(math.sin, math.cos, math.tan, math.sqrt)
 _COMPLEX = eom.build(cmath.sin, cmath.cos, cmath.tan, cmath.sqrt)
@@ -98,9 +98,19 @@ def _block(flat, blocks, kind):
 
 
 _CONFIGURATION, _VELOCITY = CONFIGURATION_BLOCKS, VELOCITY_BLOCKS
-# LAPACK's LU directly: numpy.linalg's checks cost more than these 5x5 solves themselves.
-_LU = {dtype: linalg.get_lapack_funcs(('getrf', 'getrs', 'gesv'), dtype=dtype)
-       for dtype in (np.float64, np.complex128)}
+
+
+@functools.cache
+def _lu(dtype):
+    """
+    Return LAPACK's getrf, getrs and gesv for the dtype.
+
+    LAPACK directly: numpy.linalg's checks cost more than these 5x5 solves themselves.
+    Imported on first use: the plant's real states take the compiled kernels, and a node
+    that never solves here starts without scipy.linalg.
+    """
+    from scipy import linalg
+    return linalg.get_lapack_funcs(('getrf', 'getrs', 'gesv'), dtype=dtype)
 
 
 def _outputs(q, rates, kinetic, potential):
@@ -201,7 +211,7 @@ class Bicycle:
         dtype = np.complex128 if complex_step else np.float64
         flat = np.zeros(CONFIGURATION_SIZE, dtype=dtype)
         flat[CONFIGURATION_NONZERO] = gen['configuration_terms'](*config, self._p)
-        getrf, getrs, _ = _LU[dtype]
+        getrf, getrs, _ = _lu(dtype)
         constraint = _block(flat, _CONFIGURATION, 'constraint_matrix')
         ind, dep = self._independent_list, _DEPENDENT_LIST
         lu, pivots, _ = getrf(constraint[:, dep])
@@ -260,7 +270,7 @@ class Bicycle:
             state = np.asarray(state, dtype=complex)
         gen, flat, (lu, pivots), t_matrix, q, rates = self._kinematics(state)
         dtype = flat.dtype.type
-        _, getrs, gesv = _LU[dtype]
+        _, getrs, gesv = _lu(dtype)
         vflat = np.zeros(VELOCITY_SIZE, dtype=dtype)
         vflat[VELOCITY_NONZERO] = gen['velocity_terms'](*q[_CONFIG_COORDINATES].tolist(),
                                                         *rates.tolist(), self._p)

@@ -19,7 +19,6 @@ import sys
 import threading
 import time
 
-from bike_lean_ros.analysis import view_rerun
 from bike_lean_ros.core.children import die_with_parent
 from bike_lean_ros.core.errors import BadInput, EXIT_FELL
 from bike_lean_ros.model.parameters import ParameterError
@@ -105,6 +104,8 @@ def check(args):
     """Check --view's options: return the checked {view_port, view_host} (ParameterError)."""
     if not getattr(args, 'view', False):
         return {}
+    # Imported here: bringup without --view starts sooner without the viewer's modules.
+    from bike_lean_ros.analysis import view_rerun
     try:
         why = view_rerun.available()
         if why:
@@ -119,6 +120,7 @@ def start(args, params_dir, ros_arguments):
     """Start the viewer for `bringup --view` and print its URL; None without --view."""
     if not args.view:
         return None
+    from bike_lean_ros.analysis import view_rerun
     try:
         view_rerun.free_port(args.view_host, port=args.view_port)
     except BadInput as error:
