@@ -5,8 +5,9 @@
 #
 # Creates .venv in the checkout root with the first Python 3.10-3.13 found,
 # installs requirements.txt only when it changed since the last install,
-# reinstalls this package when its files changed (then compiles the numba
-# kernels into the installed copy's cache) and exports
+# compiles the checkout's numba kernels when their sources changed, reinstalls
+# this package when its files changed (the installed copy adopts that cache)
+# and exports
 # AMENT_PREFIX_PATH, PATH, PYTHONNOUSERSITE and ROS_DISTRO (jazzy, unless set).
 # Leaves the cwd unchanged.
 
@@ -46,13 +47,36 @@ _bike_env() {
         printf '%s\n' "$want" > "$stamp"
     fi
 
-    # Reinstall this package only when its files changed (or it is missing): a reinstall
-    # gives the modules new times, so numba compiles the kernels again; do that here,
-    # once, rather than in the first node that starts.
-    stamp="$venv/.package.sha256"
-    want="$(cd "$root" && find bike_lean_ros config resource setup.py setup.cfg package.xml \
+    # The package's files, by content: the stamps below follow them.
+    local package
+    package="$(cd "$root" && find bike_lean_ros config resource setup.py setup.cfg package.xml \
         -type f ! -path '*/__pycache__/*' -print0 | sort -z | xargs -0 sha256sum \
         | sha256sum)" || return 1
+
+    # The tests start nodes from the checkout (its modules come first on their path): warm
+    # the checkout's own numba cache, when its sources or their times changed since (as
+    # numba's cache index tells staleness) or the cache is gone; a second saved each time.
+    local kernels=(kernels dop853 _generated_eom) name
+    stamp="$venv/.checkout-kernels"
+    want="$package"
+    for name in "${kernels[@]}"; do
+        want="$want $(stat -c '%Y %s' "$root/bike_lean_ros/model/$name.py" 2>/dev/null)"
+        compgen -G "$root/bike_lean_ros/model/__pycache__/$name.*.nbi" >/dev/null \
+            || want="$want no-cache"
+    done
+    if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
+        rm -f "$stamp"
+        (cd "$root" && AMENT_PREFIX_PATH="$venv" "$venv/bin/python" \
+            -m bike_lean_ros.model.warm_up) >&2 || return 1
+        printf '%s\n' "$want" > "$stamp"
+    fi
+
+    # Reinstall this package only when its files changed (or it is missing). A reinstall
+    # gives the modules new times, which numba takes for new sources: the installed copy
+    # adopts the checkout's cache just warmed (the same sources) instead of compiling the
+    # kernels again, here, once, rather than in the first node that starts.
+    stamp="$venv/.package.sha256"
+    want="$package"
     # Installed means its metadata and console script are there (an uninstall can leave
     # the directory behind, with numba's cache in it, which still imports).
     if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ] || [ ! -x "$venv/bin/bike-lean" ] \
@@ -63,24 +87,8 @@ _bike_env() {
         rm -rf "$root/build"
         (cd "$root" && "$venv/bin/python" -m pip install --no-deps --no-build-isolation \
             --force-reinstall --quiet .) || return 1
-        (cd / && AMENT_PREFIX_PATH="$venv" "$venv/bin/python" -m bike_lean_ros.model.warm_up) \
-            >&2 || return 1
-        printf '%s\n' "$want" > "$stamp"
-    fi
-    # The tests start nodes from the checkout (its modules come first on their path): warm
-    # the checkout's own numba cache too, when its sources or their times changed since (as
-    # numba's cache index tells staleness) or the cache is gone; a second saved each time.
-    local kernels=(kernels dop853 _generated_eom) name
-    stamp="$venv/.checkout-kernels"
-    for name in "${kernels[@]}"; do
-        want="$want $(stat -c '%Y %s' "$root/bike_lean_ros/model/$name.py" 2>/dev/null)"
-        compgen -G "$root/bike_lean_ros/model/__pycache__/$name.*.nbi" >/dev/null \
-            || want="$want no-cache"
-    done
-    if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
-        rm -f "$stamp"
-        (cd "$root" && AMENT_PREFIX_PATH="$venv" "$venv/bin/python" \
-            -m bike_lean_ros.model.warm_up) >&2 || return 1
+        (cd / && AMENT_PREFIX_PATH="$venv" "$venv/bin/python" -m bike_lean_ros.model.warm_up \
+            --cache-from "$root/bike_lean_ros/model") >&2 || return 1
         printf '%s\n' "$want" > "$stamp"
     fi
 

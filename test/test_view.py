@@ -1,6 +1,7 @@
 """The view's layout (ROS-free) and its bad input: `bringup --view` and `bike-lean view BAG`."""
 
 import math
+import os
 import socket
 import subprocess
 import sys
@@ -179,3 +180,21 @@ def test_the_view_extra_is_pinned_where_setup_reads_it():
     assert 'rerun-sdk==0.41.' in pins
     assert "'view'" in (ROOT / 'setup.py').read_text()
     assert math.isfinite(layout.FRAME_RATE) and layout.FRAME_RATE >= 20
+
+
+def test_a_killed_viewers_settings_are_removed_by_the_next_viewer(tmp_path, monkeypatch):
+    from bike_lean_ros.analysis import view_rerun
+    monkeypatch.setattr(view_rerun.tempfile, 'tempdir', str(tmp_path))
+    gone = subprocess.Popen([sys.executable, '-c', ''])
+    gone.wait()
+    prefix = view_rerun.SETTINGS_PREFIX
+    orphan = tmp_path / f'{prefix}{gone.pid}_x'
+    living = tmp_path / f'{prefix}{os.getppid()}_y'      # pytest's parent: alive
+    unnamed = tmp_path / f'{prefix}abc_z'                 # not ours to judge
+    for path in (orphan, living, unnamed):
+        (path / 'rerun').mkdir(parents=True)
+    home = view_rerun.settings_home()
+    assert not orphan.exists()
+    assert living.is_dir() and unnamed.is_dir()
+    assert home.parent == tmp_path and home.name.startswith(f'{prefix}{os.getpid()}_')
+    assert (home / 'rerun' / 'analytics.json').is_file()

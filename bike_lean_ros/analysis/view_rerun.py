@@ -109,9 +109,33 @@ def free_port(host, option='--view-port', port=0, avoid=()):
     raise ViewError(f'{option}: no free port on {host}')
 
 
+SETTINGS_PREFIX = 'bike_lean_view_'
+
+
+def _remove_orphans(tmp):
+    """
+    Remove the settings directories of viewers whose process is gone (killed, say).
+
+    `Server.stop` removes its own; a viewer killed by SIGKILL cannot. Each directory is
+    named after the process that made it, and one whose process lives is left alone.
+    """
+    for path in pathlib.Path(tmp).glob(SETTINGS_PREFIX + '*_*'):
+        pid = path.name[len(SETTINGS_PREFIX):].split('_', 1)[0]
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            os.kill(int(pid), 0)
+        except ProcessLookupError:
+            shutil.rmtree(path, ignore_errors=True)
+        except OSError:
+            pass            # a process of another user: alive
+
+
 def settings_home():
     """Return a new directory of Rerun settings with its usage analytics off."""
-    home = pathlib.Path(tempfile.mkdtemp(prefix='bike_lean_view_'))
+    tmp = tempfile.gettempdir()
+    _remove_orphans(tmp)
+    home = pathlib.Path(tempfile.mkdtemp(prefix=f'{SETTINGS_PREFIX}{os.getpid()}_', dir=tmp))
     settings = home / 'rerun'
     settings.mkdir()
     (settings / 'analytics.json').write_text(json.dumps({
