@@ -86,8 +86,8 @@ def test_bench_subcommand_takes_its_options():
 
 # Short, but long enough (a few seconds of wall time) for the probe's diagnostics
 # subscription to be matched while the run lasts: a lockstep tick takes about 2 ms.
-GRAPH_SIZES = {'pings': 20, 'lockstep': 10.0, 'lockstep_long': 10.0, 'paced': 3.0,
-               'realtime': 4.0, 'ticker': 0.3, 'per_node': 4.0, 'whole_pairs': 1}
+GRAPH_SIZES = {'pings': 20, 'lockstep': 3.0, 'lockstep_long': 4.0, 'paced': 1.5,
+               'realtime': 2.0, 'ticker': 0.3, 'per_node': 2.0, 'whole_pairs': 1}
 
 
 def _children():

@@ -21,6 +21,7 @@ from typing import NamedTuple
 
 from bike_lean_ros.core import conventions, names
 from bike_lean_ros.model import _generated_eom as eom
+from bike_lean_ros.model import holonomic
 from bike_lean_ros.model.layout import ANGLE_COORDINATES, ANGLE_STATES, \
     CONFIG_COORDINATES, CONFIGURATION_BLOCKS, CONFIGURATION_NONZERO, CONFIGURATION_SIZE, \
     COORDINATE_INDEX, DEPENDENT, INDEPENDENT, INPUT_FORCES, KINEMATIC_COORDINATES, \
@@ -30,6 +31,7 @@ from bike_lean_ros.model.status import Status
 import numpy as np
 
 _REAL = eom.build(math.sin, math.cos, math.tan, math.sqrt)
+_real_pitch = holonomic.newton(_REAL['holonomic'])
 _COMPLEX = eom.build(cmath.sin, cmath.cos, cmath.tan, cmath.sqrt)
 _DEPENDENT_LIST = list(DEPENDENT)
 _ANGLE_STATES, _ANGLE_COORDINATES = list(ANGLE_STATES), list(ANGLE_COORDINATES)
@@ -165,14 +167,14 @@ class Bicycle:
         """
         Rear frame pitch [rad] that puts the front wheel on the ground (Newton, to 1e-14).
 
-        The Newton solve is `kernels.pitch`'s. For a complex lean or steer (complex step)
-        one Newton step in complex arithmetic from the real root adds the imaginary part:
-        the residual there is first order in the imaginary parts, so the step is exact to
-        the order complex step uses.
+        The Newton solve is `holonomic.newton`'s, run as Python on the real terms (the
+        compiled kernels run the same code): linearizing needs no numba. For a complex lean
+        or steer (complex step) one Newton step in complex arithmetic from the real root
+        adds the imaginary part: the residual there is first order in the imaginary parts,
+        so the step is exact to the order complex step uses.
         """
-        real = kernels().pitch(float(lean.real), float(steer.real),
-                               float(self._pitch_guess if guess is None else guess),
-                               self._p_array)
+        real = _real_pitch(float(lean.real), float(steer.real),
+                           float(self._pitch_guess if guess is None else guess), self._p)
         if math.isnan(real):
             raise PitchError(f'no pitch puts the front wheel on the ground at lean {lean!r} '
                              f'rad, steer {steer!r} rad')

@@ -16,7 +16,7 @@ import math
 
 from bike_lean_ros.core import names
 from bike_lean_ros.model import _generated_eom as eom
-from bike_lean_ros.model import layout
+from bike_lean_ros.model import holonomic, layout
 import numba
 import numpy as np
 
@@ -68,22 +68,9 @@ def _entries(start, stop):
 _J_AT, _J_ROW, _J_COLUMN = _entries(_J0, _J1)
 _K_AT, _K_ROW, _K_COLUMN = _entries(_K0, _K1)
 
-# Newton on the holonomic constraint: steps until one is below the tolerance [rad].
-PITCH_ITERATIONS = 30
-PITCH_STEP_TOLERANCE = 1e-14
-
-
-@_jit
-def pitch(lean, steer, guess, p):
-    """Return the rear frame pitch [rad] that grounds the front wheel, or NaN if none."""
-    value = guess
-    for _ in range(PITCH_ITERATIONS):
-        height, slope = _holonomic(lean, value, steer, p)
-        step = height / slope
-        value = value - step
-        if abs(step) < PITCH_STEP_TOLERANCE:
-            return value
-    return math.nan
+# The rear frame pitch [rad] that grounds the front wheel, or NaN if none: holonomic.py's
+# Newton solve on the compiled terms.
+pitch = _jit(holonomic.newton(_holonomic))
 
 
 @_jit

@@ -27,7 +27,7 @@ import numpy as np
 
 
 # The modules whose functions numba compiles (their cache is beside them in __pycache__).
-KERNEL_MODULES = ('kernels', 'dop853', '_generated_eom')
+KERNEL_MODULES = ('kernels', 'holonomic', 'dop853', '_generated_eom')
 
 
 def adopt_cache(source_dir, target_dir):
