@@ -1,5 +1,7 @@
 """Running `bike-lean` as a user does, for the command-line tests."""
 
+import contextlib
+import io
 import subprocess
 import sys
 
@@ -27,6 +29,26 @@ def run(args, **kwargs):
     """Run `bike-lean ARGS` to its end; return the CompletedProcess (text)."""
     return subprocess.run(command(*args), cwd=ROOT, capture_output=True, text=True,
                           timeout=TIMEOUT, env=ros_env(), **kwargs)
+
+
+def run_in_process(args):
+    """
+    Run bike-lean's `cli.main(ARGS)` in this process; return a CompletedProcess (text).
+
+    The code the console script and `python -m bike_lean_ros` run, without a Python start
+    and its imports (a few milliseconds, not a few tenths of a second): for the many cases
+    that end on an argument or file check. argparse's SystemExit is its exit status.
+    """
+    from bike_lean_ros import cli
+    argv = [str(a) for a in args]
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.chdir(ROOT), contextlib.redirect_stdout(out), \
+            contextlib.redirect_stderr(err):
+        try:
+            status = cli.main(argv)
+        except SystemExit as stop:
+            status = stop.code if isinstance(stop.code, int) else int(stop.code is not None)
+    return subprocess.CompletedProcess(argv, status, out.getvalue(), err.getvalue())
 
 
 def write_bag(path, topics):

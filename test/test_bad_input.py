@@ -1,8 +1,9 @@
 """
 Every bad input to `bike-lean` is answered with one line and exit 2 (issue 10).
 
-Each case runs a subcommand as a user does (`python -m bike_lean_ros ...` in a
-subprocess; the cases run a few at a time) and requires exit status 2, exactly one line on
+Each case runs `bike-lean`'s main in this process (the code of the console script; a case
+of each kind also as a user does, `python -m bike_lean_ros ...` in a subprocess, with the
+same line) and requires exit status 2, exactly one line on
 stderr that starts 'bike-lean' and names the file, option or key, no 'Traceback', at most
 about 200 characters of a bad value quoted, and nothing written. Also: --help of every
 subcommand (exit 0, nothing heavy imported) and outputs checked before the run
@@ -16,7 +17,7 @@ import pathlib
 import subprocess
 import sys
 
-from cli_util import run, TIMEOUT
+from cli_util import run, run_in_process, TIMEOUT
 from conftest import BICYCLE_YAML, ROOT
 import pytest
 import yaml
@@ -240,15 +241,30 @@ def _option_cases(tmp):
     yield 'simulate without --duration', ['simulate'], ['--duration is required']
 
 
+# Cases that also run as a user runs them, `python -m bike_lean_ros` in a subprocess: one of
+# each kind (a file, a number, a setting, a scenario, an output, an option, a bag).
+AS_A_USER = ('bicycle-binary', 'bicycle-/dev/zero', 'controller: a huge key',
+             'scenario: 10001 steps', 'simulate --duration=1e-300',
+             '--output onto an existing file', 'no subcommand', 'plot of a missing bag')
+
+
 @pytest.fixture(scope='module')
 def results(tmp_path_factory):
-    """Run every case, four at a time; return {id: (args, words, CompletedProcess)}."""
+    """
+    Run every case; return {id: (args, words, CompletedProcess)}.
+
+    In this process (`cli_util.run_in_process`: the same `cli.main`), but the AS_A_USER
+    cases in subprocesses, two at a time; `test_a_case_gives_the_same_line_either_way`
+    holds the two ways to the same line.
+    """
     tmp = tmp_path_factory.mktemp('bad_input')
     found = list(cases(tmp))
-    with ThreadPoolExecutor(max_workers=4) as pool:
-        done = list(pool.map(lambda case: run(case[1]), found))
-    out = {case_id: (args, words, result) for (case_id, args, words), result in
-           zip(found, done)}
+    users = [case for case in found if case[0] in AS_A_USER]
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        as_user = dict(zip([case[0] for case in users],
+                           pool.map(lambda case: run(case[1]), users)))
+    out = {case_id: (args, words, run_in_process(args)) for case_id, args, words in found}
+    out['_as_user'] = as_user
     out['_tmp'] = tmp
     return out
 
@@ -296,6 +312,16 @@ def test_bad_input_gets_one_line_and_exit_2(results, case_id):
     assert result.stdout == ''
 
 
+def test_a_case_gives_the_same_line_either_way(results):
+    assert sorted(results['_as_user']) == sorted(AS_A_USER)
+    for case_id, as_user in results['_as_user'].items():
+        in_process = results[case_id][2]
+        assert (as_user.returncode, as_user.stdout) == (in_process.returncode, '')
+        assert 'Traceback' not in as_user.stderr, as_user.stderr[-3000:]
+        assert as_user.stderr.replace('python -m bike_lean_ros', 'bike-lean') == \
+            in_process.stderr, case_id
+
+
 def test_nothing_was_written_by_the_bad_inputs(results):
     tmp = results['_tmp']
     assert (tmp / 'existing.csv').read_text() == 'keep me\n'
@@ -339,7 +365,7 @@ def test_a_state_past_the_fall_limit_falls_at_t_0(tmp_path, initial, words):
     out = tmp_path / 'run.csv'
     for extra in ([], ['--controller', 'lqr']):
         out.unlink(missing_ok=True)
-        result = run(['simulate', '--duration', 1, '--initial', initial, '--output', out,
+        result = run_in_process(['simulate', '--duration', 1, '--initial', initial, '--output', out,
                       *extra])
         assert result.returncode == 0, result.stderr
         assert 'Traceback' not in result.stderr
@@ -349,14 +375,14 @@ def test_a_state_past_the_fall_limit_falls_at_t_0(tmp_path, initial, words):
         assert words in result.stderr and len(result.stderr.splitlines()) == 1
         rows = list(csv.reader(out.open()))
         assert len(rows) == 2     # the header and the state at t = 0
-    assert run(['simulate', '--duration', 1, '--initial', initial,
+    assert run_in_process(['simulate', '--duration', 1, '--initial', initial,
                 '--fail-on-fall']).returncode == 3
 
 
 def test_force_replaces_an_existing_output(tmp_path):
     out = tmp_path / 'run.csv'
     out.write_text('old\n')
-    result = run(['simulate', '--duration', 0.05, '--output', out, '--force'])
+    result = run_in_process(['simulate', '--duration', 0.05, '--output', out, '--force'])
     assert result.returncode == 0, result.stderr
     rows = list(csv.reader(out.open()))
     assert len(rows) == 1 + 11 and rows[0][0] == 'time [s]'
