@@ -365,8 +365,8 @@ def test_a_state_past_the_fall_limit_falls_at_t_0(tmp_path, initial, words):
     out = tmp_path / 'run.csv'
     for extra in ([], ['--controller', 'lqr']):
         out.unlink(missing_ok=True)
-        result = run_in_process(['simulate', '--duration', 1, '--initial', initial, '--output', out,
-                      *extra])
+        result = run_in_process(['simulate', '--duration', 1, '--initial', initial,
+                                 '--output', out, *extra])
         assert result.returncode == 0, result.stderr
         assert 'Traceback' not in result.stderr
         summary = json.loads(result.stdout)
@@ -376,7 +376,7 @@ def test_a_state_past_the_fall_limit_falls_at_t_0(tmp_path, initial, words):
         rows = list(csv.reader(out.open()))
         assert len(rows) == 2     # the header and the state at t = 0
     assert run_in_process(['simulate', '--duration', 1, '--initial', initial,
-                '--fail-on-fall']).returncode == 3
+                           '--fail-on-fall']).returncode == 3
 
 
 def test_force_replaces_an_existing_output(tmp_path):
