@@ -27,6 +27,7 @@ FLAGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-ne
          '--disable-component-update', '--disable-sync', '--no-first-run']
 VIEWPORT = {'width': 1000, 'height': 600}
 BROWSER_DEADLINE = 480.0   # [s wall] a software-rendered page on a loaded machine is slow
+SHOT_PERIOD = 1.5         # [s wall] between screenshots until the bicycle shows
 URL = re.compile(r'(http://127\.0\.0\.1:\d+/\?url=\S+)')
 
 
@@ -88,7 +89,7 @@ def screenshot_of_the_bicycle(url, path):
                 'http://127.0.0.1:') else None)
             page.goto(url, timeout=120_000)
             while time.monotonic() < deadline:
-                time.sleep(3.0)
+                time.sleep(SHOT_PERIOD)
                 try:
                     page.screenshot(path=str(path), timeout=120_000)
                 except Error:         # a page too busy to paint within the timeout
@@ -116,7 +117,9 @@ def test_the_live_view_shows_the_bicycle_and_stays_open(graph, tmp_path):
     viewer = pids.children(bringup.pid)
     bringup.send_signal(signal.SIGINT)
     assert bringup.wait(60) == 0, graph.log('bringup')[-3000:]
-    time.sleep(1.0)
+    deadline = time.monotonic() + 30.0
+    while [p for p in viewer if pids.alive(p)] and time.monotonic() < deadline:
+        time.sleep(0.05)
     assert not [p for p in viewer if pids.alive(p)], graph.log('bringup')[-2000:]
     assert (bag / 'metadata.yaml').is_file()
 

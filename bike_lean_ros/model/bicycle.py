@@ -50,7 +50,7 @@ def _say_if_compiling():
     where = pathlib.Path(os.environ['NUMBA_CACHE_DIR']) if os.environ.get('NUMBA_CACHE_DIR') \
         else here / '__pycache__'
     if not any(where.rglob('kernels*.nbi')) if where.is_dir() else True:
-        print("bike_lean_ros: compiling the plant's numba kernels (once, 20 s or so; later "
+        print("bike_lean_ros: compiling the plant's numba kernels (once, a minute or so; later "
               'starts load them from the cache)', file=sys.stderr, flush=True)
 
 
