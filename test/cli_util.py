@@ -2,6 +2,7 @@
 
 import contextlib
 import io
+import signal
 import subprocess
 import sys
 
@@ -41,6 +42,7 @@ def run_in_process(args):
     """
     from bike_lean_ros import cli
     argv = [str(a) for a in args]
+    handler = signal.getsignal(signal.SIGINT)
     out, err = io.StringIO(), io.StringIO()
     with contextlib.chdir(ROOT), contextlib.redirect_stdout(out), \
             contextlib.redirect_stderr(err):
@@ -48,6 +50,8 @@ def run_in_process(args):
             status = cli.main(argv)
         except SystemExit as stop:
             status = stop.code if isinstance(stop.code, int) else int(stop.code is not None)
+    # A command that ends normally leaves this process's SIGINT handler as it found it.
+    assert signal.getsignal(signal.SIGINT) is handler, (argv, signal.getsignal(signal.SIGINT))
     return subprocess.CompletedProcess(argv, status, out.getvalue(), err.getvalue())
 
 

@@ -8,8 +8,9 @@ import sys
 
 from bike_lean_ros import sim
 from bike_lean_ros.control import config, modes, references, scenario
-from bike_lean_ros.core import conventions, names, reports
+from bike_lean_ros.core import conventions, names, reports, topics
 from bike_lean_ros.ros import messages
+from builtin_interfaces.msg import Time
 from conftest import ROOT
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist
@@ -26,23 +27,43 @@ pytestmark = pytest.mark.graph
 
 
 class Recorder:
-    """Collects joint_states and odom by stamp, and the last diagnostics, on the probe."""
+    """
+    Collects joint_states and odom by stamp, and the last diagnostics, on the probe.
 
-    def __init__(self, graph, namespace=''):
+    With `holds`, it also publishes `recorder/progress` as the recorder node does (the last
+    stamp it has of both topics): a lockstep plant then waits for it as for a recorder, so
+    a probe on a loaded machine never falls behind by more than the publishers' history.
+    """
+
+    def __init__(self, graph, namespace='', holds=False):
         prefix = f'{namespace}/' if namespace else ''
         self.joint_states, self.odometry, self.diagnostics = {}, {}, []
         self.torques = []
         node = graph.node
+        self.progress = node.create_publisher(Time, prefix + topics.PROGRESS, 10) \
+            if holds else None
+        self.last = {'joint_states': -1, 'odom': -1}
         node.create_subscription(JointState, prefix + 'joint_states', self.on_joint, 1000)
         node.create_subscription(Odometry, prefix + 'odom', self.on_odom, 1000)
         node.create_subscription(DiagnosticArray, prefix + 'diagnostics', self.on_diag, 1000)
         node.create_subscription(JointState, prefix + 'torque_cmd', self.torques.append, 1000)
 
     def on_joint(self, msg):
-        self.joint_states[messages.nanoseconds_of(msg.header.stamp)] = msg
+        self.joint_states[self.took('joint_states', msg)] = msg
 
     def on_odom(self, msg):
-        self.odometry[messages.nanoseconds_of(msg.header.stamp)] = msg
+        self.odometry[self.took('odom', msg)] = msg
+
+    def took(self, topic, msg):
+        """Note a message's stamp [ns]; publish the progress if it moved; return the stamp."""
+        stamp = messages.nanoseconds_of(msg.header.stamp)
+        before = min(self.last.values())
+        self.last[topic] = max(self.last[topic], stamp)
+        written = min(self.last.values())
+        if self.progress is not None and written > before:
+            self.progress.publish(Time(sec=written // 1_000_000_000,
+                                       nanosec=written % 1_000_000_000))
+        return stamp
 
     def on_diag(self, msg):
         # The plant's reports (the controller reports its own on the same topic).
@@ -134,7 +155,7 @@ def test_lockstep_run_matches_the_ros_free_loop_within_1e_9_at_every_tick(
     run, rate = ros_free_run(free, path)
     assert not run.fallen
     duration = scenario.load(path, free.parameters['rR']).duration
-    recorder = Recorder(graph)
+    recorder = Recorder(graph, holds=True)
     # The probe listens too: the plant starts once both subscribers are matched.
     graph.start_node('plant', '-p', 'time_mode:=lockstep', '-p', 'start_subscribers:=2',
                      '-p', 'start_clock_subscribers:=1', '-p', f'end_time:={duration}',

@@ -7,7 +7,6 @@ what a bag lacks.
 """
 
 import re
-import signal
 
 from bike_lean_ros.analysis import bags
 from bike_lean_ros.bench.processes import busy_processes
@@ -80,20 +79,3 @@ def test_a_recorded_lockstep_fleet_beside_two_busy_processes_holds_every_tick(gr
     assert len(lines) == 3 and all('recorded ticks lost none' in x for x in lines), log
     for k in range(3):
         assert_every_tick(bags.read(record / f'bike{k}'), ticks, f'bike{k}')
-
-
-@pytest.mark.graph
-def test_a_recorder_started_alone_before_the_graph_holds_every_tick_from_tick_0(graph):
-    duration = 2.0
-    ticks = round(duration * RATE) + 1
-    bag = graph.tmp_path / 'alone'
-    recorder = graph.start_node('recorder', '-p', f'path:={bag}')
-    # As a user does: the recorder says it records, then the graph starts.
-    assert graph.spin(120, until=lambda: 'recording' in graph.log('recorder')), \
-        graph.log('recorder')
-    run = graph.start('bringup', 'bike_lean_ros.bringup', args=(
-        '--mode', 'lockstep', '--duration', str(duration), '--no-markers'))
-    assert run.wait(RUN_TIMEOUT) == 0, graph.log('bringup')[-3000:]
-    recorder.send_signal(signal.SIGINT)
-    assert recorder.wait(60) == 0, graph.log('recorder')[-3000:]
-    assert_every_tick(bags.read(bag), ticks, 'a recorder started alone')

@@ -223,3 +223,31 @@ def test_bad_joint_states_and_odom_never_kill_the_markers_node(graph, free):
     assert 'Traceback' not in log
     for text in ('non-finite', 'zero quaternion', 'lacks steer', 'positions'):
         assert text in log, (text, log)
+
+
+def test_the_markers_node_takes_the_states_only_while_someone_watches(graph, free):
+    node = graph.node
+    joint_pub = node.create_publisher(JointState, 'joint_states', 100)
+    odom_pub = node.create_publisher(Odometry, 'odom', 100)
+    graph.start_node('markers')
+
+    def state_subscribers():
+        return joint_pub.get_subscription_count(), odom_pub.get_subscription_count()
+
+    # Up (its markers publisher seen) and unwatched: no subscription to the plant's topics
+    # in five of its looks for a watcher.
+    assert graph.spin(TIMEOUT, until=lambda: node.count_publishers('markers') >= 1), \
+        graph.log('markers')
+    assert not graph.spin(0.5, until=lambda: state_subscribers() != (0, 0))
+    arrays = []
+    watcher = node.create_subscription(MarkerArray, 'markers', arrays.append, 100)
+    assert graph.spin(TIMEOUT, until=lambda: state_subscribers() == (1, 1)), \
+        graph.log('markers')
+    joint, odom = plant_messages(full_state(x=1.0), free.pitch(0.0, 0.0), 0)
+    joint_pub.publish(joint)
+    odom_pub.publish(odom)
+    assert graph.spin(TIMEOUT, until=lambda: len(arrays) == 1), graph.log('markers')
+    node.destroy_subscription(watcher)
+    assert graph.spin(TIMEOUT, until=lambda: state_subscribers() == (0, 0)), \
+        graph.log('markers')
+    assert 'Traceback' not in graph.log('markers')

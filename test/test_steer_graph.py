@@ -35,7 +35,7 @@ def steer_effort(msg):
 
 
 def test_lockstep_lean_steer_matches_the_ros_free_loop_within_1e_9_at_every_tick(graph, free):
-    recorder = Recorder(graph)
+    recorder = Recorder(graph, holds=True)
     duration = 8.0
     graph.start_node('plant', '-p', 'time_mode:=lockstep', '-p', 'start_subscribers:=2',
                      '-p', 'start_clock_subscribers:=1', '-p', f'end_time:={duration}')
@@ -126,7 +126,7 @@ def follower_diagnostics(graph):
 
 def test_lockstep_path_following_matches_simulate_path_within_1e_9(graph, free):
     followed = path.load(CIRCLE)
-    recorder = Recorder(graph)
+    recorder = Recorder(graph, holds=True)
     diagnostics = follower_diagnostics(graph)
     latched = graph.node.create_publisher(Path, 'path', path_messages.LATCHED)
     latched.publish(path_messages.path_message(followed))

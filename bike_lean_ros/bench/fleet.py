@@ -162,8 +162,8 @@ def bench_markers(tmp, sizes):
             best[label] = np.nanmax([best[label], figures['ticks_per_s']])
             if label == 'without':
                 best['factor'] = np.nanmax([best['factor'], figures['slowest_factor']])
-    return [row('9', f'lockstep ticks per second, one graph with the markers node (30 Hz '
-                f'of simulated time; best of {sizes["markers_rounds"]})', best['with'],
+    return [row('9', f'lockstep ticks per second, one graph with the markers node, nobody '
+                f'subscribed to markers (best of {sizes["markers_rounds"]})', best['with'],
                 'ticks/s', 'the same graph, --no-markers (alternating rounds)', best['without'],
                 note='the markers node runs in a process of its own; ratio 1 = no cost')], best
 

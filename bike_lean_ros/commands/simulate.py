@@ -245,9 +245,11 @@ def _execute(args, run):
         out.write(run.header + '\n')
         out.flush()
     sink = _Sink(run.columns, out)
-    signal.signal(signal.SIGINT, lambda number, frame: sink.signals.append(number))
+    previous = signal.signal(signal.SIGINT, lambda number, frame: sink.signals.append(number))
     try:
-        return run.start(sink), sink
+        result = run.start(sink)
+        signal.signal(signal.SIGINT, previous)     # a caller in this process keeps its own
+        return result, sink
     except KeyboardInterrupt:
         signal.signal(signal.SIGINT, signal.SIG_IGN)   # a second Ctrl-C: no traceback
         sink.close()

@@ -40,8 +40,10 @@ def members(run):
         found.append('path_follower')
     if run.record:
         found.append('recorder')
-    if not run.no_markers:
-        found.append('markers')
+        # The markers node takes the states only while someone watches `markers`: here the
+        # recorder does, from tick 0. Unwatched it needs nothing from the plant.
+        if not run.no_markers:
+            found.append('markers')
     return found
 
 

@@ -25,7 +25,9 @@ A message that cannot be used (a missing joint, a non-finite value, a zero quate
 logged (once a second per kind) and dropped; the last good state stays. It is not on the
 plant's tick path: nobody waits for it. To keep up with a lockstep run it takes both topics
 raw (serialized): per tick it reads only the stamp (the first field of both messages' CDR),
-and deserializes the two messages of the ticks it draws. SIGINT or SIGTERM first lets it
+and deserializes the two messages of the ticks it draws. It takes them only while someone
+subscribes to `markers` (RViz, Foxglove, a recorder): unwatched, it costs a run nothing per
+tick, and the ground track starts when a subscriber comes. SIGINT or SIGTERM first lets it
 draw what is still queued (`core/drain.py`, at most DRAIN s), as the
 recorder does, so that a recorded run has its last frames.
 """
@@ -58,6 +60,7 @@ KINDS = {'cylinder': Marker.CYLINDER, 'line_strip': Marker.LINE_STRIP}
 S = names.FULL_STATE_INDEX
 QUEUE = messages.TICK_QUEUE   # deep: a lockstep burst must not push out a tick unread
 MARKER_QUEUE = 300            # arrays kept for a slow subscriber: 10 s at 30 Hz
+WATCH_CHECK = 0.1             # [s wall] between looks for subscribers of markers
 # Messages of one topic kept waiting for the other's: the executor may take one topic's
 # burst before the other's (64 lost frames of a loaded lockstep fleet).
 UNPAIRED = QUEUE
@@ -141,17 +144,32 @@ class MarkersNode(Node):
         self.published = 0
         # A recorder that falls behind gets up to MARKER_QUEUE arrays late, not lost.
         self.publisher = self.create_publisher(MarkerArray, 'markers', MARKER_QUEUE)
-        for message_type, topic, callback in (
-                (JointState, 'joint_states', self.on_joint_states),
-                (Odometry, 'odom', self.on_odom)):
-            self.create_subscription(message_type, topic, callback, QUEUE, raw=True,
-                                     event_callbacks=messages.QUIET_SUBSCRIPTION)
+        self.state_subscriptions = []
         self.add_on_set_parameters_callback(self.check_parameters)
         self.drain = Drain(DRAIN)
-        self.create_timer(drain.CHECK, self.stop_when_drained,
-                          clock=SteadyClock(clock_type=ClockType.STEADY_TIME))
+        steady = SteadyClock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(drain.CHECK, self.stop_when_drained, clock=steady)
+        self.create_timer(WATCH_CHECK, self.follow_watchers, clock=steady)
         self.get_logger().info(f'markers at {rate:g} Hz of simulated time, ground track of '
                                f'at most {points} points')
+
+    def follow_watchers(self):
+        """Take joint_states and odom while `markers` has a subscriber, and only then."""
+        watched = self.publisher.get_subscription_count() > 0
+        if watched and not self.state_subscriptions:
+            self.joint_states.clear()
+            self.odometry.clear()
+            self.track.clear()
+            self.state_subscriptions = [
+                self.create_subscription(message_type, topic, callback, QUEUE, raw=True,
+                                         event_callbacks=messages.QUIET_SUBSCRIPTION)
+                for message_type, topic, callback in (
+                    (JointState, 'joint_states', self.on_joint_states),
+                    (Odometry, 'odom', self.on_odom))]
+        elif not watched and self.state_subscriptions and self.drain.requested is None:
+            for subscription in self.state_subscriptions:
+                self.destroy_subscription(subscription)
+            self.state_subscriptions = []
 
     def check_parameters(self, parameters):
         """Refuse what the ranges cannot (marker_rate 0); apply marker_rate and track_points."""
