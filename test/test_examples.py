@@ -7,12 +7,11 @@ import subprocess
 import sys
 
 from bike_lean_ros import sim
+from bike_lean_ros.analysis import bags
 from bike_lean_ros.control import scenario
 from bike_lean_ros.core import conventions
-from bike_lean_ros.ros import messages
 from conftest import ROOT
 from graph_util import Graph
-from nav_msgs.msg import Odometry
 import numpy as np
 import pytest
 from test_graph import ros_free_run
@@ -97,11 +96,14 @@ def run_beside_bringup(graph, name, *bringup_args):
 def test_the_lqr_example_answers_every_tick_as_the_built_in_lqr_within_1e_9(graph, free):
     run, rate = ros_free_run(free)
     duration = 3.0     # the steps of the paper's scenario at 1 s, and 2 s of turning
+    # The answers as recorded: the plant waits for bringup's recorder from tick 0 (a probe
+    # of this process may be discovered only after a short run has ended).
+    bag = graph.tmp_path / 'lqr_run'
+    summary = run_beside_bringup(graph, 'lqr_from_python_control', '--duration', str(duration),
+                                 '--record', str(bag))
     answers = {}
-    graph.node.create_subscription(
-        messages.JointState, 'torque_cmd',
-        lambda m: answers.setdefault(messages.nanoseconds_of(m.header.stamp), m), 1000)
-    summary = run_beside_bringup(graph, 'lqr_from_python_control', '--duration', str(duration))
+    for _, m in bags.read(bag).messages['torque_cmd']:
+        answers.setdefault(bags.nanoseconds(m.header.stamp), m)
     assert 'fell                no' in summary and 'ignored commands 0' in summary, summary
     columns = [sim.CSV_COLUMNS.index(n) for n in ('rider_lean_torque', 'rear_wheel_torque')]
     expected = run.table[:, columns]
@@ -122,11 +124,11 @@ def test_the_lqr_example_answers_every_tick_as_the_built_in_lqr_within_1e_9(grap
 def test_the_pd_example_rides_upright_from_a_lean_in_the_graph(graph, tmp_path):
     path = tmp_path / 'leaning.yaml'
     path.write_text(LEANING)
-    odometry = {}
-    graph.node.create_subscription(
-        Odometry, 'odom', lambda m: odometry.update(last=m), 100)
+    bag = tmp_path / 'pd_run'
     summary = run_beside_bringup(graph, 'pd_lean_controller', '--scenario', str(path),
-                                 '--duration', '5')
+                                 '--duration', '5', '--record', str(bag))
+    odometry = {'last': max(bags.read(bag).messages['odom'],
+                            key=lambda item: bags.nanoseconds(item[1].header.stamp))[1]}
     assert 'fell                no' in summary, summary
     speed = float(re.search(r'final speed +([0-9.]+) m/s', summary).group(1))
     assert speed == pytest.approx(7.0, abs=0.05)
