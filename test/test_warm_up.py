@@ -1,8 +1,11 @@
 """The installed copy adopts the checkout's numba cache of the same sources (warm_up)."""
 
 import os
+import subprocess
+import sys
 
 from bike_lean_ros.model import warm_up
+from conftest import ROOT
 
 
 def test_only_the_cache_of_identical_sources_is_adopted_with_their_time(tmp_path):
@@ -29,3 +32,13 @@ def test_only_the_cache_of_identical_sources_is_adopted_with_their_time(tmp_path
 def test_a_missing_source_directory_adopts_nothing(tmp_path):
     (tmp_path / 'installed').mkdir()
     assert warm_up.adopt_cache(tmp_path / 'none', tmp_path / 'installed') == []
+
+
+def test_a_missing_cache_from_is_one_line_and_exit_2(tmp_path):
+    result = subprocess.run([sys.executable, '-m', 'bike_lean_ros.model.warm_up',
+                             '--cache-from', str(tmp_path / 'none')], cwd=ROOT,
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2, result
+    assert result.stderr.splitlines() == [
+        f'python -m bike_lean_ros.model.warm_up: error: --cache-from: {tmp_path / "none"}: '
+        'no such directory'], result.stderr

@@ -85,6 +85,10 @@ def main(argv=None):
                         help="another copy's bike_lean_ros/model directory whose numba "
                         'cache to adopt first')
     args = parser.parse_args(argv)
+    if args.cache_from is not None and not args.cache_from.is_dir():
+        print(f'{parser.prog}: error: --cache-from: {args.cache_from}: no such directory',
+              file=sys.stderr)
+        return 2
     here = pathlib.Path(__file__).resolve().parent
     if args.cache_from is not None and args.cache_from.resolve() != here:
         adopted = adopt_cache(args.cache_from, here)
