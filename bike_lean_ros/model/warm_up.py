@@ -21,6 +21,7 @@ import sys
 import time
 
 from bike_lean_ros.core import paths
+from bike_lean_ros.core.errors import EXIT_BAD_INPUT
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
 import numpy as np
@@ -88,7 +89,7 @@ def main(argv=None):
     if args.cache_from is not None and not args.cache_from.is_dir():
         print(f'{parser.prog}: error: --cache-from: {args.cache_from}: no such directory',
               file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
     here = pathlib.Path(__file__).resolve().parent
     if args.cache_from is not None and args.cache_from.resolve() != here:
         adopted = adopt_cache(args.cache_from, here)
