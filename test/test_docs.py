@@ -58,14 +58,23 @@ def test_a_runnable_block_runs(block, tmp_path):
     process = subprocess.Popen(['bash', '-euo', 'pipefail', '-c', shortened(block)],
                                cwd=tmp_path, env=env, stdout=subprocess.PIPE,
                                stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    timed_out = False
     try:
         out, _ = process.communicate(timeout=240)
+    except subprocess.TimeoutExpired:
+        timed_out = True
     finally:
         try:
             os.killpg(process.pid, signal.SIGKILL)     # what the block left behind
         except ProcessLookupError:
             pass
-        process.wait()
+    if timed_out:          # what it printed up to then says where it stood
+        try:
+            out, _ = process.communicate(timeout=30)
+        except subprocess.TimeoutExpired:     # a process out of its group holds the pipe
+            out = '(its output stayed open)'
+    process.wait()
+    assert not timed_out, f'no end within 240 s; it printed:\n{out[-3000:]}'
     assert process.returncode == 0, out
     assert 'Traceback' not in out, out
 
