@@ -23,7 +23,7 @@ from bag_util import assert_each_tick_once, bike_lean, bringup, DURATION, graph_
     TOLERANCE
 from bike_lean_ros.analysis import bags
 from bike_lean_ros.control import scenario
-from bike_lean_ros.core import conventions, names, paths, reports
+from bike_lean_ros.core import conventions, names, paths, reports, topics
 from bike_lean_ros.model.parameters import BicycleParameters
 import domains
 import numpy as np
@@ -221,14 +221,17 @@ def test_receive_timestamps_are_simulation_time_in_nanoseconds(recording):
     clock = recording.messages['clock']
     assert [t for t, _ in clock] == [bags.nanoseconds(m.clock) for _, m in clock]
     end = round(DURATION * 1e9)
-    for name in PER_TICK[1:] + ('diagnostics',):
+    for name in PER_TICK[1:]:
+        # Never received before the tick it was sent on: its stamp (the stamped
+        # reference: the tick before), whichever /clock came first; in order.
+        lead = topics.BY_NAME[name].lead * 5_000_000
+        received = [t for t, _ in recording.messages[name]]
+        assert received == sorted(received), name
         for timestamp, message in recording.messages[name]:
-            stamp = bags.nanoseconds(message.header.stamp)
-            # Sent after the /clock of its stamp (the stamped reference: of the tick
-            # before); received then or later, or one tick earlier when it is taken before
-            # that /clock (another subscription).
-            sent = stamp - (5_000_000 if name == 'reference' else 0)
-            assert sent - 5_000_000 <= timestamp <= end, name
+            assert bags.nanoseconds(message.header.stamp) - lead <= timestamp <= end, name
+    # Diagnostics: on the recorder's clock, in order, within the run.
+    received = [t for t, _ in recording.messages['diagnostics']]
+    assert received == sorted(received) and clock[0][0] <= received[0] <= received[-1] <= end
     # yaw_rate_ref has no stamp: each is received at or after the /clock it was sent on (or
     # one tick before it, as above), in the order sent, by the end of the run. How many
     # ticks later depends on when the recorder's executor takes it: on a loaded machine

@@ -27,6 +27,10 @@ class Topic:
     description: str
     durability: str = 'volatile'    # or 'transient_local' (latched)
     recorded: bool = True           # the recorder writes it into the bag
+    # Per tick: by how many ticks at most its stamp leads the tick it is sent on (the
+    # reference node sends the stamped reference a tick ahead); the recorder takes none
+    # as received before the tick it was sent on.
+    lead: int = 0
 
 
 TICK_DEPTH = 1000     # the per-tick topics: a lockstep burst must not push out a tick unread
@@ -59,7 +63,7 @@ CATALOGUE = (
     Topic('reference', 'geometry_msgs/msg/TwistStamped', TICK_DEPTH,
           ('reference', 'path_follower'), True,
           'lockstep: the reference of each tick (linear.x [m/s], angular.z [rad/s]), '
-          'stamped; the controller waits for it'),
+          'stamped; the controller waits for it', lead=1),
     Topic('markers', 'visualization_msgs/msg/MarkerArray', 300, ('markers',), False,
           'the bicycle for RViz and Foxglove, frame odom [m], 30 Hz of simulated time'),
     Topic('path', 'nav_msgs/msg/Path', 1, ('bringup --path', 'you'), False,

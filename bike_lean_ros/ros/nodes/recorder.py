@@ -4,7 +4,8 @@ The recorder node: writes every topic of the graph into a rosbag2 bag with `rosb
 The bag is version 9, MCAP storage (`storage` sqlite3 on request), with the message types
 of ROS 2 Jazzy; each message is stamped with its receive time in nanoseconds of simulation
 time (the node runs on /clock; messages that arrive before the first /clock are written
-with the time of that first /clock). Each connection carries the QoS profiles its
+with the time of that first /clock; none is received before the last /clock written, nor
+a per-tick message before the tick it was sent on). Each connection carries the QoS profiles its
 publishers offered, read from the graph when the topic's first message arrives.
 
 rclpy's raw bytes are not always what rosbags accepts: rosbags requires plain CDR
@@ -181,6 +182,8 @@ class RecorderNode(Node):
         self.types = {topic: msgtype for topic, _, msgtype in TOPICS}
         self.topic_names = {}          # relative name -> resolved name
         self.first_clock = None        # [ns] of the first /clock, once it came
+        self.last_clock = None         # [ns] of the last /clock written
+        self.period = 0                # [ns] between the last two /clock written
         self.early = []                # (topic, data) received before the first /clock
         self.rejected = 0
         self.duplicates = 0
@@ -265,10 +268,11 @@ class RecorderNode(Node):
                 return
             recent.append(stamp)
             self.written[topic] = stamp_nanoseconds(data)
-        now = self.get_clock().now().nanoseconds
         if topic == 'clock':
-            message = TYPESTORE.deserialize_cdr(data, msgtype)
-            now = message.clock.sec * 1_000_000_000 + message.clock.nanosec
+            now = self.written[topic]
+            if self.last_clock is not None:
+                self.period = now - self.last_clock
+            self.last_clock = now
             if self.first_clock is None:
                 self.first_clock = now
                 for early_topic, early_data in self.early:
@@ -277,14 +281,28 @@ class RecorderNode(Node):
         elif self.first_clock is None:
             self.early.append((topic, data))
             return
-        elif now < self.first_clock:
-            now = self.first_clock   # the node's clock has not taken the first /clock yet
+        else:
+            now = self.receive_time(topic, data)
         self._write(topic, now, data)
         if topic in STAMPED_PER_TICK:
             published, since = self.progress
             self.progress = (published, since + 1)
             if since + 1 >= PROGRESS_EVERY:
                 self.publish_progress()
+
+    def receive_time(self, topic, data):
+        """
+        Return the simulation time [ns] at which a message (not /clock) is received.
+
+        The node's clock, but never before the last /clock written (rclpy's own /clock
+        subscription may be a tick or two behind ours), nor, on a per-tick topic, before
+        the tick it was sent on: its stamp less its lead (DDS does not keep the order
+        between topics: under load a state may come before the /clock of its tick).
+        """
+        now = max(self.get_clock().now().nanoseconds, self.last_clock)
+        if topic in STAMPED_PER_TICK:
+            now = max(now, stamp_nanoseconds(data) - topics.BY_NAME[topic].lead * self.period)
+        return now
 
     def publish_progress(self):
         """Publish the last stamp written of every per-tick topic seen, if it moved."""
