@@ -190,7 +190,8 @@ class Graph:
                 waits.append('reference')
             if not args.no_markers:
                 waits.append('markers')
-            return ['-p', f'path:={args.record}', '-p', f'wait_for:={",".join(waits)}']
+            return ['-p', f'path:={args.record}', '-p', f'wait_for:={",".join(waits)}',
+                    '-p', 'announce:=false']
         if node in ('controller', 'path_follower') and args.path:
             return path_run.node_arguments(node, args)
         return ['-p', f'mode:={args.controller}'] if node == 'controller' and args.controller \

@@ -3,10 +3,12 @@ Nothing lost in a bag: every tick of every bicycle on every per-tick topic, at a
 
 A lockstep plant waits for its recorder (`sim.ticker`: unit tests in test_ticker.py); here
 a recorded fleet beside two busy processes holds every tick, and bringup's summary counts
-what a bag lacks.
+what a bag lacks; a recorder started alone before the graph records from tick 0 (it says it
+records: core/announcements.py, unit tests in test_announcements.py).
 """
 
 import re
+import signal
 
 from bike_lean_ros.analysis import bags
 from bike_lean_ros.bench.processes import busy_processes
@@ -79,3 +81,22 @@ def test_a_recorded_lockstep_fleet_beside_two_busy_processes_holds_every_tick(gr
     assert len(lines) == 3 and all('recorded ticks lost none' in x for x in lines), log
     for k in range(3):
         assert_every_tick(bags.read(record / f'bike{k}'), ticks, f'bike{k}')
+
+
+@pytest.mark.graph
+def test_a_recorder_started_alone_before_the_graph_holds_every_tick_from_tick_0(graph):
+    duration = 2.0
+    ticks = round(duration * RATE) + 1
+    bag = graph.tmp_path / 'alone'
+    # It subscribes the states only SETTLE after it has seen the controller: a plant that
+    # did not wait for it would be ticking by then (it fails so with announce:=false).
+    recorder = graph.start_node('recorder', '-p', f'path:={bag}', '-p', 'wait_for:=torque_cmd')
+    # As a user does: the recorder says it records, then the graph starts.
+    assert graph.spin(120, until=lambda: 'recording' in graph.log('recorder')), \
+        graph.log('recorder')
+    run = graph.start('bringup', 'bike_lean_ros.bringup', args=(
+        '--mode', 'lockstep', '--duration', str(duration), '--no-markers'))
+    assert run.wait(RUN_TIMEOUT) == 0, graph.log('bringup')[-3000:]
+    recorder.send_signal(signal.SIGINT)
+    assert recorder.wait(60) == 0, graph.log('recorder')[-3000:]
+    assert_every_tick(bags.read(bag), ticks, 'a recorder started alone')

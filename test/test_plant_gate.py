@@ -1,6 +1,6 @@
 """When the plant publishes tick 0 (ros/plant_gate.Gate), without ROS and with a fake clock."""
 
-from bike_lean_ros.ros.plant_gate import Gate
+from bike_lean_ros.ros.plant_gate import Gate, missing
 
 
 class FakeClock:
@@ -72,3 +72,38 @@ def test_the_grace_counts_from_when_nothing_was_missing():
     assert g.check('', WITH_RECORDER, ['odom']) == 'wait'
     clock.now += 0.6
     assert g.check('', WITH_RECORDER, ['odom']) == 'late'
+
+
+class FakeGraph:
+    """The plant node's graph queries that `missing` makes, with counts given."""
+
+    def __init__(self, publishers=1, **subscribers):
+        self.publishers = publishers
+        self.subscribers = subscribers
+
+    def count_publishers(self, topic):
+        return self.publishers
+
+    def count_subscribers(self, topic):
+        return self.subscribers.get(topic, 0)
+
+
+SETTINGS = {'start_subscribers': 1, 'start_odom_subscribers': 0, 'start_clock_subscribers': 0}
+
+
+def test_an_announced_recorder_is_waited_for_as_the_runs_own():
+    controller_only = FakeGraph(joint_states=1, odom=1, clock=0)
+    assert missing(controller_only, SETTINGS) == ''
+    said = missing(controller_only, SETTINGS, recorders=1)
+    assert said == ('2 joint_states and odom subscribers (1 so far) with 1 recorder announced, '
+                    '2 clock subscribers (0 so far) with 1 recorder announced')
+    with_recorder = FakeGraph(joint_states=2, odom=2, clock=2)
+    assert missing(with_recorder, SETTINGS, recorders=1) == ''
+    assert 'with 2 recorders announced' in missing(with_recorder, SETTINGS, recorders=2)
+
+
+def test_with_a_path_an_announced_recorder_counts_among_the_odom_subscribers():
+    settings = dict(SETTINGS, start_odom_subscribers=2)     # the controller, the follower
+    graph = FakeGraph(joint_states=2, odom=2, clock=2)
+    assert missing(graph, settings, recorders=1) == '3 odom subscribers (2 so far)'
+    assert missing(FakeGraph(joint_states=2, odom=3, clock=2), settings, recorders=1) == ''

@@ -40,12 +40,13 @@ def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
     recorder = Recorder(graph)
     bag = tmp_path / 'soak_bag'
     graph.start_node('recorder', '-p', f'path:={bag}')
-    # The plant starts once the controller, this probe and the recorder all take the states.
+    # The plant starts once the controller, this probe and the recorder all take the states
+    # (the recorder started alone says it records: the plant counts it besides these two).
     # Realtime at half of real time (30 s of wall clock, 15 s simulated): the watchdog and
     # the wall timer as in realtime, with the margin a loaded machine needs (beside a busy
     # test run at full speed, the starved controller's late answers dropped the bicycle);
     # how the realtime loop keeps time at full speed is measured by `bike-lean bench`.
-    graph.start_node('plant', '-p', 'start_subscribers:=3', '-p',
+    graph.start_node('plant', '-p', 'start_subscribers:=2', '-p',
                      f'real_time_factor:={REAL_TIME_FACTOR}')
     graph.start_node('controller')
     publisher = graph.node.create_publisher(Twist, 'cmd_vel', 10)

@@ -103,6 +103,9 @@ RECORDER_SETTINGS = (
     Setting('wait_for', '', 'comma-separated topics whose publishers must be seen before '
             'joint_states and odom are subscribed (the lockstep start of the plant waits for '
             'those subscribers; empty: subscribe at once)', read_only=True),
+    Setting('announce', True, 'say out of band that it records (core/announcements.py), '
+            'so that a plant started after it waits for it from tick 0; bringup gives its '
+            'own recorder false: the run counts it', read_only=True),
 )
 
 # Every node's parameters in the order it declares them, after the bicycle's (BICYCLE_NODES).

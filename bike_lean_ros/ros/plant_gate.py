@@ -72,21 +72,32 @@ def arguments(run):
     return arguments
 
 
-def missing(node, settings):
-    """Return what the plant's start still waits for, in words ('' when nothing)."""
+def missing(node, settings, recorders=0):
+    """
+    Return what the plant's start still waits for, in words ('' when nothing).
+
+    `recorders`: how many recorders besides the run's own say they record this plant's
+    graph (`core/announcements.py`); each is waited for as the run's recorder is.
+    """
     found = []
     if node.count_publishers('torque_cmd') < 1:
         found.append('the controller (a torque_cmd publisher)')
-    want = settings['start_subscribers']
+    besides = f' with {recorders} recorder{"s" * (recorders > 1)} announced' if recorders \
+        else ''
+    state = recorders * STATE_SUBSCRIBERS['recorder']
+    want = settings['start_subscribers'] + state
     have = min(node.count_subscribers('joint_states'), node.count_subscribers('odom'))
     if have < want:
-        found.append(f'{want} joint_states and odom subscribers ({have} so far)')
-    want, have = settings['start_odom_subscribers'], node.count_subscribers('odom')
+        found.append(f'{want} joint_states and odom subscribers ({have} so far){besides}')
+    want = settings['start_odom_subscribers'] + (state if settings['start_odom_subscribers']
+                                                 else 0)
+    have = node.count_subscribers('odom')
     if have < want:
         found.append(f'{want} odom subscribers ({have} so far)')
-    want, have = settings['start_clock_subscribers'], node.count_subscribers('clock')
+    want = settings['start_clock_subscribers'] + recorders * CLOCK_SUBSCRIBERS['recorder']
+    have = node.count_subscribers('clock')
     if have < want:
-        found.append(f'{want} clock subscribers ({have} so far)')
+        found.append(f'{want} clock subscribers ({have} so far){besides}')
     return ', '.join(found)
 
 

@@ -17,7 +17,7 @@ import math
 import time
 
 from bike_lean_ros import sim
-from bike_lean_ros.core import conventions, names, reports, topics
+from bike_lean_ros.core import announcements, conventions, names, reports, topics
 from bike_lean_ros.core.errors import EXIT_FAILURE
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.ros import declarations, diagnostics, messages, node_parameters, \
@@ -115,7 +115,8 @@ class PlantNode(Node):
     # -- start ----------------------------------------------------------------------------------
     def waiting_for(self):
         """Return what the start still waits for, in words ('' when nothing)."""
-        return plant_gate.missing(self, self.settings)
+        return plant_gate.missing(self, self.settings, announcements.announced(
+            self.context.get_domain_id(), self.get_namespace()))
 
     def try_start(self):
         """Open the start gate once everything it waits for is there; give up on timeout."""

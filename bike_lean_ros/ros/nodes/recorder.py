@@ -37,7 +37,7 @@ import struct
 import sys
 import time
 
-from bike_lean_ros.core import drain, topics
+from bike_lean_ros.core import announcements, drain, topics
 from bike_lean_ros.core.drain import Drain
 from bike_lean_ros.model.parameters import ParameterError
 from bike_lean_ros.ros import declarations, node_parameters, runtime
@@ -207,6 +207,10 @@ class RecorderNode(Node):
         signal.signal(signal.SIGTERM, self.on_signal)
         self.create_timer(drain.CHECK, self.stop_when_drained, clock=steady)
         self.create_timer(PROGRESS_PERIOD, self.publish_progress, clock=steady)
+        # Last: a plant that reads it waits for the subscriptions above.
+        self.announcement = (announcements.announce(self.context.get_domain_id(),
+                                                    self.get_namespace())
+                             if values['announce'] else None)
         self.get_logger().info(f'recording {len(TOPICS)} topics into {path} ({storage})')
 
     def _subscribe(self, topic, cls):
@@ -323,6 +327,9 @@ class RecorderNode(Node):
 
     def close(self):
         """Write what is still held, add the silent topics' connections and close the bag."""
+        if self.announcement is not None:
+            announcements.withdraw(self.announcement)
+            self.announcement = None
         for topic, data in self.early:
             self._write(topic, 0, data)
         self.early = []
