@@ -65,7 +65,7 @@ def withdraw(path):
     """Remove an announcement (it may be gone already)."""
     try:
         pathlib.Path(path).unlink()
-    except FileNotFoundError:
+    except OSError:              # gone already, or not ours to remove: it no longer counts
         pass
 
 

@@ -208,10 +208,17 @@ class RecorderNode(Node):
         self.create_timer(drain.CHECK, self.stop_when_drained, clock=steady)
         self.create_timer(PROGRESS_PERIOD, self.publish_progress, clock=steady)
         # Last: a plant that reads it waits for the subscriptions above.
-        self.announcement = (announcements.announce(self.context.get_domain_id(),
-                                                    self.get_namespace())
-                             if values['announce'] else None)
+        self.announcement = self.announce() if values['announce'] else None
         self.get_logger().info(f'recording {len(TOPICS)} topics into {path} ({storage})')
+
+    def announce(self):
+        """Say that this recorder records (core/announcements.py); return its entry or None."""
+        try:
+            return announcements.announce(self.context.get_domain_id(), self.get_namespace())
+        except OSError as error:
+            self.get_logger().warning(f'announce: not announced ({error}): a plant that '
+                                      'starts later may not wait for this recorder')
+            return None
 
     def _subscribe(self, topic, cls):
         subscription = self.create_subscription(
