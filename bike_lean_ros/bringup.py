@@ -211,7 +211,9 @@ class Graph:
         rclpy.init(args=graph_arguments(args.namespace), context=self.context,
                    signal_handler_options=SignalHandlerOptions.NO)
         self.executor = runtime.make_executor(args.executor, self.context)
-        for node in self.node_list():
+        # The plant last: it loads numba in a thread beside the start (sim.Plant.preload),
+        # which must not import beside the other nodes' construction.
+        for node in sorted(self.node_list(), key=lambda name: name == 'plant'):
             if args.processes == 'one':
                 self.build(node)
             else:

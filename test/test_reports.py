@@ -134,3 +134,20 @@ def test_the_monitor_counts_a_plant_that_stands_still_and_not_one_that_waits_or_
     assert monitor.check_stall(now[0]) is None                 # paused is not a stall
     node.callback(plant_array('/other/plant', message='OK', time=9.0, stamp=9))
     assert monitor.plant.time == 4.0                           # another graph's plant
+
+
+def test_the_monitor_counts_the_start_up_from_bringups_start_to_tick_0():
+    from bike_lean_ros.ros.monitor import Monitor
+    now = [100.0]                 # bringup started at 100.0
+    node = FakeNode()
+    monitor = Monitor(node, clock=lambda: now[0])
+    now[0] = 100.5
+    node.callback(plant_array('/bike1/plant', message='waiting', startup=0.2))
+    assert monitor.startup(now[0] - 100.0) == 0.2     # the plant's own, until it steps
+    now[0] = 101.5                # tick 0 at 101.2: the report came 0.3 s after it
+    node.callback(plant_array('/bike1/plant', message='OK', ticks=60, ticking=0.3,
+                              startup=0.4))
+    now[0] = 103.0
+    assert monitor.startup(now[0] - 100.0) == pytest.approx(1.2)
+    node.callback(plant_array('/bike1/plant', message='OK', ticks=400, ticking=1.8))
+    assert monitor.startup(now[0] - 100.0) == pytest.approx(1.2)    # taken once

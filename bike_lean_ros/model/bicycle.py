@@ -17,6 +17,7 @@ z down, positive yaw turns right).
 import cmath
 import functools
 import math
+import threading
 from typing import NamedTuple
 
 from bike_lean_ros.core import conventions, names
@@ -39,6 +40,7 @@ _RATE_STATES, _RATE_COORDINATES = list(RATE_STATES), list(RATE_COORDINATES)
 _KINEMATIC_COORDINATES = list(KINEMATIC_COORDINATES)
 _CONFIG_COORDINATES = list(CONFIG_COORDINATES)
 _COMPILED = {}   # kernels and dop853, imported on first use (numba costs ~0.5 s and RSS)
+_IMPORTING = threading.RLock()
 
 
 def _say_if_compiling():
@@ -57,17 +59,20 @@ def _say_if_compiling():
 def kernels():
     """Return the module of compiled kernels, importing it (and numba) on first use."""
     if 'kernels' not in _COMPILED:
-        _say_if_compiling()
-        from bike_lean_ros.model import kernels as module
-        _COMPILED['kernels'] = module
+        with _IMPORTING:         # a preload in another thread (sim.Plant.preload) first
+            if 'kernels' not in _COMPILED:
+                _say_if_compiling()
+                from bike_lean_ros.model import kernels as module
+                _COMPILED['kernels'] = module
     return _COMPILED['kernels']
 
 
 def integrator():
     """Return the compiled DOP853 module, importing it (and numba) on first use."""
     if 'dop853' not in _COMPILED:
-        from bike_lean_ros.model import dop853
-        _COMPILED['dop853'] = dop853
+        with _IMPORTING:
+            from bike_lean_ros.model import dop853
+            _COMPILED['dop853'] = dop853
     return _COMPILED['dop853']
 
 

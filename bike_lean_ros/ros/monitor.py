@@ -32,6 +32,7 @@ class Monitor:
         self.stalling = False   # the plant stands still now, past stall_timeout
         self.clock = clock
         self.moved = clock()    # wall time at which simulation time last moved
+        self.tick0 = None       # wall time of the plant's tick 0, once it has stepped
         node.create_subscription(DiagnosticArray, 'diagnostics', self.on_diagnostics, 100)
 
     def on_diagnostics(self, msg):
@@ -45,6 +46,8 @@ class Monitor:
                         self.stalls.append(now - self.moved)
                         self.stalling = False
                     self.moved = now
+                if self.tick0 is None and report.ticks > 0:
+                    self.tick0 = self.clock() - report.ticking   # tick 0 to its last step
                 self.plant = report
             elif isinstance(report, reports.ControllerReport):
                 self.controller = report
@@ -89,6 +92,17 @@ class Monitor:
                 f'speed {self.plant.speed:6.3f} m/s  yaw rate '
                 f'{self.controller.yaw_rate:+.4f} rad/s  {self.plant.message}')
 
+    def startup(self, wall):
+        """
+        Return the wall seconds from bringup's start to tick 0, of a run `wall` s so far.
+
+        Taken by this monitor (the plant's own figure counts from its construction, which
+        comes after the other nodes'); the plant's own until it has stepped.
+        """
+        if self.tick0 is None:
+            return self.plant.startup
+        return wall - (self.clock() - self.tick0)
+
     def summary(self, wall):
         """Return a one-screen summary of the run (REP 103 signs)."""
         p, c = self.plant, self.controller
@@ -111,7 +125,7 @@ class Monitor:
             f'  simulated time      {p.time:10.3f} s in {p.ticking:.2f} s wall of ticking '
             f'(x{p.ticking_factor():.2f} real time; {p.ticks} ticks, {p.time_mode or "?"})',
             f'  wall time           {wall:10.2f} s in all (start-up to tick 0 '
-            f'{p.startup:.2f} s)',
+            f'{self.startup(wall):.2f} s)',
             f'  fell                {fell}',
             f'  final speed         {p.speed:10.4f} m/s'] + tracking + [
             f'  zero-torque ticks   {p.zero_torque:>10}  (late ticks {p.late}, re-sent '

@@ -10,6 +10,7 @@ size from tick to tick), or scipy's `solve_ivp` for a model built with `compiled
 
 from dataclasses import dataclass, field
 import math
+import threading
 
 from bike_lean_ros.core import names
 from bike_lean_ros.model.bicycle import PitchError
@@ -144,6 +145,36 @@ class Plant:
             self.fallen, self.fall_time = True, self.time
             self.failure = f'cannot start at t = {self.time:.6f} s: {error}'
         return self.fallen
+
+    def preload(self, dt):
+        """
+        Load the compiled kernels in a thread of their own; return it (None: not compiled).
+
+        numba's import and the load of its cached kernels take about a second. A node that
+        starts this and goes on (its start gate, discovery) finds them loaded when it needs
+        them, or waits only for the rest (`model.bicycle.kernels` holds a lock, numba its
+        compiler's). A twin plant makes every call the steps make, on the initial state:
+        this plant's model and state (the pitch's guess) stay untouched, so a run is the
+        same to the bit whenever the load ends.
+        """
+        if not self.model.compiled:
+            return None
+
+        def load():
+            try:
+                model = type(self.model)(self.model.parameters,
+                                         rigid_rider=self.model.rigid_rider)
+                twin = Plant(model, self.initial, lean_limit=self.lean_limit,
+                             rider_lean_limit=self.rider_lean_limit)
+                twin.outputs()
+                twin.kinematics()
+                for _ in range(2):        # the first step, and one that knows its start
+                    twin.step((0.0,) * len(names.INPUTS), dt)
+            except Exception:    # noqa: B902 - the plant's own call raises it in its place
+                pass
+        thread = threading.Thread(target=load, name='kernel preload', daemon=True)
+        thread.start()
+        return thread
 
     def outputs(self):
         """Return the model's outputs of the state, from the last step's end if it is that."""

@@ -14,6 +14,7 @@ a recorder is there (a `recorder/progress` publisher), a lockstep or paced step 
 """
 
 import math
+import threading
 import time
 
 from bike_lean_ros import sim
@@ -38,6 +39,7 @@ START_GRACE = 2.0     # [s wall] for subscribers that discovery shows to match b
 # least time from the node's start to it): discovery of the nodes already there (a recorder
 # started before the graph) is done (ros/plant_gate.Gate).
 START_SETTLE = 0.3
+_LOADED = threading.Thread()   # a preload that is over (never started: not alive)
 # What the ticker's phase says in diagnostics: (level, message).
 PHASE_STATUS = {Phase.WAITING: reports.WARN, Phase.RUNNING: reports.OK,
                 Phase.PAUSED: reports.OK, Phase.STALE: reports.WARN,
@@ -89,8 +91,9 @@ class PlantNode(Node):
         self.add_post_set_parameters_callback(self.apply_parameters)
         self.get_logger().info(f'{self.time_mode} at {rate:g} Hz; waiting for '
                                f'{self.waiting_for() or "nothing"}')
-        if self.plant.check_start():     # past a limit, or no pitch grounds the front wheel
-            self.report_fall()
+        # Last (bringup builds the plant after the other nodes): numba loads beside the
+        # start gate; the start is checked once it is loaded (`try_start`).
+        self.preload = self.plant.preload(self.ticker.period) or _LOADED
 
     # -- parameters at run time ---------------------------------------------------------------
     def check_parameters(self, parameters):
@@ -125,6 +128,12 @@ class PlantNode(Node):
                       ('odom', self.odom_pub))
         unmatched = plant_gate.unmatched(self, publishers)
         said = self.gate.check(missing, plant_gate.seen(self, publishers), unmatched)
+        if self.preload is not None:
+            if self.preload.is_alive():
+                return                   # the kernels load; the gate settles meanwhile
+            self.preload = None
+            if self.plant.check_start():    # past a limit, or no pitch grounds the wheel
+                self.report_fall()
         if said == 'late':
             self.warn('unmatched', f'starting without the subscribers of '
                       f'{", ".join(unmatched)} that did not match in {START_GRACE:g} s')
