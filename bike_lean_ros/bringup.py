@@ -42,6 +42,9 @@ from bike_lean_ros.ros.monitor import DEFAULT_STALL_TIMEOUT, Monitor
 
 NODES = ('plant', 'controller', 'reference')
 CHECK_PERIOD = 0.02   # [s wall] how often the run's end, a dead node and progress are looked at
+# [s wall] at most, at the end of a recorded run, for the recorder to have every tick: longer
+# than Fast DDS's heartbeat period (3 s), after which a reliable writer repairs a lost message.
+CATCH_UP = 4.0
 EXTERNAL_HINT = ('start one beside bringup, e.g. `python examples/pd_lean_controller.py` '
                  '(docs/your-controller.md)')
 
@@ -220,6 +223,8 @@ class Graph:
                 self.spawn(node)
         monitor = rclpy.create_node('bringup_monitor', context=self.context)
         self.monitor = Monitor(monitor, args.stall_timeout, external=args.external)
+        if args.record:
+            self.monitor.follow_recorder()
         self.executor.add_node(monitor)
         if args.path:
             self.path_publisher = path_run.publish_path(monitor, args.path_data)
@@ -259,9 +264,30 @@ class Graph:
     def spin_once(self, timeout):
         self.executor.spin_once(timeout_sec=timeout)
 
+    def catch_up(self):
+        """
+        Wait, when recording, until the recorder has every tick the plant published.
+
+        A message that DDS lost on the way (a starved recorder's receive buffer) holds back
+        the reliable reader's later ones until the writer's next heartbeat repairs it, so a
+        run that ends then would lose its tail. The graph's own nodes stop taking part (no
+        more ticks); the monitor alone spins, for CATCH_UP seconds at most.
+        """
+        if not self.args.record or self.monitor is None or self.executor is None:
+            return
+        plant = self.nodes.get('plant')
+        last = plant.ticker.stamp_ns if plant is not None else self.monitor.plant.stamp
+        for node in self.nodes.values():
+            self.executor.remove_node(node)
+        deadline = time.monotonic() + CATCH_UP
+        while (self.monitor.recorded < last and time.monotonic() < deadline
+               and self.children['recorder'].poll() is None):
+            self.executor.spin_once(timeout_sec=0.05)
+
     def stop(self):
         """Stop the nodes, then the recorder last (it keeps what the others sent)."""
         from bike_lean_ros.ros import runtime
+        self.catch_up()
         # The last tick's messages reach every subscriber (the recorder, the markers node, a
         # probe in another process) before the nodes go: as long as one has not
         # acknowledged them.

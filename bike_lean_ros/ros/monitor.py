@@ -9,7 +9,7 @@ finished, and notices a plant whose simulation time stands still (a stall).
 import math
 import time
 
-from bike_lean_ros.core import reports
+from bike_lean_ros.core import reports, topics
 from bike_lean_ros.ros import path_run
 
 DEFAULT_STALL_TIMEOUT = 2.0   # [s wall] simulation time standing still this long is a stall
@@ -34,6 +34,16 @@ class Monitor:
         self.moved = clock()    # wall time at which simulation time last moved
         self.tick0 = None       # wall time of the plant's tick 0, once it has stepped
         node.create_subscription(DiagnosticArray, 'diagnostics', self.on_diagnostics, 100)
+
+    def follow_recorder(self):
+        """Follow how far the run's recorder has written (`recorder/progress`, ns)."""
+        from builtin_interfaces.msg import Time
+        self.recorded = -1      # [ns] every per-tick topic is written up to this stamp
+        self.node.create_subscription(Time, topics.PROGRESS, self.on_progress,
+                                      topics.BY_NAME[topics.PROGRESS].depth)
+
+    def on_progress(self, msg):
+        self.recorded = max(self.recorded, msg.sec * 1_000_000_000 + msg.nanosec)
 
     def on_diagnostics(self, msg):
         for name, report in reports.read_array(msg):
