@@ -83,7 +83,12 @@ def test_sigint_to_bringup_during_a_realtime_run_leaves_a_readable_bag(tmp_path,
     env = graph_env()
     probe = ClockProbe(env)
     try:
-        process = processes.start(bringup('--mode', 'realtime', '--record', str(path)), env)
+        # Without the markers node: recorded, it follows every tick, and a realtime graph
+        # of five processes on a 2-core machine kept busy starves the recorder until DDS
+        # loses messages (a realtime run does not wait; bringup's summary counts them).
+        # The markers are recorded in test_bag's lockstep run.
+        process = processes.start(bringup('--mode', 'realtime', '--record', str(path),
+                                          '--no-markers'), env)
         seconds = 3.5     # heartbeats of the references at t = 0, 1, 2 and 3 s
         reached = probe.spin_until(
             lambda: probe.latest is not None and probe.latest >= seconds * 1e9, 120, process)
