@@ -38,12 +38,12 @@ class Monitor:
     def follow_recorder(self):
         """Follow how far the run's recorder has written (`recorder/progress`, ns)."""
         from builtin_interfaces.msg import Time
+        from bike_lean_ros.ros.messages import nanoseconds_of
         self.recorded = -1      # [ns] every per-tick topic is written up to this stamp
-        self.node.create_subscription(Time, topics.PROGRESS, self.on_progress,
-                                      topics.BY_NAME[topics.PROGRESS].depth)
-
-    def on_progress(self, msg):
-        self.recorded = max(self.recorded, msg.sec * 1_000_000_000 + msg.nanosec)
+        self.node.create_subscription(
+            Time, topics.PROGRESS,
+            lambda msg: setattr(self, 'recorded', max(self.recorded, nanoseconds_of(msg))),
+            topics.BY_NAME[topics.PROGRESS].depth)
 
     def on_diagnostics(self, msg):
         for name, report in reports.read_array(msg):
