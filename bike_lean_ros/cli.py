@@ -17,8 +17,9 @@ import signal
 import sys
 
 from bike_lean_ros.core import blas, errors, paths
-from bike_lean_ros.core.arguments import check_output_dir, CONTROLLER_MODES, DESIGN_SPEED, \
-    DURATION, FPS, namespace, Parser, RATE, SPEED, STEP, SUBSCRIBERS, WORKERS
+from bike_lean_ros.core.arguments import check_output_dir, CONNECT_TIMEOUT, \
+    CONTROLLER_MODES, DESIGN_SPEED, DURATION, FPS, namespace, Parser, RATE, SPEED, STEP, \
+    SUBSCRIBERS, WORKERS
 from bike_lean_ros.core.errors import BadInput, EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL, \
     EXIT_INTERRUPTED, Interrupted
 
@@ -213,6 +214,9 @@ def _add_scale_commands(command):
     p.add_argument('--scheduler', metavar='ADDRESS', default=None,
                    help='address of a running dask scheduler (e.g. tcp://127.0.0.1:8786) '
                    'instead of a LocalCluster')
+    p.add_argument('--connect-timeout', type=CONNECT_TIMEOUT, default=None, metavar='SECONDS',
+                   help=f'time to reach the --scheduler, {CONNECT_TIMEOUT.bounds} (default '
+                   '10 s)')
     p.add_argument('--quiet', action='store_true', help='no progress bar')
 
     p = with_params(command('animate', 'bike_lean_ros.analysis.animation:cmd_animate',

@@ -388,10 +388,27 @@ def test_an_unreachable_scheduler_gets_one_line_and_exit_2(tmp_path):
     spec = tmp_path / 'tiny.yaml'
     spec.write_text(TINY)
     # Port 1 on this machine: nothing listens there (a refused connection, retried until
-    # the connect timeout of 10 s).
+    # the connect timeout).
     result = bike_lean('sweep', spec, '--out', tmp_path / 'out', '--scheduler',
-                       'tcp://127.0.0.1:1', '--quiet')
+                       'tcp://127.0.0.1:1', '--connect-timeout', '0.5', '--quiet')
     assert result.returncode == 2, result.stderr[-2000:]
     lines = result.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith(
         'bike-lean: error: --scheduler: cannot connect to tcp://127.0.0.1:1'), lines
+
+
+@pytest.mark.parametrize('args, message', [
+    (['--connect-timeout', '0.5'], '--connect-timeout: it is the time to reach a '
+     '--scheduler; give it with --scheduler'),
+    (['--scheduler', 'tcp://127.0.0.1:1', '--connect-timeout', 'nan'],
+     "argument --connect-timeout: expected a finite number in (0, 600] s, got 'nan'"),
+    (['--scheduler', 'tcp://127.0.0.1:1', '--connect-timeout', '0'],
+     "argument --connect-timeout: must be in (0, 600] s, got '0'"),
+])
+def test_a_bad_connect_timeout_gets_one_line_and_exit_2(tmp_path, args, message):
+    spec = tmp_path / 'tiny.yaml'
+    spec.write_text(TINY)
+    result = bike_lean('sweep', spec, '--out', tmp_path / 'out', '--quiet', *args)
+    assert result.returncode == 2, result.stderr[-2000:]
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and message in lines[0], lines

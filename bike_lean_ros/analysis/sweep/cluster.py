@@ -20,7 +20,7 @@ from bike_lean_ros.analysis.sweep.runs import failed_row, run_point
 from bike_lean_ros.analysis.sweep.spec import SweepError
 from bike_lean_ros.core.errors import quote_text
 
-CONNECT_TIMEOUT = '10s'             # to a --scheduler
+CONNECT_TIMEOUT = 10.0              # [s] to a --scheduler (--connect-timeout)
 WORKER_CONFIG = {'distributed.worker.profile.enabled': False}
 
 
@@ -40,12 +40,12 @@ def _quiet_dask():
     return logging.CRITICAL
 
 
-def connect(workers=None, scheduler=None):
+def connect(workers=None, scheduler=None, timeout=CONNECT_TIMEOUT):
     """
     Return (client, cluster or None) to run the points on.
 
     A LocalCluster of `workers` one-thread processes, or a client of the scheduler at
-    `scheduler`; SweepError if it cannot be had.
+    `scheduler` reached within `timeout` seconds; SweepError if it cannot be had.
     """
     import signal
 
@@ -54,8 +54,8 @@ def connect(workers=None, scheduler=None):
     level = _quiet_dask()
     if scheduler:
         try:
-            with dask.config.set({'distributed.comm.timeouts.connect': CONNECT_TIMEOUT}):
-                return Client(scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False), None
+            with dask.config.set({'distributed.comm.timeouts.connect': f'{timeout}s'}):
+                return Client(scheduler, timeout=f'{timeout}s', set_as_default=False), None
         except (OSError, TimeoutError, ValueError) as error:
             raise SweepError(f'--scheduler: cannot connect to {quote_text(scheduler, 120)}: '
                              f'{quote_text(" ".join(str(error).split()), 200)}') from None
@@ -92,7 +92,8 @@ def _progress(total, initial):
                 mininterval=0.5, dynamic_ncols=True, leave=True)
 
 
-def run_sweep(spec, out, context, workers=None, scheduler=None, progress=True):
+def run_sweep(spec, out, context, workers=None, scheduler=None, progress=True,
+              connect_timeout=CONNECT_TIMEOUT):
     """
     Run every point of `spec` not yet in `out`; return the SweepResult.
 
@@ -112,7 +113,7 @@ def run_sweep(spec, out, context, workers=None, scheduler=None, progress=True):
         with open(out / CSV_NAME, 'a', newline='', encoding='utf-8') as f:
             writer = csv.writer(f, lineterminator='\n')
             if todo:
-                client, cluster = connect(workers, scheduler)
+                client, cluster = connect(workers, scheduler, connect_timeout)
                 shared = client.scatter(context, broadcast=True, hash=False)
                 futures = client.map(run_point, todo, context=shared, pure=False)
                 by_key = {future.key: point for future, point in zip(futures, todo)}

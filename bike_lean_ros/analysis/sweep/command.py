@@ -5,7 +5,7 @@ import json
 import os
 import pathlib
 
-from bike_lean_ros.analysis.sweep.cluster import run_sweep
+from bike_lean_ros.analysis.sweep.cluster import CONNECT_TIMEOUT, run_sweep
 from bike_lean_ros.analysis.sweep.heatmaps import write_figures
 from bike_lean_ros.analysis.sweep.rows import CSV_NAME, read_rows
 from bike_lean_ros.analysis.sweep.spec import load_spec, SweepError
@@ -32,6 +32,10 @@ def cmd_sweep(args):
     if scheduler is not None and args.workers is not None:
         raise SweepError("--workers: a scheduler's workers are its own; give --workers or "
                          '--scheduler, not both')
+    if args.connect_timeout is not None and scheduler is None:
+        raise SweepError('--connect-timeout: it is the time to reach a --scheduler; give it '
+                         'with --scheduler')
+    timeout = CONNECT_TIMEOUT if args.connect_timeout is None else args.connect_timeout
     identity = _identity(spec, parameters.values, settings)
     context = {'id': identity, 'parameters': dict(parameters.values), 'settings': settings,
                'scenarios': spec.scenarios, 'duration': spec.duration}
@@ -39,7 +43,8 @@ def cmd_sweep(args):
     where = f'scheduler {scheduler}' if scheduler else f'LocalCluster, {workers} workers'
     try:
         rows, new, seconds = run_sweep(spec, args.out, context, None if scheduler else workers,
-                                       scheduler, progress=not args.quiet)
+                                       scheduler, progress=not args.quiet,
+                                       connect_timeout=timeout)
     except KeyboardInterrupt:
         kept = len(read_rows(pathlib.Path(args.out) / CSV_NAME))
         raise Interrupted(f'interrupted; {pathlib.Path(args.out) / CSV_NAME} keeps the {kept} '
