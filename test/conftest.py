@@ -52,6 +52,30 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.graph)
         if item.get_closest_marker('slow') and not item.get_closest_marker('timeout'):
             item.add_marker(pytest.mark.timeout(SLOW_TIMEOUT))
+    items[:] = heaviest_files_first(items)
+
+
+# Rough seconds of a test, to order the files: a `slow` one, one that starts ROS processes,
+# any other (the suite's own timings on its 2-core machine, by the order of magnitude).
+WEIGHTS = {'slow': 40.0, 'graph': 4.0, None: 0.05}
+
+
+def heaviest_files_first(items):
+    """
+    Return the items with their files in order of estimated time, heaviest first.
+
+    Each file's tests stay together and in their order (a module's fixtures are set up
+    once). With workers (scripts/test: one file to a worker, in this order) the long files
+    start first and the short ones fill in at the end, rather than one long file last.
+    """
+    files, weight = {}, {}
+    for item in items:
+        kind = next((k for k in ('slow', 'graph') if item.get_closest_marker(k)), None)
+        path = item.nodeid.partition('::')[0]
+        files.setdefault(path, []).append(item)
+        weight[path] = weight.get(path, 0.0) + WEIGHTS[kind]
+    order = sorted(files, key=lambda f: -weight[f])      # stable: ties as collected
+    return [item for f in order for item in files[f]]
 
 
 @pytest.fixture(autouse=True)
