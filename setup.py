@@ -32,6 +32,8 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test']),
+    # The Fast DDS profile of the graph's processes (ros/runtime.py: dds_profile).
+    package_data={package_name + '.ros': ['fastdds_profile.xml']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),

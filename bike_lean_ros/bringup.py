@@ -206,6 +206,7 @@ class Graph:
         from rclpy.signals import SignalHandlerOptions
         from bike_lean_ros.ros import runtime
         args = self.args
+        runtime.dds_profile()       # before the children start: they inherit it
         if args.record:
             self.spawn('recorder')
         if not args.no_markers:     # off the graph's process: its GIL stays the ticks'

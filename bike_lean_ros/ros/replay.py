@@ -54,10 +54,11 @@ def play(events, namespace='', state=None, subscribers=1):
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
-    from bike_lean_ros.ros.runtime import StopFlag
+    from bike_lean_ros.ros.runtime import dds_profile, StopFlag
     # SIGINT sets a flag the loop looks at: rclpy's handler would shut the context down
     # under the node (rcl then prints about its logger), Python's raise anywhere.
     stop = StopFlag()
+    dds_profile()
     rclpy.init(args=['--ros-args'] + (['-r', f'__ns:={namespace}'] if namespace else []),
                signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node('replay')

@@ -13,6 +13,8 @@ seconds), so that a tick's messages all go out or none do.
 """
 
 import argparse
+import os
+import pathlib
 import signal
 import sys
 import time
@@ -26,6 +28,27 @@ EXECUTORS = names.EXECUTORS
 STOP_POLL = 0.1    # [s wall] how often the spin looks whether a signal asked it to stop
 CHECK_PERIOD = 0.02   # [s wall] how often it looks whether the node is done or rclpy is down
 FLUSH_TIMEOUT = 0.3   # [s wall] the longest a stop waits for subscribers to have the last messages
+# Fast DDS reads its XML profiles from the file these name (2.x, which Jazzy ships; 3.x).
+DDS_PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
+DDS_PROFILE = pathlib.Path(__file__).with_name('fastdds_profile.xml')
+
+
+def dds_profile(environ=os.environ):
+    """
+    Give the graph's processes the package's Fast DDS profile, unless one is already given.
+
+    The profile (ros/fastdds_profile.xml) sets a reliable writer's heartbeat to 20 ms: a
+    stop's `flush` then has its acknowledgements within a heartbeat, and a message lost on
+    its way is repaired as soon. Called before rclpy.init, in the environment the process's
+    children inherit; a profile file the user named stays theirs. Another rmw ignores it.
+    Returns the profile file in effect, if one is.
+    """
+    given = [environ[v] for v in DDS_PROFILE_VARIABLES if environ.get(v)]
+    if given or not DDS_PROFILE.is_file():      # an install without the package's data
+        return given[0] if given else None
+    for variable in DDS_PROFILE_VARIABLES:
+        environ[variable] = str(DDS_PROFILE)
+    return str(DDS_PROFILE)
 
 
 def rcl_errors():
@@ -130,6 +153,7 @@ def run(node_class, args=None):
     try:
         # --help prints help and starts nothing; an unknown option is one line, exit 2.
         options = parser.parse_args(remove_ros_args(args)[1:])
+        dds_profile()
         rclpy.init(args=relative_clock(args), signal_handler_options=SignalHandlerOptions.NO)
     except RCL_ERRORS as error:     # a params file that does not parse, a bad remap
         print(f'{name}: error: {ros_error_line(error)}', file=sys.stderr)
