@@ -43,7 +43,8 @@ from bike_lean_ros.ros.monitor import DEFAULT_STALL_TIMEOUT, Monitor
 NODES = ('plant', 'controller', 'reference')
 CHECK_PERIOD = 0.02   # [s wall] how often the run's end, a dead node and progress are looked at
 # [s wall] at most, at the end of a recorded run, for the recorder to have every tick: longer
-# than Fast DDS's heartbeat period (3 s), after which a reliable writer repairs a lost message.
+# than the heartbeat period after which a reliable writer repairs a lost message (the graph's
+# Fast DDS profile: 20 ms; Fast DDS's default, under a profile of the user's own: 3 s).
 CATCH_UP = 4.0
 EXTERNAL_HINT = ('start one beside bringup, e.g. `python examples/pd_lean_controller.py` '
                  '(docs/your-controller.md)')
