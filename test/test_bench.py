@@ -108,7 +108,7 @@ def test_graph_items_give_every_row_and_leave_no_process(tmp_path, monkeypatch):
         left = _children()
     assert not left, left
     labels = [r.label for r in rows]
-    assert [r.item for r in rows] == ['4'] * 10 + ['5'] * 8 + ['6'] * 7, labels
+    assert [r.item for r in rows] == ['4'] * 11 + ['5'] * 8 + ['6'] * 7, labels
     for r in rows:
         assert math.isfinite(r.value) and r.value >= 0, r
     # Every run reached its end, upright, on every tick asked for.
@@ -134,7 +134,7 @@ def test_graph_items_give_every_row_and_leave_no_process(tmp_path, monkeypatch):
     for kind in ('events', 'single'):
         assert len(raw['lockstep']['round_trips_s'][kind]) == GRAPH_SIZES['pings']
     lines = report.target_lines(raw)
-    assert len(lines) == 13, lines
+    assert len(lines) == 14, lines
     whole = raw['lockstep']['whole']
     assert len(whole['walls_s']['graph']) == len(whole['walls_s']['simulate']) == 1
     assert whole['ratio'] == whole['walls_s']['graph'][0] / whole['walls_s']['simulate'][0]
@@ -145,7 +145,8 @@ def test_target_lines_say_met_or_not_met_by_the_figure_and_its_limit():
     # Figures on both sides of each limit: which lines are met is known beforehand.
     def raw(good):
         one = {'per_tick_s': 1.5e-3 if good else 2.5e-3, 'duration': 10.0,
-               'wall_total_s': 1.0 if good else 4.0, 'startup_s': 1.0 if good else 2.0}
+               'wall_total_s': 1.0 if good else 4.0, 'startup_s': 0.5 if good else 2.0,
+               'shutdown_s': 0.2 if good else 0.4}
         paced = {'fell': not good, 'zero_torque_ticks': 0 if good else 3,
                  'rss_mb': {'bringup': 200.0 if good else 400.0}}
         realtime = {'ticks_at_probe': {'late_percent': 0.1 if good else 1.0,
@@ -157,7 +158,7 @@ def test_target_lines_say_met_or_not_met_by_the_figure_and_its_limit():
                 'timing': {'runs': {'paced': paced, 'paced_busy': paced,
                                     'realtime': realtime}}}
     good, bad = report.target_lines(raw(True)), report.target_lines(raw(False))
-    assert len(good) == len(bad) == 13
+    assert len(good) == len(bad) == 14
     assert all(line.endswith(' (met)') for line in good), good
     assert all(line.endswith(' (NOT met)') for line in bad), bad
     assert '- target lockstep tick <= 2x the bare EventsExecutor round trip: 1.5 x (met)' \

@@ -17,6 +17,10 @@ import numpy as np
 
 
 # -- 4. lockstep and start-up --------------------------------------------------------------
+STARTUP_TARGET = 0.6     # [s] bringup's start to the plant's first tick
+SHUTDOWN_TARGET = 0.3    # [s] the last tick answered to bringup's exit
+
+
 def bench_round_trip(tmp, count=PING_COUNT, executor='events'):
     """Median [s] of `count` JointState round trips between two bare rclpy processes."""
     log(f'4. reference: {count} JointState round trips between two bare rclpy processes '
@@ -291,7 +295,12 @@ def bench_lockstep(tmp, sizes, rate):
                     run['startup_s'], 's', 'the same with a process per node',
                     runs['lockstep_events_per_node']['startup_s'],
                     note="from the plant's log line 'started: publishing tick 0'; "
-                    'target <= 1.5 s'))
+                    f'target <= {STARTUP_TARGET:g} s'))
+    rows.append(row('4', "shut-down: the plant's finished status to bringup's exit (one "
+                    'process)', run['shutdown_s'], 's', 'the same with a process per node',
+                    runs['lockstep_events_per_node']['shutdown_s'],
+                    note="from the probe's arrival of the status that says the last tick "
+                    f'was answered to the process\'s exit; target <= {SHUTDOWN_TARGET:g} s'))
     raw = {'round_trips_s': {k: v[1] for k, v in floors.items()},
            'runs': {n: _strip(r) for n, r in runs.items()}, 'whole': whole}
     return rows, raw, long_run

@@ -12,7 +12,7 @@ import time
 from bike_lean_ros.bench.common import BenchError, fmt, FREE_DURATION, GRAPH_RUNS, GROWTH_GRID, \
     log, machine, machine_lines, PAPER_DURATION, row, setup, SIZES, SOAK_DURATION, table
 from bike_lean_ros.bench.fleet import fleet_rows, plot_fleet
-from bike_lean_ros.bench.graph import ros_rows
+from bike_lean_ros.bench.graph import ros_rows, SHUTDOWN_TARGET, STARTUP_TARGET
 from bike_lean_ros.bench.micro import bench_growth, bench_paper_scenario, bench_state_derivative, \
     bench_torque_free, plot_growth
 from bike_lean_ros.bench.soak import soak, soak_rows
@@ -77,8 +77,10 @@ def target_lines(ros):
         (f'{lockstep["lockstep_events_one_long"]["duration"]:g} s lockstep run >= 8x real time',
          lockstep['lockstep_events_one_long']['duration']
          / lockstep['lockstep_events_one_long']['wall_total_s'], 8.0, 'x', False),
-        ('start-up to the first tick <= 1.5 s', lockstep['lockstep_events_one']['startup_s'],
-         1.5, 's', True),
+        (f'start-up to the first tick <= {STARTUP_TARGET:g} s',
+         lockstep['lockstep_events_one']['startup_s'], STARTUP_TARGET, 's', True),
+        (f'shut-down, the last tick answered to the exit, <= {SHUTDOWN_TARGET:g} s',
+         lockstep['lockstep_events_one']['shutdown_s'], SHUTDOWN_TARGET, 's', True),
         ('whole lockstep process <= 2x `simulate`, paired', ros['lockstep']['whole']['ratio'],
          2.0, 'x', True),
         ('whole lockstep process <= 2.0 s (quiet)', ros['lockstep']['whole']['graph_s'], 2.0,
