@@ -290,20 +290,24 @@ def bench_lockstep(tmp, sizes, rate):
                         f' ({run["startup_s"]:.2f} s to the first tick) and shut-down '
                         f'({run["shutdown_s"]:.2f} s from the finished status to the exit) '
                         f'included; target >= {limit:g}x real time'))
-    run = runs['lockstep_events_one']
-    rows.append(row('4', "start-up: bringup start to the plant's first tick (one process)",
-                    run['startup_s'], 's', 'the same with a process per node',
-                    runs['lockstep_events_per_node']['startup_s'],
-                    note="from the plant's log line 'started: publishing tick 0'; "
-                    f'target <= {STARTUP_TARGET:g} s'))
-    rows.append(row('4', "shut-down: the plant's finished status to bringup's exit (one "
-                    'process)', run['shutdown_s'], 's', 'the same with a process per node',
-                    runs['lockstep_events_per_node']['shutdown_s'],
-                    note="from the probe's arrival of the status that says the last tick "
-                    f'was answered to the process\'s exit; target <= {SHUTDOWN_TARGET:g} s'))
+    rows += _start_and_stop_rows(runs['lockstep_events_one'], runs['lockstep_events_per_node'])
     raw = {'round_trips_s': {k: v[1] for k, v in floors.items()},
            'runs': {n: _strip(r) for n, r in runs.items()}, 'whole': whole}
     return rows, raw, long_run
+
+
+def _start_and_stop_rows(one, per_node):
+    """Return the rows of a lockstep run's start-up and shut-down, one process and per node."""
+    return [
+        row('4', "start-up: bringup start to the plant's first tick (one process)",
+            one['startup_s'], 's', 'the same with a process per node', per_node['startup_s'],
+            note="from the plant's log line 'started: publishing tick 0'; "
+            f'target <= {STARTUP_TARGET:g} s'),
+        row('4', "shut-down: the plant's finished status to bringup's exit (one process)",
+            one['shutdown_s'], 's', 'the same with a process per node',
+            per_node['shutdown_s'], note="from the probe's arrival of the status that says "
+            f"the last tick was answered to the process's exit; target <= "
+            f'{SHUTDOWN_TARGET:g} s')]
 
 
 def _strip(run):
