@@ -63,7 +63,11 @@ class ShortRun(BenchError):
     """A run that ended before the probe saw enough of it (its subscriptions came late)."""
 
 
-RETRIES = 2          # longer runs after a ShortRun
+# Longer runs after a ShortRun. A probe started before the graph is matched only when the
+# graph's participant hears of it: up to Fast DDS's participant announcement period (3 s),
+# while a quick machine runs a 36 s lockstep bicycle in 5 s wall; 27x the asked duration
+# at the most.
+RETRIES = 3
 LONGER = 3.0         # each retry runs this many times longer
 
 
