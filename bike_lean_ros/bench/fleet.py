@@ -102,12 +102,15 @@ def run_fleet(tmp, name, count, mode, duration, extra=()):
 def _run_fleet_once(tmp, name, count, mode, duration, extra):
     """One run of run_fleet."""
     namespaces = [f'/bike{k}' for k in range(count)]
-    probe = FleetProbe(namespaces)
     command = bringup_command(mode, duration, ['--bicycles', str(count), *extra])
     log_path = tmp / f'{name}.log'
     process = start(command, log_path)
     cpu = []
+    probe = None
     try:
+        # Made just after the graph's process started: discovered at once (graph.py:
+        # _probe_after_start).
+        probe = FleetProbe(namespaces)
         deadline = time.monotonic() + 120.0 + 30.0 * duration * count
         while process.poll() is None:
             if time.monotonic() > deadline:
@@ -121,7 +124,8 @@ def _run_fleet_once(tmp, name, count, mode, duration, extra):
             probe.spin(0.02)
     finally:
         stop(process)
-        probe.close()
+        if probe is not None:
+            probe.close()
     if process.returncode != 0:
         raise BenchError(f'{name}: bringup exited {process.returncode}:\n{tail(log_path)}')
     return window_figures(probe.samples, cpu, name)

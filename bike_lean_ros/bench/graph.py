@@ -85,10 +85,6 @@ def _run_graph_once(tmp, name, mode, duration, extra, busy, clock, per_node, rat
     output) to its 'finished' status (the last tick answered) as the probe saw it; CPU is
     sampled all along and interpolated at the start; RSS is sampled every `sample` s wall.
     """
-    probe = Probe(f'bench_{name}')
-    probe.follow_diagnostics()
-    if clock:
-        probe.follow_clock()
     command = bringup_command(mode, duration, list(extra) + (
         ['--processes', 'per-node'] if per_node else []))
     log_path = tmp / f'{name}.log'
@@ -100,19 +96,21 @@ def _run_graph_once(tmp, name, mode, duration, extra, busy, clock, per_node, rat
         window['last'] = (now, report.time, {n: cpu_seconds(p) for n, p in pids.items()})
         if report.finished:
             window['end'] = window['last']
-    probe.on_plant = on_plant
     with busy_processes(busy):
         wall_start = time.time()
         process = start(command, log_path)
         pids['bringup'] = process.pid
+        probe = None
         try:
+            probe = _probe_after_start(name, clock, on_plant)
             if per_node:
                 pids.update(node_pids(process))
             wall, exited, rss, cpu = _watch(process, probe, pids, name, log_path,
                                             120.0 + 20.0 * duration, sample)
         finally:
             stop(process, [p for n, p in pids.items() if n != 'bringup'])
-            probe.close()
+            if probe is not None:
+                probe.close()
     if process.returncode != 0:
         raise BenchError(f'{name}: bringup exited {process.returncode}:\n{tail(log_path)}')
     started = started_at(log_path)
@@ -138,6 +136,22 @@ def _run_graph_once(tmp, name, mode, duration, extra, busy, clock, per_node, rat
 
 
 CPU_SAMPLE = 0.05     # [s wall] between CPU samples (the window's start is interpolated)
+
+
+def _probe_after_start(name, clock, on_plant):
+    """
+    Return the run's probe, made just after its graph's process started.
+
+    A participant that is new when the graph's comes up is discovered at once (its first
+    announcements are still going out); one made before the graph is heard of only at its
+    next periodic announcement (Fast DDS: 3 s), after a quick lockstep run has ended.
+    """
+    probe = Probe(f'bench_{name}')
+    probe.follow_diagnostics()
+    if clock:
+        probe.follow_clock()
+    probe.on_plant = on_plant
+    return probe
 
 
 def _interpolate(samples, at):
