@@ -40,7 +40,7 @@ class LQRController(Node):
         self.k, self.feedforward = design()
         self.radius = external.rear_wheel_radius()
         self.msgs, self.answer, self.references, self.latest = {}, None, {}, {}
-        self.torque_pub = self.create_publisher(JointState, 'torque_cmd', 10)
+        self.torque_pub = self.create_publisher(JointState, 'torque_cmd', external.TORQUE_QUEUE)
         for topic, kind in (('joint_states', JointState), ('odom', Odometry),
                             ('reference', TwistStamped)):
             self.create_subscription(kind, topic, lambda m, t=topic: self.step(t, m), 100)

@@ -36,7 +36,7 @@ class PDController(Node):
         super().__init__('pd_lean_controller')
         self.radius = external.rear_wheel_radius()
         self.msgs, self.answer, self.speed = {}, None, None
-        self.torque_pub = self.create_publisher(JointState, 'torque_cmd', 10)
+        self.torque_pub = self.create_publisher(JointState, 'torque_cmd', external.TORQUE_QUEUE)
         for topic, kind in (('joint_states', JointState), ('odom', Odometry)):
             self.create_subscription(kind, topic, lambda m, t=topic: self.step(t, m), 10)
         self.create_subscription(Float64, 'speed_ref', self.on_speed, 10)

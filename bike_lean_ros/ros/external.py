@@ -20,13 +20,18 @@ torque leans the upper body right; a negative rear wheel torque drives the bicyc
 (forward motion is a negative rear wheel rate, -speed / rear wheel radius).
 """
 
-from bike_lean_ros.core import conventions, names, paths
+from bike_lean_ros.core import conventions, names, paths, topics
 from bike_lean_ros.ros import messages
 
 STATES = names.STATES           # lean, steer, rider_lean, lean_rate, rear_wheel_rate, ...
 OUTPUTS = names.OUTPUTS         # yaw_rate, rear_wheel_rate
 INPUTS = names.INPUTS           # rider_lean_torque, rear_wheel_torque: the paper's two
 ALL_INPUTS = names.ALL_INPUTS   # and steer_torque
+# History depth of your torque_cmd publisher: the catalogue's, as the plant's per-tick
+# publishers. A lockstep plant runs up to a few hundred ticks ahead of a recorder that falls
+# behind (sim.ticker.RECORDER_LAG); a shallower reliable writer drops answers the recorder
+# has not got, and the bag misses them.
+TORQUE_QUEUE = topics.BY_NAME['torque_cmd'].depth
 
 
 def state_from_messages(joint_state, odometry):
@@ -96,10 +101,14 @@ def run(node_class, args=None):
     """
     Run a node of `node_class()` until Ctrl-C or the end of ROS, quietly; return 0.
 
-    rclpy.init, spin, and a Ctrl-C that ends the node without a traceback.
+    rclpy.init, spin, and a Ctrl-C that ends the node without a traceback. The process
+    takes the graph's Fast DDS profile as the package's nodes do (a reliable writer's
+    heartbeat every 20 ms; `ros/runtime.py: dds_profile`), unless you name a profile.
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    from bike_lean_ros.ros.runtime import dds_profile
+    dds_profile()
     rclpy.init(args=args)
     try:
         node = node_class()

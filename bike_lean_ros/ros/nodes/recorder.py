@@ -5,8 +5,9 @@ The bag is version 9, MCAP storage (`storage` sqlite3 on request), with the mess
 of ROS 2 Jazzy; each message is stamped with its receive time in nanoseconds of simulation
 time (the node runs on /clock; messages that arrive before the first /clock are written
 with the time of that first /clock; none is received before the last /clock written, nor
-a per-tick message before the tick it was sent on). Each connection carries the QoS profiles its
-publishers offered, read from the graph when the topic's first message arrives.
+a per-tick message, early or not, before the tick it was sent on). Each connection carries
+the QoS profiles its publishers offered, read from the graph when the topic's first
+message arrives.
 
 rclpy's raw bytes are not always what rosbags accepts: rosbags requires plain CDR
 (encapsulation 00 00 or 00 01) and at most 3 bytes after the last field, while rclpy's own
@@ -287,7 +288,8 @@ class RecorderNode(Node):
             if self.first_clock is None:
                 self.first_clock = now
                 for early_topic, early_data in self.early:
-                    self._write(early_topic, now, early_data)
+                    self._write(early_topic, self.receive_time(early_topic, early_data),
+                                early_data)
                 self.early = []
         elif self.first_clock is None:
             self.early.append((topic, data))
