@@ -257,12 +257,39 @@ class _Interrupts:
     interrupt in the chain. Whatever fails after a SIGINT is the user's Ctrl-C.
     """
 
+    REDELIVER = 0.01    # [s] after a dropped KeyboardInterrupt, the SIGINT again
+
     def __init__(self):
         self.count = 0
 
     def __call__(self, number, frame):
         self.count += 1
         raise KeyboardInterrupt
+
+    def unraisable_hook(self, previous):
+        """
+        Return a sys.unraisablehook that takes up again a KeyboardInterrupt Python dropped.
+
+        One raised inside a weakref callback or a __del__ (importlib's module locks have
+        one, so a Ctrl-C during an import can land there) is printed as "Exception ignored"
+        and lost, and the command would run on. The hook sends SIGINT again, from a thread
+        once that callback has returned, while this handler is still the one; anything
+        else goes to `previous`.
+        """
+        import threading
+
+        def again():
+            if signal.getsignal(signal.SIGINT) is self:
+                signal.raise_signal(signal.SIGINT)
+
+        def hook(unraisable):
+            if not isinstance(unraisable.exc_value, KeyboardInterrupt):
+                previous(unraisable)
+                return
+            timer = threading.Timer(self.REDELIVER, again)
+            timer.daemon = True
+            timer.start()
+        return hook
 
 
 def _say_interrupted(error):
@@ -291,6 +318,8 @@ def main(argv=None):
     interrupts = _Interrupts()
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
         signal.signal(signal.SIGINT, interrupts)
+    previous_hook = sys.unraisablehook
+    sys.unraisablehook = interrupts.unraisable_hook(previous_hook)
     try:
         args = build_parser().parse_args(argv)
         if getattr(args, 'out', None):
@@ -313,6 +342,7 @@ def main(argv=None):
               file=sys.stderr)
         return EXIT_FAILURE
     finally:
+        sys.unraisablehook = previous_hook
         if signal.getsignal(signal.SIGINT) is interrupts:
             signal.signal(signal.SIGINT, signal.default_int_handler)
 

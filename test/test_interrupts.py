@@ -197,3 +197,43 @@ def test_an_interrupt_caught_after_exec_of_a_string_still_exits_130(tmp_path):
                             env=dict(os.environ, PYTHONPATH=str(tmp_path)))
     assert result.returncode == 130, result
     assert result.stderr == 'bike-lean: interrupted\n'
+
+
+def test_a_ctrl_c_that_python_drops_in_a_callback_is_raised_again():
+    # A Ctrl-C during an import can land in a weakref callback of importlib's module locks,
+    # where Python prints the KeyboardInterrupt as "Exception ignored" and drops it: the
+    # command then ran on to its end and exited 0. bike-lean's hook sends SIGINT again.
+    import weakref
+
+    from bike_lean_ros import cli
+
+    class Thing:
+        pass
+
+    def interrupted(ref):
+        raise KeyboardInterrupt
+
+    def failed(ref):
+        raise ValueError('dropped as before')
+
+    interrupts, others = cli._Interrupts(), []
+    previous = signal.signal(signal.SIGINT, interrupts)
+    previous_hook = sys.unraisablehook
+    sys.unraisablehook = interrupts.unraisable_hook(others.append)
+    try:
+        thing = Thing()
+        ref = weakref.ref(thing, interrupted)
+        with pytest.raises(KeyboardInterrupt):
+            del thing                   # the callback's KeyboardInterrupt: dropped, then
+            deadline = time.monotonic() + TIMEOUT
+            while time.monotonic() < deadline:      # raised again by the hook's SIGINT
+                time.sleep(0.001)
+        assert interrupts.count == 1
+        assert ref() is None
+        thing = Thing()
+        ref = weakref.ref(thing, failed)
+        del thing
+        assert [type(u.exc_value) for u in others] == [ValueError]
+    finally:
+        sys.unraisablehook = previous_hook
+        signal.signal(signal.SIGINT, previous)
