@@ -18,8 +18,8 @@ import sys
 
 from bike_lean_ros.core import blas, errors, paths
 from bike_lean_ros.core.arguments import check_output_dir, CONNECT_TIMEOUT, \
-    CONTROLLER_MODES, DESIGN_SPEED, DURATION, FPS, namespace, Parser, RATE, SPEED, STEP, \
-    SUBSCRIBERS, WORKERS
+    CONTROLLER_MODES, DEFAULT_CONNECT_TIMEOUT, DESIGN_SPEED, DURATION, FPS, namespace, Parser, \
+    RATE, SPEED, STEP, SUBSCRIBERS, WORKERS
 from bike_lean_ros.core.errors import BadInput, EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL, \
     EXIT_INTERRUPTED, Interrupted
 
@@ -216,7 +216,7 @@ def _add_scale_commands(command):
                    'instead of a LocalCluster')
     p.add_argument('--connect-timeout', type=CONNECT_TIMEOUT, default=None, metavar='SECONDS',
                    help=f'time to reach the --scheduler, {CONNECT_TIMEOUT.bounds} (default '
-                   '10 s)')
+                   f'{DEFAULT_CONNECT_TIMEOUT:g} s)')
     p.add_argument('--quiet', action='store_true', help='no progress bar')
 
     p = with_params(command('animate', 'bike_lean_ros.analysis.animation:cmd_animate',

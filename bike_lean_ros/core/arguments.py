@@ -110,6 +110,7 @@ WORKERS = whole(1, MAX_WORKERS)
 SUBSCRIBERS = whole(1, 100)
 FPS = number(1.0, 60.0, 'Hz')
 CONNECT_TIMEOUT = number(0.0, 600.0, 's', low_open=True)
+DEFAULT_CONNECT_TIMEOUT = 10.0     # [s] to reach a sweep's --scheduler
 NAMESPACE = re.compile(r'^/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$')
 
 

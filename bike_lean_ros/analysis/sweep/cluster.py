@@ -18,9 +18,9 @@ from bike_lean_ros.analysis.sweep.rows import cell, COLUMNS, CSV_NAME, prepare_o
     read_rows
 from bike_lean_ros.analysis.sweep.runs import failed_row, run_point
 from bike_lean_ros.analysis.sweep.spec import SweepError
+from bike_lean_ros.core.arguments import DEFAULT_CONNECT_TIMEOUT
 from bike_lean_ros.core.errors import quote_text
 
-CONNECT_TIMEOUT = 10.0              # [s] to a --scheduler (--connect-timeout)
 WORKER_CONFIG = {'distributed.worker.profile.enabled': False}
 
 
@@ -40,7 +40,7 @@ def _quiet_dask():
     return logging.CRITICAL
 
 
-def connect(workers=None, scheduler=None, timeout=CONNECT_TIMEOUT):
+def connect(workers=None, scheduler=None, timeout=DEFAULT_CONNECT_TIMEOUT):
     """
     Return (client, cluster or None) to run the points on.
 
@@ -93,7 +93,7 @@ def _progress(total, initial):
 
 
 def run_sweep(spec, out, context, workers=None, scheduler=None, progress=True,
-              connect_timeout=CONNECT_TIMEOUT):
+              connect_timeout=DEFAULT_CONNECT_TIMEOUT):
     """
     Run every point of `spec` not yet in `out`; return the SweepResult.
 

@@ -5,12 +5,13 @@ import json
 import os
 import pathlib
 
-from bike_lean_ros.analysis.sweep.cluster import CONNECT_TIMEOUT, run_sweep
+from bike_lean_ros.analysis.sweep.cluster import run_sweep
 from bike_lean_ros.analysis.sweep.heatmaps import write_figures
 from bike_lean_ros.analysis.sweep.rows import CSV_NAME, read_rows
 from bike_lean_ros.analysis.sweep.spec import load_spec, SweepError
 from bike_lean_ros.analysis.sweep.summary import summary_markdown, SUMMARY_NAME
 from bike_lean_ros.analysis.sweep.table import fraction, table
+from bike_lean_ros.core.arguments import DEFAULT_CONNECT_TIMEOUT
 from bike_lean_ros.core.errors import Interrupted
 
 
@@ -35,7 +36,7 @@ def cmd_sweep(args):
     if args.connect_timeout is not None and scheduler is None:
         raise SweepError('--connect-timeout: it is the time to reach a --scheduler; give it '
                          'with --scheduler')
-    timeout = CONNECT_TIMEOUT if args.connect_timeout is None else args.connect_timeout
+    timeout = DEFAULT_CONNECT_TIMEOUT if args.connect_timeout is None else args.connect_timeout
     identity = _identity(spec, parameters.values, settings)
     context = {'id': identity, 'parameters': dict(parameters.values), 'settings': settings,
                'scenarios': spec.scenarios, 'duration': spec.duration}
