@@ -64,7 +64,8 @@ class ShortRun(BenchError):
 
 
 # Longer runs after a ShortRun. A probe started before the graph is matched only when the
-# graph's participant hears of it: up to Fast DDS's participant announcement period (3 s),
+# graph's participant hears of it: up to the probe's announcement period (250 ms under the
+# graph's Fast DDS profile, which the bench's probes take; 3 s under a profile of your own),
 # while a quick machine runs a 36 s lockstep bicycle in 5 s wall; 27x the asked duration
 # at the most.
 RETRIES = 3

@@ -143,8 +143,9 @@ def _probe_after_start(name, clock, on_plant):
     Return the run's probe, made just after its graph's process started.
 
     A participant that is new when the graph's comes up is discovered at once (its first
-    announcements are still going out); one made before the graph is heard of only at its
-    next periodic announcement (Fast DDS: 3 s), after a quick lockstep run has ended.
+    announcements are still going out); one made before the graph is heard of at its next
+    periodic announcement: within 250 ms under the graph's Fast DDS profile, which the
+    bench's process takes too (`processes.ros_env`), 3 s under Fast DDS's defaults.
     """
     probe = Probe(f'bench_{name}')
     probe.follow_diagnostics()

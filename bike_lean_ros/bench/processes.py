@@ -20,9 +20,17 @@ import psutil
 
 # -- processes -----------------------------------------------------------------------------
 def ros_env():
-    """Return the environment of every ROS process of the benchmark (and set ours)."""
+    """
+    Return the environment of every ROS process of the benchmark (and set ours).
+
+    The bench's own probes take the graph's Fast DDS profile too (`runtime.dds_profile`):
+    a graph that starts after a probe hears of it within the probe's next announcement,
+    every 250 ms, not 3 s, and the probe sees the run from its first tick.
+    """
+    from bike_lean_ros.ros import runtime
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     os.environ.setdefault('ROS_DOMAIN_ID', '0')
+    runtime.dds_profile(os.environ)
     return dict(os.environ, PYTHONUNBUFFERED='1', RCUTILS_LOGGING_BUFFERED_STREAM='0')
 
 

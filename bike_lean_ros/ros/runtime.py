@@ -39,8 +39,10 @@ def dds_profile(environ=os.environ):
 
     The profile (ros/fastdds_profile.xml) sets a reliable writer's heartbeat to 20 ms: a
     stop's `flush` then has its acknowledgements within a heartbeat, and a message lost on
-    its way is repaired as soon. Called before rclpy.init, in the environment the process's
-    children inherit; a profile file the user named stays theirs. Another rmw ignores it.
+    its way is repaired as soon. And a participant's announcement to 250 ms: a participant
+    that starts hears of one already there (a probe, a tool) within that. Called before
+    rclpy.init, in the environment the process's children inherit; a profile file the user
+    named stays theirs. Another rmw ignores it.
     Returns the profile file in effect, if one is.
     """
     given = [environ[v] for v in DDS_PROFILE_VARIABLES if environ.get(v)]
