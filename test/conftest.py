@@ -15,6 +15,7 @@ import signal
 
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
+from bike_lean_ros.ros import runtime
 import domains
 import pytest
 
@@ -37,7 +38,11 @@ def reference(name):
 
 
 def pytest_configure(config):
-    """Take Ctrl-C as Python does, however the suite was started."""
+    """Take Ctrl-C as Python does, however the suite was started; the graph's DDS profile."""
+    # The tests' own probe nodes take the Fast DDS profile of the graph's processes (and the
+    # processes they start inherit it): a graph that starts after a probe hears of it
+    # within 250 ms, not at Fast DDS's default 3 s announcement (ros/fastdds_profile.xml).
+    runtime.dds_profile(os.environ)
     # Started in the background of a shell without job control, pytest inherits SIGINT
     # ignored, and so would every command it starts: the tests that interrupt one would
     # wait in vain for it to end.

@@ -177,3 +177,21 @@ def test_the_fleet_benchmark_counts_ticks_only_where_every_bicycle_ticks():
     assert figures['factors'] == pytest.approx([1.0, 0.5]) and figures['slowest_factor'] == 0.5
     # 1.5 CPU s per wall second over 1.5 simulated s per wall second.
     assert figures['cpu_per_simulated_s'] == pytest.approx(1.0)
+
+
+def test_the_paced_fleet_target_counts_the_bicycles_held_before_the_first_slow_fleet():
+    from bike_lean_ros.bench.fleet import FLEET_TARGET, target_lines, TARGET_FACTOR
+    assert (FLEET_TARGET, TARGET_FACTOR) == (3, 0.98)       # issue: 3 bicycles, each >= 0.98
+
+    def raw(*slowest):
+        return {'paced': {n: {'slowest_factor': f} for n, f in enumerate(slowest, start=1)}}
+    assert target_lines({}) == []          # the fleet's ROS rows did not run
+    assert target_lines(raw(1.0, 0.99, 0.985, 0.97)) == [
+        '- target 3 bicycles in paced mode, each >= x0.98 real time: 3 held (met)']
+    assert target_lines(raw(1.0, 0.99, 0.979)) == [
+        '- target 3 bicycles in paced mode, each >= x0.98 real time: 2 held (NOT met)']
+    # A later fleet that holds again does not count past the first one that did not.
+    assert target_lines(raw(1.0, 0.9, 0.99, 0.99))[0].endswith(': 1 held (NOT met)')
+    assert target_lines(raw(1.0, 0.99))[0].endswith(
+        ': 2 held (not measured: the runs went up to 2 (--quick))')
+    assert target_lines(raw(1.0, 0.5))[0].endswith(': 1 held (NOT met)')

@@ -434,15 +434,16 @@ def test_the_plant_holds_time_at_zero_until_the_controller_is_there_then_gives_u
     graph.node.create_subscription(Clock, 'clock', clocks.append, 100)
     recorder = Recorder(graph)
     # Long enough for discovery between the probe and the plant on a loaded machine (a lost
-    # first announcement costs the next one, 3 s later): the probe must hear the waiting.
-    plant = graph.start_node('plant', '-p', 'start_timeout:=10.0', '-p',
+    # first announcement costs the probe's next one, 250 ms later under the graph's DDS
+    # profile, which the tests take): the probe must hear the waiting.
+    plant = graph.start_node('plant', '-p', 'start_timeout:=5.0', '-p',
                              'diagnostics_period:=0.2')
     # No controller: diagnostics say what the plant waits for; no clock, no tick.
     assert graph.spin(30, until=lambda: recorder.diagnostics), graph.log('plant')
     assert recorder.status().startswith('waiting for the controller (a torque_cmd publisher)')
     assert graph.spin(30, until=lambda: plant.poll() is not None)
     assert plant.returncode == 1
-    assert 'gave up after 10 s waiting for the controller' in graph.log('plant')
+    assert 'gave up after 5 s waiting for the controller' in graph.log('plant')
     assert not clocks and not recorder.odometry
 
 

@@ -30,9 +30,9 @@ ratio of the two:
 8. the start of the command line: `bike-lean --help` against `python -c 'import rclpy'`;
 9. the markers node's cost (lockstep with and without it), a fleet (`bringup --bicycles
    N`: lockstep ticks per second against N, and PNG; how many bicycles hold paced at a
-   real-time factor >= 0.95) and the sweep on Dask (runs/s on 1 and 2 workers, overhead
-   per run against the bare loop): `bench/fleet.py`, also alone as `python -m
-   bike_lean_ros.bench.fleet`.
+   real-time factor >= 0.98 each; target 3) and the sweep on Dask (runs/s on 1 and 2
+   workers, overhead per run against the bare loop): `bench/fleet.py`, also alone as
+   `python -m bike_lean_ros.bench.fleet`.
 
 `--soak` adds the 10-minute realtime soak of issue 6 (random seeded cmd_vel references,
 memory sampled every 10 s). ROS processes run with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST

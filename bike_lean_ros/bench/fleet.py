@@ -12,9 +12,11 @@ beside a reference measured in the same run:
   window where all N graphs tick (from the last first status to the first finished one,
   the plants' diagnostics interpolated), beside N times the one-bicycle figure (linear
   scaling) and as a PNG with --out;
-- how many bicycles hold a real-time factor of at least 0.95 in paced mode: N = 1, 2, ...
-  until the slowest bicycle's achieved factor falls below it, beside the capacity that one
-  bicycle's CPU per simulated second predicts for this machine's cores;
+- how many bicycles hold a real-time factor of at least 0.98 in paced mode (each bicycle's
+  achieved factor over the window where all tick): N = 1, 2, 3, 4, 6, 8, 12, ... until the
+  slowest bicycle's falls below it, then halving between the last N that held and it; beside
+  the capacity that one bicycle's CPU per simulated second predicts for this machine's
+  cores, and the target line of FLEET_TARGET bicycles;
 - the sweep (`analysis.sweep_bench`): runs per second on 1 and 2 workers and the overhead
   per run, against the bare ROS-free loop.
 """
@@ -33,13 +35,15 @@ from bike_lean_ros.core import reports
 import numpy as np
 import psutil
 
-TARGET_FACTOR = 0.95
+TARGET_FACTOR = 0.98
+FLEET_TARGET = 3      # bicycles that hold TARGET_FACTOR in paced mode on this 2-core machine
 CPU_SAMPLE = 0.5      # [s wall] between CPU samples of the fleet's processes
 MIN_WINDOW = 2.0      # [s wall] all bicycles ticking, at least (statuses come at 1 Hz)
 WINDOW = 5.0          # [s wall] the lockstep fleets' runs are made this long, at least
+PACED_STEPS = (1, 2, 3, 4, 6, 8, 12, 16, 24)   # paced fleets tried, then halving between
 SIZES = {
     'full': {'markers': 20.0, 'markers_rounds': 2, 'lockstep': 20.0,
-             'fleets': (1, 2, 3, 4, 6), 'paced': 15.0, 'paced_max': 8,
+             'fleets': (1, 2, 3, 4, 6), 'paced': 15.0, 'paced_max': 24,
              'sweep_points': 16, 'sweep_duration': 4.0, 'sweep_rounds': 3},
     'quick': {'markers': 4.0, 'markers_rounds': 1, 'lockstep': 4.0, 'fleets': (1, 2),
               'paced': 4.0, 'paced_max': 2, 'sweep_points': 4, 'sweep_duration': 1.0,
@@ -199,23 +203,62 @@ def bench_lockstep_fleets(tmp, sizes, factor=math.nan):
 
 
 def bench_paced_capacity(tmp, sizes):
-    """How many bicycles hold real-time factor >= TARGET_FACTOR in paced mode."""
-    measured, held = {}, 0
-    for count in range(1, sizes['paced_max'] + 1):
+    """
+    How many bicycles hold real-time factor >= TARGET_FACTOR in paced mode.
+
+    Fleets of PACED_STEPS bicycles (up to sizes['paced_max']) until one does not hold,
+    then halving between the largest that held and it: the largest N that holds, in a
+    few runs.
+    """
+    measured = {}
+
+    def holds(count):
         log(f'9. fleet paced: bringup --bicycles {count} --duration {sizes["paced"]:g}')
         measured[count] = run_fleet(tmp, f'fleet_paced_{count}', count, 'paced',
                                     sizes['paced'])
-        if measured[count]['slowest_factor'] < TARGET_FACTOR:
+        return measured[count]['slowest_factor'] >= TARGET_FACTOR
+    held, failed = 0, None
+    for count in [n for n in PACED_STEPS if n <= sizes['paced_max']]:
+        if not holds(count):
+            failed = count
             break
         held = count
+    while failed is not None and failed - held > 1:
+        middle = (held + failed) // 2
+        if holds(middle):
+            held = middle
+        else:
+            failed = middle
     cores = os.cpu_count() or 1
     per_bicycle = measured[1]['cpu_per_simulated_s']
     predicted = cores / per_bicycle if per_bicycle > 0 else math.nan
-    factors = ', '.join(f'{n}: x{m["slowest_factor"]:.2f}' for n, m in measured.items())
-    return [row('9', f'paced: bicycles held at a real-time factor >= {TARGET_FACTOR} '
+    # Each bicycle's factor is in the JSON (raw fleet paced N factors); the note gives the
+    # slowest and the fastest of each N.
+    factors = ', '.join(f'{n}: x{min(m["factors"]):.3f}-{max(m["factors"]):.3f}'
+                        for n, m in sorted(measured.items()))
+    rows = [row('9', f'paced: bicycles held at a real-time factor >= {TARGET_FACTOR} '
                 '(slowest bicycle)', held, 'bicycles', f'{cores} cores / CPU per simulated '
                 f'second of one bicycle ({per_bicycle:.3f} s/s, its processes)', predicted,
-                note=f'slowest factor by N: {factors}; markers on')], measured
+                note=f'real-time factors by N, slowest-fastest: {factors}; markers on')]
+    return rows, measured
+
+
+def target_lines(raw):
+    """Return the paced fleet's target line (`raw`: fleet_rows' figures), if it ran."""
+    if 'paced' not in raw:
+        return []
+    measured = raw['paced']
+    held = 0
+    for count in sorted(measured):
+        if measured[count]['slowest_factor'] < TARGET_FACTOR:
+            break
+        held = count
+    if held < FLEET_TARGET and max(measured) < FLEET_TARGET and held == max(measured):
+        verdict = f'not measured: the runs went up to {max(measured)} (--quick)'
+    else:
+        verdict = 'met' if held >= FLEET_TARGET else 'NOT met'
+    return [f'- target {FLEET_TARGET} bicycles in paced mode, each >= x{TARGET_FACTOR:g} real '
+            f'time: {held} held ({verdict})']
 
 
 def bench_sweep(sizes):
@@ -295,6 +338,8 @@ def main(argv=None):
             print(f'bike-lean: error: bench: {error}', file=sys.stderr)
             return 1
     print(table(rows))
+    for line in target_lines(raw):
+        print(line)
     print(f'\n- load average at the end {", ".join(f"{v:.2f}" for v in os.getloadavg())}; '
           f'{os.cpu_count()} cores')
     if args.out:

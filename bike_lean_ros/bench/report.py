@@ -11,7 +11,7 @@ import time
 
 from bike_lean_ros.bench.common import BenchError, fmt, FREE_DURATION, GRAPH_RUNS, GROWTH_GRID, \
     log, machine, machine_lines, PAPER_DURATION, row, setup, SIZES, SOAK_DURATION, table
-from bike_lean_ros.bench.fleet import fleet_rows, plot_fleet
+from bike_lean_ros.bench.fleet import fleet_rows, plot_fleet, target_lines as fleet_target_lines
 from bike_lean_ros.bench.graph import ros_rows, SHUTDOWN_TARGET, STARTUP_TARGET
 from bike_lean_ros.bench.micro import bench_growth, bench_paper_scenario, bench_state_derivative, \
     bench_torque_free, plot_growth
@@ -140,7 +140,7 @@ def run_bench(quick=False, out=None, soak_run=False, ros=True, graph_seconds=Non
                      'to the finished one) '
                      'and the realtime /clock (arrival times, and the source timestamps of the '
                      "plant's own sends); CPU and VmRSS from /proc.")
-        notes += target_lines(raw['ros'])
+        notes += target_lines(raw['ros']) + fleet_target_lines(raw['fleet'])
     text = '\n'.join([f'## {heading}', ''] + machine_lines(info)
                      + [f'- benchmark wall time {info["bench_wall_s"]:.0f} s', '', table(rows),
                         ''] + notes) + '\n'
