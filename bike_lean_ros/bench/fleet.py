@@ -331,6 +331,7 @@ def main(argv=None):
     parser.add_argument('--quick', action='store_true', help='short versions')
     parser.add_argument('--out', metavar='DIR', help='write DIR/fleet_lockstep.png')
     args = parser.parse_args(argv)
+    load_start = os.getloadavg()[0]      # at the end, it is the fleets' own load as well
     with tempfile.TemporaryDirectory(prefix='bike_bench_fleet_') as tmp:
         try:
             rows, raw = fleet_rows(pathlib.Path(tmp), 'quick' if args.quick else 'full')
@@ -340,13 +341,14 @@ def main(argv=None):
     print(table(rows))
     for line in target_lines(raw):
         print(line)
-    print(f'\n- load average at the end {", ".join(f"{v:.2f}" for v in os.getloadavg())}; '
+    print(f'\n- load average {load_start:.2f} at the start; at the end '
+          f'{", ".join(f"{v:.2f}" for v in os.getloadavg())} (the last fleets\' own); '
           f'{os.cpu_count()} cores')
     if args.out:
         out = pathlib.Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         plot_fleet(raw['lockstep'], out / 'fleet_lockstep.png',
-                   title=f'{os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}')
+                   title=f'{os.cpu_count()} cores, load average {load_start:.1f} at the start')
         log(f'wrote {out / "fleet_lockstep.png"}')
     return 0
 
