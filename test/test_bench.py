@@ -134,7 +134,7 @@ def test_graph_items_give_every_row_and_leave_no_process(tmp_path, monkeypatch):
     for kind in ('events', 'single'):
         assert len(raw['lockstep']['round_trips_s'][kind]) == GRAPH_SIZES['pings']
     lines = report.target_lines(raw)
-    assert len(lines) == 14, lines
+    assert len(lines) == 16, lines
     whole = raw['lockstep']['whole']
     assert len(whole['walls_s']['graph']) == len(whole['walls_s']['simulate']) == 1
     assert whole['ratio'] == whole['walls_s']['graph'][0] / whole['walls_s']['simulate'][0]
@@ -150,15 +150,17 @@ def test_target_lines_say_met_or_not_met_by_the_figure_and_its_limit():
         paced = {'fell': not good, 'zero_torque_ticks': 0 if good else 3,
                  'rss_mb': {'bringup': 200.0 if good else 400.0}}
         realtime = {'ticks_at_probe': {'late_percent': 0.1 if good else 1.0,
-                                       'jitter_p99': 0.5e-3 if good else 2e-3}}
+                                       'jitter_p99': 0.5e-3 if good else 2e-3},
+                    'duration': 60.0, 'factor': 0.997 if good else 1.006}
         whole = {'ratio': 1.5 if good else 2.5, 'graph_s': 1.8 if good else 2.2}
         return {'lockstep': {'runs': {'lockstep_events_one': one,
                                       'lockstep_events_one_long': one},
                              'round_trips_s': {'events': [1e-3] * 3}, 'whole': whole},
                 'timing': {'runs': {'paced': paced, 'paced_busy': paced,
-                                    'realtime': realtime}}}
+                                    'realtime': realtime},
+                           'ticker': {'late_percent': 0.1 if good else 0.8}}}
     good, bad = report.target_lines(raw(True)), report.target_lines(raw(False))
-    assert len(good) == len(bad) == 14
+    assert len(good) == len(bad) == 16
     assert all(line.endswith(' (met)') for line in good), good
     assert all(line.endswith(' (NOT met)') for line in bad), bad
     assert '- target lockstep tick <= 2x the bare EventsExecutor round trip: 1.5 x (met)' \

@@ -47,10 +47,10 @@ GROWTH_GRID = {
 SIZES = {
     'full': {'calls': 2000, 'repeats': 7, 'pings': PING_COUNT, 'schedule': True,
              'lockstep': 8.0, 'lockstep_long': 60.0, 'paced': 60.0, 'realtime': 60.0,
-             'ticker': 30.0, 'per_node': 20.0, 'whole_pairs': 5},
+             'ticker': 60.0, 'per_node': 20.0, 'whole_pairs': 5},
     'quick': {'calls': 300, 'repeats': 3, 'pings': 300, 'schedule': True,
               'lockstep': 8.0, 'lockstep_long': 10.0, 'paced': 10.0, 'realtime': 10.0,
-              'ticker': 5.0, 'per_node': 5.0, 'whole_pairs': 2},
+              'ticker': 10.0, 'per_node': 5.0, 'whole_pairs': 2},
 }
 GRAPH_RUNS = ('lockstep_long', 'paced', 'realtime', 'ticker', 'per_node')
 

@@ -60,12 +60,17 @@ def ros_free_rows(model, settings, parameters, sizes, grid):
     return rows, dict(ros_free, growth=measured, grid_note=grid_note)
 
 
+TIMER_LATE_TARGET = 1.2   # realtime late ticks at most this many times the bare timer's
+FACTOR_TOLERANCE = 0.005  # realtime: |achieved factor - 1| over the ticking window
+
+
 def target_lines(ros):
     """Return one line per target of the graph rows: the figure, the limit, met or not."""
     lockstep = ros['lockstep']['runs']
     floor = float(np.median(ros['lockstep']['round_trips_s']['events']))
     timing = ros['timing']['runs']
     realtime = timing['realtime']['ticks_at_probe']
+    ticker = ros['timing']['ticker']
     one = timing['paced']
     checks = [
         ('lockstep tick <= 2x the bare EventsExecutor round trip',
@@ -91,6 +96,13 @@ def target_lines(ros):
         ('paced, busy: zero-torque ticks 0', timing['paced_busy']['zero_torque_ticks'], 0, '',
          True),
         ('realtime late ticks < 0.5 %', realtime['late_percent'], 0.5, '%', True),
+        (f"realtime late ticks <= {TIMER_LATE_TARGET:g}x the bare timer's (its "
+         f'{ticker["late_percent"]:.3g} %)', realtime['late_percent'],
+         TIMER_LATE_TARGET * ticker['late_percent'], '%', True),
+        (f'realtime {timing["realtime"]["duration"]:g} s: |achieved factor - 1| over its '
+         f'ticking window <= {FACTOR_TOLERANCE:g} (factor '
+         f'{timing["realtime"]["factor"]:.4f})', abs(timing['realtime']['factor'] - 1.0),
+         FACTOR_TOLERANCE, '', True),
         ('realtime jitter p99 < 1 ms', realtime['jitter_p99'] * 1e3, 1.0, 'ms', True),
         ('graph RSS (one process) <= 300 MB', one['rss_mb']['bringup'], 300.0, 'MB', True),
     ]
