@@ -195,3 +195,13 @@ def test_the_paced_fleet_target_counts_the_bicycles_held_before_the_first_slow_f
     assert target_lines(raw(1.0, 0.99))[0].endswith(
         ': 2 held (not measured: the runs went up to 2 (--quick))')
     assert target_lines(raw(1.0, 0.5))[0].endswith(': 1 held (NOT met)')
+
+
+def test_the_fleet_bench_refuses_an_out_it_cannot_write_before_it_runs(tmp_path, capsys):
+    from bike_lean_ros.bench import fleet
+    afile = tmp_path / 'a_file'
+    afile.write_text('mine')
+    assert fleet.main(['--quick', '--out', str(afile)]) == 2
+    assert capsys.readouterr().err == (f'bench.fleet: error: --out: {afile} exists and is not '
+                                       'a directory\n')
+    assert afile.read_text() == 'mine'

@@ -16,6 +16,7 @@ import time
 from bike_lean_ros import sim
 from cli_util import command, ros_env, TIMEOUT, write_bag
 from conftest import ROOT
+import pids
 import pytest
 
 
@@ -102,6 +103,30 @@ def test_ctrl_c_in_any_subcommand_exits_130_in_one_line(tmp_path, args, ready):
     lines = [line for line in err.splitlines() if not line.startswith('bench: ')]
     assert len(lines) == 1 and lines[0].startswith('bike-lean: '), err[-2000:]
     assert 'interrupted' in lines[0]
+
+
+@pytest.mark.graph
+def test_ctrl_c_in_the_fleet_benchmark_alone_exits_130_in_one_line_and_stops_its_graphs():
+    process = subprocess.Popen([sys.executable, '-m', 'bike_lean_ros.bench.fleet', '--quick'],
+                               cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, env=ros_env(), start_new_session=True)
+    graphs = []
+    try:
+        _wait_for_line(process, 'bench: 9. markers round 1')
+        # Interrupted while a bringup of it runs (in a session of its own, as bench starts it).
+        _wait_for(lambda: graphs.extend(pids.children(process.pid)) or graphs, process,
+                  "the benchmark's first bringup")
+        err = _interrupt(process)
+        left = [p for p in graphs if pids.alive(p)]     # stopped on the way out, or not
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+        pids.kill(graphs)
+    assert process.returncode == 130, err[-2000:]
+    assert 'Traceback' not in err
+    assert [line for line in err.splitlines() if not line.startswith('bench: ')] == [
+        'bench.fleet: interrupted'], err[-2000:]
+    assert not left, left
 
 
 def test_ctrl_c_turned_into_an_import_error_is_still_an_interrupt(monkeypatch, capsys):

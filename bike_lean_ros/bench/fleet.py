@@ -32,6 +32,8 @@ import time
 from bike_lean_ros.bench.common import BenchError, log, long_enough, row, ShortRun, table
 from bike_lean_ros.bench.processes import bringup_command, Probe, ros_env, start, stop, tail
 from bike_lean_ros.core import reports
+from bike_lean_ros.core.arguments import check_output_dir, UsageError
+from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED
 import numpy as np
 import psutil
 
@@ -331,6 +333,12 @@ def main(argv=None):
     parser.add_argument('--quick', action='store_true', help='short versions')
     parser.add_argument('--out', metavar='DIR', help='write DIR/fleet_lockstep.png')
     args = parser.parse_args(argv)
+    if args.out:
+        try:
+            check_output_dir(args.out)     # before the runs, not after them
+        except UsageError as error:
+            print(f'bench.fleet: error: {error}', file=sys.stderr)
+            return EXIT_BAD_INPUT
     load_start = os.getloadavg()[0]      # at the end, it is the fleets' own load as well
     with tempfile.TemporaryDirectory(prefix='bike_bench_fleet_') as tmp:
         try:
@@ -338,6 +346,9 @@ def main(argv=None):
         except BenchError as error:
             print(f'bike-lean: error: bench: {error}', file=sys.stderr)
             return 1
+        except KeyboardInterrupt:     # its processes are stopped on the way out (stop)
+            print('bench.fleet: interrupted', file=sys.stderr)
+            return EXIT_INTERRUPTED
     print(table(rows))
     for line in target_lines(raw):
         print(line)
