@@ -24,6 +24,7 @@ subscriptions per tick stay off the graph's interpreter (`--no-markers`: not at 
 """
 
 import argparse
+import faulthandler
 import os
 import signal
 import subprocess
@@ -354,6 +355,9 @@ def recording_note(path, plant, one_line):
 def main(argv=None):
     """Run the graph; returns the exit status."""
     blas.single_threaded()   # before the nodes load numpy
+    # `kill -USR1 PID` prints the stack of each thread: where a graph that does not stop
+    # hangs (a fleet asks its stuck bicycles so before it kills them).
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     from bike_lean_ros.ros.runtime import StopFlag
     stop = StopFlag()      # from here on a signal only asks the loops to stop
     start = time.monotonic()

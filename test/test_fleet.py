@@ -205,3 +205,40 @@ def test_the_fleet_bench_refuses_an_out_it_cannot_write_before_it_runs(tmp_path,
     assert capsys.readouterr().err == (f'bench.fleet: error: --out: {afile} exists and is not '
                                        'a directory\n')
     assert afile.read_text() == 'mine'
+
+
+@pytest.mark.graph
+def test_sigusr1_prints_the_stacks_of_a_running_graph_and_it_runs_on(tmp_path):
+    # What a fleet sends a bicycle that does not stop before it kills it.
+    with running_bringup(tmp_path, '--mode', 'paced') as (process, log, children):
+        wait_for(lambda: STARTED in log.read_text(), 300, 'the first tick')
+        process.send_signal(signal.SIGUSR1)
+        wait_for(lambda: 'most recent call first' in log.read_text(), 60, 'the stacks')
+        assert process.poll() is None                    # it runs on
+        process.send_signal(signal.SIGINT)
+        assert process.wait(60) == 0, log.read_text()[-3000:]
+    assert 'in main' in log.read_text()              # bringup.main, on the main thread
+
+
+def test_a_fleet_asks_the_graphs_that_did_not_stop_for_their_stacks(monkeypatch, capsys):
+    from bike_lean_ros.ros import fleet as ros_fleet
+
+    class Stuck:
+        def __init__(self):
+            self.signals = []
+
+        def poll(self):
+            return None
+
+        def send_signal(self, number):
+            self.signals.append(number)
+
+    running = ros_fleet.Fleet.__new__(ros_fleet.Fleet)
+    stuck, done = Stuck(), Stuck()
+    running.processes = {'/bike0': done, '/bike1': stuck}
+    monkeypatch.setattr(ros_fleet, 'STACKS_WAIT', 0.0)
+    running._show_stacks([stuck])
+    assert stuck.signals == [signal.SIGUSR1] and done.signals == []
+    assert capsys.readouterr().err == (
+        'bringup: /bike1 did not stop within 20 s of SIGINT; the stacks of its threads '
+        'follow, then SIGKILL\n')

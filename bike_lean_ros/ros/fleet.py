@@ -35,6 +35,7 @@ from bike_lean_ros.core.errors import EXIT_FAILURE, EXIT_FELL, EXIT_STALLED
 
 CHECK_PERIOD = 0.05   # [s wall] how often the bicycles' processes are looked at
 STOP_WAIT = 20.0      # [s wall] for a bicycle's graph to stop on SIGINT before SIGKILL
+STACKS_WAIT = 1.0     # [s wall] for a stuck graph to print its stacks (SIGUSR1)
 
 
 def bicycles_of(args, bicycle_parameters):
@@ -102,9 +103,16 @@ class Fleet:
         return all(p.poll() is not None for p in self.processes.values())
 
     def stop(self):
-        """SIGINT every graph still running (each stops its nodes), SIGKILL what stays."""
+        """
+        SIGINT every graph still running (each stops its nodes), SIGKILL what stays.
+
+        A graph that has not stopped after STOP_WAIT gets SIGUSR1 first: bringup then
+        prints the stack of each of its threads (faulthandler), which says where it hung.
+        """
         for sig, wait in ((signal.SIGINT, STOP_WAIT), (signal.SIGKILL, 5.0)):
             alive = [p for p in self.processes.values() if p.poll() is None]
+            if sig == signal.SIGKILL and alive:
+                self._show_stacks(alive)
             for process in alive:
                 with contextlib.suppress(ProcessLookupError):
                     process.send_signal(sig)
@@ -112,6 +120,16 @@ class Fleet:
             for process in alive:
                 with contextlib.suppress(subprocess.TimeoutExpired):
                     process.wait(max(0.0, deadline - time.monotonic()))
+
+    def _show_stacks(self, alive):
+        """Ask each graph in `alive` for its threads' stacks (SIGUSR1), in the fleet's log."""
+        names = [ns for ns, p in self.processes.items() if p in alive]
+        print(f'bringup: {", ".join(names)} did not stop within {STOP_WAIT:g} s of SIGINT; '
+              'the stacks of its threads follow, then SIGKILL', file=sys.stderr, flush=True)
+        for process in alive:
+            with contextlib.suppress(ProcessLookupError):
+                process.send_signal(signal.SIGUSR1)
+        time.sleep(STACKS_WAIT)
 
     def summary(self, wall):
         """Return the fleet's summary: a heading and one line per bicycle."""
