@@ -257,12 +257,16 @@ class _Interrupts:
     interrupt in the chain. Whatever fails after a SIGINT is the user's Ctrl-C.
     """
 
-    REDELIVER = 0.01    # [s] after a dropped KeyboardInterrupt, the SIGINT again
+    REDELIVER = 0.01    # [s] after a dropped KeyboardInterrupt, the SIGINT again, and again
+    REDELIVER_FOR = 5.0  # [s] at most, until one is raised outside the hook
 
     def __init__(self):
         self.count = 0
+        self.in_hook = False
 
     def __call__(self, number, frame):
+        if self.in_hook:    # raised in the hook it would be dropped too: the thread resends
+            return
         self.count += 1
         raise KeyboardInterrupt
 
@@ -272,23 +276,31 @@ class _Interrupts:
 
         One raised inside a weakref callback or a __del__ (importlib's module locks have
         one, so a Ctrl-C during an import can land there) is printed as "Exception ignored"
-        and lost, and the command would run on. The hook sends SIGINT again, from a thread
-        once that callback has returned, while this handler is still the one; anything
-        else goes to `previous`.
+        and lost, and the command would run on. The hook sends SIGINT again, from a thread,
+        every REDELIVER seconds until a KeyboardInterrupt is raised (outside the hook: one
+        that lands while the hook itself runs, starting that thread on a loaded machine, is
+        let go), while this handler is still the one; anything else goes to `previous`.
         """
         import threading
+        import time
 
-        def again():
-            if signal.getsignal(signal.SIGINT) is self:
+        def again(count):
+            deadline = time.monotonic() + self.REDELIVER_FOR
+            while time.monotonic() < deadline:
+                time.sleep(self.REDELIVER)
+                if signal.getsignal(signal.SIGINT) is not self or self.count > count:
+                    return
                 signal.raise_signal(signal.SIGINT)
 
         def hook(unraisable):
             if not isinstance(unraisable.exc_value, KeyboardInterrupt):
                 previous(unraisable)
                 return
-            timer = threading.Timer(self.REDELIVER, again)
-            timer.daemon = True
-            timer.start()
+            self.in_hook = True
+            try:
+                threading.Thread(target=again, args=(self.count,), daemon=True).start()
+            finally:
+                self.in_hook = False
         return hook
 
 

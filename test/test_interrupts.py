@@ -224,6 +224,50 @@ def test_an_interrupt_caught_after_exec_of_a_string_still_exits_130(tmp_path):
     assert result.stderr == 'bike-lean: interrupted\n'
 
 
+def test_a_ctrl_c_that_lands_while_the_hook_runs_is_sent_again_after_it():
+    # Starting the hook's thread waits for it; on a loaded machine its SIGINT can come in
+    # that wait (seen in CI), where a KeyboardInterrupt would be dropped as well. The handler
+    # lets it go there, and the thread sends it again until one is raised outside.
+    import threading
+    import weakref
+
+    from bike_lean_ros import cli
+
+    class Thing:
+        pass
+
+    def interrupted(ref):
+        raise KeyboardInterrupt
+
+    interrupts = cli._Interrupts()
+    interrupts.in_hook = True
+    assert interrupts(signal.SIGINT, None) is None and interrupts.count == 0
+    interrupts.in_hook = False
+    start = threading.Thread.start
+
+    def start_and_signal(thread):
+        start(thread)
+        signal.raise_signal(signal.SIGINT)        # lands inside the hook
+    previous = signal.signal(signal.SIGINT, interrupts)
+    previous_hook = sys.unraisablehook
+    sys.unraisablehook = interrupts.unraisable_hook(lambda unraisable: None)
+    threading.Thread.start = start_and_signal
+    try:
+        thing = Thing()
+        ref = weakref.ref(thing, interrupted)
+        with pytest.raises(KeyboardInterrupt):
+            del thing
+            deadline = time.monotonic() + TIMEOUT
+            while time.monotonic() < deadline:
+                time.sleep(0.001)
+        assert interrupts.count == 1       # the one let go in the hook is not counted
+        assert ref() is None
+    finally:
+        threading.Thread.start = start
+        sys.unraisablehook = previous_hook
+        signal.signal(signal.SIGINT, previous)
+
+
 def test_a_ctrl_c_that_python_drops_in_a_callback_is_raised_again():
     # A Ctrl-C during an import can land in a weakref callback of importlib's module locks,
     # where Python prints the KeyboardInterrupt as "Exception ignored" and drops it: the
