@@ -233,10 +233,11 @@ def test_receive_timestamps_are_simulation_time_in_nanoseconds(recording):
     received = [t for t, _ in recording.messages['diagnostics']]
     assert received == sorted(received) and clock[0][0] <= received[0] <= received[-1] <= end
     # yaw_rate_ref has no stamp: each is received at or after the /clock it was sent on (or
-    # one tick before it, as above), in the order sent, by the end of the run. How many
-    # ticks later depends on when the recorder's executor takes it: on a loaded machine
-    # the recorder's clock can run more than a simulated second ahead of a message that
-    # waits in its queue, so the next one may have been sent by then.
+    # one tick before it, as above), in the order sent, by the end of the run, whenever
+    # the recorder takes it: on the last /clock sent before it arrived (wall times), not
+    # on the recorder's own clock, which lags when the recorder falls behind (seen: a
+    # reference sent at 3.000 s on a recorder's clock of 2.645 s). How many ticks later
+    # depends on how long it took to arrive, which on a loaded machine can be long.
     sent = expected_reference_times()
     received = [t for t, _ in recording.messages['yaw_rate_ref']]
     assert len(received) == len(sent)

@@ -73,6 +73,26 @@ def make_executor(kind='events', context=None):
     raise ValueError(f'executor: expected one of {", ".join(EXECUTORS)}, got {kind!r}')
 
 
+def subscribe_with_info(node, cls, topic, callback, qos, **options):
+    """
+    Create a subscription whose `callback(message, info)` gets rmw's message info.
+
+    `info` is a dict: 'source_timestamp' and 'received_timestamp' [wall ns], and the
+    sequence numbers. rclpy 7.1.6's EventsExecutor calls a callback that takes message info
+    with one argument, the pair (message, info), where the other executors pass two; rclpy
+    picks the kind from the callback's signature, so this one, which takes either, is
+    marked as taking the info.
+    """
+    from rclpy.subscription import Subscription
+
+    def either(*arguments):
+        message, info = arguments[0] if len(arguments) == 1 else arguments
+        return callback(message, info)
+    subscription = node.create_subscription(cls, topic, either, qos, **options)
+    subscription._callback_type = Subscription.CallbackType.WithMessageInfo
+    return subscription
+
+
 class StopFlag:
     """SIGINT and SIGTERM set it; the spin loops look at it between callbacks."""
 

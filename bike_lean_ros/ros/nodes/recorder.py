@@ -5,7 +5,9 @@ The bag is version 9, MCAP storage (`storage` sqlite3 on request), with the mess
 of ROS 2 Jazzy; each message is stamped with its receive time in nanoseconds of simulation
 time (the node runs on /clock; messages that arrive before the first /clock are written
 with the time of that first /clock; none is received before the last /clock written, nor
-a per-tick message, early or not, before the tick it was sent on). Each connection carries
+a per-tick message, early or not, before the tick it was sent on, nor a message without a
+stamp of its own, such as a reference, before the last /clock sent before it arrived:
+their wall times order them, `core/receive_clock.py`). Each connection carries
 the QoS profiles its publishers offered, read from the graph when the topic's first
 message arrives.
 
@@ -16,7 +18,8 @@ uninitialized memory after the message and in the alignment padding. So every me
 parsed with the Jazzy typestore and written re-serialized by rosbags: byte for byte
 what rosbags would write, padding zeroed, and the same values.
 
-Messages are written as they arrive. SIGINT or SIGTERM first drains what is still queued
+Messages are written as they arrive (one without a stamp once a /clock sent after it
+arrived is in, or after ReceiveClock's hold). SIGINT or SIGTERM first drains what is still queued
 (`core/drain.py`: until nothing has arrived for a while, sooner once every publisher has
 gone, at most DRAIN seconds; a second signal stops at once), then closes the bag
 (metadata.yaml) with everything received, and logs the counts per topic. A `path` that
@@ -40,6 +43,7 @@ import time
 
 from bike_lean_ros.core import announcements, drain, topics
 from bike_lean_ros.core.drain import Drain
+from bike_lean_ros.core.receive_clock import ReceiveClock
 from bike_lean_ros.model.parameters import ParameterError
 from bike_lean_ros.ros import declarations, node_parameters, runtime
 from bike_lean_ros.ros.replay import message_class
@@ -191,6 +195,7 @@ class RecorderNode(Node):
         self.recent = {topic: collections.deque(maxlen=RECENT) for topic in STAMPED_PER_TICK}
         self.all_seen = None
         self.drain = Drain(DRAIN)
+        self.receive_clock = ReceiveClock()
         # First, so that whoever discovers the recorder's subscriptions finds it too.
         self.progress_pub = self.create_publisher(Time, topics.PROGRESS,
                                                   topics.BY_NAME[topics.PROGRESS].depth)
@@ -222,8 +227,13 @@ class RecorderNode(Node):
             return None
 
     def _subscribe(self, topic, cls):
-        subscription = self.create_subscription(
-            cls, topic, lambda data, t=topic: self.on_message(t, data), QUEUE, raw=True)
+        if topic in STAMPED_PER_TICK and topic != 'clock':
+            subscription = self.create_subscription(
+                cls, topic, lambda data, t=topic: self.on_message(t, data), QUEUE, raw=True)
+        else:      # /clock and the unstamped topics: their wall times (core/receive_clock.py)
+            subscription = runtime.subscribe_with_info(
+                self, cls, topic, lambda data, info, t=topic: self.on_message(t, data, info),
+                QUEUE, raw=True)
         self.topic_names[topic] = subscription.topic_name
 
     def open_gate(self):
@@ -247,7 +257,8 @@ class RecorderNode(Node):
             raise KeyboardInterrupt
 
     def stop_when_drained(self):
-        """After a stop request, end the spin once everything sent is in (core/drain.py)."""
+        """Write what waited its hold for a /clock; after a stop request, end when drained."""
+        self._write_settled(self.receive_clock.due())
         if self.drain.done(sum(self.count_publishers(name)
                                for name in self.topic_names.values())):
             self.context.try_shutdown()
@@ -262,8 +273,8 @@ class RecorderNode(Node):
             return []
         return [rosbags_qos(info.qos_profile) for info in infos]
 
-    def on_message(self, topic, raw):
-        """Write one received message (raw CDR) with its receive time."""
+    def on_message(self, topic, raw, info=None):
+        """Write one received message (raw CDR) with its receive time (`info`: rmw's)."""
         self.drain.took_message()
         msgtype = self.types[topic]
         try:
@@ -285,6 +296,7 @@ class RecorderNode(Node):
             if self.last_clock is not None:
                 self.period = now - self.last_clock
             self.last_clock = now
+            self._write_settled(self.receive_clock.take_clock(info['source_timestamp'], now))
             if self.first_clock is None:
                 self.first_clock = now
                 for early_topic, early_data in self.early:
@@ -293,6 +305,10 @@ class RecorderNode(Node):
                 self.early = []
         elif self.first_clock is None:
             self.early.append((topic, data))
+            return
+        elif topic not in STAMPED_PER_TICK:
+            self._write_settled(self.receive_clock.take_message(
+                info['received_timestamp'], self.receive_time(topic, data), (topic, data)))
             return
         else:
             now = self.receive_time(topic, data)
@@ -327,6 +343,10 @@ class RecorderNode(Node):
                                            nanosec=stamp % 1_000_000_000))
         self.progress = (stamp, 0)
 
+    def _write_settled(self, settled):
+        for timestamp, (topic, data) in settled:
+            self._write(topic, timestamp, data)
+
     def _write(self, topic, timestamp, data):
         name = self.topic_names[topic]
         connection = self.bag.connections.get(name)
@@ -339,6 +359,7 @@ class RecorderNode(Node):
         if self.announcement is not None:
             announcements.withdraw(self.announcement)
             self.announcement = None
+        self._write_settled(self.receive_clock.flush())
         for topic, data in self.early:
             self._write(topic, 0, data)
         self.early = []
