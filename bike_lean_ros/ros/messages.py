@@ -66,6 +66,11 @@ def stamp_from_nanoseconds(nanoseconds):
     return Time(sec=int(nanoseconds // 1_000_000_000), nanosec=int(nanoseconds % 1_000_000_000))
 
 
+def set_stamp(stamp, nanoseconds):
+    """Set a builtin_interfaces/Time in place to a count of nanoseconds (no new message)."""
+    stamp.sec, stamp.nanosec = (int(part) for part in divmod(nanoseconds, 1_000_000_000))
+
+
 def nanoseconds_of(stamp):
     """Return the nanoseconds of a builtin_interfaces/Time."""
     return stamp.sec * 1_000_000_000 + stamp.nanosec
@@ -163,15 +168,19 @@ def model_state_from_messages(joint_state, odometry):
     return np.array(x), np.array(z)
 
 
-def torque_message(stamp, torques, inputs=names.INPUTS):
+def torque_message(stamp, torques, inputs=names.INPUTS, msg=None):
     """
     Build the torque_cmd sensor_msgs/JointState of a law's torques [N m], ROS signs.
 
     `torques` are in names.ALL_INPUTS order (two: the paper's, or three); `inputs` names the
     ones the law drives (control.modes.MODE_INPUTS), which become the message's joints.
+    `stamp`: a builtin_interfaces/Time, or nanoseconds. Given `msg`, fills it in place.
     """
-    msg = JointState()
-    msg.header.stamp = stamp
+    msg = JointState() if msg is None else msg
+    if isinstance(stamp, int):
+        set_stamp(msg.header.stamp, stamp)
+    else:
+        msg.header.stamp = stamp
     joints = [conventions.ALL_TORQUE_JOINTS[names.INPUT_INDEX[i]] for i in inputs]
     msg.name = joints
     msg.effort = [conventions.JOINT_SIGNS[j] * float(torques[names.INPUT_INDEX[i]])

@@ -68,6 +68,7 @@ class ControllerNode(Node):
         self.stamped_references = {}    # lockstep: stamp ns -> (yaw rate, speed) REP 103
         self.last_stamp = None
         self.last_command = None
+        self.command = JointState()     # torque_cmd, filled in place each tick
         self.pending = None
         self.resets_seen = None
         self.plant_status = None
@@ -253,8 +254,9 @@ class ControllerNode(Node):
         torques = self.law(x, z, np.asarray(reference))
         self.last_stamp = stamp
         self.pending = None
-        self.last_command = messages.torque_message(messages.stamp_from_nanoseconds(stamp),
-                                                    torques, modes.MODE_INPUTS[self.law.mode])
+        self.last_command = messages.torque_message(stamp, torques,
+                                                    modes.MODE_INPUTS[self.law.mode],
+                                                    self.command)
         self.torque_pub.publish(self.last_command)
         self.tracking.update(float(z[0]), float(z[1]), reference, torques)
 

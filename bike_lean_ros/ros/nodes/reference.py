@@ -47,6 +47,7 @@ class ReferenceNode(Node):
         self.speed_pub = messages.quiet_publisher(self, Float64, 'speed_ref', 10)
         if self.time_mode == 'lockstep':
             self.stamped_pub = messages.quiet_publisher(self, TwistStamped, 'reference')
+            self.stamped = TwistStamped()     # filled in place each tick, as the plant's
         messages.quiet_subscription(self, Clock, 'clock', self.on_clock, 100)
         self.last = None
         self.last_heartbeat = None
@@ -82,8 +83,8 @@ class ReferenceNode(Node):
 
     def publish_stamped(self, nanoseconds, yaw_rate, speed):
         """Publish the stamped reference of the tick at `nanoseconds`."""
-        stamped = TwistStamped()
-        stamped.header.stamp = messages.stamp_from_nanoseconds(nanoseconds)
+        stamped = self.stamped
+        messages.set_stamp(stamped.header.stamp, nanoseconds)
         stamped.twist.linear.x = speed
         stamped.twist.angular.z = yaw_rate
         self.stamped_pub.publish(stamped)
