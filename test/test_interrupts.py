@@ -129,6 +129,33 @@ def test_ctrl_c_in_the_fleet_benchmark_alone_exits_130_in_one_line_and_stops_its
     assert not left, left
 
 
+def test_a_ctrl_c_while_the_bench_starts_a_process_comes_once_it_is_known(monkeypatch,
+                                                                          tmp_path):
+    # Raised inside Popen, after the fork, it left a bringup running that nobody stopped
+    # (seen beside two busy processes: 2 of 15 runs of the test above).
+    from bike_lean_ros.bench import processes
+    monkeypatch.setattr(processes, 'ros_env', lambda: dict(os.environ))
+    monkeypatch.setattr(processes, '_STARTED', [])
+    real_popen = subprocess.Popen
+
+    def popen_interrupted(*args, **kwargs):
+        process = real_popen(*args, **kwargs)
+        signal.raise_signal(signal.SIGINT)       # as a Ctrl-C just after the fork
+        return process
+    monkeypatch.setattr(processes.subprocess, 'Popen', popen_interrupted)
+    sleeper = [sys.executable, '-c', 'import time; time.sleep(60)']
+    with pytest.raises(KeyboardInterrupt):
+        processes.start(sleeper, tmp_path / 'sleeper.log')
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    [process] = processes._STARTED
+    assert process.poll() is None
+    # The child does not inherit a held SIGINT: stop_started's first signal stops it.
+    began = time.monotonic()
+    processes.stop_started()
+    assert process.returncode is not None and time.monotonic() - began < 15.0
+    assert processes._STARTED == []
+
+
 def test_ctrl_c_turned_into_an_import_error_is_still_an_interrupt(monkeypatch, capsys):
     # numpy's PyCapsule_Import turns a SIGINT that lands while its C extensions load into an
     # ImportError with no KeyboardInterrupt in the chain (seen in CI: `figures` interrupted

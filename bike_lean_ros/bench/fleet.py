@@ -30,7 +30,8 @@ import tempfile
 import time
 
 from bike_lean_ros.bench.common import BenchError, log, long_enough, row, ShortRun, table
-from bike_lean_ros.bench.processes import bringup_command, Probe, ros_env, start, stop, tail
+from bike_lean_ros.bench.processes import bringup_command, Probe, ros_env, start, stop, \
+    stop_started, tail
 from bike_lean_ros.core import reports
 from bike_lean_ros.core.arguments import check_output_dir, UsageError
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED
@@ -346,7 +347,8 @@ def main(argv=None):
         except BenchError as error:
             print(f'bike-lean: error: bench: {error}', file=sys.stderr)
             return 1
-        except KeyboardInterrupt:     # its processes are stopped on the way out (stop)
+        except KeyboardInterrupt:     # its processes are stopped on the way out
+            stop_started()
             print('bench.fleet: interrupted', file=sys.stderr)
             return EXIT_INTERRUPTED
     print(table(rows))

@@ -11,6 +11,7 @@ import pathlib
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 from bike_lean_ros.bench.common import BenchError, GRAPH_NODES
@@ -34,11 +35,50 @@ def ros_env():
     return dict(os.environ, PYTHONUNBUFFERED='1', RCUTILS_LOGGING_BUFFERED_STREAM='0')
 
 
+# Every process `start` started: an interrupt stops those still running (stop_started).
+_STARTED = []
+
+
+@contextlib.contextmanager
+def interrupts_held():
+    """
+    Hold a Ctrl-C back inside: the handler it would have met takes it on the way out.
+
+    A KeyboardInterrupt raised inside Popen, after the fork (while it waits for the exec),
+    would leave a child running that nobody knows of; held, it comes once the child is in
+    _STARTED. Held by a handler of Python's, not by the signal mask, which the child
+    would inherit (and keep through the exec: it would not stop on SIGINT).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    came = []
+    handler = signal.signal(signal.SIGINT, lambda signum, frame: came.append(frame))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, handler)
+        if came and callable(handler):
+            handler(signal.SIGINT, came[0])
+        elif came and handler == signal.SIG_DFL:
+            raise KeyboardInterrupt
+
+
 def start(command, log_path):
-    """Start a process in its own session, output to a log file."""
-    with open(log_path, 'ab') as out:
-        return subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT, env=ros_env(),
-                                start_new_session=True)
+    """Start a process in its own session, output to a log file; see stop_started."""
+    with open(log_path, 'ab') as out, interrupts_held():
+        process = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT,
+                                   env=ros_env(), start_new_session=True)
+        _STARTED.append(process)
+    return process
+
+
+def stop_started():
+    """Stop every process `start` started that still runs: the way out of an interrupt."""
+    while _STARTED:
+        process = _STARTED.pop()
+        if process.poll() is None:
+            stop(process)
 
 
 def stop(process, pids=(), timeout=20.0):

@@ -9,6 +9,7 @@ import sys
 import tempfile
 import time
 
+from bike_lean_ros.bench import processes
 from bike_lean_ros.bench.common import BenchError, fmt, FREE_DURATION, GRAPH_RUNS, GROWTH_GRID, \
     log, machine, machine_lines, PAPER_DURATION, row, setup, SIZES, SOAK_DURATION, table
 from bike_lean_ros.bench.fleet import fleet_rows, plot_fleet, target_lines as fleet_target_lines
@@ -193,6 +194,9 @@ def cmd_bench(args):
     except BenchError as error:
         print(f'bike-lean: error: bench: {error}', file=sys.stderr)
         return 1
+    except KeyboardInterrupt:     # what the runs started, stopped (cli says the rest)
+        processes.stop_started()
+        raise
     print(text, end='')
     if args.out:
         log(f'wrote {pathlib.Path(args.out) / "bench.md"}, bench.json, bench_growth.png')
