@@ -288,7 +288,7 @@ class Graph:
             self.executor.spin_once(timeout_sec=0.05)
 
     def stop(self):
-        """Stop the nodes, then the recorder last (it keeps what the others sent)."""
+        """Stop the children, the recorder last (it keeps what the others sent)."""
         from bike_lean_ros.ros import runtime
         self.catch_up()
         # The last tick's messages reach every subscriber (the recorder, the markers node, a
@@ -296,17 +296,28 @@ class Graph:
         # acknowledged them.
         runtime.flush(self.nodes.values())
         others = {n: p for n, p in self.children.items() if n != 'recorder'}
-        signal_children(others)      # they stop beside this process's own teardown
-        for node in self.nodes.values():
-            node.destroy_node()
-        if self.executor is not None:
-            self.executor.shutdown()
-        if self.monitor is not None:
-            self.monitor.node.destroy_node()
-        if self.context is not None:
-            self.context.try_shutdown()
+        signal_children(others)
+        # A child's drain ends as soon as the publishers it follows are gone (core/drain.py);
+        # the nodes themselves go in `teardown`, once the run has said what it did.
+        with runtime.teardown():
+            for node in self.nodes.values():
+                for publisher in list(node.publishers):
+                    node.destroy_publisher(publisher)
         stop_children(others, signalled=True)
         stop_children(self.children)
+
+    def teardown(self):
+        """Destroy the nodes, the executor and the context: the last of a run (bounded)."""
+        from bike_lean_ros.ros import runtime
+        with runtime.teardown():
+            for node in self.nodes.values():
+                node.destroy_node()
+            if self.executor is not None:
+                self.executor.shutdown()
+            if self.monitor is not None:
+                self.monitor.node.destroy_node()
+            if self.context is not None:
+                self.context.try_shutdown()
 
 
 def follow(graph, args, stop, start):
@@ -375,6 +386,15 @@ def main(argv=None):
         print(f'bringup: --controller external: the plant holds time at 0 until your '
               f'controller publishes torque_cmd; {EXTERNAL_HINT}', file=sys.stderr, flush=True)
     graph = Graph(args)
+    try:
+        status = run_graph(graph, args, stop, start)
+    finally:
+        graph.teardown()      # after the summary: a middleware hang in it ends the process
+    return view_run.hold(view, stop, status)
+
+
+def run_graph(graph, args, stop, start):
+    """Start the graph, follow it, stop it and print its summary; return the exit status."""
     status = 0
     try:
         from bike_lean_ros.ros import runtime
@@ -382,7 +402,7 @@ def main(argv=None):
             graph.start()
         except (ParameterError, *runtime.rcl_errors()) as error:
             print(f'bringup: error: {runtime.ros_error_line(error)}', file=sys.stderr)
-            return view_run.hold(view, stop, EXIT_BAD_INPUT)
+            return EXIT_BAD_INPUT
         status = follow(graph, args, stop, start)
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -394,12 +414,12 @@ def main(argv=None):
     if summary and args.record:
         summary += recording_note(args.record, monitor.plant, args.summary_line)
     if summary:
-        print(summary)
+        print(summary, flush=True)
     if status == 0 and args.fail_on_fall and monitor.fell() is not None:
         status = EXIT_FELL
     elif status == 0 and args.fail_on_stall and monitor.stall_count()[0]:
         status = EXIT_STALLED
-    return view_run.hold(view, stop, status)
+    return status
 
 
 def entry():

@@ -13,6 +13,8 @@ seconds), so that a tick's messages all go out or none do.
 """
 
 import argparse
+import contextlib
+import faulthandler
 import os
 import pathlib
 import signal
@@ -28,6 +30,9 @@ EXECUTORS = names.EXECUTORS
 STOP_POLL = 0.1    # [s wall] how often the spin looks whether a signal asked it to stop
 CHECK_PERIOD = 0.02   # [s wall] how often it looks whether the node is done or rclpy is down
 FLUSH_TIMEOUT = 0.3   # [s wall] the longest a stop waits for subscribers to have the last messages
+# [s wall] at most for rclpy to destroy a process's nodes, executor and context (`teardown`;
+# milliseconds normally, under two busy processes too).
+TEARDOWN_TIMEOUT = 5.0
 # Fast DDS reads its XML profiles from the file these name (2.x, which Jazzy ships; 3.x).
 DDS_PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
 DDS_PROFILE = pathlib.Path(__file__).with_name('fastdds_profile.xml')
@@ -194,13 +199,36 @@ def run(node_class, args=None):
     except KeyboardInterrupt:
         pass
     finally:
-        if executor is not None:
-            executor.shutdown()
         if node is not None:
             flush([node])
-            node.destroy_node()
-        rclpy.try_shutdown()
+            getattr(node, 'close', lambda: None)()   # what a node keeps (a bag), before
+        with teardown():
+            if executor is not None:
+                executor.shutdown()
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
     return status
+
+
+@contextlib.contextmanager
+def teardown(seconds=None):
+    """
+    Bound the destroy and shutdown calls of rclpy that run inside: the last of a process.
+
+    They have no timeout and hold the GIL, so one that never returns (Fast DDS, seen once in
+    some hundreds of fleet stops: a node's `destroy_when_not_in_use`) stops every Python
+    thread of the process, and no Python watchdog can run. faulthandler's can: a thread of C.
+    After `seconds` it prints the stack of every thread ("Timeout (0:00:05)!" and frames in
+    `teardown`) and ends the process with status 1. Whatever a run gives (its summary, a
+    closed bag, the last messages flushed) comes before.
+    """
+    faulthandler.dump_traceback_later(TEARDOWN_TIMEOUT if seconds is None else seconds,
+                                      exit=True, file=sys.__stderr__)
+    try:
+        yield
+    finally:
+        faulthandler.cancel_dump_traceback_later()
 
 
 def flush(nodes, seconds=FLUSH_TIMEOUT):

@@ -171,6 +171,7 @@ class RecorderNode(Node):
         super().__init__(self.NAME, parameter_overrides=[
             Parameter('use_sim_time', Parameter.Type.BOOL, True)], **node_options)
         self.exit_status = None
+        self.closed = False
         node_parameters.hold_sim_time(self)
         values = node_parameters.declare_settings(self, declarations.RECORDER_SETTINGS)
         path, storage, wait_for = values['path'], values['storage'], values['wait_for']
@@ -356,6 +357,9 @@ class RecorderNode(Node):
 
     def close(self):
         """Write what is still held, add the silent topics' connections and close the bag."""
+        if self.closed:
+            return
+        self.closed = True
         if self.announcement is not None:
             announcements.withdraw(self.announcement)
             self.announcement = None

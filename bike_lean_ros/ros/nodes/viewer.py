@@ -99,6 +99,7 @@ class ViewerNode(Node):
     def __init__(self, **node_options):
         super().__init__(self.NAME, **node_options)
         self.exit_status = None
+        self.closed = False
         parameters = node_parameters.declare_bicycle_parameters(self)
         self.parameters = parameters
         namespaces = node_parameters.declare(
@@ -205,13 +206,19 @@ class ViewerNode(Node):
             if plots:
                 self.sink.log_plots(bike.name, *bike.take_samples())
 
-    def destroy_node(self):
-        """Send what was logged, then stop the Rerun server."""
+    def close(self):
+        """Send what was logged, then stop the Rerun server (once)."""
+        if self.closed:
+            return
+        self.closed = True
         try:
             self.sink.flush(timeout=5.0)
         except Exception:       # a server that went away: nothing more to send
             pass
         self.server.stop()
+
+    def destroy_node(self):
+        self.close()
         super().destroy_node()
 
 
