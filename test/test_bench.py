@@ -12,7 +12,7 @@ import os
 import subprocess
 
 from bike_lean_ros import cli
-from bike_lean_ros.bench import common, graph, micro, report
+from bike_lean_ros.bench import common, graph, micro, report, run_log
 from bike_lean_ros.model.bicycle import Bicycle
 import domains
 import pytest
@@ -108,7 +108,7 @@ def test_graph_items_give_every_row_and_leave_no_process(tmp_path, monkeypatch):
         left = _children()
     assert not left, left
     labels = [r.label for r in rows]
-    assert [r.item for r in rows] == ['4'] * 11 + ['5'] * 8 + ['6'] * 7, labels
+    assert [r.item for r in rows] == ['4'] * 14 + ['5'] * 8 + ['6'] * 7, labels
     for r in rows:
         assert math.isfinite(r.value) and r.value >= 0, r
     # Every run reached its end, upright, on every tick asked for.
@@ -128,6 +128,14 @@ def test_graph_items_give_every_row_and_leave_no_process(tmp_path, monkeypatch):
             assert run['zero_torque_ticks'] == 0, name
         assert run['ticks'] > 0 and run['per_tick_s'] > 0 and run['startup_s'] > 0, name
         assert run['rss_mb']['bringup'] > 0, name
+        # A one-process start-up's parts, from the nodes' log lines, add up to it.
+        parts = run['startup_parts']
+        if run['processes'] != ['bringup']:
+            assert parts == {}, name
+            continue
+        assert sorted(parts) == sorted(key for key, _ in run_log.STARTUP_PARTS), name
+        assert all(v > 0 for v in parts.values()), parts
+        assert sum(parts.values()) == pytest.approx(run['startup_s'], abs=1e-6), name
     assert runs['paced_busy']['busy'] == common.BUSY
     assert set(runs['paced_per_node']['rss_mb']) == {'bringup', 'plant', 'controller',
                                                      'reference'}

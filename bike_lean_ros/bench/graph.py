@@ -2,12 +2,11 @@
 
 import json
 import math
-import pathlib
-import re
 import subprocess
 import sys
 import time
 
+from bike_lean_ros.bench import run_log
 from bike_lean_ros.bench.common import BenchError, BUSY, EXECUTOR_NAMES, LATE, log, \
     long_enough, PING_COUNT, row, ShortRun
 from bike_lean_ros.bench.processes import bringup_command, busy_processes, cpu_seconds, \
@@ -49,18 +48,6 @@ def bench_round_trip(tmp, count=PING_COUNT, executor='events'):
         raise BenchError(f'the ping process exited {ping.returncode} after {len(trips)} '
                          f'round trips:\n{tail(tmp / f"ping_{executor}.log")}')
     return float(np.median(trips)), trips
-
-
-STARTED = re.compile(r'\[(\d+\.\d+)\] \[[^\]]*plant\]: started: publishing tick 0')
-
-
-def started_at(log_path):
-    """Return the wall time (time.time) of the plant's 'started: publishing tick 0', or None."""
-    try:
-        match = STARTED.search(pathlib.Path(log_path).read_text(errors='replace'))
-    except OSError:
-        return None
-    return float(match.group(1)) if match else None
 
 
 def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node=False,
@@ -113,7 +100,7 @@ def _run_graph_once(tmp, name, mode, duration, extra, busy, clock, per_node, rat
                 probe.close()
     if process.returncode != 0:
         raise BenchError(f'{name}: bringup exited {process.returncode}:\n{tail(log_path)}')
-    started = started_at(log_path)
+    started = run_log.started_at(log_path)
     if started is None:
         raise BenchError(f"{name}: no 'started: publishing tick 0' in the log:\n"
                          f'{tail(log_path)}')
@@ -128,6 +115,7 @@ def _run_graph_once(tmp, name, mode, duration, extra, busy, clock, per_node, rat
     figures = _window_figures(window, probe, pids, rate)
     figures.update({
         'wall_total_s': wall, 'startup_s': started - wall_start,
+        'startup_parts': {} if per_node else run_log.startup_parts(log_path, wall_start, started),
         'shutdown_s': exited - window['end'][0], 'rss_mb': rss, 'processes': sorted(pids),
         'busy': busy, 'mode': mode, 'duration': duration})
     if clock:
@@ -313,11 +301,15 @@ def bench_lockstep(tmp, sizes, rate):
 
 def _start_and_stop_rows(one, per_node):
     """Return the rows of a lockstep run's start-up and shut-down, one process and per node."""
+    parts = [row('4', f'start-up, part {k + 1} of {len(run_log.STARTUP_PARTS)} (one process)',
+                 one['startup_parts'][key], 's', 'the whole start-up', one['startup_s'],
+                 note=f'{what}; from the log lines of the nodes')
+             for k, (key, what) in enumerate(run_log.STARTUP_PARTS) if one['startup_parts']]
     return [
         row('4', "start-up: bringup start to the plant's first tick (one process)",
             one['startup_s'], 's', 'the same with a process per node', per_node['startup_s'],
             note="from the plant's log line 'started: publishing tick 0'; "
-            f'target <= {STARTUP_TARGET:g} s'),
+            f'target <= {STARTUP_TARGET:g} s'), *parts,
         row('4', "shut-down: the plant's finished status to bringup's exit (one process)",
             one['shutdown_s'], 's', 'the same with a process per node',
             per_node['shutdown_s'], note="from the probe's arrival of the status that says "
