@@ -5,7 +5,8 @@
 #
 # Creates .venv in the checkout root with the first Python 3.10-3.13 found,
 # installs requirements.txt only when it changed since the last install,
-# compiles the checkout's numba kernels when their sources changed, reinstalls
+# compiles the checkout's kernels (numba's JIT cache and the extension of
+# model/ahead.py) when their sources changed, reinstalls
 # this package when its files changed (the installed copy adopts that cache)
 # and exports
 # AMENT_PREFIX_PATH, PATH, PYTHONNOUSERSITE and ROS_DISTRO (jazzy, unless set).
@@ -64,6 +65,8 @@ _bike_env() {
         compgen -G "$root/bike_lean_ros/model/__pycache__/$name.*.nbi" >/dev/null \
             || want="$want no-cache"
     done
+    # The kernels compiled ahead of time (or the note that they could not be).
+    [ -f "$root/bike_lean_ros/model/__pycache__/_plant_kernels.json" ] || want="$want no-ahead"
     if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
         rm -f "$stamp"
         (cd "$root" && AMENT_PREFIX_PATH="$venv" "$venv/bin/python" \

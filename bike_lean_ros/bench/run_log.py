@@ -25,7 +25,7 @@ STARTUP_PARTS = (
      'rclpy.init, the LQR design of the controller and its stability envelope'),
     ('to_plant_s', 'the reference node and the plant built (model, initial state)'),
     ('gate_s', 'the start gate of the plant: discovery settling (at least 0.3 s) beside the '
-     'load of numba and its cached kernels (a thread)'))
+     'load of the compiled kernels (a thread; ahead of time: no numba)'))
 
 
 def startup_parts(log_path, wall_start, started):

@@ -22,13 +22,13 @@ from typing import NamedTuple
 
 from bike_lean_ros.core import conventions, names
 from bike_lean_ros.model import _generated_eom as eom
-from bike_lean_ros.model import holonomic
+from bike_lean_ros.model import ahead, holonomic
 from bike_lean_ros.model.layout import ANGLE_COORDINATES, ANGLE_STATES, \
     CONFIG_COORDINATES, CONFIGURATION_BLOCKS, CONFIGURATION_NONZERO, CONFIGURATION_SIZE, \
     COORDINATE_INDEX, DEPENDENT, INDEPENDENT, INPUT_FORCES, KINEMATIC_COORDINATES, \
     KINEMATIC_STATE_NAMES, RATE_COORDINATES, RATE_STATES, VELOCITY_BLOCKS, \
     VELOCITY_NONZERO, VELOCITY_SIZE
-from bike_lean_ros.model.status import Status
+from bike_lean_ros.model.status import Advanced, Status
 import numpy as np
 
 _REAL = eom.build(math.sin, math.cos, math.tan, math.sqrt)
@@ -39,7 +39,7 @@ _ANGLE_STATES, _ANGLE_COORDINATES = list(ANGLE_STATES), list(ANGLE_COORDINATES)
 _RATE_STATES, _RATE_COORDINATES = list(RATE_STATES), list(RATE_COORDINATES)
 _KINEMATIC_COORDINATES = list(KINEMATIC_COORDINATES)
 _CONFIG_COORDINATES = list(CONFIG_COORDINATES)
-_COMPILED = {}   # kernels and dop853, imported on first use (numba costs ~0.5 s and RSS)
+_COMPILED = {}   # the compiled kernels, on first use (ahead.py's, or numba's: ~0.5 s)
 _IMPORTING = threading.RLock()
 
 
@@ -56,24 +56,37 @@ def _say_if_compiling():
               'starts load them from the cache)', file=sys.stderr, flush=True)
 
 
+def _load_compiled():
+    """Fill `_COMPILED`: the kernels compiled ahead of time if fresh, else numba's JIT."""
+    module = ahead.load()
+    if module is not None:      # one extension: rates, derivative, energies, integrate
+        _COMPILED.update(kernels=module, dop853=module, kind='ahead of time')
+        return
+    _say_if_compiling()
+    from bike_lean_ros.model import dop853, kernels as jit_kernels
+    _COMPILED.update(kernels=jit_kernels, dop853=dop853, kind='numba JIT')
+
+
 def kernels():
-    """Return the module of compiled kernels, importing it (and numba) on first use."""
+    """Return the module of the compiled rates, derivative and energies (loaded once)."""
     if 'kernels' not in _COMPILED:
         with _IMPORTING:         # a preload in another thread (sim.Plant.preload) first
             if 'kernels' not in _COMPILED:
-                _say_if_compiling()
-                from bike_lean_ros.model import kernels as module
-                _COMPILED['kernels'] = module
+                _load_compiled()
     return _COMPILED['kernels']
 
 
 def integrator():
-    """Return the compiled DOP853 module, importing it (and numba) on first use."""
+    """Return the module of the compiled DOP853 `integrate`, loading it on first use."""
     if 'dop853' not in _COMPILED:
-        with _IMPORTING:
-            from bike_lean_ros.model import dop853
-            _COMPILED['dop853'] = dop853
+        kernels()
     return _COMPILED['dop853']
+
+
+def compiled_kind():
+    """Return which compiled kernels this process runs: 'ahead of time' or 'numba JIT'."""
+    kernels()
+    return _COMPILED['kind']
 
 
 class Integration(NamedTuple):
@@ -325,10 +338,11 @@ class Bicycle:
         torques = np.asarray(torques, dtype=float)
         if known is not None and len(known[2]) != len(torques):
             known = None     # the previous step had another set of inputs
-        advanced = integrator().integrate(
-            self._real(state), torques, duration, step_size, self._pitch_guess,
-            self._kernel_model, (rtol, atol), (lean_limit, rider_lean_limit),
-            tuple(known or _UNKNOWN[len(torques)]))
+        advanced = Advanced._make(integrator().integrate(
+            self._real(state), torques, float(duration), float(step_size),
+            self._pitch_guess, self._kernel_model, (float(rtol), float(atol)),
+            (float(lean_limit), float(rider_lean_limit)),
+            tuple(known or _UNKNOWN[len(torques)])))
         self._pitch_guess = advanced.pitch_guess
         status = Status(advanced.status)
         return Integration(advanced.state, advanced.step_size, status, advanced.end_time,

@@ -8,7 +8,6 @@ overhead (4.4 times faster a tick than `solve_ivp`, and tested step for step aga
 It stops where the fall function crosses zero, found by bisection on the step length.
 """
 
-import collections
 import importlib.util
 import math
 import pathlib
@@ -16,7 +15,7 @@ import pathlib
 from bike_lean_ros.core import names
 from bike_lean_ros.model import kernels
 from bike_lean_ros.model.kernels import derivative, energies, evaluate
-from bike_lean_ros.model.status import Status
+from bike_lean_ros.model.status import Advanced, Status
 import numpy as np
 
 _jit = kernels._jit
@@ -28,19 +27,6 @@ _S = names.FULL_STATE_INDEX
 _LEAN, _RIDER = _S['lean'], _S['rider_lean']
 _STATE_COUNT = len(names.FULL_STATES)
 _COORDINATES = kernels._N
-
-# What `integrate` returns: the state reached and what the next call can start from.
-Advanced = collections.namedtuple('Advanced', [
-    'state',          # (12,) at the end, or where the bicycle fell
-    'step_size',      # [s] the step to try first next time
-    'pitch_guess',    # [rad] the last pitch found
-    'status',         # int(Status): numba returns the plain int
-    'end_time',       # [s from the start] duration, or the fall time
-    'evaluations',    # derivative evaluations
-    'end_slope',      # d(state)/dt at the end (NaN unless OK)
-    'end_input',      # d(end_slope)/d(torques) (NaN unless OK)
-    'end_energies',   # kernels.energies at the end: q, dq/dt, kinetic, potential (NaN unless OK)
-])
 
 
 def _scipy_dop853_tables():
