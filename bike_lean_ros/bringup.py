@@ -217,14 +217,16 @@ class Graph:
         rclpy.init(args=graph_arguments(args.namespace), context=self.context,
                    signal_handler_options=SignalHandlerOptions.NO)
         self.executor = runtime.make_executor(args.executor, self.context)
-        # The plant last: it loads numba in a thread beside the start (sim.Plant.preload),
-        # which must not import beside the other nodes' construction.
+        # The monitor's node first: the participant discovers the graph already there
+        # beside the other nodes' imports and construction (the plant's start gate counts
+        # its settle from here). The plant last: what it sees of the graph is then whole.
+        monitor = rclpy.create_node('bringup_monitor', context=self.context)
+        runtime.note_discovering(self.context)
         for node in sorted(self.node_list(), key=lambda name: name == 'plant'):
             if args.processes == 'one':
                 self.build(node)
             else:
                 self.spawn(node)
-        monitor = rclpy.create_node('bringup_monitor', context=self.context)
         self.monitor = Monitor(monitor, args.stall_timeout, external=args.external)
         if args.record:
             self.monitor.follow_recorder()

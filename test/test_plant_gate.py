@@ -11,9 +11,10 @@ class FakeClock:
         return self.now
 
 
-def gate():
+def gate(discovering_since=None):
     clock = FakeClock()
-    return Gate(settle=0.3, grace=2.0, clock=clock), clock
+    return Gate(settle=0.3, quiet=0.1, grace=2.0, clock=clock,
+                discovering_since=discovering_since), clock
 
 
 GRAPH = (('/plant', '/controller'), ((1, 1),))
@@ -28,12 +29,31 @@ def test_it_waits_for_what_the_run_needs_however_long():
         assert g.check('the controller (a torque_cmd publisher)', GRAPH, []) == 'wait'
 
 
-def test_it_opens_once_the_graph_it_sees_stays_the_same_for_the_settle_time():
+def test_it_opens_settle_seconds_after_the_plants_start_with_the_graph_the_same():
     g, clock = gate()
     assert g.check('', GRAPH, []) == 'wait'        # not settle seconds since the start
     clock.now += 0.29
     assert g.check('', GRAPH, []) == 'wait'
     clock.now += 0.02
+    assert g.check('', GRAPH, []) == 'open'
+
+
+def test_a_participant_discovering_since_before_the_plant_counts_the_settle_from_then():
+    g, clock = gate(discovering_since=100.0 - 0.5)   # bringup's monitor, 0.5 s before
+    assert g.check('', GRAPH, []) == 'wait'          # the graph changed just now (first look)
+    clock.now += 0.09
+    assert g.check('', GRAPH, []) == 'wait'
+    clock.now += 0.02
+    assert g.check('', GRAPH, []) == 'open'          # quiet for 0.1 s, 0.61 s of discovery
+
+
+def test_a_participant_discovering_since_just_now_still_waits_the_whole_settle():
+    g, clock = gate(discovering_since=100.0 - 0.05)
+    clock.now += 0.2
+    assert g.check('', GRAPH, []) == 'wait'
+    clock.now += 0.04
+    assert g.check('', GRAPH, []) == 'wait'          # quiet 0.04 s, 0.29 s of discovery
+    clock.now += 0.07
     assert g.check('', GRAPH, []) == 'open'
 
 
@@ -48,7 +68,9 @@ def test_a_subscriber_being_discovered_holds_tick_0_until_it_matched():
     assert g.check('', WITH_RECORDER, ['joint_states']) == 'wait'   # discovered, unmatched
     clock.now += 0.1
     assert g.check('', RECORDER_MATCHED, []) == 'wait'              # matched just now
-    clock.now += 0.31
+    clock.now += 0.09
+    assert g.check('', RECORDER_MATCHED, []) == 'wait'
+    clock.now += 0.02
     assert g.check('', RECORDER_MATCHED, []) == 'open'
 
 

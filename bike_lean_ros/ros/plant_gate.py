@@ -120,18 +120,22 @@ class Gate:
 
     Every subscriber already in the graph gets tick 0 (a recorder started before the graph,
     a probe): discovery shows it in stages (its node, then its subscriptions, then the
-    match), so the gate opens once what the plant sees of the graph (`seen`) has stayed
-    the same for `settle` seconds with every discovered subscriber matched, at least
-    `settle` seconds after the plant's start, and at the latest `grace` seconds after the
-    run's members were all there (an incompatible QoS never matches). `clock()` gives
-    wall seconds.
+    match). The participant learns of every participant already there within a round of
+    announcements (the package's Fast DDS profile: 250 ms) of its own start, and of their
+    endpoints within milliseconds after. So the gate opens once the participant has
+    discovered for `settle` seconds (since `discovering_since`, else the plant's own start),
+    what the plant sees of the graph (`seen`) has stayed the same for `quiet` seconds, and
+    every discovered subscriber is matched; at the latest `grace` seconds after the run's
+    members were all there (an incompatible QoS never matches). `clock()` gives wall
+    seconds.
     """
 
-    def __init__(self, settle, grace, clock):
+    def __init__(self, settle, quiet, grace, clock, discovering_since=None):
         self.settle = settle
+        self.quiet = quiet
         self.grace = grace
         self.clock = clock
-        self.created = clock()
+        self.created = clock() if discovering_since is None else discovering_since
         self.ready = None          # wall time at which nothing the run needs was missing
         self.seen = None
         self.since = None          # wall time since which `seen` has not changed
@@ -146,7 +150,7 @@ class Gate:
             return 'wait'
         if self.ready is None:
             self.ready = now
-        settled = now - self.since >= self.settle and now - self.created >= self.settle
+        settled = now - self.since >= self.quiet and now - self.created >= self.settle
         if settled and not unmatched_topics:
             return 'open'
         return 'late' if now - self.ready >= self.grace else 'wait'

@@ -20,6 +20,7 @@ import pathlib
 import signal
 import sys
 import time
+import weakref
 
 from bike_lean_ros.core import names
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT
@@ -65,6 +66,26 @@ def rcl_errors():
     from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
     return (_rclpy.RCLError, _rclpy.RCLInvalidROSArgsError, ParameterException,
             InvalidNamespaceException, InvalidNodeNameException)
+
+
+# When each context's DDS participant began discovering the graph (time.monotonic()).
+_DISCOVERING = weakref.WeakKeyDictionary()
+
+
+def note_discovering(context):
+    """
+    Note that `context`'s participant is up (it has a node) and discovers; return since when.
+
+    A process that makes a node before its others (bringup's monitor) lets discovery of the
+    graph already there run beside their construction; the plant's start gate counts its
+    settle from here (ros/plant_gate.Gate).
+    """
+    return _DISCOVERING.setdefault(context, time.monotonic())
+
+
+def discovering_since(context):
+    """Return when `note_discovering` saw `context`'s participant up, or None."""
+    return _DISCOVERING.get(context)
 
 
 def make_executor(kind='events', context=None):

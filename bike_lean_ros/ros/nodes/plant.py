@@ -35,10 +35,11 @@ from std_srvs.srv import SetBool, Trigger
 
 HOUSEKEEPING = 0.05   # [s wall] period of the start check, re-sends and diagnostics
 START_GRACE = 2.0     # [s wall] for subscribers that discovery shows to match before tick 0
-# [s wall] what the plant sees of the graph stays the same this long before tick 0 (and the
-# least time from the node's start to it): discovery of the nodes already there (a recorder
-# started before the graph) is done (ros/plant_gate.Gate).
-START_SETTLE = 0.3
+# [s wall] the least time from the participant's start to tick 0, and how long what the
+# plant sees of the graph stays the same before it: discovery of the nodes already there (a
+# recorder started before the graph) is done (ros/plant_gate.Gate).
+START_SETTLE, START_QUIET = 0.3, 0.1
+START_CHECK = 0.01    # [s wall] period of the start check until tick 0
 _LOADED = threading.Thread()   # a preload that is over (never started: not alive)
 # What the ticker's phase says in diagnostics: (level, message).
 PHASE_STATUS = {Phase.WAITING: reports.WARN, Phase.RUNNING: reports.OK,
@@ -69,7 +70,8 @@ class PlantNode(Node):
         self.ticker = Ticker(self.time_mode, rate, **{name: self.settings[name] for name in (
             'end_time', 'real_time_factor', 'watchdog_ticks', 'resend_period', 'start_timeout')})
         self.fall_reported = False
-        self.gate = plant_gate.Gate(START_SETTLE, START_GRACE, time.monotonic)
+        self.gate = plant_gate.Gate(START_SETTLE, START_QUIET, START_GRACE, time.monotonic,
+                                    runtime.discovering_since(self.context))
         self.last_diagnostics = (-math.inf, None)   # (wall time, what it said)
         self.factor = (time.monotonic(), 0, math.nan)  # (wall, tick, achieved factor)
 
@@ -86,6 +88,7 @@ class PlantNode(Node):
         self.create_service(SetBool, '~/pause', self.on_pause)
         self.tick_timer = None
         self.create_timer(HOUSEKEEPING, self.housekeeping)
+        self.start_timer = self.create_timer(START_CHECK, self.check_start)
         self.follow_recorder()
         self.add_on_set_parameters_callback(self.check_parameters)
         self.add_post_set_parameters_callback(self.apply_parameters)
@@ -120,6 +123,13 @@ class PlantNode(Node):
         """Return what the start still waits for, in words ('' when nothing)."""
         return plant_gate.missing(self, self.settings, announcements.announced(
             self.context.get_domain_id(), self.get_namespace()))
+
+    def check_start(self):
+        """Until tick 0 (or giving up): whether the start gate opens now."""
+        if self.exit_status is None and not self.ticker.started:
+            self.try_start()
+        if self.exit_status is not None or self.ticker.started:
+            self.start_timer.cancel()
 
     def try_start(self):
         """Open the start gate once everything it waits for is there; give up on timeout."""
@@ -187,9 +197,7 @@ class PlantNode(Node):
         """Start check, re-send of an unanswered state, diagnostics at their period."""
         if self.exit_status is not None:
             return
-        if not self.ticker.started:
-            self.try_start()
-        elif self.act(self.ticker.housekeeping()):
+        if self.ticker.started and self.act(self.ticker.housekeeping()):
             self.warn('resent', f'state at t = {self.ticker.time:.3f} s sent again: no '
                       f'torque_cmd answered it for {self.ticker.resend_period:g} s '
                       f'(torque_cmd publishers: {self.count_publishers("torque_cmd")})')
