@@ -265,3 +265,26 @@ def test_decoupled_blocks_follow_every_coupling_of_a_b_q_r():
     r = np.eye(3)
     r[1, 2] = r[2, 1] = 0.1         # inputs 1 and 2 by R, no state: a block of their own
     assert decoupled_blocks(a, b, q, r) == [([0, 2], []), ([1, 3], [0]), ([], [1, 2])]
+
+
+def test_decoupled_blocks_are_scipys_connected_components_of_the_coupling():
+    from bike_lean_ros.control.lqr import decoupled_blocks
+    from scipy.sparse.csgraph import connected_components
+    rng = np.random.default_rng(13)
+    for trial in range(200):
+        n, m = int(rng.integers(1, 12)), int(rng.integers(1, 5))
+        density = rng.uniform(0.0, 0.3)
+        a, q = (np.where(rng.random((n, n)) < density, rng.normal(size=(n, n)), 0.0)
+                for _ in range(2))
+        b = np.where(rng.random((n, m)) < density, rng.normal(size=(n, m)), 0.0)
+        r = np.where(rng.random((m, m)) < density, 1.0, 0.0) + np.eye(m)
+        coupled = np.block([[(a != 0) | (q != 0), b != 0], [(b != 0).T, r != 0]])
+        count, labels = connected_components(coupled, directed=False)
+        blocks = decoupled_blocks(a, b, q, r)
+        assert len(blocks) == count, trial
+        for states, inputs in blocks:
+            members = states + [n + i for i in inputs]
+            assert len(set(labels[members])) == 1, trial        # one component each
+            assert (labels == labels[members[0]]).sum() == len(members), trial   # all of it
+        firsts = [min(s + [n + i for i in inputs]) for s, inputs in blocks]
+        assert firsts == sorted(firsts), trial

@@ -130,14 +130,22 @@ def decoupled_blocks(a, b, q, r):
     Returns a list of (state indices, input indices). Upright, the paper's model falls into
     the lateral block and the rear wheel block (the decoupling its Eqn 13-15 point out).
     """
-    from scipy.sparse.csgraph import connected_components
     n, m = b.shape
     coupled = np.block([[(a != 0) | (q != 0), b != 0], [(b != 0).T, r != 0]])
-    _, labels = connected_components(coupled, directed=False)
-    # Labels come in the order of each group's first member, members in ascending order.
+    # The connected components of the undirected graph of `coupled`: reachability, squared
+    # until it holds still (a 7..16-node graph; scipy.sparse.csgraph would do it too, but
+    # importing scipy.sparse costs every controller's start 40-55 ms).
+    reach = coupled | coupled.T | np.eye(n + m, dtype=bool)
+    while True:
+        wider = (reach.astype(np.int64) @ reach.astype(np.int64)) > 0
+        if (wider == reach).all():
+            break
+        reach = wider
+    firsts = reach.argmax(axis=1)     # each node's group, by the group's first member
+    # Groups in the order of their first member, members in ascending order.
     blocks = []
-    for label in range(labels.max() + 1):
-        members = np.flatnonzero(labels == label)
+    for first in np.unique(firsts):
+        members = np.flatnonzero(firsts == first)
         blocks.append(([int(i) for i in members if i < n],
                        [int(i) - n for i in members if i >= n]))
     return blocks
