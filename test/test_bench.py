@@ -108,7 +108,7 @@ def test_graph_items_give_every_row_and_leave_no_process(tmp_path, monkeypatch):
         left = _children()
     assert not left, left
     labels = [r.label for r in rows]
-    assert [r.item for r in rows] == ['4'] * 14 + ['5'] * 8 + ['6'] * 7, labels
+    assert [r.item for r in rows] == ['4'] * 15 + ['5'] * 8 + ['6'] * 7, labels
     for r in rows:
         assert math.isfinite(r.value) and r.value >= 0, r
     # Every run reached its end, upright, on every tick asked for.

@@ -50,6 +50,33 @@ def bench_round_trip(tmp, count=PING_COUNT, executor='events'):
     return float(np.median(trips)), trips
 
 
+def bench_bare_start(tmp, repeats=3):
+    """
+    Median [s] from the spawn of a bare rclpy process to its node built, numpy and scipy too.
+
+    The floor under the graph's start-up on this machine, as it is during the run: the
+    interpreter, rclpy, numpy and scipy.linalg imported, rclpy.init, one node.
+    """
+    log(f'4. reference: a bare rclpy process that imports numpy and scipy.linalg, to its '
+        f'node built ({repeats} runs)')
+    starts = []
+    for k in range(repeats):
+        out_path = tmp / f'bare_start_{k}.json'
+        began = time.time()
+        with open(out_path, 'wb') as out, open(tmp / 'bare_start.log', 'ab') as err:
+            status = subprocess.run(helper_command('start'), stdout=out, stderr=err,
+                                    env=ros_env(), timeout=120).returncode
+        try:
+            built = float(json.loads(out_path.read_text()))
+        except ValueError:
+            built = None
+        if status != 0 or built is None:
+            raise BenchError(f'the bare start process exited {status}:\n'
+                             f'{tail(tmp / "bare_start.log")}')
+        starts.append(built - began)
+    return float(np.median(starts))
+
+
 def run_graph(tmp, name, mode, duration, extra=(), busy=0, clock=False, per_node=False,
               rate=200.0, sample=0.5):
     """
@@ -293,13 +320,14 @@ def bench_lockstep(tmp, sizes, rate):
                         f' ({run["startup_s"]:.2f} s to the first tick) and shut-down '
                         f'({run["shutdown_s"]:.2f} s from the finished status to the exit) '
                         f'included; target >= {limit:g}x real time'))
-    rows += _start_and_stop_rows(runs['lockstep_events_one'], runs['lockstep_events_per_node'])
+    rows += _start_and_stop_rows(runs['lockstep_events_one'], runs['lockstep_events_per_node'],
+                                 bench_bare_start(tmp))
     raw = {'round_trips_s': {k: v[1] for k, v in floors.items()},
            'runs': {n: _strip(r) for n, r in runs.items()}, 'whole': whole}
     return rows, raw, long_run
 
 
-def _start_and_stop_rows(one, per_node):
+def _start_and_stop_rows(one, per_node, bare_start):
     """Return the rows of a lockstep run's start-up and shut-down, one process and per node."""
     parts = [row('4', f'start-up, part {k + 1} of {len(run_log.STARTUP_PARTS)} (one process)',
                  one['startup_parts'][key], 's', 'the whole start-up', one['startup_s'],
@@ -309,7 +337,11 @@ def _start_and_stop_rows(one, per_node):
         row('4', "start-up: bringup start to the plant's first tick (one process)",
             one['startup_s'], 's', 'the same with a process per node', per_node['startup_s'],
             note="from the plant's log line 'started: publishing tick 0'; "
-            f'target <= {STARTUP_TARGET:g} s'), *parts,
+            f'target <= {STARTUP_TARGET:g} s'),
+        row('4', "start-up: bringup start to the plant's first tick (one process), against "
+            'the floor', one['startup_s'], 's', 'a bare rclpy process importing numpy and '
+            'scipy.linalg, spawn to its node built (median of 3)', bare_start,
+            note='what the libraries alone take on this machine in this run'), *parts,
         row('4', "shut-down: the plant's finished status to bringup's exit (one process)",
             one['shutdown_s'], 's', 'the same with a process per node',
             per_node['shutdown_s'], note="from the probe's arrival of the status that says "

@@ -235,11 +235,15 @@ class Probe:
 # executor named: `echo` sends every JointState of `ping` back on `pong`; `ping COUNT` sends
 # a JointState on `ping` and the next as soon as it is back on `pong`, COUNT times after 50
 # warm-up trips, then prints the round trips [s] as JSON; `ticker` publishes a Clock on
-# `tick` from a wall timer at RATE [Hz].
+# `tick` from a wall timer at RATE [Hz]; `start` imports numpy and scipy.linalg too (what a
+# controller needs for its design), makes its node, prints the wall time (time.time) and ends.
 HELPER = """
 import json
 import sys
 import time
+if sys.argv[1] == 'start':
+    import numpy
+    import scipy.linalg
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
@@ -255,8 +259,10 @@ if executor_kind == 'events':
 else:
     executor = SingleThreadedExecutor()
 executor.add_node(node)
-done = [False]
-if kind == 'echo':
+done = [kind == 'start']
+if kind == 'start':
+    print(json.dumps(time.time()), flush=True)
+elif kind == 'echo':
     pub = node.create_publisher(JointState, 'pong', 10)
     node.create_subscription(JointState, 'ping', pub.publish, 10)
 elif kind == 'ping':
@@ -313,7 +319,7 @@ if kind == 'ping':
 
 
 def helper_command(kind, rate=200.0, executor='events', count=0):
-    """Command line of a bare rclpy helper process (`echo`, `ping` or `ticker`)."""
+    """Command line of a bare rclpy helper process (`echo`, `ping`, `ticker` or `start`)."""
     return [sys.executable, '-c', HELPER, kind, f'{rate:g}', executor, str(count)]
 
 

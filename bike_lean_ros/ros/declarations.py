@@ -10,6 +10,7 @@ fixed on every node (`SIM_TIME`). This module imports no ROS: `python -m
 bike_lean_ros.ros.declarations --markdown` writes docs/parameters.md from it.
 """
 
+import functools
 import math
 import sys
 
@@ -36,6 +37,7 @@ def rate(use):
                    low=limits.MIN_RATE, high=limits.MAX_RATE, unit='Hz', read_only=True)
 
 
+@functools.cache       # the package's own file: read once for the nodes of a process
 def bicycle():
     """Return the bicycle's parameters as read-only settings (defaults: config/bicycle.yaml)."""
     defaults = ros_parameters(read_yaml(paths.config_file('bicycle.yaml')), 'bicycle.yaml')
