@@ -14,8 +14,8 @@ generic x86-64 target. Its results equal the JIT's to the bit (tested).
 build writes a manifest beside it with the SHA-256 of every file the kernels were compiled
 from (this package's modules and scipy's DOP853 tables). Otherwise it returns None and
 `bicycle` takes numba's JIT kernels instead, as it does when no C compiler could build the
-extension, or when `BIKE_LEAN_ROS_KERNELS=jit` asks for them. This module imports only the
-standard library until it builds.
+extension, or when `BIKE_LEAN_ROS_KERNELS=jit` asks for them. Until it builds, this module
+imports nothing but a few modules of the standard library.
 """
 
 import argparse
@@ -155,31 +155,61 @@ def _compiled_from(model_dir):
     return sorted(files)
 
 
+def replace_file(source, target):
+    """
+    Put a copy of `source` at `target` in one step (a new file, then a rename).
+
+    A process that has the old extension loaded keeps its file: writing into it in place
+    would change the code under that process.
+    """
+    import shutil
+    target = pathlib.Path(target)
+    partial = target.with_name(f'.{target.name}.{os.getpid()}.partial')
+    try:
+        shutil.copy2(source, partial)
+        os.replace(partial, target)
+    finally:
+        partial.unlink(missing_ok=True)
+
+
 def build(model_dir=MODEL_DIR):
     """Compile the extension into `model_dir`'s __pycache__ and write its manifest."""
+    import tempfile
     from numba.pycc import CC
 
     target = extension_path(model_dir)
     target.parent.mkdir(parents=True, exist_ok=True)
     manifest_path(model_dir).unlink(missing_ok=True)
-    compiler = CC(NAME)
-    compiler.output_dir = str(target.parent)
-    compiler.output_file = target.name
-    compiler.verbose = False
-    for name, (function, signature) in _signatures().items():
-        compiler.export(name, signature)(function)
-    compiler.compile()
+    with tempfile.TemporaryDirectory(dir=target.parent, prefix=f'.{NAME}.') as scratch:
+        compiler = CC(NAME)
+        compiler.output_dir = scratch
+        compiler.output_file = target.name
+        compiler.verbose = False
+        for name, (function, signature) in _signatures().items():
+            compiler.export(name, signature)(function)
+        compiler.compile()
+        os.replace(pathlib.Path(scratch) / target.name, target)
     files = _compiled_from(model_dir)
     manifest = {'built': True, 'key': source_key(files, model_dir), 'files': files}
-    manifest_path(model_dir).write_text(json.dumps(manifest, indent=1) + '\n')
+    _write_manifest(manifest, model_dir)
     return target
+
+
+def _write_manifest(manifest, model_dir):
+    """Write the manifest in one step (a reader never sees half of it)."""
+    import tempfile
+    path = manifest_path(model_dir)
+    with tempfile.NamedTemporaryFile('w', dir=path.parent, prefix=f'.{NAME}.',
+                                     delete=False) as out:
+        out.write(json.dumps(manifest, indent=1) + '\n')
+    os.chmod(out.name, 0o644)       # as any file the build writes (a temporary one is 0600)
+    os.replace(out.name, path)
 
 
 def record_unbuilt(reason, model_dir=MODEL_DIR):
     """Write a manifest that says the extension could not be built, and why."""
-    path = manifest_path(model_dir)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({'built': False, 'why': reason}) + '\n')
+    manifest_path(model_dir).parent.mkdir(parents=True, exist_ok=True)
+    _write_manifest({'built': False, 'why': reason}, model_dir)
 
 
 def main(argv=None):

@@ -76,8 +76,8 @@ def adopt_ahead(source_dir, target_dir):
     try:
         ahead.manifest_path(target_dir).parent.mkdir(exist_ok=True)
         ahead.manifest_path(target_dir).unlink(missing_ok=True)
-        shutil.copy2(ahead.extension_path(source_dir), ahead.extension_path(target_dir))
-        shutil.copy2(ahead.manifest_path(source_dir), ahead.manifest_path(target_dir))
+        ahead.replace_file(ahead.extension_path(source_dir), ahead.extension_path(target_dir))
+        ahead.replace_file(ahead.manifest_path(source_dir), ahead.manifest_path(target_dir))
     except OSError:
         return False
     return True
