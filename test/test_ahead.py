@@ -2,8 +2,9 @@
 The kernels compiled ahead of time (model/ahead.py): the JIT's results to the bit, no numba.
 
 The checkout's extension is built by scripts/_env.sh (warm_up). On a machine without a C
-compiler it cannot be: the tests that need it skip and say so, and the plant runs numba's
-JIT kernels (test_model, test_plant and the rest pass on either).
+compiler or Python's headers it cannot be: warm_up records why, the tests that need the
+extension skip and say it, and the plant runs numba's JIT kernels (test_model, test_plant
+and the rest pass on either).
 """
 
 import json
@@ -22,13 +23,14 @@ import pytest
 
 
 def _extension():
-    """Return the checkout's extension; skip only where no C compiler could build it."""
+    """Return the checkout's extension; skip where warm_up found that it cannot be built."""
     module = ahead.load()
     if module is None:
         manifest = ahead.manifest_path()
         said = json.loads(manifest.read_text()) if manifest.is_file() else {}
-        if said.get('built') is False and not shutil.which('cc'):
-            pytest.skip(f'no ahead-of-time kernels on this machine: {said.get("why")}')
+        if said.get('built') is False:    # no C compiler, no Python headers: the JIT's run
+            pytest.skip(f'the kernels could not be compiled ahead of time on this machine '
+                        f'(warm_up said: {said.get("why")}); the plant runs the JIT kernels')
         pytest.fail('the checkout has no fresh extension of model/ahead.py: source '
                     'scripts/_env.sh to build it')
     return module
