@@ -14,8 +14,10 @@ generic x86-64 target. Its results equal the JIT's to the bit (tested).
 build writes a manifest beside it with the SHA-256 of every file the kernels were compiled
 from (this package's modules and scipy's DOP853 tables). Otherwise it returns None and
 `bicycle` takes numba's JIT kernels instead, as it does when no C compiler could build the
-extension, or when `BIKE_LEAN_ROS_KERNELS=jit` asks for them. Until it builds, this module
-imports nothing but a few modules of the standard library.
+extension, or when `BIKE_LEAN_ROS_KERNELS=jit` asks for them. numba marks pycc as pending
+deprecation (since 0.57; requirements.txt pins numba): without it the build fails, saying
+why, and the JIT kernels stay. Until it builds, this module imports nothing but a few
+modules of the standard library.
 """
 
 import argparse
