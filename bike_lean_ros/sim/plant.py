@@ -150,7 +150,8 @@ class Plant:
         """
         Load the compiled kernels in a thread of their own; return it (None: not compiled).
 
-        numba's import and the load of its cached kernels take about a second. A node that
+        The extension of `model/ahead.py` loads in a millisecond; numba's JIT kernels (where
+        it is not built) take about a second, numba's import and its cache. A node that
         starts this and goes on (its start gate, discovery) finds them loaded when it needs
         them, or waits only for the rest (`model.bicycle.kernels` holds a lock, numba its
         compiler's). A twin plant makes every call the steps make, on the initial state:

@@ -94,8 +94,9 @@ class PlantNode(Node):
         self.add_post_set_parameters_callback(self.apply_parameters)
         self.get_logger().info(f'{self.time_mode} at {rate:g} Hz; waiting for '
                                f'{self.waiting_for() or "nothing"}')
-        # Last (bringup builds the plant after the other nodes): numba loads beside the
-        # start gate; the start is checked once it is loaded (`try_start`).
+        # The compiled kernels load beside the start gate (numba's JIT kernels take a
+        # second; model/ahead.py's a millisecond); the start is checked once they are there
+        # (`try_start`).
         self.preload = self.plant.preload(self.ticker.period) or _LOADED
 
     # -- parameters at run time ---------------------------------------------------------------
