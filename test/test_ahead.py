@@ -83,20 +83,21 @@ from bike_lean_ros.model.parameters import BicycleParameters
 model = bicycle.Bicycle(BicycleParameters.from_yaml(paths.config_file('bicycle.yaml')))
 plant = sim.Plant(model, model.upright_state(5.0))
 plant.step((1.0, 0.5), 0.005)
-print(bicycle.compiled_kind(), 'numba' in sys.modules, 'llvmlite' in sys.modules)
+plant.outputs()
+print(bicycle.compiled_kind(), *(name in sys.modules for name in ('numba', 'llvmlite', 'scipy')))
 """
 
 
-def test_a_plant_that_steps_on_the_extension_never_imports_numba():
+def test_a_plant_that_steps_on_the_extension_never_imports_numba_or_scipy():
     _extension()
     result = subprocess.run([sys.executable, '-c', _PROBE], cwd=ROOT, capture_output=True,
                             text=True, timeout=120)
     assert result.returncode == 0, result.stderr
-    assert result.stdout.split() == ['ahead', 'of', 'time', 'False', 'False']
+    assert result.stdout.split() == ['ahead', 'of', 'time', 'False', 'False', 'False']
     jit = subprocess.run([sys.executable, '-c', _PROBE], cwd=ROOT, capture_output=True,
                          text=True, timeout=120, env=dict(os.environ, **{ahead.CHOICE: 'jit'}))
     assert jit.returncode == 0, jit.stderr
-    assert jit.stdout.split() == ['numba', 'JIT', 'True', 'True']
+    assert jit.stdout.split()[:4] == ['numba', 'JIT', 'True', 'True']
 
 
 def test_the_paper_run_on_either_kernels_writes_the_same_file(tmp_path):

@@ -184,7 +184,6 @@ def _controlled_run(args, parameters, initial, followed):
     what = '--duration' if args.duration else f'{play.source}: duration'
     _check_ticks(play.duration, period, what)
     from bike_lean_ros import sim
-    from bike_lean_ros.control import modes
     from bike_lean_ros.control.lqr import DesignError
     model = load_model(args, parameters)
     initial_vector(model, play.initial)
@@ -192,11 +191,11 @@ def _controlled_run(args, parameters, initial, followed):
         sim.check_steps(play.duration, period)
     except ValueError as error:
         raise UsageError(f'{what}: {error}') from None
-    from bike_lean_ros.control import references, stability
+    from bike_lean_ros.control import designs, references, stability
     try:
-        controller = modes.build(model, settings)
+        controller, envelope = designs.designed(model, settings)
         # The controller node's shaping: references clamped into the envelope of the gains.
-        shaping = references.References.of_controller(model, controller, settings)
+        shaping = references.References(settings, model.parameters['rR'], envelope)
     except (DesignError, stability.EnvelopeError) as error:
         raise UsageError(str(error)) from None
     columns, header = sim.CSV_COLUMNS, sim.csv_header()

@@ -10,14 +10,14 @@ Q_x = G' Q G. The reference r is (yaw rate, rear wheel rate) in rad/s, benchmark
 The Riccati equation is solved by scipy's `solve_continuous_are`, which is what
 `control.lqr` calls without slycot (same K, to rounding): python-control itself takes about
 1.5 s to import (matplotlib and scipy.signal come with it), and the controller node designs
-at start and live, so it stays out of the node's start-up.
+at start and live, so it stays out of the node's start-up; scipy itself is imported only
+when a design is computed (`control.designs` reads an earlier one's result).
 """
 
 from dataclasses import dataclass
 
 from bike_lean_ros.core import names
 import numpy as np
-from scipy import linalg
 
 
 class DesignError(ValueError):
@@ -153,6 +153,9 @@ def decoupled_blocks(a, b, q, r):
 
 def lqr(a, b, q, r):
     """Return the LQR gain K = R^-1 B' P and the closed-loop eigenvalues of A - B K."""
+    # Imported here: a controller whose design `control.designs` has read starts without
+    # scipy (importing scipy.linalg takes 0.3 s).
+    from scipy import linalg
     p = linalg.solve_continuous_are(a, b, q, r)
     k = np.linalg.solve(r, b.T @ p)
     return k, np.linalg.eigvals(a - b @ k)

@@ -27,7 +27,6 @@ import time
 from bike_lean_ros.core import names
 from bike_lean_ros.model import linear
 import numpy as np
-from scipy import linalg
 
 DECAY_MARGIN = 0.1        # [1/s] the slowest closed-loop mode must decay at least this fast
 GRID_STEP = 0.1           # [m/s] spacing of the speeds tried before the edges are refined
@@ -150,6 +149,7 @@ def _sampled(a, b, period):
     n, m = b.shape
     block = np.zeros((n + m, n + m))
     block[:n, :n], block[:n, n:] = a, b
+    from scipy import linalg    # imported here, as in control.lqr.lqr
     phi = linalg.expm(block * period)
     return phi[:n, :n], phi[:n, n:]
 

@@ -180,6 +180,11 @@ class Bicycle:
         self._independent_list = list(self.independent)
         self._pitch_guess = 0.0
 
+    @property
+    def default_terms(self):
+        """Whether the model runs the package's own equations (not another implementation's)."""
+        return self.terms is _REAL
+
     # -- configuration ---------------------------------------------------------------------
     def pitch(self, lean, steer, guess=None):
         """

@@ -196,7 +196,14 @@ def integrate(state, torques, duration, step_size, guess, model, tolerances, lim
         slope, guess = _next(derivative(state, torques, free_rider, guess, p), guess)
         evaluations = 1
     else:
-        slope = known_slope + known_input @ (torques - known_torques)
+        slope = np.empty(_STATE_COUNT)
+        # Loops, not known_input @ (...): numba's @ calls BLAS through scipy.linalg's
+        # cython_blas, and importing scipy.linalg would cost the plant's start 0.2 s.
+        for i in range(_STATE_COUNT):
+            change = 0.0
+            for j in range(len(torques)):
+                change += known_input[i, j] * (torques[j] - known_torques[j])
+            slope[i] = known_slope[i] + change
     input_matrix = np.full((_STATE_COUNT, len(torques)), math.nan)
     time = 0.0
     h_abs = min(step_size, duration)

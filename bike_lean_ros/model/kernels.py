@@ -291,7 +291,12 @@ def energies(state, free_rider, guess, p, masses, gravity):
         j_rates[_J_ROW[e]] += flat[_J_AT[e]] * coordinate_rates[_J_COLUMN[e]]
     for e in range(len(_K_AT)):
         k_rates[_K_ROW[e]] += flat[_K_AT[e]] * coordinate_rates[_K_COLUMN[e]]
-    kinetic = 0.5 * (j_rates @ k_rates)
+    # A loop, not j_rates @ k_rates: numba's @ calls BLAS through scipy.linalg.cython_blas,
+    # and importing scipy.linalg would cost the plant's start 0.2 s.
+    kinetic = 0.0
+    for i in range(_BODY_ROWS):
+        kinetic += j_rates[i] * k_rates[i]
+    kinetic *= 0.5
     heights = _heights(q[_Q_LEAN], q[_Q_PITCH], q[_Q_STEER], q[_Q_RIDER], p)
     potential = 0.0
     for i in range(len(masses)):

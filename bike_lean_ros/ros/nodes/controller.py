@@ -15,14 +15,14 @@ Its diagnostics (1 Hz wall, and when the plant reports a change) carry the track
 over every tick answered (`control.tracking`), which bringup's summary prints. `ros2 param
 set` re-designs the law live (mode, design_speed, weights, ...): a setting that does not
 validate or design is refused with the reason, and the old law stays; the bicycle, `rate`
-and `time_mode` are read-only.
+and `time_mode` are read-only. A design computed before is read back (`control.designs`).
 """
 
 import array
 import math
 import time
 
-from bike_lean_ros.control import config, modes, references, stability, tracking
+from bike_lean_ros.control import config, designs, modes, references, stability, tracking
 from bike_lean_ros.control.lqr import DesignError
 from bike_lean_ros.core import conventions, names, reports
 from bike_lean_ros.model.bicycle import Bicycle
@@ -106,8 +106,7 @@ class ControllerNode(Node):
         """Return (settings, law, envelope); ParameterError says what is wrong."""
         settings = config.validate(values, node_parameters.where(self))
         try:
-            law = modes.build(self.model, settings)
-            return settings, law, stability.envelope(self.model, law, settings)
+            return (settings, *designs.designed(self.model, settings))
         except (DesignError, stability.EnvelopeError) as error:
             raise ParameterError(f'{node_parameters.where(self)}: {error}') from None
 
