@@ -52,13 +52,13 @@ def bench_round_trip(tmp, count=PING_COUNT, executor='events'):
 
 def bench_bare_start(tmp, repeats=3):
     """
-    Median [s] from the spawn of a bare rclpy process to its node built, numpy and scipy too.
+    Median [s] from the spawn of a bare rclpy process to its node built, numpy imported too.
 
     The floor under the graph's start-up on this machine, as it is during the run: the
-    interpreter, rclpy, numpy and scipy.linalg imported, rclpy.init, one node.
+    interpreter, rclpy and numpy imported, rclpy.init, one node.
     """
-    log(f'4. reference: a bare rclpy process that imports numpy and scipy.linalg, to its '
-        f'node built ({repeats} runs)')
+    log(f'4. reference: a bare rclpy process that imports numpy, to its node built '
+        f'({repeats} runs)')
     starts = []
     for k in range(repeats):
         out_path = tmp / f'bare_start_{k}.json'
@@ -339,8 +339,8 @@ def _start_and_stop_rows(one, per_node, bare_start):
             note="from the plant's log line 'started: publishing tick 0'; "
             f'target <= {STARTUP_TARGET:g} s'),
         row('4', "start-up: bringup start to the plant's first tick (one process), against "
-            'the floor', one['startup_s'], 's', 'a bare rclpy process importing numpy and '
-            'scipy.linalg, spawn to its node built (median of 3)', bare_start,
+            'the floor', one['startup_s'], 's', 'a bare rclpy process importing numpy, spawn '
+            'to its node built (median of 3)', bare_start,
             note='what the libraries alone take on this machine in this run'), *parts,
         row('4', "shut-down: the plant's finished status to bringup's exit (one process)",
             one['shutdown_s'], 's', 'the same with a process per node',

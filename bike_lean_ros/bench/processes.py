@@ -235,15 +235,14 @@ class Probe:
 # executor named: `echo` sends every JointState of `ping` back on `pong`; `ping COUNT` sends
 # a JointState on `ping` and the next as soon as it is back on `pong`, COUNT times after 50
 # warm-up trips, then prints the round trips [s] as JSON; `ticker` publishes a Clock on
-# `tick` from a wall timer at RATE [Hz]; `start` imports numpy and scipy.linalg too (what a
-# controller needs for its design), makes its node, prints the wall time (time.time) and ends.
+# `tick` from a wall timer at RATE [Hz]; `start` imports numpy too (what every node of the
+# graph imports), makes its node, prints the wall time (time.time) and ends.
 HELPER = """
 import json
 import sys
 import time
 if sys.argv[1] == 'start':
     import numpy
-    import scipy.linalg
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock

@@ -21,8 +21,9 @@ FIRST_LINES = {node: re.compile(rf'\[(\d+\.\d+)\] \[[^\]]*{node}\]: ')
                for node in ('controller', 'plant')}
 # The parts of a start-up, from the log: (key, what it holds).
 STARTUP_PARTS = (
-    ('to_controller_s', 'to the controller built: Python, the imports (rclpy, numpy, scipy), '
-     'rclpy.init, the LQR design of the controller and its stability envelope'),
+    ('to_controller_s', 'to the controller built: Python, the imports (rclpy, numpy), '
+     'rclpy.init, the LQR design of the controller and its stability envelope (read back '
+     'when computed before)'),
     ('to_plant_s', 'the reference node and the plant built (model, initial state)'),
     ('gate_s', 'the start gate of the plant: discovery settling (at least 0.3 s) beside the '
      'load of the compiled kernels (a thread; ahead of time: no numba)'))
