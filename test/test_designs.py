@@ -117,6 +117,17 @@ def test_a_directory_that_cannot_be_written_leaves_the_design_uncached(free, tmp
     assert sorted(p.name for p in tmp_path.iterdir()) == ['a file']
 
 
+def test_a_directory_to_read_only_still_gives_its_designs(free, tmp_path, monkeypatch):
+    settings = _settings()
+    envelope = designs.designed(free, settings, where=tmp_path)[1]
+
+    def refuse(*args, **kwargs):      # what a read-only directory does (root may write all)
+        raise PermissionError('read-only file system')
+    monkeypatch.setattr(designs.os, 'utime', refuse)
+    monkeypatch.setattr(modes, 'build', _refuse_to_design)
+    assert designs.designed(free, settings, where=tmp_path)[1] == envelope
+
+
 def test_errors_of_a_design_pass_through_and_are_not_kept(free, tmp_path):
     with pytest.raises(stability.EnvelopeError, match='not stable'):
         designs.designed(free, _settings(speed_range=[1.0, 3.0]), where=tmp_path)

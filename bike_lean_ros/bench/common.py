@@ -8,7 +8,7 @@ import platform
 import sys
 import time
 
-from bike_lean_ros.control import config
+from bike_lean_ros.control import config, designs
 from bike_lean_ros.control import scenario as scenarios
 from bike_lean_ros.core import paths
 from bike_lean_ros.model import warm_up
@@ -164,13 +164,16 @@ def setup():
     """
     Return the paper's model (leaning rider), the default controller settings, params.
 
-    Loads the compiled kernels first (numba's cache), so that no timing includes that.
+    Loads the compiled kernels first (numba's cache) and the design of the graph's
+    controller (`control.designs`), so that no timing includes compiling or designing.
     """
     seconds = warm_up.warm_up()
     log(f'compiled kernels ready in {seconds:.1f} s')
     parameters = BicycleParameters.from_yaml(paths.config_file('bicycle.yaml'))
     settings = config.load(paths.config_file('controller.yaml'))
-    return Bicycle(parameters), dict(settings, mode='lqr'), parameters
+    model = Bicycle(parameters)
+    designs.designed(model, settings)
+    return model, dict(settings, mode='lqr'), parameters
 
 
 def paper_scenario(parameters, duration=PAPER_DURATION):

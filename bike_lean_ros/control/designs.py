@@ -24,6 +24,7 @@ import json
 import os
 import pathlib
 import pickle
+import threading
 
 from bike_lean_ros.model import ahead
 import numpy as np
@@ -109,9 +110,12 @@ def _read(path):
         if len(data) > MAX_BYTES:
             return None
         controller, envelope = pickle.loads(data)
-        os.utime(path)                    # recently used: kept when the directory is pruned
     except Exception:   # noqa: B902 - a file not of ours can fail to load in any way pickle has
         return None
+    try:
+        os.utime(path)                    # recently used: kept when the directory is pruned
+    except OSError:                       # a directory to read, not to write
+        pass
     if type(controller).__module__ != modes.__name__ or \
             not isinstance(envelope, stability.Envelope):
         return None
@@ -120,7 +124,7 @@ def _read(path):
 
 def _write(path, data):
     """Put data at path in one step (a new file, then a rename); prune the directory."""
-    partial = path.with_name(f'.{path.name}.{os.getpid()}.partial')
+    partial = path.with_name(f'.{path.name}.{os.getpid()}.{threading.get_ident()}.partial')
     try:
         path.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
         partial.write_bytes(data)
