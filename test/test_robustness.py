@@ -40,6 +40,11 @@ def test_realtime_graph_under_random_references_for_30_s(graph, tmp_path):
     recorder = Recorder(graph)
     bag = tmp_path / 'soak_bag'
     graph.start_node('recorder', '-p', f'path:={bag}')
+    # As a user does: the recorder says it records, then the graph starts. A plant started
+    # while the recorder's process is still starting does not know of it: the controller
+    # can be built first (it reads its design back, in 0.05 s) and the plant tick on.
+    assert graph.spin(120, until=lambda: 'recording' in graph.log('recorder')), \
+        graph.log('recorder')
     # The plant starts once the controller, this probe and the recorder all take the states
     # (the recorder started alone says it records: the plant counts it besides these two).
     # Realtime at half of real time (30 s of wall clock, 15 s simulated): the watchdog and
