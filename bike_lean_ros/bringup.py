@@ -209,6 +209,7 @@ class Graph:
         from bike_lean_ros.ros import runtime
         args = self.args
         runtime.dds_profile()       # before the children start: they inherit it
+        runtime.light_type_supports()
         if args.record:
             self.spawn('recorder')
         if not args.no_markers:     # off the graph's process: its GIL stays the ticks'
@@ -220,8 +221,7 @@ class Graph:
         # The monitor's node first: the participant discovers the graph already there
         # beside the other nodes' imports and construction (the plant's start gate counts
         # its settle from here). The plant last: what it sees of the graph is then whole.
-        monitor = rclpy.create_node('bringup_monitor', context=self.context)
-        runtime.note_discovering(self.context)
+        monitor = runtime.discovering_node('bringup_monitor', self.context)
         for node in sorted(self.node_list(), key=lambda name: name == 'plant'):
             if args.processes == 'one':
                 self.build(node)

@@ -37,6 +37,9 @@ TEARDOWN_TIMEOUT = 5.0
 # Fast DDS reads its XML profiles from the file these name (2.x, which Jazzy ships; 3.x).
 DDS_PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
 DDS_PROFILE = pathlib.Path(__file__).with_name('fastdds_profile.xml')
+# The package of the messages' type supports, and its code generator (light_type_supports).
+GENERATOR_PACKAGE = 'rosidl_generator_py'
+GENERATOR_MODULE = 'rosidl_generator_py.generate_py_impl'
 
 
 def dds_profile(environ=os.environ):
@@ -57,6 +60,27 @@ def dds_profile(environ=os.environ):
     for variable in DDS_PROFILE_VARIABLES:
         environ[variable] = str(DDS_PROFILE)
     return str(DDS_PROFILE)
+
+
+def light_type_supports(modules=sys.modules):
+    """
+    Import rosidl_generator_py, which every message's type support loads, without its generator.
+
+    Its `__init__` imports the code generator (lark, empy, rosidl_parser: 0.03 to 0.04 s and
+    59 modules) and leaves it out by design when that import fails; a node process only loads
+    type supports. So the generator's module is absent while the package imports, and can be
+    imported later as usual. Called before rclpy.init; a package already imported stays.
+    """
+    if GENERATOR_PACKAGE in modules:
+        return
+    blocked = modules.setdefault(GENERATOR_MODULE, None) is None
+    try:
+        __import__(GENERATOR_PACKAGE)
+    except ImportError:         # no type supports at all: rclpy says so where it needs them
+        pass
+    finally:
+        if blocked and modules.get(GENERATOR_MODULE, False) is None:
+            del modules[GENERATOR_MODULE]
 
 
 def rcl_errors():
@@ -81,6 +105,28 @@ def note_discovering(context):
     settle from here (ros/plant_gate.Gate).
     """
     return _DISCOVERING.setdefault(context, time.monotonic())
+
+
+def discovering_node(name, context):
+    """
+    Return a node `name` of `context` whose participant's discovery is noted as it begins.
+
+    rclpy makes the participant (the context's first node) and then, still in the node's
+    constructor, imports the type supports of its parameter services (numpy among them: a
+    tenth of a second). The first publisher the constructor makes (`/parameter_events`) comes
+    right after the participant, so discovery is noted there (`note_discovering`) and runs
+    beside those imports as well.
+    """
+    from rclpy.node import Node
+
+    class DiscoveringNode(Node):
+        def create_publisher(self, *args, **kwargs):
+            note_discovering(self.context)
+            return super().create_publisher(*args, **kwargs)
+
+    node = DiscoveringNode(name, context=context)
+    note_discovering(context)       # the first publisher came later (another rclpy)
+    return node
 
 
 def discovering_since(context):
@@ -202,6 +248,7 @@ def run(node_class, args=None):
         # --help prints help and starts nothing; an unknown option is one line, exit 2.
         options = parser.parse_args(remove_ros_args(args)[1:])
         dds_profile()
+        light_type_supports()
         rclpy.init(args=relative_clock(args), signal_handler_options=SignalHandlerOptions.NO)
     except RCL_ERRORS as error:     # a params file that does not parse, a bad remap
         print(f'{name}: error: {ros_error_line(error)}', file=sys.stderr)
