@@ -152,6 +152,14 @@ def test_without_rerun_view_says_how_to_install_it(tmp_path):
         one_error_line(result, 'rerun-sdk', "pip install 'bike_lean_ros[view]'")
 
 
+def test_without_rerun_a_bad_view_port_is_still_named():
+    argv = ['--mode', 'lockstep', '--duration', '1', '--quiet', '--view', '--view-port', 'http']
+    result = subprocess.run([sys.executable, '-c', NO_RERUN.format(module='bringup', argv=argv)],
+                            cwd=ROOT, capture_output=True, text=True, timeout=120,
+                            env=domains.ros_env())
+    assert 'rerun-sdk' not in one_error_line(result, '--view-port', 'http')
+
+
 def test_bags_without_the_states_are_one_line(tmp_path):
     from rosbags.typesys import get_typestore, Stores
     store = get_typestore(Stores.ROS2_JAZZY)

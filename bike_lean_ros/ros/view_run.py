@@ -107,11 +107,14 @@ def check(args):
     # Imported here: bringup without --view starts sooner without the viewer's modules.
     from bike_lean_ros.analysis import view_rerun
     try:
+        # The options' values first, as `bike-lean view` checks them: a bad one is named
+        # whether or not the SDK is there.
+        checked = {'view_port': view_rerun.check_port(args.view_port),
+                   'view_host': view_rerun.check_host(args.view_host)}
         why = view_rerun.available()
         if why:
             raise view_rerun.ViewError(f'--view: {why}')
-        return {'view_port': view_rerun.check_port(args.view_port),
-                'view_host': view_rerun.check_host(args.view_host)}
+        return checked
     except BadInput as error:
         raise ParameterError(str(error)) from None
 
