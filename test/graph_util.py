@@ -30,6 +30,7 @@ class Graph:
         self.tmp_path = tmp_path
         self.processes = {}
         self.logs = {}
+        self.holders = []       # (context, node): participant IDs held (hold_participant_id)
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=self.domain)
         self.node = rclpy.create_node('test_probe', context=self.context)
@@ -112,10 +113,34 @@ class Graph:
         return until() if until is not None else None
 
     def kill(self, name, sig=signal.SIGKILL):
-        """Send a signal to process `name` and wait for it."""
+        """
+        Send a signal to process `name` and wait for it.
+
+        After a SIGKILL a node of this process takes the dead one's participant ID for the
+        rest of the test (`hold_participant_id`), so that the node started next gets one of
+        its own.
+        """
         process = self.processes[name]
         process.send_signal(sig)
         process.wait(10)
+        if sig == signal.SIGKILL:
+            self.hold_participant_id()
+
+    def hold_participant_id(self):
+        """
+        Take the lowest free Fast DDS participant ID of the domain with an idle node.
+
+        A SIGKILLed process leaves its shared-memory port behind, and the participant that
+        starts next takes its ID (the lowest free one), and so that port. Fast DDS 2.14 then
+        resets the port's segment, and a process that sent to the dead one can go on writing
+        into the old segment for good (eProsima/Fast-DDS issue 5053; here once in 300
+        restarts): the new participant never hears it (docs/robustness.md). Held
+        here, the ID goes to a node that takes no topic of the graph.
+        """
+        context = rclpy.Context()
+        rclpy.init(context=context, domain_id=self.domain)
+        self.holders.append((context, rclpy.create_node(
+            f'test_id_holder_{len(self.holders)}', context=context)))
 
     def stop(self):
         """Stop every process by its id (SIGINT, then SIGKILL) and the probe."""
@@ -127,3 +152,6 @@ class Graph:
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
+        for context, node in self.holders:
+            node.destroy_node()
+            rclpy.try_shutdown(context=context)
