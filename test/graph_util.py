@@ -73,13 +73,29 @@ class Graph:
         return self.spin(seconds, until=lambda: all(p.get_subscription_count() >= 1
                                                     for p in publishers))
 
-    def call(self, service_type, name, request, seconds=60):
-        """Call a service of the graph from the probe and return its response."""
+    def call(self, service_type, name, request, seconds=60, attempts=3):
+        """
+        Call a service of the graph from the probe and return its response.
+
+        The client sees the service once it has matched the server; the server may not have
+        matched the client's response reader yet when it answers (rmw_fastrtps waits for it
+        the response writer's max_blocking_time, 100 ms, which a loaded machine can exceed;
+        rclpy then warns `failed to send response (timeout)`), and the response is lost: a request
+        unanswered for `seconds / attempts` is sent again, as `ros2 service call` run again
+        would. The requests of these tests may come twice: setting a parameter to the value
+        it has, pausing a paused plant, describing a parameter.
+        """
         client = self.node.create_client(service_type, name)
-        assert client.wait_for_service(timeout_sec=seconds), name
-        future = client.call_async(request)
-        assert self.spin(seconds, until=future.done), name
-        return future.result()
+        try:
+            assert client.wait_for_service(timeout_sec=seconds), name
+            for _ in range(attempts):
+                future = client.call_async(request)
+                if self.spin(seconds / attempts, until=future.done):
+                    return future.result()
+                client.remove_pending_request(future)
+            raise AssertionError(f'{name}: no response to {attempts} requests')
+        finally:
+            self.node.destroy_client(client)
 
     def set_parameter(self, node, name, value):
         """Set one parameter with the node's set_parameters service (as `ros2 param set`)."""

@@ -331,6 +331,7 @@ def test_a_fallen_bicycle_freezes_is_logged_once_and_reset_recovers_it(graph):
     start = graph.tmp_path / 'perturbed.yaml'
     start.write_text('duration: 5.0\ninitial: {rear_wheel_rate: -20.0, rider_lean: 0.05}\n'
                      'steps: [{time: 0.0}]\n')
+    client = graph.node.create_client(Trigger, 'plant/reset')
     # From a small rider lean, the uncontrolled leaning rider falls within seconds.
     graph.start_node('plant', '-p', f'scenario:={start}')
     assert graph.spin(60, until=lambda: recorder.status() == 'fallen'), graph.log('plant')
@@ -345,7 +346,8 @@ def test_a_fallen_bicycle_freezes_is_logged_once_and_reset_recovers_it(graph):
     log = graph.log('plant')
     assert log.count('the bicycle fell at t =') == 1, log     # logged once
     assert f'the bicycle fell at t = {fall_time:.4f} s' in log
-    client = graph.node.create_client(Trigger, 'plant/reset')
+    # The client made before the plant: the server has long matched its response reader
+    # when the request comes (Graph.call), and a reset is not sent twice.
     assert client.wait_for_service(timeout_sec=10)
     future = client.call_async(Trigger.Request())
     assert graph.spin(10, until=future.done)

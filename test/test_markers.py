@@ -173,14 +173,11 @@ def test_markers_come_at_the_rate_of_simulated_time_with_a_bounded_track(graph, 
     assert len(track.points) == 10                # track_points
     assert track.points[-1].x == pytest.approx(7.0)
     # Live: a wrong value is refused with the reason, a good one applies.
-    client = graph.node.create_client(SetParameters, '/markers/set_parameters')
-    assert client.wait_for_service(timeout_sec=TIMEOUT)
 
     def set_parameter(name, value):
-        future = client.call_async(SetParameters.Request(
-            parameters=[Parameter(name, value=value).to_parameter_msg()]))
-        assert graph.spin(TIMEOUT, until=future.done)
-        return future.result().results[0]
+        return graph.call(SetParameters, '/markers/set_parameters', SetParameters.Request(
+            parameters=[Parameter(name, value=value).to_parameter_msg()]),
+            seconds=TIMEOUT).results[0]
     refused = set_parameter('marker_rate', -1.0)
     assert not refused.successful and 'marker_rate' in refused.reason
     assert not set_parameter('track_points', 1).successful
