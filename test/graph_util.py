@@ -80,10 +80,11 @@ class Graph:
         The client sees the service once it has matched the server; the server may not have
         matched the client's response reader yet when it answers (rmw_fastrtps waits for it
         the response writer's max_blocking_time, 100 ms, which a loaded machine can exceed;
-        rclpy then warns `failed to send response (timeout)`), and the response is lost: a request
-        unanswered for `seconds / attempts` is sent again, as `ros2 service call` run again
-        would. The requests of these tests may come twice: setting a parameter to the value
-        it has, pausing a paused plant, describing a parameter.
+        rclpy then warns `failed to send response (timeout)`), and the response is lost: a
+        request unanswered for `seconds / attempts` is sent again, as `ros2 service call` run
+        again would. The requests of these tests may come twice: setting a parameter to the value
+        it has, pausing a paused plant, describing a parameter. One that must not (a reset)
+        goes through a client made before its server starts, matched long before the call.
         """
         client = self.node.create_client(service_type, name)
         try:

@@ -346,9 +346,7 @@ def test_a_fallen_bicycle_freezes_is_logged_once_and_reset_recovers_it(graph):
     log = graph.log('plant')
     assert log.count('the bicycle fell at t =') == 1, log     # logged once
     assert f'the bicycle fell at t = {fall_time:.4f} s' in log
-    # The client made before the plant: the server has long matched its response reader
-    # when the request comes (Graph.call), and a reset is not sent twice.
-    assert client.wait_for_service(timeout_sec=10)
+    assert client.wait_for_service(timeout_sec=10)   # made before the plant: see Graph.call
     future = client.call_async(Trigger.Request())
     assert graph.spin(10, until=future.done)
     assert future.result().success
