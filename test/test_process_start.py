@@ -1,18 +1,21 @@
 """
 What a graph's process does first (ros/runtime.py).
 
-Type supports load without their code generator, and the participant's discovery is noted
-the moment the participant is up.
+Type supports load without their code generator, the participant's discovery is noted the
+moment the participant is up, and a Ctrl-C before a node takes signals ends it quietly.
 
 Each check runs in a fresh interpreter, where nothing is imported yet.
 """
 
 import json
+import signal
 import subprocess
 import sys
+import time
 
 from conftest import ROOT
 import domains
+import pids
 import pytest
 
 # The type supports of light_type_supports, then a message's type support and the generator
@@ -84,3 +87,54 @@ def test_the_participant_is_noted_discovering_before_the_nodes_type_supports_loa
     seen = run_fresh(DISCOVERING, env=domains.ros_env())
     assert seen == {'first_noted_with_services_loaded': False, 'inside': True,
                     'name': 'discovering'}
+
+
+QUIET = """
+import os, signal, sys, time
+from bike_lean_ros.core.quick_exit import quiet_interrupt
+quiet_interrupt()
+os.kill(os.getpid(), signal.SIGINT)
+time.sleep(30)
+print('not reached')
+"""
+
+# What importing the nodes' package does to SIGINT: as `python -m ...nodes.<node>` does, or
+# as any other program's import.
+NODES_PACKAGE = """
+import signal, sys
+if sys.argv[1] == 'as-m':
+    sys.argv[0] = '-m'
+import bike_lean_ros.ros.nodes
+print(signal.getsignal(signal.SIGINT) is not signal.default_int_handler)
+"""
+
+
+def test_a_ctrl_c_before_the_node_takes_signals_ends_the_process_quietly():
+    result = subprocess.run([sys.executable, '-c', QUIET], cwd=ROOT, capture_output=True,
+                            text=True, timeout=60)
+    assert (result.returncode, result.stdout, result.stderr) == (0, '', '')
+
+
+def test_only_a_node_run_as_a_module_makes_sigint_quiet_while_it_imports():
+    for how, quiet in (('as-m', 'True'), ('imported', 'False')):
+        result = subprocess.run([sys.executable, '-c', NODES_PACKAGE, how], cwd=ROOT,
+                                capture_output=True, text=True, timeout=60)
+        assert result.stdout.strip() == quiet, (how, result.stderr)
+
+
+@pytest.mark.graph
+def test_a_node_interrupted_at_any_moment_of_its_start_prints_no_traceback():
+    # From the interpreter's start to the node spinning; SIGINT before Python handles it
+    # ends the process by the signal (-2), after it the node stops (0).
+    for delay in (0.05, 0.1, 0.15, 0.2, 0.3, 0.45):
+        process = subprocess.Popen([sys.executable, '-m', 'bike_lean_ros.ros.nodes.markers'],
+                                   cwd=ROOT, env=domains.ros_env(), stdout=subprocess.PIPE,
+                                   stderr=subprocess.STDOUT, text=True)
+        try:
+            time.sleep(delay)       # when the signal comes: any moment is right
+            process.send_signal(signal.SIGINT)
+            output, _ = process.communicate(timeout=60)
+        finally:
+            pids.stop(process)
+        assert process.returncode in (0, -signal.SIGINT), (delay, output)
+        assert 'Traceback' not in output, (delay, output)

@@ -10,6 +10,7 @@ itself returns, so that tests call it in-process.
 """
 
 import os
+import signal
 import sys
 
 
@@ -21,3 +22,17 @@ def exit_now(status):
         except (OSError, ValueError, AttributeError):   # closed, or a broken pipe
             pass
     os._exit(0 if status is None else int(status))
+
+
+def quiet_interrupt():
+    """
+    Make SIGINT end this process at once with status 0 until a node takes signals over.
+
+    A node process takes SIGINT as a stop once its node is built (ros/runtime.StopFlag). One
+    that comes while the node's modules still import (bringup stopping a run it has just
+    started, a Ctrl-C right after `ros2 run`) would print KeyboardInterrupt's traceback;
+    nothing has started by then that needs cleaning up. A SIGINT the process was started
+    ignoring (a background job of a script) stays ignored.
+    """
+    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        signal.signal(signal.SIGINT, lambda number, frame: exit_now(0))

@@ -53,12 +53,13 @@ exec "$python" -c '{code}' "$0" "$@"
 def trampoline(name, target):
     """Return the sh trampoline text that runs ``target`` ('module:func')."""
     module, func = target.split(':')
-    # Like a console script: no cwd on sys.path, argv[0] is the script path; the process
-    # ends at once when the node has cleaned up (bike_lean_ros/core/quick_exit.py).
+    # Like a console script: no cwd on sys.path, argv[0] is the script path; a Ctrl-C while
+    # the modules import ends it quietly, and it ends at once when the node has cleaned up
+    # (bike_lean_ros/core/quick_exit.py).
     code = (
         'import sys; sys.path[:] = [p for p in sys.path if p]; '
         'sys.argv[:2] = sys.argv[1:2]; '
-        'from bike_lean_ros.core.quick_exit import exit_now; '
-        f'from {module} import {func}; exit_now({func}())'
+        'from bike_lean_ros.core.quick_exit import exit_now, quiet_interrupt; '
+        f'quiet_interrupt(); from {module} import {func}; exit_now({func}())'
     )
     return TRAMPOLINE_TEMPLATE.format(package=PACKAGE, name=name, code=code)
