@@ -47,6 +47,9 @@ CHECK_PERIOD = 0.02   # [s wall] how often the run's end, a dead node and progre
 # than the heartbeat period after which a reliable writer repairs a lost message (the graph's
 # Fast DDS profile: 20 ms; Fast DDS's default, under a profile of the user's own: 3 s).
 CATCH_UP = 4.0
+# [s wall] at most, after a signal, for the plant to end the run at its current tick and for
+# the last reports of that tick to come (the summary's figures are then the last tick's).
+FINISH = 3.0
 EXTERNAL_HINT = ('start one beside bringup, e.g. `python examples/pd_lean_controller.py` '
                  '(docs/your-controller.md)')
 
@@ -289,6 +292,38 @@ class Graph:
                and self.children['recorder'].poll() is None):
             self.executor.spin_once(timeout_sec=0.05)
 
+    def finish(self):
+        """
+        End a run stopped early (a signal) at the plant's current tick; wait for its reports.
+
+        The plant's live end_time is set to the time it reported last: a time already past
+        ends the run at the current tick (`Ticker.end_at`), which is then answered and, when
+        recording, written like any last tick. The monitor spins, FINISH seconds at most,
+        until the plant reports it finished and the controller its answer to it. Return
+        whether that came (else the summary has the last reports, as they are).
+        """
+        monitor = self.monitor
+        if (monitor is None or monitor.finished() or monitor.spoiled
+                or monitor.tick0 is None):
+            return monitor is not None and monitor.finished()
+        from rclpy.parameter import Parameter
+        end = Parameter('end_time', Parameter.Type.DOUBLE, max(monitor.sim_time(), 1e-9))
+        plant = self.nodes.get('plant')
+        deadline = time.monotonic() + FINISH
+        if plant is not None:
+            plant.set_parameters([end])
+        else:
+            from rclpy.parameter_client import AsyncParameterClient
+            client = AsyncParameterClient(monitor.node, 'plant')
+            if not client.services_are_ready():
+                self.executor.spin_once(timeout_sec=0.05)
+            future = client.set_parameters([end])
+            while not future.done() and time.monotonic() < deadline:
+                self.executor.spin_once(timeout_sec=0.02)
+        while not monitor.finished() and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.02)
+        return monitor.finished()
+
     def stop(self):
         """Stop the children, the recorder last (it keeps what the others sent)."""
         from bike_lean_ros.ros import runtime
@@ -333,13 +368,21 @@ def follow(graph, args, stop, start):
             graph.spin_once(0.05)
         dead = graph.dead()
         if dead:
+            # A plant that stopped for another graph said why in its last report.
+            deadline = time.monotonic() + 0.5
+            while dead[0] == 'plant' and not monitor.spoiled and time.monotonic() < deadline:
+                graph.spin_once(0.05)
             print(f'\nbringup: error: node {dead[0]} exited with status {dead[1]}; '
                   'stopping the graph', file=sys.stderr)
             if args.external and dead[0] == 'plant' and not monitor.plant.ticks:
                 print(f'bringup: no controller appeared: {EXTERNAL_HINT}', file=sys.stderr)
             return EXIT_FAILURE
-        if args.duration is not None and monitor.finished():
+        if monitor.finished():      # at --duration, or the end a replay or a user set
             break
+        if monitor.spoiled:
+            print(f'\nbringup: error: {monitor.namespace}/plant: {monitor.spoiled}',
+                  file=sys.stderr)
+            return EXIT_FAILURE
         now = time.monotonic()
         stalled = monitor.check_stall(now)
         if stalled:
@@ -410,6 +453,8 @@ def run_graph(graph, args, stop, start):
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         monitor = graph.monitor
+        if status == 0:
+            graph.finish()
         report = monitor and (monitor.summary_line if args.summary_line else monitor.summary)
         summary = report(time.monotonic() - start) if monitor else None
         graph.stop()

@@ -188,6 +188,52 @@ def test_the_run_ends_on_the_last_ticks_command():
         assert ticker.finished and ticker.tick == 1
 
 
+def test_end_at_moves_the_end_and_a_time_already_past_ends_at_the_current_tick():
+    ticker, clock = started('lockstep')
+    for _ in range(5):
+        answer(ticker)
+    ticker.end_at(0.05)                                    # ahead: tick 10 is the last
+    assert not ticker.at_end
+    for _ in range(5):
+        answer(ticker)
+    assert ticker.tick == 10 and ticker.at_end and answer(ticker).do is Do.NOTHING
+    assert ticker.finished
+    ticker, clock = started('lockstep')
+    for _ in range(7):
+        answer(ticker)
+    ticker.end_at(1e-9)                                    # passed: tick 7 is the last
+    assert ticker.at_end and not ticker.finished and ticker.end_tick == 7
+    assert answer(ticker).do is Do.NOTHING and ticker.tick == 7 and ticker.finished
+    assert ticker.end_at(0.0).do is Do.STEP                # never: the answer steps
+    assert not ticker.at_end and ticker.tick == 8
+    ticker, clock = started('paced')
+    answer(ticker)                                         # answered, its wall time to come
+    ticker.end_at(1e-9)
+    assert ticker.finished and ticker.wall_tick().do is Do.NOTHING and ticker.tick == 0
+
+
+def test_a_second_answer_to_a_state_sent_once_is_doubled_not_a_re_answer():
+    # Two controllers on one plant (two graphs in one namespace): both answer each state.
+    ticker, clock = started('lockstep')
+    answer(ticker)
+    assert ticker.on_command(0, TORQUES).do is Do.NOTHING
+    assert ticker.counts.doubled == 1 and ticker.tick == 1
+    # The answers to a state the plant sent again (a re-send, a reset) are not.
+    ticker, clock = started('lockstep', resend_period=1.0)
+    clock.advance(1.5)
+    assert ticker.housekeeping().do is Do.PUBLISH
+    answer(ticker)
+    ticker.on_command(0, TORQUES)
+    assert ticker.reset().do is Do.PUBLISH
+    answer(ticker)
+    ticker.on_command(ticker.stamp_ns - PERIOD_NS, TORQUES)
+    answer(ticker)
+    assert ticker.counts.doubled == 0 and ticker.counts.ignored == 2
+    # Nor a command for a state never sent (a future stamp, someone's ros2 topic pub).
+    assert ticker.on_command(10 ** 12, TORQUES).do is Do.NOTHING
+    assert ticker.counts.doubled == 0 and ticker.counts.ignored == 3
+
+
 def test_the_ticking_window_runs_from_tick_0_to_the_last_step():
     ticker, clock = started('lockstep')
     assert ticker.ticking_seconds() == 0.0

@@ -47,11 +47,13 @@ class PlantReport:
     resets: int = _key('resets', default=0)
     rejected: int = _key('rejected commands', default=0)
     ignored: int = _key('ignored commands', default=0)
+    doubled: int = _key('doubled commands', default=0)   # second answers: another graph
     zero_torque: int = _key('zero-torque ticks', default=0)
     late: int = _key('late ticks', default=0)
     resent: int = _key('re-sent states', default=0)
     held: int = _key('steps held for the recorder', default=0)
     failure: str = _key('integration failure', default='')
+    conflict: str = _key('another graph', default='')    # why the plant stopped: exit 1
 
     @property
     def fallen(self):

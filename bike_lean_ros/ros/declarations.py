@@ -65,7 +65,8 @@ PLANT_SETTINGS = (
             "at its speed, in place of the scenario's initial state (empty: none)",
             read_only=True),
     Setting('end_time', 0.0, 'simulated time [s] at which the plant stops advancing (0: '
-            'never)', low=0.0, high=MAX_WAIT, unit='s', read_only=True),
+            'never; live: a time already past ends the run at the current tick)', low=0.0,
+            high=MAX_WAIT, unit='s'),
     Setting('start_subscribers', 1, 'joint_states and odom subscribers to wait for before the '
             'first tick', low=1, high=MAX_SUBSCRIBERS, read_only=True),
     Setting('start_odom_subscribers', 0, 'odom subscribers to wait for before the first tick '

@@ -3,7 +3,9 @@ bringup's monitor: follows the reports of one graph's nodes for the progress and
 
 It reads the plant's, the controller's and the path follower's diagnostics (1 Hz and on
 change: it is not on the per-tick path) through `core.reports`, tells when the run is
-finished, and notices a plant whose simulation time stands still (a stall).
+finished, and notices a plant whose simulation time stands still (a stall) and a plant that
+stopped because another graph shares its namespace and domain (`spoiled`: the summary then
+gives no figures, none of them being this run's alone).
 """
 
 import math
@@ -33,6 +35,7 @@ class Monitor:
         self.clock = clock
         self.moved = clock()    # wall time at which simulation time last moved
         self.tick0 = None       # wall time of the plant's tick 0, once it has stepped
+        self.spoiled = ''       # another graph shares the namespace: the plant's line
         node.create_subscription(DiagnosticArray, 'diagnostics', self.on_diagnostics, 100)
 
     def follow_recorder(self):
@@ -56,6 +59,7 @@ class Monitor:
                         self.stalls.append(now - self.moved)
                         self.stalling = False
                     self.moved = now
+                self.spoiled = self.spoiled or report.conflict
                 if self.tick0 is None and report.ticks > 0:
                     self.tick0 = self.clock() - report.ticking   # tick 0 to its last step
                 self.plant = report
@@ -115,6 +119,9 @@ class Monitor:
 
     def summary(self, wall):
         """Return a one-screen summary of the run (REP 103 signs)."""
+        if self.spoiled:
+            return ('bike_lean_ros run summary: no figures, the run is spoiled\n'
+                    f'  {self.namespace}/plant: {self.spoiled}')
         p, c = self.plant, self.controller
         fall = self.fell()
         fell = ('no' if fall is None else f'yes, at t = {fall:.4f} s (lean '
@@ -127,7 +134,8 @@ class Monitor:
             f'  final yaw rate      {c.yaw_rate:10.4f} rad/s (reference '
             f'{c.yaw_rate_ref:.4f}, REP 103: positive turns left)',
             f'  yaw-rate error      {c.final_yaw_rate_error:10.4f} rad/s '
-            f'final, {c.rms_yaw_rate_error:.4f} rad/s RMS over {c.ticks} ticks',
+            f'final, {c.rms_yaw_rate_error:.4f} rad/s RMS over {c.ticks} states '
+            f'to t = {(c.last_stamp or 0) * 1e-9:.3f} s',
             f'  peak torques        {c.peak_rider_lean_torque:10.3f} N m '
             f'rider lean, {c.peak_rear_wheel_torque:.3f} N m rear wheel']
         return '\n'.join([
@@ -147,6 +155,8 @@ class Monitor:
 
     def summary_line(self, wall):
         """Return the summary on one line, led by the graph's namespace (for a fleet)."""
+        if self.spoiled:
+            return f'{self.node.get_namespace()}: spoiled, no figures: {self.spoiled}'
         p, c = self.plant, self.controller
         fall = self.fell()
         fell = 'no' if fall is None else f'at {fall:.3f} s'

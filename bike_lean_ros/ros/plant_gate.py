@@ -72,12 +72,13 @@ def arguments(run):
     return arguments
 
 
-def missing(node, settings, recorders=0):
+def missing(node, settings, recorders=0, own_clock_subscriptions=0):
     """
     Return what the plant's start still waits for, in words ('' when nothing).
 
     `recorders`: how many recorders besides the run's own say they record this plant's
     graph (`core/announcements.py`); each is waited for as the run's recorder is.
+    `own_clock_subscriptions`: the plant's own on `clock` (until tick 0), not counted.
     """
     found = []
     if node.count_publishers('torque_cmd') < 1:
@@ -95,10 +96,34 @@ def missing(node, settings, recorders=0):
     if have < want:
         found.append(f'{want} odom subscribers ({have} so far)')
     want = settings['start_clock_subscribers'] + recorders * CLOCK_SUBSCRIBERS['recorder']
-    have = node.count_subscribers('clock')
+    have = node.count_subscribers('clock') - own_clock_subscriptions
     if have < want:
         found.append(f'{want} clock subscribers ({have} so far){besides}')
     return ', '.join(found)
+
+
+def conflict_line(node, what):
+    """
+    Return the one line of a plant whose namespace and domain another graph shares too.
+
+    Two graphs under one namespace on one ROS domain take each other's states, references
+    and commands: every figure of both runs is spoiled, so the plant stops (exit 1).
+    """
+    return (f'another graph runs in namespace {node.get_namespace()} on ROS_DOMAIN_ID '
+            f'{node.context.get_domain_id()} ({what}): the two take each other\'s '
+            'messages; stopping. Give each graph its own namespace (bringup --namespace) '
+            'or ROS_DOMAIN_ID')
+
+
+def awaited_answer(node, time_mode, time):
+    """Return what a plant whose state nobody answered waits for, in words."""
+    words = (f'waiting for a torque_cmd stamped {time:.3f} s (torque_cmd publishers: '
+             f'{node.count_publishers("torque_cmd")})')
+    if time_mode == 'lockstep':
+        words += (f'; a lockstep controller answers once the stamped reference of that tick '
+                  f'has come (reference publishers: {node.count_publishers("reference")}: '
+                  'the reference node, a path follower or bike-lean replay)')
+    return words
 
 
 def unmatched(node, publishers):

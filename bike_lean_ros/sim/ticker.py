@@ -22,10 +22,13 @@ In every mode time holds at 0 until `open_gate` (the node's start gate: the cont
 the subscribers are there), which publishes tick 0; the first step waits for the first
 command of the run. A command for a stamp that is not the current tick's (an answer to an
 older state, or another graph's) is ignored and counted, and so is a command before the
-start; each stamp is taken once. A state nobody answered for `resend_period` wall seconds
-is published again (lockstep and paced, and realtime before its first command). The run
-ends at `end_time` (0: never): no step past it, and it is `finished` once the command of
-that last tick has come. Pause holds time; reset keeps it running.
+start; each stamp is taken once. A second answer to a state the plant published once (its
+stamp taken already) is `doubled`: two controllers answer this plant's states, as when two
+graphs share a namespace on one ROS domain. A state nobody answered for `resend_period`
+wall seconds is published again (lockstep and paced, and realtime before its first command).
+The run ends at `end_time` (0: never; `end_at` moves it, and a time already past ends the
+run at the current tick): no step past it, and it is `finished` once the command of that
+last tick has come. Pause holds time; reset keeps it running.
 
 A recorder holds lockstep and paced time (`hold_for`): while the plant is `recorder_lag`
 ticks or more ahead of the last stamp the recorder has written of every per-tick topic
@@ -38,6 +41,7 @@ Time is counted in ticks; a tick's stamp is `tick x period_ns`, `period_ns` the 
 period rounded to a nanosecond, as every node of the graph counts it.
 """
 
+import collections
 from dataclasses import dataclass
 import enum
 import math
@@ -87,6 +91,7 @@ class Counts:
     zero_torque: int = 0   # realtime: steps with zero torque (no fresh command)
     resent: int = 0        # states published again because nobody answered them
     ignored: int = 0       # commands for another stamp than the current tick's, or early
+    doubled: int = 0       # second answers to a state published once: another controller
     rejected: int = 0      # commands the node could not read (counted by `reject`)
     resets: int = 0
     held: int = 0          # steps held back until the recorder caught up
@@ -96,6 +101,9 @@ class Counts:
 # publishers' history (TICK_DEPTH, 1000), so that no tick falls out unread, and well above
 # the recorder's progress period, so that a recorder that keeps up never holds a step.
 RECORDER_LAG = 200
+# Stamps remembered of the commands taken and of the states published again (re-sends,
+# resets), for telling a second controller's answers (`Counts.doubled`) from re-answers.
+RECENT_STAMPS = 64
 
 
 def period_ns(rate):
@@ -115,8 +123,6 @@ class Ticker:
         self.mode = mode
         self.period = 1.0 / rate            # [s] the step's length
         self.period_ns = period_ns(rate)
-        # The last tick: the first whose stamp reaches end_time (within rounding to a ns).
-        self.end_tick = math.ceil(round(end_time * 1e9) / self.period_ns - 1e-6)
         self.real_time_factor = real_time_factor
         self.watchdog_ticks = watchdog_ticks
         self.resend_period = resend_period
@@ -138,6 +144,10 @@ class Ticker:
         self.recorder_lag = 0               # 0: no recorder to wait for (hold_for)
         self.recorded_ns = None             # the recorder's progress (on_progress)
         self.holding = False                # a step waits for the recorder
+        self.taken = collections.deque(maxlen=RECENT_STAMPS)        # stamps answered
+        self.republished = collections.deque(maxlen=RECENT_STAMPS)  # stamps sent again
+        self.end_tick = None                # the last tick (None: none)
+        self.end_at(end_time)
 
     # -- time ---------------------------------------------------------------------------------
     @property
@@ -153,7 +163,7 @@ class Ticker:
     @property
     def at_end(self):
         """Return whether time has reached end_time (never when it is 0)."""
-        return self.end_tick > 0 and self.tick >= self.end_tick
+        return self.end_tick is not None and self.tick >= self.end_tick
 
     @property
     def answered(self):
@@ -205,6 +215,24 @@ class Ticker:
         return (self.start_wall if self.started else self.clock()) - self.created
 
     # -- the calls that drive it --------------------------------------------------------------
+    def end_at(self, end_time):
+        """
+        End the run at `end_time` [s] (0: never): the first tick whose stamp reaches it.
+
+        A time the run has passed already ends it at the current tick, which is the last:
+        no step past it, `finished` once its command has come. An end moved past the
+        current tick lets a lockstep command that came meanwhile step, as a resume does.
+        """
+        # Within rounding to a ns; None: never.
+        self.end_tick = None if end_time <= 0 else max(
+            math.ceil(round(end_time * 1e9) / self.period_ns - 1e-6), 0)
+        if self.end_tick is not None and self.tick > self.end_tick:
+            self.end_tick = self.tick
+        if (self.started and self.answered and not self.at_end and not self.paused
+                and self.mode == 'lockstep'):
+            return self._step_unless_held()
+        return NOTHING
+
     def open_gate(self):
         """Open the start gate: publish tick 0 (once)."""
         if self.started:
@@ -229,8 +257,12 @@ class Ticker:
                 or (latest is not None and stamp_ns <= latest)
                 or (self.mode != 'realtime' and stamp_ns != self.stamp_ns)):
             self.counts.ignored += 1
+            if (latest is not None and stamp_ns <= latest and stamp_ns in self.taken
+                    and stamp_ns not in self.republished):
+                self.counts.doubled += 1
             return NOTHING
         self.command = (stamp_ns, tuple(float(t) for t in torques))
+        self.taken.append(stamp_ns)
         if stamp_ns != self.stamp_ns or self.paused or self.at_end:
             return NOTHING
         if self.mode == 'lockstep' or (self.mode == 'paced' and self.due):
@@ -267,6 +299,7 @@ class Ticker:
                 or self.clock() - self.last_publish < self.resend_period):
             return NOTHING
         self.counts.resent += 1
+        self.republished.append(self.stamp_ns)
         return self._publish()
 
     def pause(self, paused):
@@ -281,7 +314,10 @@ class Ticker:
         """Count a reset of the plant to its initial state; publish that state if started."""
         self.counts.resets += 1
         self.applied = (0.0,) * len(self.applied)
-        return self._publish() if self.started else NOTHING
+        if not self.started:
+            return NOTHING
+        self.republished.append(self.stamp_ns)
+        return self._publish()
 
     def hold_for(self, lag_ticks):
         """Wait for a recorder: hold steps `lag_ticks` ahead of its progress (0: no recorder)."""

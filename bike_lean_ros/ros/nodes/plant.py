@@ -6,7 +6,10 @@ A ROS shell around `sim.Plant` (the step) and `sim.Ticker` (the time rules: see
 timer and its services, does what the ticker decides (step, publish) and publishes, with one
 stamp, clock, joint_states and odom; after `start_timeout` wall seconds of waiting for its
 start gate it gives up (exit 1). The protocol of a tick, what the plant waits for and what a
-controller answers: docs/time-modes.md. Diagnostics (`core.reports.PlantReport`) go out once
+controller answers: docs/time-modes.md. A plant that shares its namespace and domain with
+another graph stops with one line and exit 1 (`plant_gate.conflict_line`): before tick 0
+on another plant's clock (this one publishes none yet), later on a second answer to a
+state (`Counts.doubled`). Diagnostics (`core.reports.PlantReport`) go out once
 a `diagnostics_period` (wall) and at once when the status changes (the diagnostic_updater
 convention). Services: ~/reset (back to the initial state, time runs on) and ~/pause. While
 a recorder is there (a `recorder/progress` publisher), a lockstep or paced step waits for it
@@ -70,6 +73,7 @@ class PlantNode(Node):
         self.ticker = Ticker(self.time_mode, rate, **{name: self.settings[name] for name in (
             'end_time', 'real_time_factor', 'watchdog_ticks', 'resend_period', 'start_timeout')})
         self.fall_reported = False
+        self.conflict = None            # the line of another graph in this namespace
         self.gate = plant_gate.Gate(START_SETTLE, START_QUIET, START_GRACE, time.monotonic,
                                     runtime.discovering_since(self.context))
         self.last_diagnostics = (-math.inf, None)   # (wall time, what it said)
@@ -84,6 +88,10 @@ class PlantNode(Node):
         # Deep: the controller's 200 Hz answers and anyone else's commands share the one
         # reader history; none may be dropped unseen (each bad one is counted).
         self.create_subscription(JointState, 'torque_cmd', self.on_command, topics.TICK_DEPTH)
+        # Until tick 0 a clock is another plant's; the subscription goes with tick 0.
+        self.foreign_clock = messages.quiet_subscription(
+            self, Clock, 'clock', lambda msg: self.stop_for_conflict('its plant publishes '
+                                                                    'clock'), 1)
         self.create_service(Trigger, '~/reset', self.on_reset)
         self.create_service(SetBool, '~/pause', self.on_pause)
         self.tick_timer = None
@@ -105,7 +113,7 @@ class PlantNode(Node):
         return node_parameters.check_live(self, parameters, declarations.PLANT_SETTINGS)
 
     def apply_parameters(self, parameters):
-        """Apply live changes: limits and the watchdog at once, a new rate on the timer."""
+        """Apply live changes: limits, watchdog and end at once, a new rate on the timer."""
         live = {s.name for s in declarations.PLANT_SETTINGS if not s.read_only}
         for parameter in parameters:
             if parameter.name in live:
@@ -114,6 +122,9 @@ class PlantNode(Node):
         self.plant.rider_lean_limit = self.settings['rider_lean_limit']
         for name in ('real_time_factor', 'watchdog_ticks', 'resend_period'):
             setattr(self.ticker, name, self.settings[name])
+        if any(p.name == 'end_time' for p in parameters):
+            self.act(self.ticker.end_at(self.settings['end_time']))
+            self.publish_diagnostics()    # finished now, if its last tick was answered
         if any(p.name == 'real_time_factor' for p in parameters) and self.tick_timer:
             self.destroy_timer(self.tick_timer)
             self.tick_timer = None
@@ -123,7 +134,8 @@ class PlantNode(Node):
     def waiting_for(self):
         """Return what the start still waits for, in words ('' when nothing)."""
         return plant_gate.missing(self, self.settings, announcements.announced(
-            self.context.get_domain_id(), self.get_namespace()))
+            self.context.get_domain_id(), self.get_namespace()),
+            own_clock_subscriptions=int(self.foreign_clock is not None))
 
     def check_start(self):
         """Until tick 0 (or giving up): whether the start gate opens now."""
@@ -149,6 +161,8 @@ class PlantNode(Node):
             self.warn('unmatched', f'starting without the subscribers of '
                       f'{", ".join(unmatched)} that did not match in {START_GRACE:g} s')
         if said != 'wait':
+            self.destroy_subscription(self.foreign_clock)
+            self.foreign_clock = None
             self.get_logger().info('started: publishing tick 0')
             self.act(self.ticker.open_gate())
             self.start_ticking()
@@ -176,6 +190,8 @@ class PlantNode(Node):
 
     def on_timer(self):
         """Realtime and paced: the wall time of the current tick has come."""
+        if self.conflict:
+            return
         decision = self.ticker.wall_tick()
         if self.ticker.stale and decision.do is Do.STEP:
             self.warn('stale', f'no fresh torque_cmd for {self.ticker.command_age:.3f} s of '
@@ -190,8 +206,13 @@ class PlantNode(Node):
             self.ticker.reject()
             self.warn(error.kind, f'torque_cmd ignored: {error}')
             return
+        if self.conflict:
+            return
         self.act(self.ticker.on_command(messages.nanoseconds_of(msg.header.stamp), torques))
-        if self.ticker.finished:
+        if self.ticker.counts.doubled:
+            self.stop_for_conflict('two controllers answer the state of '
+                                   f't = {self.ticker.command[0] * 1e-9:.3f} s')
+        elif self.ticker.finished:
             self.publish_diagnostics()    # the last tick is answered: finished
 
     def housekeeping(self):
@@ -200,9 +221,18 @@ class PlantNode(Node):
             return
         if self.ticker.started and self.act(self.ticker.housekeeping()):
             self.warn('resent', f'state at t = {self.ticker.time:.3f} s sent again: no '
-                      f'torque_cmd answered it for {self.ticker.resend_period:g} s '
-                      f'(torque_cmd publishers: {self.count_publishers("torque_cmd")})')
+                      f'torque_cmd answered it for {self.ticker.resend_period:g} s; '
+                      + plant_gate.awaited_answer(self, self.time_mode, self.ticker.time))
         self.publish_diagnostics()
+
+    def stop_for_conflict(self, what):
+        """Another graph shares this namespace and domain: say so once, stop (exit 1)."""
+        if self.conflict or self.exit_status is not None:
+            return
+        self.conflict = plant_gate.conflict_line(self, what)
+        self.get_logger().error(self.conflict)
+        self.publish_diagnostics()      # its status changed: the run's monitor reads it
+        self.exit_status = EXIT_FAILURE
 
     # -- the recorder ---------------------------------------------------------------------------
     def follow_recorder(self):
@@ -256,6 +286,8 @@ class PlantNode(Node):
 
     def status(self):
         """Return (level, message) of the bicycle now."""
+        if self.conflict:
+            return reports.ERROR, 'another graph in this namespace'
         if self.plant.fallen:
             return reports.ERROR, 'fallen'
         phase = self.ticker.phase()
@@ -295,7 +327,8 @@ class PlantNode(Node):
             speed=conventions.rear_wheel_rate_to_speed(
                 state[names.FULL_STATE_INDEX['rear_wheel_rate']], self.model.parameters['rR']),
             fall_time=self.plant.fall_time, resets=counts.resets, rejected=counts.rejected,
-            ignored=counts.ignored, zero_torque=counts.zero_torque, late=counts.late,
+            ignored=counts.ignored, doubled=counts.doubled, conflict=self.conflict or '',
+            zero_torque=counts.zero_torque, late=counts.late,
             resent=counts.resent, held=counts.held, failure=self.plant.failure or '')
 
 
