@@ -110,9 +110,9 @@ def conflict_line(node, what):
     and commands: every figure of both runs is spoiled, so the plant stops (exit 1).
     """
     return (f'another graph runs in namespace {node.get_namespace()} on ROS_DOMAIN_ID '
-            f'{node.context.get_domain_id()} ({what}): the two take each other\'s '
-            'messages; stopping. Give each graph its own namespace (bringup --namespace) '
-            'or ROS_DOMAIN_ID')
+            f'{node.context.get_domain_id()} ({what}): the two graphs take '
+            "each other's messages; stopping. Give each graph its own namespace "
+            '(bringup --namespace) or ROS_DOMAIN_ID')
 
 
 def awaited_answer(node, time_mode, time):

@@ -43,6 +43,7 @@ START_GRACE = 2.0     # [s wall] for subscribers that discovery shows to match b
 # recorder started before the graph) is done (ros/plant_gate.Gate).
 START_SETTLE, START_QUIET = 0.3, 0.1
 START_CHECK = 0.01    # [s wall] period of the start check until tick 0
+FOREIGN_CLOCK = 'its plant publishes clock'   # a clock before tick 0: not this plant's
 _LOADED = threading.Thread()   # a preload that is over (never started: not alive)
 # What the ticker's phase says in diagnostics: (level, message).
 PHASE_STATUS = {Phase.WAITING: reports.WARN, Phase.RUNNING: reports.OK,
@@ -90,8 +91,7 @@ class PlantNode(Node):
         self.create_subscription(JointState, 'torque_cmd', self.on_command, topics.TICK_DEPTH)
         # Until tick 0 a clock is another plant's; the subscription goes with tick 0.
         self.foreign_clock = messages.quiet_subscription(
-            self, Clock, 'clock', lambda msg: self.stop_for_conflict('its plant publishes '
-                                                                    'clock'), 1)
+            self, Clock, 'clock', lambda msg: self.stop_for_conflict(FOREIGN_CLOCK), 1)
         self.create_service(Trigger, '~/reset', self.on_reset)
         self.create_service(SetBool, '~/pause', self.on_pause)
         self.tick_timer = None
