@@ -304,7 +304,7 @@ class Graph:
         """
         monitor = self.monitor
         if (monitor is None or monitor.finished() or monitor.spoiled
-                or monitor.tick0 is None):
+                or not monitor.started()):
             return monitor is not None and monitor.finished()
         from rclpy.parameter import Parameter
         end = Parameter('end_time', Parameter.Type.DOUBLE, max(monitor.sim_time(), 1e-9))

@@ -19,7 +19,7 @@ import sys
 from bike_lean_ros.core import blas, errors, paths
 from bike_lean_ros.core.arguments import check_output_dir, CONNECT_TIMEOUT, \
     CONTROLLER_MODES, DEFAULT_CONNECT_TIMEOUT, DESIGN_SPEED, DURATION, FPS, namespace, Parser, \
-    RATE, SPEED, STEP, SUBSCRIBERS, WORKERS
+    RATE, SPEED, STEP, SUBSCRIBERS, WAIT_TIMEOUT, WORKERS
 from bike_lean_ros.core.errors import BadInput, EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL, \
     EXIT_INTERRUPTED, Interrupted
 
@@ -170,6 +170,13 @@ def _add_ros_commands(command):
     p.add_argument('--subscribers', type=SUBSCRIBERS, default=1,
                    help='play once every reference topic has this many subscribers '
                    f'(the controller; 2 with a recorder), {SUBSCRIBERS.bounds}')
+    p.add_argument('--duration', type=DURATION, default=None, metavar='S',
+                   help="replay the bag's first S simulated seconds (default: all of it); "
+                   "the run it drives ends there (the plant's end_time, unless it ends "
+                   'sooner)')
+    p.add_argument('--timeout', type=WAIT_TIMEOUT, default=30.0, metavar='S',
+                   help='give up after S wall seconds without the graph (0: wait forever; '
+                   'default 30)')
 
 
 def _add_bag_commands(command):

@@ -217,33 +217,26 @@ def test_the_last_diagnostics_report_the_finished_run_and_its_tracking_figures(
 
 
 @pytest.mark.graph
-def test_receive_timestamps_are_simulation_time_in_nanoseconds(recording):
-    clock = recording.messages['clock']
-    assert [t for t, _ in clock] == [bags.nanoseconds(m.clock) for _, m in clock]
+def test_log_times_are_the_simulation_times_the_messages_were_sent_at(recording):
+    # A viewer that plots by log time (Foxglove's default) shows the run as it was sent.
     end = round(DURATION * 1e9)
-    for name in PER_TICK[1:]:
-        # Never received before the tick it was sent on: its stamp (the stamped
-        # reference: the tick before), whichever /clock came first; in order.
-        lead = topics.BY_NAME[name].lead * 5_000_000
-        received = [t for t, _ in recording.messages[name]]
-        assert received == sorted(received), name
-        for timestamp, message in recording.messages[name]:
-            assert bags.nanoseconds(message.header.stamp) - lead <= timestamp <= end, name
-    # Diagnostics: on the recorder's clock, in order, within the run.
+    for name in PER_TICK:
+        # Per tick: the log time is the stamp (the stamped reference's: the tick it is for).
+        stamps = [bags.nanoseconds(m.clock if name == 'clock' else m.header.stamp)
+                  for _, m in recording.messages[name]]
+        assert [t for t, _ in recording.messages[name]] == stamps, name
+    # Diagnostics: within the run, in order.
     received = [t for t, _ in recording.messages['diagnostics']]
-    assert received == sorted(received) and clock[0][0] <= received[0] <= received[-1] <= end
-    # yaw_rate_ref has no stamp: each is received at or after the /clock it was sent on (or
-    # one tick before it, as above), in the order sent, by the end of the run, whenever
-    # the recorder takes it: on the last /clock sent before it arrived (wall times), not
-    # on the recorder's own clock, which lags when the recorder falls behind (seen: a
-    # reference sent at 3.000 s on a recorder's clock of 2.645 s). How many ticks later
-    # depends on how long it took to arrive, which on a loaded machine can be long.
+    assert received == sorted(received) and 0 <= received[0] <= received[-1] <= end
+    # yaw_rate_ref has no stamp: the time of the last /clock sent before it (wall times),
+    # whenever the recorder took it. The reference node sends it on the /clock of its tick,
+    # before the next tick's stamped reference, without which the plant cannot step twice:
+    # so that tick, or the next one if the plant stepped first (never more, at any load).
     sent = expected_reference_times()
     received = [t for t, _ in recording.messages['yaw_rate_ref']]
     assert len(received) == len(sent)
-    assert received == sorted(received)
     for this, timestamp in zip(sent, received):
-        assert this - 5_000_000 <= timestamp <= end, (this, timestamp)
+        assert this <= timestamp <= this + 5_000_000, (this, timestamp)
     radius = BicycleParameters.from_yaml(paths.config_file('bicycle.yaml'))['rR']
     play = scenario.load(paths.config_file('scenarios/paper.yaml'), radius)
     values = [m.data for _, m in recording.messages['yaw_rate_ref']]

@@ -111,6 +111,7 @@ SUBSCRIBERS = whole(1, 100)
 FPS = number(1.0, 60.0, 'Hz')
 CONNECT_TIMEOUT = number(0.0, 600.0, 's', low_open=True)
 DEFAULT_CONNECT_TIMEOUT = 10.0     # [s] to reach a sweep's --scheduler
+WAIT_TIMEOUT = number(0.0, 1e6, 's')   # [s wall] to wait for a graph (0: forever)
 NAMESPACE = re.compile(r'^/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$')
 
 

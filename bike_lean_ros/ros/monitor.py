@@ -77,6 +77,10 @@ class Monitor:
         return self.plant.finished and (self.external
                                         or self.controller.last_stamp == self.plant.stamp)
 
+    def started(self):
+        """Return whether the plant has reported its tick 0 (its start gate opened)."""
+        return not self.plant.message.startswith(('starting', 'waiting'))
+
     def fell(self):
         """Return the fall time [s] the plant reported, or None."""
         return self.plant.fall_time
@@ -86,7 +90,7 @@ class Monitor:
         p = self.plant
         still = now - self.moved
         if (self.stalling or still < self.stall_timeout or p.finished
-                or p.message in ('paused', 'starting') or p.message.startswith('waiting')):
+                or p.message == 'paused' or not self.started()):
             return None
         self.stalling = True
         return (f'bringup: warning: {self.namespace}/plant stands still at t = {p.time:.3f} s: '

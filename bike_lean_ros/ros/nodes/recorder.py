@@ -2,12 +2,12 @@
 The recorder node: writes every topic of the graph into a rosbag2 bag with `rosbags`.
 
 The bag is version 9, MCAP storage (`storage` sqlite3 on request), with the message types
-of ROS 2 Jazzy; each message is stamped with its receive time in nanoseconds of simulation
-time (the node runs on /clock; messages that arrive before the first /clock are written
-with the time of that first /clock; none is received before the last /clock written, nor
-a per-tick message, early or not, before the tick it was sent on, nor a message without a
-stamp of its own, such as a reference, before the last /clock sent before it arrived:
-their wall times order them, `core/receive_clock.py`). Each connection carries
+of ROS 2 Jazzy; each message's log time is the simulation time at which it was sent, in
+nanoseconds: a per-tick message's stamp (clock, joint_states, odom, torque_cmd, the stamped
+reference), and for a message without a stamp of its own (a reference, diagnostics,
+markers) the time of the last /clock sent before it, by the wall times the middleware
+gives both (`core/receive_clock.py`; never before the run's first /clock). A viewer that
+plots by log time shows the run as sent, whenever the recorder took it. Each connection carries
 the QoS profiles its publishers offered, read from the graph when the topic's first
 message arrives.
 
@@ -19,7 +19,7 @@ parsed with the Jazzy typestore and written re-serialized by rosbags: byte for b
 what rosbags would write, padding zeroed, and the same values.
 
 Messages are written as they arrive (one without a stamp once a /clock sent after it
-arrived is in, or after ReceiveClock's hold). SIGINT or SIGTERM first drains what is still queued
+is in, or after ReceiveClock's hold). SIGINT or SIGTERM first drains what is still queued
 (`core/drain.py`: until nothing has arrived for a while, sooner once every publisher has
 gone, at most DRAIN seconds; a second signal stops at once), then closes the bag
 (metadata.yaml) with everything received, and logs the counts per topic. A `path` that
@@ -188,8 +188,6 @@ class RecorderNode(Node):
         self.types = {topic: msgtype for topic, _, msgtype in TOPICS}
         self.topic_names = {}          # relative name -> resolved name
         self.first_clock = None        # [ns] of the first /clock, once it came
-        self.last_clock = None         # [ns] of the last /clock written
-        self.period = 0                # [ns] between the last two /clock written
         self.early = []                # (topic, data) received before the first /clock
         self.rejected = 0
         self.duplicates = 0
@@ -294,14 +292,11 @@ class RecorderNode(Node):
             self.written[topic] = stamp_nanoseconds(data)
         if topic == 'clock':
             now = self.written[topic]
-            if self.last_clock is not None:
-                self.period = now - self.last_clock
-            self.last_clock = now
             self._write_settled(self.receive_clock.take_clock(info['source_timestamp'], now))
             if self.first_clock is None:
                 self.first_clock = now
                 for early_topic, early_data in self.early:
-                    self._write(early_topic, self.receive_time(early_topic, early_data),
+                    self._write(early_topic, self.log_time(early_topic, early_data),
                                 early_data)
                 self.early = []
         elif self.first_clock is None:
@@ -309,10 +304,10 @@ class RecorderNode(Node):
             return
         elif topic not in STAMPED_PER_TICK:
             self._write_settled(self.receive_clock.take_message(
-                info['received_timestamp'], self.receive_time(topic, data), (topic, data)))
+                info['source_timestamp'], self.first_clock, (topic, data)))
             return
         else:
-            now = self.receive_time(topic, data)
+            now = stamp_nanoseconds(data)
         self._write(topic, now, data)
         if topic in STAMPED_PER_TICK:
             published, since = self.progress
@@ -320,19 +315,9 @@ class RecorderNode(Node):
             if since + 1 >= PROGRESS_EVERY:
                 self.publish_progress()
 
-    def receive_time(self, topic, data):
-        """
-        Return the simulation time [ns] at which a message (not /clock) is received.
-
-        The node's clock, but never before the last /clock written (rclpy's own /clock
-        subscription may be a tick or two behind ours), nor, on a per-tick topic, before
-        the tick it was sent on: its stamp less its lead (DDS does not keep the order
-        between topics: under load a state may come before the /clock of its tick).
-        """
-        now = max(self.get_clock().now().nanoseconds, self.last_clock)
-        if topic in STAMPED_PER_TICK:
-            now = max(now, stamp_nanoseconds(data) - topics.BY_NAME[topic].lead * self.period)
-        return now
+    def log_time(self, topic, data):
+        """Return the log time [ns] of a message that came before the first /clock."""
+        return stamp_nanoseconds(data) if topic in STAMPED_PER_TICK else self.first_clock
 
     def publish_progress(self):
         """Publish the last stamp written of every per-tick topic seen, if it moved."""
