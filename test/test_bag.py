@@ -23,7 +23,7 @@ from bag_util import assert_each_tick_once, bike_lean, bringup, DURATION, graph_
     TOLERANCE
 from bike_lean_ros.analysis import bags
 from bike_lean_ros.control import scenario
-from bike_lean_ros.core import conventions, names, paths, reports, topics
+from bike_lean_ros.core import conventions, names, paths, reports
 from bike_lean_ros.model.parameters import BicycleParameters
 import domains
 import numpy as np

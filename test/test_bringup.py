@@ -122,7 +122,7 @@ def assert_summary_is(text, expected):
     assert values['rms'] == pytest.approx(expected.rms_yaw_rate_error, abs=5e-5)
     assert values['peak_rider'] == pytest.approx(expected.peak_rider_lean_torque, abs=5e-4)
     assert values['peak_wheel'] == pytest.approx(expected.peak_rear_wheel_torque, abs=5e-4)
-    assert f'over {expected.ticks} ticks' in text
+    assert f'over {expected.ticks} states to t = ' in text
     assert values['zero_torque'] == 0
 
 

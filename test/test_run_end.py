@@ -1,6 +1,7 @@
 """
-How a run ends, and that its figures are its own: two graphs on one domain, the summary
-after Ctrl-C against the bag, the end of a replayed run.
+How a run ends, and that its figures are its own.
+
+Two graphs on one domain, the summary after Ctrl-C against the bag, the end of a replay.
 
 Each test leases a ROS domain of its own (test/domains.py) and stops what it started by
 process id (bag_util.Processes).
@@ -10,7 +11,9 @@ import re
 import signal
 import time
 
-from bag_util import bike_lean, bringup, graph_env, PERIOD_NS, processes  # noqa: F401
+from bag_util import bike_lean, bringup, graph_env, PERIOD_NS
+# The fixture: each test's argument `processes` is it (F811 there).
+from bag_util import processes  # noqa: F401
 from bike_lean_ros.analysis import bags
 import pytest
 
@@ -31,7 +34,8 @@ def wait_until(condition, process, what, timeout=TIMEOUT):
         time.sleep(0.05)
 
 
-def test_two_graphs_in_one_namespace_and_domain_both_stop_naming_both_ways_out(processes):
+def test_two_graphs_in_one_namespace_and_domain_both_stop_naming_both_ways_out(
+        processes):  # noqa: F811
     env = graph_env()
     first, second = (processes.start(bringup('--mode', 'lockstep', '--duration', '600',
                                              '--no-markers'), env) for _ in range(2))
@@ -47,8 +51,8 @@ def test_two_graphs_in_one_namespace_and_domain_both_stop_naming_both_ways_out(p
 
 
 @pytest.mark.parametrize('mode', ['lockstep', 'paced'])
-def test_the_summary_after_ctrl_c_is_the_last_tick_stepped_and_the_bags(processes,
-                                                                        tmp_path, mode):
+def test_the_summary_after_ctrl_c_is_the_last_tick_stepped_and_the_bags(
+        processes, tmp_path, mode):  # noqa: F811
     bag = tmp_path / 'bag'
     graph = processes.start(bringup('--mode', mode, '--duration', '600', '--record', str(bag),
                                     '--no-markers'), graph_env())
@@ -74,7 +78,8 @@ def test_the_summary_after_ctrl_c_is_the_last_tick_stepped_and_the_bags(processe
         assert len(stamps) == ticks + 1 and stamps[-1] == end, name
 
 
-def test_replay_ends_the_run_it_drives_and_without_a_graph_gives_up(processes, tmp_path):
+def test_replay_ends_the_run_it_drives_and_without_a_graph_gives_up(
+        processes, tmp_path):  # noqa: F811
     recorded = tmp_path / 'recorded'
     env = graph_env()
     first = processes.start(bringup('--mode', 'lockstep', '--duration', '2', '--record',

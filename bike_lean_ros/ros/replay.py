@@ -81,7 +81,7 @@ def end_the_run(node, end, spin):
         return f'the run ends at its own end_time, t = {current:.3f} s'
     future = client.set_parameters([Parameter('end_time', Parameter.Type.DOUBLE, end)])
     if not spin(PARAMETER_WAIT, future.done) or not future.result().results[0].successful:
-        return "the plant refused the end_time: the run goes on after the replay"
+        return 'the plant refused the end_time: the run goes on after the replay'
     return f'the run ends with the replay, at t = {end:.3f} s'
 
 
