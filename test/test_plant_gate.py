@@ -1,6 +1,6 @@
 """When the plant publishes tick 0 (ros/plant_gate.Gate), without ROS and with a fake clock."""
 
-from bike_lean_ros.ros.plant_gate import Gate, missing
+from bike_lean_ros.ros.plant_gate import awaited_answer, conflict_line, Gate, missing
 
 
 class FakeClock:
@@ -129,3 +129,36 @@ def test_with_a_path_an_announced_recorder_counts_among_the_odom_subscribers():
     graph = FakeGraph(joint_states=2, odom=2, clock=2)
     assert missing(graph, settings, recorders=1) == '3 odom subscribers (2 so far)'
     assert missing(FakeGraph(joint_states=2, odom=3, clock=2), settings, recorders=1) == ''
+
+
+def test_the_plants_own_clock_subscription_until_tick_0_is_not_a_subscriber():
+    # The plant listens on clock until tick 0 for another plant's (another graph's).
+    settings = dict(SETTINGS, start_clock_subscribers=1)
+    graph = FakeGraph(joint_states=1, odom=1, clock=1)      # only its own
+    assert missing(graph, settings, own_clock_subscriptions=1) == '1 clock subscribers (0 so far)'
+    assert missing(FakeGraph(joint_states=1, odom=1, clock=2), settings,
+                   own_clock_subscriptions=1) == ''
+
+
+def test_an_unanswered_state_names_what_it_waits_for():
+    said = awaited_answer(FakeGraph(publishers=0), 'lockstep', 8.01)
+    assert said.startswith('waiting for a torque_cmd stamped 8.010 s (torque_cmd publishers: 0)')
+    assert 'stamped reference of that tick' in said and '(reference publishers: 0:' in said
+    assert 'reference' not in awaited_answer(FakeGraph(), 'paced', 1.0)
+
+
+class FakeNode:
+    """What conflict_line reads of a node: its namespace and its domain."""
+
+    context = type('Context', (), {'get_domain_id': lambda self: 42})()
+
+    def get_namespace(self):
+        return '/bike3'
+
+
+def test_the_conflict_line_names_the_namespace_the_domain_and_both_ways_out():
+    line = conflict_line(FakeNode(), 'its plant publishes clock')
+    assert line.startswith('another graph runs in namespace /bike3 on ROS_DOMAIN_ID 42 '
+                           '(its plant publishes clock)')
+    assert line.endswith('its own namespace (bringup --namespace) or ROS_DOMAIN_ID')
+    assert '\n' not in line
