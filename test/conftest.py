@@ -11,7 +11,9 @@ rclpy fails and the test with it, so `-m "not graph"` starts no ROS process. Tes
 import json
 import os
 import pathlib
+import shutil
 import signal
+import tempfile
 
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
@@ -27,6 +29,20 @@ NO_ROS = ROOT / 'test' / 'no_ros'          # its sitecustomize refuses rclpy.ini
 # module's recorded bag); a test that uses one, even through another fixture, is `graph`.
 GRAPH_FIXTURES = {'graph', 'processes', 'paper_run'}
 SLOW_TIMEOUT = 1200     # [s] of a test marked slow (pytest.ini: the others)
+# The session's own user directories (one for the session and its xdist workers, which
+# inherit the variable): the suite reads nothing of the user's ~/.cache, ~/.config,
+# ~/.local/share or ~/.ros, and writes nothing there. The designs of control/designs.py,
+# matplotlib's matplotlibrc and font cache, Rerun's settings, ROS's logs.
+OWN_HOME = 'BIKE_LEAN_TEST_HOME'
+
+
+def own_user_directories(home):
+    """Return the variables that point every user cache and setting the code reads at home."""
+    home = pathlib.Path(home)
+    return {'XDG_CACHE_HOME': str(home / 'cache'), 'XDG_CONFIG_HOME': str(home / 'config'),
+            'XDG_DATA_HOME': str(home / 'data'), 'XDG_STATE_HOME': str(home / 'state'),
+            'BIKE_LEAN_ROS_DESIGN_CACHE': str(home / 'cache' / 'bike_lean_ros' / 'designs'),
+            'MPLCONFIGDIR': str(home / 'config' / 'matplotlib'), 'ROS_HOME': str(home / 'ros')}
 
 
 def reference(name):
@@ -38,16 +54,28 @@ def reference(name):
 
 
 def pytest_configure(config):
-    """Take Ctrl-C as Python does, however the suite was started; the graph's DDS profile."""
+    """Take Ctrl-C as Python does; the graph's DDS profile; the session's own user directories."""
     # The tests' own probe nodes take the Fast DDS profile of the graph's processes (and the
     # processes they start inherit it): a graph that starts after a probe hears of it
     # within 250 ms, not at Fast DDS's default 3 s announcement (ros/fastdds_profile.xml).
     runtime.dds_profile(os.environ)
+    if not os.environ.get(OWN_HOME):        # the first process of the session: make them
+        os.environ[OWN_HOME] = tempfile.mkdtemp(prefix='bike_lean_test_home.')
+        config.own_home = os.environ[OWN_HOME]
+    os.environ.update(own_user_directories(os.environ[OWN_HOME]))
+    os.environ.pop('ROS_LOG_DIR', None)     # ROS's logs under ROS_HOME
     # Started in the background of a shell without job control, pytest inherits SIGINT
     # ignored, and so would every command it starts: the tests that interrupt one would
     # wait in vain for it to end.
     if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
         signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+def pytest_unconfigure(config):
+    """Remove the session's own user directories (by the process that made them)."""
+    made = getattr(config, 'own_home', None)
+    if made:
+        shutil.rmtree(made, ignore_errors=True)
 
 
 def pytest_collection_modifyitems(config, items):

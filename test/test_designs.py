@@ -4,6 +4,7 @@ A design read back from control.designs is the design computed, bit for bit, or 
 Each test keeps its designs in its own tmp_path (the `where` argument, or the environment).
 """
 
+import json
 import os
 import pathlib
 import pickle
@@ -11,7 +12,7 @@ import subprocess
 import sys
 
 from bike_lean_ros.control import config, designs, modes, stability
-from bike_lean_ros.core import names
+from bike_lean_ros.core import blas, names
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
 import numpy as np
@@ -189,3 +190,42 @@ def test_a_controller_that_reads_its_design_starts_without_scipy(tmp_path):
         assert result.returncode == 0, result.stderr
         seen.append(result.stdout.split())
     assert seen == [['lqr', 'True'], ['lqr', 'False']]
+
+
+_KEY = """
+import json, sys
+from bike_lean_ros.control import config, designs
+from bike_lean_ros.core import blas, paths
+from bike_lean_ros.model.bicycle import Bicycle
+from bike_lean_ros.model.parameters import BicycleParameters
+model = Bicycle(BicycleParameters.from_yaml(paths.config_file('bicycle.yaml')))
+print(json.dumps([designs.key(model, config.validate({})), blas.fingerprint()['openblas'],
+                  'scipy' in sys.modules]))
+"""
+
+
+def _key_in_a_process(**environment):
+    """Return [key, OpenBLAS kernels, scipy loaded] of the paper's design in a new process."""
+    result = subprocess.run([sys.executable, '-c', _KEY], cwd=ROOT, capture_output=True,
+                            env=dict(os.environ, **environment), text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    return json.loads(result.stdout)
+
+
+def test_a_design_of_another_blas_kernel_is_another_design(free):
+    # One written by a process whose OpenBLAS ran another kernel (OPENBLAS_CORETYPE) differs
+    # from this process's in its last bits: it must not be read back here.
+    here = designs.key(free, _settings())
+    kernels = blas.fingerprint()['openblas']
+    assert kernels, 'numpy runs on an OpenBLAS that names its kernel (its wheels do)'
+    other = 'Sandybridge' if kernels[0][0] != 'Sandybridge' else 'Haswell'
+    key, their_kernels, _ = _key_in_a_process(OPENBLAS_CORETYPE=other)
+    assert their_kernels[0][0] == other and key != here
+    threads = str(kernels[0][1] + 1)        # another thread count: another design too
+    assert _key_in_a_process(OPENBLAS_NUM_THREADS=threads)[0] != here
+
+
+def test_a_process_without_scipy_keys_the_design_as_one_with_it(free):
+    assert 'scipy.linalg' in sys.modules    # here: scipy's OpenBLAS loaded beside numpy's
+    key, _, scipy_loaded = _key_in_a_process()
+    assert not scipy_loaded and key == designs.key(free, _settings())

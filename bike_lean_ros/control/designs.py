@@ -5,11 +5,15 @@ A controller's design, computed once and read back at every later start.
 file of the same design when one was computed before.
 
 A design is a pure function of the bicycle's parameters, the controller's settings, this
-package's model and control code and scipy's version; its key is the SHA-256 of all of
-them. A controller node that finds its design starts without importing scipy (0.3 s) and
-without designing (0.05 to 0.1 s); one that does not designs as before and leaves the file
-for the next start. The file holds exactly what the design returned (pickled), so a design
-read back gives the same torques, bit for bit.
+package's model and control code, numpy's and scipy's versions and the BLAS kernels they
+run on (`core.blas.fingerprint`: the processor, OPENBLAS_CORETYPE, the threads); its key
+is the SHA-256 of all of them, so a design read back is the one this process would
+compute, bit for bit, whichever process designed it first (a kernel of another
+OPENBLAS_CORETYPE differs from this one's in the last bits, ~1e-12). A controller node
+that finds its design starts without importing scipy (0.3 s) and without designing (0.05
+to 0.1 s); one that does not designs as before and leaves the file for the next start. The
+file holds exactly what the design returned (pickled), so a design read back gives the
+same torques, bit for bit.
 
 Where the files live (one place): `BIKE_LEAN_ROS_DESIGN_CACHE` names a directory, or is
 `off`; else `$XDG_CACHE_HOME/bike_lean_ros/designs`, `~/.cache/...` without it. A file that
@@ -26,6 +30,7 @@ import pathlib
 import pickle
 import threading
 
+from bike_lean_ros.core import blas
 from bike_lean_ros.model import ahead
 import numpy as np
 
@@ -71,7 +76,7 @@ def key(model, settings, mode=None):
     described = {
         'format': FORMAT, 'code': code, 'numpy': np.__version__, 'mode': mode,
         'parameters': model.parameters.as_tuple, 'rigid_rider': model.rigid_rider,
-        'compiled': model.compiled, 'settings': settings}
+        'compiled': model.compiled, 'settings': settings, 'blas': blas.fingerprint()}
     try:
         text = json.dumps(described, sort_keys=True, allow_nan=False)
     except (TypeError, ValueError):       # a setting JSON cannot hold exactly
