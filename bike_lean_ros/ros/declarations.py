@@ -110,6 +110,13 @@ RECORDER_SETTINGS = (
             'own recorder false: the run counts it', read_only=True),
 )
 
+VIEWER_SETTINGS = (
+    Setting('namespaces', [''], "the graphs' namespaces ('' for this node's own)",
+            read_only=True),
+    Setting('view_host', '127.0.0.1', 'address the web viewer listens on', read_only=True),
+    Setting('view_port', 0, 'port of the web viewer (0: a free one)', read_only=True),
+)
+
 # Every node's parameters in the order it declares them, after the bicycle's (BICYCLE_NODES).
 NODES = {
     'plant': (TIME_MODE, PLANT_RATE, *PLANT_SETTINGS),
@@ -118,8 +125,9 @@ NODES = {
     'path_follower': (TIME_MODE, FOLLOWER_RATE, *FOLLOWER_SETTINGS),
     'markers': MARKERS_SETTINGS,
     'recorder': RECORDER_SETTINGS,
+    'viewer': VIEWER_SETTINGS,
 }
-BICYCLE_NODES = ('plant', 'controller', 'reference', 'path_follower', 'markers')
+BICYCLE_NODES = ('plant', 'controller', 'reference', 'path_follower', 'markers', 'viewer')
 # The value use_sim_time must keep on each node, and why: refused otherwise, at the start
 # and live. Only the recorder runs on /clock; the others take simulation time from the
 # stamps of the messages, and their timers are wall-clock.
@@ -134,6 +142,8 @@ SIM_TIME = {
     'markers': (False, 'the markers node takes simulation time from the stamps of the states; '
                 'its timers are wall-clock'),
     'recorder': (True, 'the recorder stamps every message with the simulation time of clock'),
+    'viewer': (False, 'the viewer takes simulation time from the stamps of the states; its '
+               'timers are wall-clock'),
 }
 
 

@@ -26,16 +26,13 @@ import time
 from bike_lean_ros.control.path_following import PathFollower, PathTracking
 from bike_lean_ros.core import conventions, reports
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import declarations, diagnostics, messages, node_parameters, \
-    path_messages, runtime
+from bike_lean_ros.ros import diagnostics, messages, path_messages, preamble, runtime
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from std_msgs.msg import Float64
-
-DIAGNOSTICS_PERIOD = 1.0   # [s wall]
 
 
 class PathFollowerNode(Node):
@@ -45,16 +42,11 @@ class PathFollowerNode(Node):
 
     def __init__(self, **node_options):
         super().__init__(self.NAME, **node_options)
-        self.exit_status = None
-        node_parameters.hold_sim_time(self)
-        parameters = node_parameters.declare_bicycle_parameters(self)
+        parameters, values = preamble.begin(self, diagnostics=True)
         self.radius = parameters['rR']
-        self.time_mode = node_parameters.declare_time_mode(self)
-        values = node_parameters.declare_settings(
-            self, (declarations.FOLLOWER_RATE, *declarations.FOLLOWER_SETTINGS))
+        self.time_mode = values['time_mode']
         self.period = 1.0 / values['rate']
         self.mode, self.speed = values['mode'], values['speed']
-        self.warn = node_parameters.Warnings(self.get_logger())
         self.path_msg = None       # the last good path message
         self.follower = None
         self.tracking = PathTracking()
@@ -66,13 +58,11 @@ class PathFollowerNode(Node):
         self.speed_pub = messages.quiet_publisher(self, Float64, 'speed_ref', 10)
         self.stamped_pub = (messages.quiet_publisher(self, TwistStamped, 'reference')
                             if self.time_mode == 'lockstep' else None)
-        self.diag_pub = messages.quiet_publisher(self, DiagnosticArray, 'diagnostics', 100)
         self.create_subscription(Path, 'path', self.on_path, path_messages.LATCHED)
         messages.quiet_subscription(self, Odometry, 'odom', self.on_odometry, 10)
         self.resets_seen = None
         messages.quiet_subscription(self, DiagnosticArray, 'diagnostics', self.on_diagnostics,
                                     10)
-        self.create_timer(DIAGNOSTICS_PERIOD, self.publish_diagnostics)
         self.add_on_set_parameters_callback(self.check_parameters)
         self.get_logger().info(f'following paths at {self.speed:g} m/s for the {self.mode} '
                                f'inner loop, {self.time_mode}; waiting for a path')
@@ -175,7 +165,7 @@ class PathFollowerNode(Node):
     def publish_diagnostics(self, force=False):
         """Publish the path and its cross-track figures once a second, or now if forced."""
         now = time.monotonic()
-        if not force and now - self.last_diagnostics < 0.5 * DIAGNOSTICS_PERIOD:
+        if not force and now - self.last_diagnostics < 0.5 * preamble.DIAGNOSTICS_PERIOD:
             return
         self.last_diagnostics = now
         t, follower = self.tracking, self.follower

@@ -17,7 +17,7 @@ own: the plant's `clock` messages are its time (use_sim_time true is refused).
 
 from bike_lean_ros.control import scenario
 from bike_lean_ros.core import paths
-from bike_lean_ros.ros import declarations, messages, node_parameters, runtime
+from bike_lean_ros.ros import messages, preamble, runtime
 from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -31,13 +31,8 @@ class ReferenceNode(Node):
 
     def __init__(self, **node_options):
         super().__init__(self.NAME, **node_options)
-        self.exit_status = None
-        node_parameters.hold_sim_time(self)
-        parameters = node_parameters.declare_bicycle_parameters(self)
-        self.time_mode = node_parameters.declare_time_mode(self)
-        values = node_parameters.declare_settings(
-            self, (declarations.SCENARIO, declarations.REFERENCE_RATE))
-        path, rate = values['scenario'], values['rate']
+        parameters, values = preamble.begin(self)
+        self.time_mode, path, rate = values['time_mode'], values['scenario'], values['rate']
         self.radius = parameters['rR']
         self.period_ns = round(1e9 / rate)
         self.sent_ahead = None    # [ns] stamp of the last reference sent a tick ahead
