@@ -13,12 +13,8 @@ import sys
 
 from bike_lean_ros.ros import external
 import control
-from geometry_msgs.msg import TwistStamped
-from nav_msgs.msg import Odometry
 import numpy as np
 from rclpy.node import Node
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64
 
 
 def design(speed=7.0, output_weights=(1e4, 1e2)):
@@ -38,42 +34,12 @@ class LQRController(Node):
     def __init__(self):
         super().__init__('lqr_from_python_control')
         self.k, self.feedforward = design()
-        self.radius = external.rear_wheel_radius()
-        self.msgs, self.answer, self.references, self.latest = {}, None, {}, {}
-        self.torque_pub = self.create_publisher(JointState, 'torque_cmd', external.TORQUE_QUEUE)
-        for topic, kind in (('joint_states', JointState), ('odom', Odometry),
-                            ('reference', TwistStamped)):
-            self.create_subscription(kind, topic, lambda m, t=topic: self.step(t, m), 100)
-        for topic in ('yaw_rate_ref', 'speed_ref'):     # [rad/s] REP 103, [m/s]
-            self.create_subscription(Float64, topic, lambda m, t=topic: self.latest.update(
-                {t: m.data}), 10)
+        external.answer_ticks(self, self.law)   # the handshake: docs/your-controller.md
         self.get_logger().info('waiting for the plant (bike-lean-bringup --controller external)')
 
-    def step(self, topic, msg):
-        """Answer a tick once its joint_states and odom (in lockstep: and r) have come."""
-        if topic == 'reference':      # lockstep: the reference of a tick, sent ahead
-            self.references[external.stamp_of(msg)] = external.reference_from_message(
-                msg, self.radius)
-        else:
-            self.msgs[topic] = msg
-        joints, odom = self.msgs.get('joint_states'), self.msgs.get('odom')
-        if odom is None or joints is None or (stamp := external.stamp_of(joints)) != \
-                external.stamp_of(odom):
-            return
-        if self.answer is not None and external.stamp_of(self.answer) == stamp:
-            if topic == 'odom':       # the plant sent an unanswered state again
-                self.torque_pub.publish(self.answer)
-            return
-        if stamp not in self.references and self.count_publishers('reference'):
-            return                    # lockstep: wait for this tick's reference
-        x, z = external.state_from_messages(joints, odom)
-        r = self.references.pop(stamp, None)
-        if r is None:                 # not lockstep: the latest (no speed yet: hold it)
-            r = external.reference(self.latest.get('yaw_rate_ref', 0.0),
-                                   self.latest.get('speed_ref'), self.radius, hold=z[1])
-        torques = -self.k @ x + self.feedforward @ np.asarray(r)
-        self.answer = external.torque_message(joints.header.stamp, torques)
-        self.torque_pub.publish(self.answer)
+    def law(self, x, z, r):
+        """Return the torques of the tick's state x, outputs z and reference r."""
+        return -self.k @ x + self.feedforward @ np.asarray(r)
 
 
 if __name__ == '__main__':

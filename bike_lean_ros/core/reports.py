@@ -74,6 +74,7 @@ class ControllerReport:
     design_speed: float = _key('design_speed [m/s]', '{:g}', math.nan)
     last_stamp: typing.Optional[int] = _key('last stamp [ns]')
     ticks: int = _key('ticks answered', default=0)
+    time_went_back: int = _key('time went back', default=0)   # plant restarts seen
     yaw_rate: float = _key('yaw_rate [rad/s]', '{:.9f}', math.nan)
     yaw_rate_ref: float = _key('yaw_rate_ref [rad/s]', '{:.9f}', math.nan)
     speed: float = _key('speed [m/s]', '{:.9f}', math.nan)

@@ -4,7 +4,16 @@ What your own controller needs of this package: the state, the reference and the
 `bike-lean-bringup --controller external` starts the graph without its controller; your
 node subscribes to `joint_states` and `odom` (and, in lockstep, `reference`), and answers
 each tick's state with a `torque_cmd` stamped with that tick's stamp (the handshake:
-docs/time-modes.md). The examples in `examples/` use only this module of the package:
+docs/time-modes.md). The examples in `examples/` use only this module of the package.
+`answer_ticks(node, law)` does the whole handshake with the package's controller's own
+rules (`sim/answering.py`: the two messages of a tick paired by stamp, each state answered
+once, in lockstep with its tick's reference, a state sent again answered again), so that
+your node is only its law `law(x, z, r) -> torques`:
+
+    answer_ticks(self, self.law)                       # in your node's __init__
+    run(MyController)                                  # rclpy.init, spin, quiet Ctrl-C
+
+The parts, for a node that does the handshake itself:
 
     x, z = state_from_messages(joint_state, odometry)  # model states and outputs
     r = reference_from_message(twist_stamped, radius)  # lockstep's stamped reference
@@ -22,6 +31,11 @@ torque leans the upper body right; a negative rear wheel torque drives the bicyc
 
 from bike_lean_ros.core import conventions, names, paths, topics
 from bike_lean_ros.ros import messages
+from bike_lean_ros.sim.answering import Answer, Answering, Resend, StampPairs  # noqa: F401
+from geometry_msgs.msg import TwistStamped
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
 
 STATES = names.STATES           # lean, steer, rider_lean, lean_rate, rear_wheel_rate, ...
 OUTPUTS = names.OUTPUTS         # yaw_rate, rear_wheel_rate
@@ -95,6 +109,73 @@ def torque_message(stamp, torques, inputs=INPUTS):
     takes rider_lean + rear_wheel, all three, or rear_wheel + steer).
     """
     return messages.torque_message(stamp, torques, inputs)
+
+
+class _Ticks:
+    """The handshake of `answer_ticks` on one node: its subscriptions and the rules."""
+
+    def __init__(self, node, law, inputs, radius):
+        self.node, self.law, self.inputs = node, law, inputs
+        self.radius = rear_wheel_radius() if radius is None else radius
+        self.pairs, self.rules = StampPairs(keep=1), Answering(lockstep=False)
+        self.latest = {'yaw_rate_ref': 0.0, 'speed_ref': None}  # [rad/s] REP 103, [m/s]
+        self.hold = None     # no speed_ref yet: the first state's rear wheel rate, held
+        depth = {name: topics.BY_NAME[name].depth for name in topics.BY_NAME}
+        self.torque_pub = node.create_publisher(JointState, 'torque_cmd', depth['torque_cmd'])
+        node.create_subscription(JointState, 'joint_states', lambda m: self.on_state(
+            self.pairs.first(stamp_of(m), m)), depth['joint_states'])
+        node.create_subscription(Odometry, 'odom', lambda m: self.on_state(
+            self.pairs.second(stamp_of(m), m)), depth['odom'])
+        node.create_subscription(TwistStamped, 'reference', lambda m: self.act(
+            self.rules.reference(stamp_of(m), reference_from_message(m, self.radius))),
+            depth['reference'])
+        for name in self.latest:
+            node.create_subscription(Float64, name, lambda m, n=name: self.latest.update(
+                {n: m.data}), depth[name])
+
+    def on_state(self, pair):
+        if pair is None:                     # the other message of the tick not yet here
+            return
+        joint_state, odometry = pair
+        try:
+            x, z = state_from_messages(joint_state, odometry)
+        except ValueError as error:
+            self.node.get_logger().warning(f'state ignored: {error}')
+            return
+        # Lockstep while someone sends the stamped reference: wait for each tick's.
+        self.rules.lockstep = self.node.count_publishers('reference') > 0
+        self.act(self.rules.state(stamp_of(joint_state), (x, z)))
+
+    def act(self, action):
+        if isinstance(action, Resend):
+            self.torque_pub.publish(action.command)
+        elif isinstance(action, Answer):
+            x, z = action.state
+            r = action.reference
+            if r is None:                    # not lockstep: the latest references
+                if self.hold is None:
+                    self.hold = z[1]
+                r = reference(self.latest['yaw_rate_ref'], self.latest['speed_ref'],
+                              self.radius, hold=self.hold)
+            command = messages.torque_message(action.stamp, self.law(x, z, r), self.inputs)
+            self.rules.answered(action.stamp, command)
+            self.torque_pub.publish(command)
+
+
+def answer_ticks(node, law, inputs=INPUTS, radius=None):
+    """
+    Answer every tick of the plant on `node` with `law(x, z, r) -> torques` [N m].
+
+    Creates the publisher of torque_cmd and the subscriptions to joint_states, odom,
+    reference, yaw_rate_ref and speed_ref (the catalogue's depths). `x`, `z`: the tick's
+    states and outputs; `r`: in lockstep (while the stamped `reference` has a publisher)
+    that tick's reference, else the latest yaw_rate_ref (0 until one comes) and speed_ref
+    (until one comes: the rear wheel rate of the first state answered, held). `torques`
+    in ALL_INPUTS order, `inputs` names the ones sent (see `torque_message`); `radius` the
+    rear wheel radius [m] (default: the package's bicycle's). Returns the handshake's
+    state (`.rules`: the `Answering`).
+    """
+    return _Ticks(node, law, inputs, radius)
 
 
 def run(node_class, args=None):

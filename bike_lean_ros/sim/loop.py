@@ -4,6 +4,7 @@ from dataclasses import dataclass
 import math
 
 from bike_lean_ros.core import conventions, names
+from bike_lean_ros.sim.answering import Answering
 from bike_lean_ros.sim.columns import CSV_COLUMNS, csv_header, record
 from bike_lean_ros.sim.plant import initial_state, Plant
 from bike_lean_ros.sim.ticker import Do, Ticker
@@ -129,25 +130,33 @@ def closed_loop(model, controller, scenario, rate, on_row=None, keep_rows=True,
     controller.reset()
     dt = 1.0 / rate
     tracked = {}      # time -> the reference of that tick
+    # The controller node's rules (sim/answering.py), the tick's time for its stamp: in
+    # lockstep each tick's state is answered once, with that tick's reference.
+    rules = Answering(lockstep=True)
 
-    def reference(time, state):
+    def shaped(reference, state):
         if shaping is None:
-            return scenario.reference(time)
-        radius = shaping.radius
-        yaw_rate, speed = scenario.rep103_reference(time, radius)
-        measured = conventions.rear_wheel_rate_to_speed(state[WHEEL], radius)
-        shaped, reports = shaping.update(yaw_rate=yaw_rate, speed=speed,
+            return reference
+        measured = conventions.rear_wheel_rate_to_speed(state[WHEEL], shaping.radius)
+        yaw_rate, speed = reference
+        result, reports = shaping.update(yaw_rate=yaw_rate, speed=speed,
                                          measured_speed=measured)
         for kind, message in reports:
             if warn is not None:
                 warn(kind, message)
-        return shaped
+        return result
 
     def law(time, state, outputs):
+        # The reference node's message of the tick (REP 103 when shaped), then its state.
+        rules.reference(time, scenario.reference(time) if shaping is None
+                        else scenario.rep103_reference(time, shaping.radius))
+        answer = rules.state(time, (state, outputs))
         tracked.clear()
-        tracked[time] = reference(time, state)
-        return controller(paper_states(state), measured_outputs(state, outputs),
-                          tracked[time])
+        tracked[time] = shaped(answer.reference, state)
+        torques = controller(paper_states(state), measured_outputs(state, outputs),
+                             tracked[time])
+        rules.answered(time, torques)
+        return torques
 
     def recorded(time):
         # A bicycle fallen at t = 0 is never controlled: its one row has the scenario's.

@@ -27,18 +27,20 @@ from bike_lean_ros.control.lqr import DesignError
 from bike_lean_ros.core import conventions, names, reports
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import diagnostics, messages, node_parameters, runtime
+from bike_lean_ros.ros import diagnostics, messages, node_parameters, preamble, runtime
+from bike_lean_ros.sim.answering import Answer, Answering, Resend, StampPairs
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 WHEEL = names.STATE_INDEX['rear_wheel_rate']
-DIAGNOSTICS_PERIOD = 1.0   # [s wall]
+WENT_BACK_LOG_PERIOD = 1.0   # [s wall] at most one "time went back" line a period
 
 
 class ControllerNode(Node):
@@ -48,28 +50,24 @@ class ControllerNode(Node):
 
     def __init__(self, **node_options):
         super().__init__(self.NAME, **node_options)
-        self.exit_status = None
-        node_parameters.hold_sim_time(self)
-        parameters = node_parameters.declare_bicycle_parameters(self)
-        self.time_mode = node_parameters.declare_time_mode(self)
-        values = node_parameters.declare_settings(
-            self, config.SETTINGS,
+        parameters, values = preamble.begin(
+            self, diagnostics=True,
             validate=lambda values: config.validate(values, node_parameters.where(self)))
+        self.time_mode = values.pop('time_mode')
         self.model = Bicycle(parameters)
         self.radius = parameters['rR']
         self.settings, self.law, envelope = self.design(values)
         # Acceptance and clamping of references (ROS-free): into the speeds at which the
         # closed loop of these gains is stable, and the yaw rate the rule allows there.
         self.references = references.References(self.settings, self.radius, envelope)
-        self.warn = node_parameters.Warnings(self.get_logger())
-        self.joint_state = None
-        self.odometry = None
+        # The handshake's rules (sim/answering.py): joint_states and odom paired by stamp
+        # (the latest of each), each tick answered once, in lockstep with its reference
+        # (stamp ns -> (yaw rate, speed) REP 103, shaped when its tick is answered).
+        self.pairs = StampPairs(keep=1)
+        self.answering = Answering(lockstep=self.time_mode == 'lockstep')
         self.reference = None           # (yaw rate, wheel rate), model signs
-        self.stamped_references = {}    # lockstep: stamp ns -> (yaw rate, speed) REP 103
-        self.last_stamp = None
-        self.last_command = None
         self.command = JointState()     # torque_cmd, filled in place each tick
-        self.pending = None
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)   # the log line's throttle
         self.resets_seen = None
         self.plant_status = None
         self.tracking = tracking.Tracking()
@@ -77,7 +75,6 @@ class ControllerNode(Node):
         self.redesigned = None          # (settings, law) checked, waiting to be applied
 
         self.torque_pub = messages.quiet_publisher(self, JointState, 'torque_cmd')
-        self.diag_pub = messages.quiet_publisher(self, DiagnosticArray, 'diagnostics', 100)
         messages.quiet_subscription(self, JointState, 'joint_states', self.on_joint_state, 10)
         messages.quiet_subscription(self, Odometry, 'odom', self.on_odometry, 10)
         self.create_subscription(Float64, 'yaw_rate_ref', self.on_yaw_rate_ref, 10)
@@ -87,7 +84,6 @@ class ControllerNode(Node):
             messages.quiet_subscription(self, TwistStamped, 'reference',
                                         self.on_stamped_reference, 100)
         messages.quiet_subscription(self, DiagnosticArray, 'diagnostics', self.on_diagnostics, 10)
-        self.create_timer(DIAGNOSTICS_PERIOD, self.publish_diagnostics)
         self.add_on_set_parameters_callback(self.check_parameters)
         self.add_post_set_parameters_callback(self.apply_parameters)
         self.get_logger().info(f'{self.law.mode} controller at {self.settings["rate"]} Hz, '
@@ -170,22 +166,14 @@ class ControllerNode(Node):
 
     def on_stamped_reference(self, msg):
         stamp = messages.nanoseconds_of(msg.header.stamp)
-        # Shaped when its tick is answered, with that tick's state.
-        self.stamped_references[stamp] = (msg.twist.angular.z, msg.twist.linear.x)
-        while len(self.stamped_references) > 50:
-            self.stamped_references.pop(min(self.stamped_references))
-        if self.pending is not None and self.pending[0] in self.stamped_references:
-            self._answer(*self.pending)
+        self.act(self.answering.reference(stamp, (msg.twist.angular.z, msg.twist.linear.x)))
 
     # -- state ----------------------------------------------------------------------------------
     def on_joint_state(self, msg):
-        self.joint_state = msg
-        self._state_arrived(resend_answer=False)
+        self.state_arrived(self.pairs.first(messages.nanoseconds_of(msg.header.stamp), msg))
 
     def on_odometry(self, msg):
-        self.odometry = msg
-        # The plant publishes odom after joint_states: a re-sent state is answered here.
-        self._state_arrived(resend_answer=True)
+        self.state_arrived(self.pairs.second(messages.nanoseconds_of(msg.header.stamp), msg))
 
     def on_diagnostics(self, msg):
         """Follow the plant: reset the law's own state on a reset; report on a change."""
@@ -200,78 +188,67 @@ class ControllerNode(Node):
                 self.plant_status = said
                 self.publish_diagnostics(force=True)
 
-    def _complete_state(self):
-        """Return (stamp ns, x, z) when joint_states and odom carry one stamp, else None."""
-        if self.joint_state is None or self.odometry is None:
-            return None
-        stamp = messages.nanoseconds_of(self.joint_state.header.stamp)
-        if stamp != messages.nanoseconds_of(self.odometry.header.stamp):
-            return None
+    def state_arrived(self, pair):
+        """Take a tick's joint_states and odom (None until both came) as the rules say."""
+        if pair is None:
+            return
+        joint_state, odometry = pair
         try:
-            x, z = messages.model_state_from_messages(self.joint_state, self.odometry)
+            x, z = messages.model_state_from_messages(joint_state, odometry)
         except ValueError as error:
             self.warn('state', f'state ignored: {error}')
-            return None
-        return stamp, x, z
-
-    def _state_arrived(self, resend_answer):
-        """
-        Answer each new complete state once, as soon as it is complete.
-
-        The plant publishes one state per control period, so this is the controller's tick
-        at `rate`. A state sent again (the plant re-sends one nobody answered: this node may
-        have restarted) gets the same answer again. In lockstep the answer also waits for
-        the stamped reference of that tick.
-        """
-        complete = self._complete_state()
-        if complete is None:
             return
-        stamp = complete[0]
-        if self.last_stamp is not None and stamp == self.last_stamp:
-            if resend_answer:
-                self.torque_pub.publish(self.last_command)
-            return
-        if self.time_mode != 'lockstep' or stamp in self.stamped_references:
-            self._answer(*complete)
-        else:
-            self.pending = complete
+        self.act(self.answering.state(messages.nanoseconds_of(joint_state.header.stamp),
+                                      (x, z)))
 
-    def _answer(self, stamp, x, z):
-        """Evaluate the law once for the state of `stamp` and publish torque_cmd."""
-        if self.last_stamp is not None and stamp < self.last_stamp:
+    def act(self, action):
+        """Answer a tick (evaluate the law), send an answer again, or wait (None)."""
+        if isinstance(action, Resend):
+            self.torque_pub.publish(action.command)
+        elif isinstance(action, Answer):
+            self.answer(action)
+
+    def answer(self, action):
+        """Evaluate the law once for the state of `action.stamp` and publish torque_cmd."""
+        if action.went_back:
             self.law.reset()     # the plant restarted: time went back
             self.tracking = tracking.Tracking()
-            self.get_logger().info('simulation time went back: controller state reset')
+            self.get_logger().info(
+                'simulation time went back: controller state reset '
+                f'({self.answering.went_back_count} times in all)',
+                throttle_duration_sec=WENT_BACK_LOG_PERIOD,
+                throttle_time_source_type=self.steady)
+        x, z = action.state
         measured = conventions.rear_wheel_rate_to_speed(float(x[WHEEL]), self.radius)
-        if self.time_mode == 'lockstep':
+        if action.reference is not None:
             # This tick's reference shaped with this tick's state, as sim.closed_loop does.
-            reference = self._set_reference(*self.stamped_references[stamp], measured)
+            reference = self._set_reference(*action.reference, measured)
         else:
             reference = self.reference
         if reference is None:     # no speed reference yet: hold the speed of this state
             reference = self.reference = self._set_reference(measured_speed=measured)
         torques = self.law(x, z, np.asarray(reference))
-        self.last_stamp = stamp
-        self.pending = None
-        self.last_command = messages.torque_message(stamp, torques,
-                                                    modes.MODE_INPUTS[self.law.mode],
-                                                    self.command)
-        self.torque_pub.publish(self.last_command)
+        command = messages.torque_message(action.stamp, torques,
+                                          modes.MODE_INPUTS[self.law.mode], self.command)
+        self.answering.answered(action.stamp, command)
+        self.torque_pub.publish(command)
         self.tracking.update(float(z[0]), float(z[1]), reference, torques)
 
     # -- diagnostics ----------------------------------------------------------------------------
     def publish_diagnostics(self, force=False):
         """Publish the tracking figures (REP 103 signs) once a second, or now if forced."""
         now = time.monotonic()
-        if not force and now - self.last_diagnostics < 0.5 * DIAGNOSTICS_PERIOD:
+        if not force and now - self.last_diagnostics < 0.5 * preamble.DIAGNOSTICS_PERIOD:
             return
         self.last_diagnostics = now
         t = self.tracking
         sign = conventions.YAW_SIGN
         report = reports.ControllerReport(
             message=self.law.mode, mode=self.law.mode,
-            design_speed=self.settings['design_speed'], last_stamp=self.last_stamp,
-            ticks=t.ticks, yaw_rate=sign * t.yaw_rate, yaw_rate_ref=sign * t.yaw_rate_ref,
+            design_speed=self.settings['design_speed'],
+            last_stamp=self.answering.last_stamp, ticks=t.ticks,
+            time_went_back=self.answering.went_back_count, yaw_rate=sign * t.yaw_rate,
+            yaw_rate_ref=sign * t.yaw_rate_ref,
             speed=conventions.rear_wheel_rate_to_speed(t.rear_wheel_rate, self.radius),
             final_yaw_rate_error=sign * t.final_yaw_rate_error,
             rms_yaw_rate_error=t.rms_yaw_rate_error,
@@ -280,8 +257,8 @@ class ControllerNode(Node):
             peak_steer_torque=t.peak_steer_torque)
         self.diag_pub.publish(diagnostics.array_of(
             report, self.get_fully_qualified_name(),
-            None if self.last_stamp is None
-            else messages.stamp_from_nanoseconds(self.last_stamp)))
+            None if self.answering.last_stamp is None
+            else messages.stamp_from_nanoseconds(self.answering.last_stamp)))
 
 
 def main(args=None):

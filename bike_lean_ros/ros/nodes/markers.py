@@ -39,7 +39,8 @@ import struct
 from bike_lean_ros.core import conventions, drain, names
 from bike_lean_ros.core.drain import Drain
 from bike_lean_ros.model import geometry, visual
-from bike_lean_ros.ros import declarations, messages, node_parameters, runtime
+from bike_lean_ros.ros import declarations, messages, node_parameters, preamble, runtime
+from bike_lean_ros.sim.answering import StampPairs
 from geometry_msgs.msg import Point
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -131,16 +132,11 @@ class MarkersNode(Node):
 
     def __init__(self, **node_options):
         super().__init__(self.NAME, **node_options)
-        self.exit_status = None
-        node_parameters.hold_sim_time(self)
-        self.parameters = node_parameters.declare_bicycle_parameters(self)
-        values = node_parameters.declare_settings(self, declarations.MARKERS_SETTINGS)
+        self.parameters, values = preamble.begin(self)
         rate, points = values['marker_rate'], values['track_points']
         self.clock = visual.MarkerClock(rate)
         self.track = visual.GroundTrack(points, point=lambda x, y, z: Point(x=x, y=y, z=z))
-        self.warn = node_parameters.Warnings(self.get_logger())
-        self.joint_states = {}   # stamp [ns] -> JointState not yet paired with its odom
-        self.odometry = {}
+        self.pairs = StampPairs(keep=UNPAIRED)   # joint_states and odom, raw, by stamp
         self.published = 0
         # A recorder that falls behind gets up to MARKER_QUEUE arrays late, not lost.
         self.publisher = self.create_publisher(MarkerArray, 'markers', MARKER_QUEUE)
@@ -157,8 +153,7 @@ class MarkersNode(Node):
         """Take joint_states and odom while `markers` has a subscriber, and only then."""
         watched = self.publisher.get_subscription_count() > 0
         if watched and not self.state_subscriptions:
-            self.joint_states.clear()
-            self.odometry.clear()
+            self.pairs.clear()
             self.track.clear()
             self.state_subscriptions = [
                 self.create_subscription(message_type, topic, callback, QUEUE, raw=True,
@@ -198,12 +193,12 @@ class MarkersNode(Node):
             self.context.try_shutdown()
 
     def on_joint_states(self, raw):
-        self._pair(self.joint_states, self.odometry, raw, joint_first=True)
+        self._pair(self.pairs.first, raw)
 
     def on_odom(self, raw):
-        self._pair(self.odometry, self.joint_states, raw, joint_first=False)
+        self._pair(self.pairs.second, raw)
 
-    def _pair(self, mine, other, raw, joint_first):
+    def _pair(self, take, raw):
         """Keep a message until the other one of its stamp comes; then maybe draw them."""
         self.drain.took_message()
         try:
@@ -211,17 +206,14 @@ class MarkersNode(Node):
         except messages.BadMessage as error:
             self.warn(error.kind, f'message not drawn: {error}')
             return
-        match = other.pop(stamp, None)
-        if match is None:
-            mine[stamp] = raw
-            while len(mine) > UNPAIRED:   # the other topic lost its message of these stamps
-                mine.pop(next(iter(mine)))
+        pair = take(stamp, raw)
+        if pair is None:
             return
         if self.clock.went_back(stamp):
             self.track.clear()
         if not self.clock.due(stamp):
             return
-        joint_raw, odom_raw = (raw, match) if joint_first else (match, raw)
+        joint_raw, odom_raw = pair
         try:
             joint_state = deserialize_message(joint_raw, JointState)
             state, pitch = state_from_messages(joint_state,

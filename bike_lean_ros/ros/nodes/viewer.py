@@ -27,8 +27,9 @@ from bike_lean_ros.core import conventions
 from bike_lean_ros.core.errors import BadInput, EXIT_FAILURE
 from bike_lean_ros.model import visual
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import messages, node_parameters, runtime
+from bike_lean_ros.ros import messages, preamble, runtime
 from bike_lean_ros.ros.nodes.markers import state_from_messages
+from bike_lean_ros.sim.answering import StampPairs
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.clock import Clock as SteadyClock, ClockType
@@ -49,7 +50,7 @@ class Bicycle:
     def __init__(self, name, radius):
         self.name = name
         self.radius = radius
-        self.joints, self.odometry = {}, {}   # stamp [ns] -> message waiting for its pair
+        self.pairs = StampPairs(keep=UNPAIRED)   # joint_states and odom by stamp
         self.plot_clock = visual.MarkerClock(layout.PLOT_RATE)
         self.track = visual.GroundTrack()
         self.latest = None                    # (time [s], state, pitch) not drawn yet
@@ -98,18 +99,10 @@ class ViewerNode(Node):
 
     def __init__(self, **node_options):
         super().__init__(self.NAME, **node_options)
-        self.exit_status = None
         self.closed = False
-        parameters = node_parameters.declare_bicycle_parameters(self)
+        parameters, values = preamble.begin(self)
         self.parameters = parameters
-        namespaces = node_parameters.declare(
-            self, 'namespaces', [''], "the graphs' namespaces ('' for this node's own)",
-            read_only=True)
-        host = node_parameters.declare(self, 'view_host', '127.0.0.1', 'address the web '
-                                       'viewer listens on', read_only=True)
-        port = node_parameters.declare(self, 'view_port', 0, 'port of the web viewer (0: a '
-                                       'free one)', read_only=True)
-        self.warn = node_parameters.Warnings(self.get_logger())
+        namespaces, host, port = (values[k] for k in ('namespaces', 'view_host', 'view_port'))
         try:
             if not namespaces or len(set(namespaces)) != len(namespaces):
                 raise ParameterError(f'namespaces: expected distinct names, got {namespaces}')
@@ -128,16 +121,13 @@ class ViewerNode(Node):
         print(f'viewer: open {self.server.url}', flush=True)
 
     def subscribe(self, prefix, bike):
-        def pair(mine, other, joint_first):
+        def pair(take):
             def callback(msg):
                 stamp = messages.nanoseconds_of(msg.header.stamp)
-                match = other.pop(stamp, None)
-                if match is None:
-                    mine[stamp] = msg
-                    while len(mine) > UNPAIRED:
-                        mine.pop(next(iter(mine)))
+                paired = take(stamp, msg)
+                if paired is None:
                     return
-                joint_state, odometry = (msg, match) if joint_first else (match, msg)
+                joint_state, odometry = paired
                 try:
                     bike.add_state(stamp, joint_state, odometry)
                 except (messages.BadMessage, ValueError, ArithmeticError) as error:
@@ -146,9 +136,8 @@ class ViewerNode(Node):
             return callback
         quiet = messages.QUIET_SUBSCRIPTION
         for message_type, topic, callback, qos in (
-                (JointState, 'joint_states', pair(bike.joints, bike.odometry, True),
-                 BEST_EFFORT),
-                (Odometry, 'odom', pair(bike.odometry, bike.joints, False), BEST_EFFORT),
+                (JointState, 'joint_states', pair(bike.pairs.first), BEST_EFFORT),
+                (Odometry, 'odom', pair(bike.pairs.second), BEST_EFFORT),
                 (TwistStamped, 'reference', lambda m: self.on_reference(bike, m),
                  BEST_EFFORT),
                 (Float64, 'yaw_rate_ref', lambda m: self.on_float(bike, 'yaw_rate_ref', m),
