@@ -92,7 +92,8 @@ def test_every_relative_link_names_a_file_that_is_there(path):
 
 def test_no_page_tells_history():
     words = re.compile(r'\b(this session|issue \d+|last session|a session earlier)\b', re.I)
-    found = [f'{p.relative_to(ROOT)}: {m[0]}' for p in DOCUMENTS if 'bench' not in p.parts
+    # The bench's pages too (`bike-lean bench --out docs/bench` writes its rows' notes).
+    found = [f'{p.relative_to(ROOT)}: {m[0]}' for p in DOCUMENTS
              for m in words.finditer(p.read_text())]
     assert not found, found
 

@@ -1,5 +1,5 @@
 """
-Item 10: what `bringup --view` costs the graph: lockstep tick CPU of the graph's process.
+What `bringup --view` costs the graph: lockstep tick CPU of the graph's process.
 
 `python -m bike_lean_ros.bench.view [--quick]` runs one lockstep graph with and without
 `--view`, alternating rounds, and takes the CPU time of bringup's own process (the graph's
@@ -34,12 +34,13 @@ def run_once(tmp, name, duration, view):
     process = start(bringup_command('lockstep', duration, ['--view'] if view else []),
                     tmp / f'{name}.log')
 
-    def on_plant(now, values):
-        if values['message'].startswith('waiting') or 'end' in window:
+    def on_plant(now, plant):
+        # A core.reports.PlantReport (Probe.follow_diagnostics reads them).
+        if plant.message.startswith('waiting') or 'end' in window:
             return
-        seen = (float(values.get('time [s]', 'nan')), cpu_seconds(process.pid))
+        seen = (plant.time, cpu_seconds(process.pid))
         window.setdefault('start', seen)
-        if values.get('finished') == 'true':
+        if plant.finished:
             window['end'] = seen
     probe.on_plant = on_plant
     deadline = time.monotonic() + 180.0 + 20.0 * duration

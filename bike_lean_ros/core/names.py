@@ -35,8 +35,8 @@ INPUTS = (
     'rear_wheel_torque',  # tau_theta_r: on the rear wheel, reaction on the frame [N m]
 )
 
-# Every input the model takes: the paper's two, then the steer torque of its future work
-# (issue 12), which the lean-only controllers leave at zero.
+# Every input the model takes: the paper's two, then the steer torque of its future work,
+# which the lean-only controllers leave at zero.
 ALL_INPUTS = INPUTS + (
     'steer_torque',       # tau_delta: on the fork and handlebar about the steer axis,
                           # reaction on the frame, positive in the benchmark's positive

@@ -7,7 +7,7 @@ changes go through `bike_lean_ros.core.conventions`; how a node spins is `ros/ru
 
 import math
 
-from bike_lean_ros.core import conventions, names
+from bike_lean_ros.core import conventions, names, topics
 from bike_lean_ros.model.layout import COORDINATE_INDEX as C
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
@@ -23,13 +23,6 @@ from sensor_msgs.msg import JointState
 QUIET_PUBLISHER = PublisherEventCallbacks(use_default_callbacks=False)
 
 
-# History depth of the per-tick publishers: a reliable writer keeps this many messages for a
-# subscriber that falls behind (a recorder, a test) before it drops the oldest; 1000 ticks
-# is 5 s at 200 Hz (a lockstep run goes as fast as the controller answers, not as the
-# slowest subscriber reads).
-TICK_QUEUE = 1000
-
-
 QUIET_SUBSCRIPTION = SubscriptionEventCallbacks(use_default_callbacks=False)
 
 
@@ -39,8 +32,15 @@ FRAME_ID = 'odom'
 CHILD_FRAME_ID = 'base_link'
 
 
-def quiet_publisher(node, message_type, topic, depth=TICK_QUEUE):
-    """Create a publisher without rclpy's default QoS event handlers (QUIET_PUBLISHER)."""
+def quiet_publisher(node, message_type, topic, depth=topics.TICK_DEPTH):
+    """
+    Create a publisher without rclpy's default QoS event handlers (QUIET_PUBLISHER).
+
+    The depth by default is the per-tick topics' (`core.topics.TICK_DEPTH`): a reliable
+    writer keeps that many messages for a subscriber that falls behind (a recorder, a test)
+    before it drops the oldest; a lockstep run goes as fast as the controller answers, not
+    as the slowest subscriber reads.
+    """
     return node.create_publisher(message_type, topic, depth, event_callbacks=QUIET_PUBLISHER)
 
 

@@ -36,7 +36,7 @@ import math
 import signal
 import struct
 
-from bike_lean_ros.core import conventions, drain, names
+from bike_lean_ros.core import conventions, drain, names, topics
 from bike_lean_ros.core.drain import Drain
 from bike_lean_ros.model import geometry, visual
 from bike_lean_ros.ros import declarations, messages, node_parameters, preamble, runtime
@@ -59,7 +59,7 @@ COLOURS = {'wheels': (0.15, 0.15, 0.15, 0.9), 'frame': (0.1, 0.35, 0.8, 1.0),
            'rider': (0.9, 0.75, 0.3, 0.9), 'track': (0.2, 0.6, 0.2, 1.0)}
 KINDS = {'cylinder': Marker.CYLINDER, 'line_strip': Marker.LINE_STRIP}
 S = names.FULL_STATE_INDEX
-QUEUE = messages.TICK_QUEUE   # deep: a lockstep burst must not push out a tick unread
+QUEUE = topics.TICK_DEPTH   # deep: a lockstep burst must not push out a tick unread
 MARKER_QUEUE = 300            # arrays kept for a slow subscriber: 10 s at 30 Hz
 WATCH_CHECK = 0.1             # [s wall] between looks for subscribers of markers
 # Messages of one topic kept waiting for the other's: the executor may take one topic's
