@@ -16,6 +16,7 @@ PLANT = reports.PlantReport(
     ignored=3, zero_torque=4, late=5, resent=6, failure='')
 CONTROLLER = reports.ControllerReport(
     message='lqr', mode='lqr', design_speed=5.5, last_stamp=8000000000, ticks=1601,
+    time_went_back=2,
     yaw_rate=-0.2023, yaw_rate_ref=-0.2, speed=6.99, final_yaw_rate_error=-0.0023,
     rms_yaw_rate_error=0.0776, peak_rider_lean_torque=20.118, peak_rear_wheel_torque=20.0,
     peak_steer_torque=0.0)

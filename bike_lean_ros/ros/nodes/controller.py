@@ -215,7 +215,7 @@ class ControllerNode(Node):
             self.tracking = tracking.Tracking()
             self.get_logger().info(
                 'simulation time went back: controller state reset '
-                f'({self.answering.went_back_count} times in all)',
+                f'(count {self.answering.went_back_count})',
                 throttle_duration_sec=WENT_BACK_LOG_PERIOD,
                 throttle_time_source_type=self.steady)
         x, z = action.state
