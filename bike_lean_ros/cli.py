@@ -106,7 +106,8 @@ def _add_simulate(command):
     p.add_argument('--dt', type=STEP, default=0.005,
                    help=f'output step without a controller, {STEP.bounds} (default 0.005)')
     p.add_argument('--initial', default='',
-                   help='JSON object of initial states by name (missing states are zero)')
+                   help='JSON object of initial states by name, REP 103 signs as the '
+                   'topics (missing states are zero; "speed" [m/s] sets the rear wheel rate)')
     p.add_argument('--output', help='CSV file to write as the run goes (a header names '
                    'columns and units); an existing file is refused without --force')
     p.add_argument('--force', action='store_true', help='replace an existing --output file')

@@ -252,7 +252,7 @@ def test_mp4_without_ffmpeg_is_one_line_and_exit_2(short_run, tmp_path):
     ('missing', None, 'no such bag or CSV'),
     ('binary', b'time [s]\n\x00\x01', 'a binary file'),
     ('latin1', 'time [s],caf\xe9\n'.encode('latin-1'), 'not UTF-8'),
-    ('no_column', 'time [s],lean [rad]\n0,0\n', "no column 'x [m]'"),
+    ('no_column', 'time [s],lean [rad]\n0,0\n', "no column 'x [m] (REP 103)'"),
     ('empty', '', 'empty'),
 ])
 def test_a_bad_input_gets_one_line_and_exit_2(tmp_path, kind, content, words):

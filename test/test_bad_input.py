@@ -65,8 +65,8 @@ def _duplicate(kind):
         return text, 'rR: duplicate key (line'
     if kind == 'controller':
         return 'rate: 200\nmode: lqr\nrate: 100\n', 'rate: duplicate key (line 3)'
-    return ('duration: 2\nsteps:\n  - {time: 0, yaw_rate: 0.1, yaw_rate: 0.2}\n',
-            'yaw_rate: duplicate key (line 3)')
+    return ('signs: rep103\nduration: 2\nsteps:\n  - {time: 0, yaw_rate: 0.1, yaw_rate: 0.2}\n',
+            'yaw_rate: duplicate key (line 4)')
 
 
 def cases(tmp):
@@ -159,20 +159,24 @@ def _scenario_cases(tmp):
     steps = ', '.join(f'{{time: {i}}}' for i in range(10001))
     scenarios = {
         'a yaw-rate step of 50 rad/s': (
-            'duration: 2\nsteps: [{time: 0}, {time: 1, yaw_rate: 50}]\n',
+            'signs: rep103\nduration: 2\nsteps: [{time: 0}, {time: 1, yaw_rate: 50}]\n',
             'steps[1].yaw_rate: must be in [-10, 10] rad/s'),
-        'a speed of 1e6': ('duration: 2\nsteps: [{time: 0, speed: 1e6}]\n',
+        'a speed of 1e6': ('signs: rep103\nduration: 2\nsteps: [{time: 0, speed: 1e6}]\n',
                            'steps[0].speed: must be in [0.1, 30] m/s'),
-        'a wheel rate of -1e6': ('duration: 2\nsteps: [{time: 0, rear_wheel_rate: -1e6}]\n',
+        'a wheel rate of -1e6': ('signs: rep103\nduration: 2\n'
+                                 'steps: [{time: 0, rear_wheel_rate: -1e6}]\n',
                                  'steps[0].rear_wheel_rate: must be within +-100'),
-        'a duration of 1e9': ('duration: 1e9\nsteps: [{time: 0}]\n',
+        'a duration of 1e9': ('signs: rep103\nduration: 1e9\nsteps: [{time: 0}]\n',
                               'duration: must be in (0, 3600] s'),
-        'a step at 1e9 s': ('duration: 2\nsteps: [{time: 0}, {time: 1e9}]\n',
+        'a step at 1e9 s': ('signs: rep103\nduration: 2\nsteps: [{time: 0}, {time: 1e9}]\n',
                             'steps[1].time: must be in [0, 3600] s'),
-        'an initial lean of 1e9': ('duration: 2\ninitial: {lean: 1e9}\nsteps: [{time: 0}]\n',
+        'an initial lean of 1e9': ('signs: rep103\nduration: 2\ninitial: {lean: 1e9}\n'
+                                   'steps: [{time: 0}]\n',
                                    'initial.lean: must be in [-3.14159, 3.14159] rad'),
-        '10001 steps': (f'duration: 2\nsteps: [{steps}]\n', 'steps: at most 10000 steps'),
-        'a long unknown key': ('duration: 2\nsteps: [{time: 0, ' + 'y' * 1000 + ': 1}]\n',
+        '10001 steps': (f'signs: rep103\nduration: 2\nsteps: [{steps}]\n',
+                        'steps: at most 10000 steps'),
+        'a long unknown key': ('signs: rep103\nduration: 2\nsteps: [{time: 0, '
+                               + 'y' * 1000 + ': 1}]\n',
                                'steps[0].yyy'),
     }
     for i, (name, (text, words)) in enumerate(scenarios.items()):
@@ -358,7 +362,7 @@ def test_rate_100_an_integer_and_1e6_a_float_are_numbers(tmp_path):
 
 @pytest.mark.parametrize('initial, words', [
     ('{"lean": 1.2}', 'reached 60 deg'),                      # past the fall limit
-    ('{"rider_lean": -1.1, "rear_wheel_rate": -20}', 'reached 60 deg'),
+    ('{"rider_lean": -1.1, "rear_wheel_rate": 20}', 'reached 60 deg'),
     ('{"lean": 2.0, "steer": 3.0}', 'fell at t = 0.0000 s'),   # on the ground
 ])
 def test_a_state_past_the_fall_limit_falls_at_t_0(tmp_path, initial, words):

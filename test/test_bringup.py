@@ -1,6 +1,7 @@
 """bringup: the whole graph in one process or a process per node, its summary, its signals."""
 
 import contextlib
+import json
 import math
 import re
 import signal
@@ -14,6 +15,7 @@ from bike_lean_ros.core import conventions, paths, reports
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
 from bike_lean_ros.ros import diagnostics as diagnostics_msgs
+from cli_util import run_in_process
 from conftest import ROOT
 from diagnostic_msgs.msg import DiagnosticArray
 from graph_util import Graph
@@ -143,12 +145,19 @@ def test_a_scenario_ends_at_its_end_with_the_summary_of_simulate(tmp_path):
         assert process.wait(300) == 0, log.read_text()
     assert summary_values(log.read_text())['time'] == 12.0
     assert_summary_is(log.read_text(), ros_free_tracking('speed_change.yaml'))
+    # simulate's summary of the same run: the same signed yaw-rate error (REP 103 in both).
+    result = run_in_process(['simulate', '--scenario',
+                             paths.config_file('scenarios/speed_change.yaml')])
+    assert result.returncode == 0, result.stderr
+    assert summary_values(log.read_text())['final_error'] == pytest.approx(
+        json.loads(result.stdout)['final_yaw_rate_error'], abs=5e-5)
 
 
 def test_a_fall_is_in_the_summary_and_fail_on_fall_exits_3(tmp_path):
     start = tmp_path / 'shove.yaml'
     # A shove of 6 rad/s in lean at 2 m/s: no 200 Hz LQR designed at 7 m/s recovers.
-    start.write_text('duration: 3.0\ninitial: {rear_wheel_rate: -6.67, lean_rate: 6.0}\n'
+    start.write_text('signs: benchmark\nduration: 3.0\n'
+                     'initial: {rear_wheel_rate: -6.67, lean_rate: 6.0}\n'
                      'steps: [{time: 0.0, yaw_rate: 0.0, rear_wheel_rate: -6.67}]\n')
     with running_bringup(tmp_path, '--mode', 'lockstep', '--duration', '3', '--scenario',
                          str(start), '--fail-on-fall') as (process, log, _):

@@ -55,15 +55,21 @@ def test_linearize_steer_torque_gives_b_with_three_named_columns():
 def test_simulate_writes_a_csv_with_named_columns_and_units(tmp_path):
     out = tmp_path / 'run.csv'
     result = bike_lean('simulate', '--duration', '0.5', '--dt', '0.01', '--initial',
-                       '{"rear_wheel_rate": -16.0, "lean": 0.01}', '--output', str(out))
+                       '{"rear_wheel_rate": 16.0, "lean": 0.01}', '--output', str(out))
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout)['event'] == 'completed'
     with out.open() as f:
         rows = list(csv.reader(f))
-    assert rows[0] == [names.column(c) for c in sim.CSV_COLUMNS]
-    for column in ('time [s]', 'lean [rad]', 'rear_wheel_rate [rad/s]', 'yaw_rate [rad/s]',
-                   'energy [J]', 'rider_lean_torque [N m]'):
+    assert rows[0] == [sim.columns.csv_column(c) for c in sim.CSV_COLUMNS]
+    # Every column with a sign says its convention: REP 103, as the topics.
+    for column in ('time [s]', 'lean [rad] (REP 103)', 'rear_wheel_rate [rad/s] (REP 103)',
+                   'yaw_rate [rad/s] (REP 103)', 'energy [J]',
+                   'rider_lean_torque [N m] (REP 103)'):
         assert column in rows[0]
+    # In REP 103 a positive rear wheel rate rolls forward: 16 rad/s is 4.8 m/s ahead.
+    speed = rows[0].index('speed [m/s]')
+    wheel = rows[0].index('rear_wheel_rate [rad/s] (REP 103)')
+    assert float(rows[1][wheel]) == 16.0 and float(rows[1][speed]) == pytest.approx(4.8)
     assert len(rows) == 1 + 51
     assert float(rows[-1][0]) == pytest.approx(0.5)
 
@@ -110,16 +116,18 @@ def test_simulate_shapes_the_references_as_the_controller_node_does(tmp_path, pa
     expected = sim.closed_loop(free, controller, scenario.load(path, free.parameters['rR']),
                                settings['rate'], shaping=shaping).table
     written = np.loadtxt(out, delimiter=',', skiprows=1)
-    assert np.array_equal(written, expected)      # %.17g: every bit
+    # The CSV in REP 103 signs, every bit (%.17g) of the model's row with each sign applied.
+    signs = np.array([conventions.REP103_SIGNS.get(name, 1.0) for name in sim.CSV_COLUMNS])
+    assert np.array_equal(written, expected * signs)
     wheel_ref = written[:, sim.CSV_COLUMNS.index('rear_wheel_rate_ref')]
-    assert wheel_ref[0] == conventions.speed_to_rear_wheel_rate(
+    assert wheel_ref[0] == -conventions.speed_to_rear_wheel_rate(
         shaping.envelope.speed_low, free.parameters['rR'])
 
 
 def test_simulate_holds_a_step_below_the_envelope_upright(tmp_path):
     # Unshaped, the paper's gains fall at 1.2 m/s (test_references.py); shaped, upright.
     path = tmp_path / 'slow_turn.yaml'
-    path.write_text('duration: 8.0\ninitial: {rear_wheel_rate: -21.3}\nsteps:\n'
+    path.write_text('signs: benchmark\nduration: 8.0\ninitial: {rear_wheel_rate: -21.3}\nsteps:\n'
                     '  - {time: 0.0, yaw_rate: 0.0, rear_wheel_rate: -21.3}\n'
                     '  - {time: 1.0, yaw_rate: 0.2, speed: 1.2}\n')
     result = bike_lean('simulate', '--scenario', str(path), '--fail-on-fall')

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 S = names.STATE_INDEX
+SIGNS = 'signs: rep103\n'
 PAPER = ROOT / 'config' / 'scenarios' / 'paper.yaml'
 SPEED_CHANGE = ROOT / 'config' / 'scenarios' / 'speed_change.yaml'
 
@@ -138,14 +139,14 @@ def test_invalid_controller_settings_exit_2_naming_the_key(tmp_path, text, words
 
 
 @pytest.mark.parametrize('text, words', [
-    ('steps: []\n', 'duration: missing'),
-    ('duration: 2\nsteps: []\n', 'steps: expected a non-empty list'),
-    ('duration: 2\nsteps: [{yaw_rate: 0.1}]\n', 'steps[0].time: missing'),
-    ('duration: 2\nsteps: [{time: 1}, {time: 0.5}]\n', 'steps[1].time: steps must'),
-    ('duration: 2\nsteps: [{time: 0, speed: -3}]\n', 'steps[0].speed: must be positive'),
-    ('duration: 2\nsteps: [{time: 0, speed: 3, rear_wheel_rate: -10}]\n', 'not both'),
-    ('duration: 2\ninitial: {wobble: 1}\nsteps: [{time: 0}]\n', 'initial.wobble: unknown'),
-    ('duration: 2\nsteps: [{time: 0, yawrate: 1}]\n', 'steps[0].yawrate: unknown key'),
+    (SIGNS + 'steps: []\n', 'duration: missing'),
+    (SIGNS + 'duration: 2\nsteps: []\n', 'steps: expected a non-empty list'),
+    (SIGNS + 'duration: 2\nsteps: [{yaw_rate: 0.1}]\n', 'steps[0].time: missing'),
+    (SIGNS + 'duration: 2\nsteps: [{time: 1}, {time: 0.5}]\n', 'steps[1].time: steps must'),
+    (SIGNS + 'duration: 2\nsteps: [{time: 0, speed: -3}]\n', 'steps[0].speed: must be positive'),
+    (SIGNS + 'duration: 2\nsteps: [{time: 0, speed: 3, rear_wheel_rate: -10}]\n', 'not both'),
+    (SIGNS + 'duration: 2\ninitial: {wobble: 1}\nsteps: [{time: 0}]\n', 'initial.wobble: unknown'),
+    (SIGNS + 'duration: 2\nsteps: [{time: 0, yawrate: 1}]\n', 'steps[0].yawrate: unknown key'),
 ])
 def test_invalid_scenarios_are_rejected_naming_the_key(tmp_path, text, words):
     path = tmp_path / 'scenario.yaml'

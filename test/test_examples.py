@@ -19,7 +19,8 @@ from test_graph import ros_free_run
 EXAMPLES = ROOT / 'examples'
 # The paper's scenario, from 0.05 rad of lean: the paper's own start is an equilibrium that
 # zero torque holds too, so it cannot show that a law holds the bicycle upright.
-LEANING = """duration: 8.0
+LEANING = """signs: benchmark
+duration: 8.0
 initial: {rear_wheel_rate: -21.3, lean: 0.05}
 steps:
   - {time: 0.0, yaw_rate: 0.0, rear_wheel_rate: -21.3}
@@ -166,3 +167,26 @@ def test_external_refuses_what_it_does_not_go_with_in_one_line(option):
     assert done.stderr.strip().splitlines() == [
         f'bringup: error: --controller external: not with {option[0]} (one graph, its '
         'references from the reference node or from you)']
+
+
+def test_the_driving_example_turns_left_beside_a_graph(graph):
+    # A pip-only user's driving: python examples/drive_turn.py beside a paced graph.
+    graph.logs['drive'] = graph.tmp_path / 'drive.log'
+    with open(graph.logs['drive'], 'w') as log:
+        driver = graph.processes['drive'] = subprocess.Popen(
+            [sys.executable, 'examples/drive_turn.py', '--seconds', '4'], cwd=ROOT,
+            env=graph.env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    assert graph.spin(60, until=lambda: 'waiting for odom' in graph.log('drive')), \
+        graph.log('drive')
+    bringup = graph.start('bringup', 'bike_lean_ros.bringup', args=(
+        '--mode', 'paced', '--no-reference', '--no-markers', '--quiet', '--duration', '5'))
+    assert graph.spin(300, until=lambda: bringup.poll() is not None), graph.log('bringup')
+    assert bringup.returncode == 0, graph.log('bringup')
+    assert driver.wait(30) == 0, graph.log('drive')
+    last = graph.log('drive').splitlines()[-1]
+    match = re.search(r't = +([0-9.]+) s .* y = +([-0-9.]+) m +yaw rate ([-+0-9.]+)', last)
+    assert match, last
+    time, y, yaw_rate = map(float, match.groups())
+    # REP 103: a positive yaw rate turns left, towards positive y.
+    assert time == 4.0 and y > 1.0 and yaw_rate == pytest.approx(0.2, abs=0.03), last
+    assert 'reference 0.2000, REP 103' in graph.log('bringup')

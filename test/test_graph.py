@@ -101,9 +101,9 @@ def yaw_of(odom):
 
 
 SCENARIOS = ROOT / 'config' / 'scenarios'
-# A step to 1.2 m/s while turning: below the envelope of the paper's gains (from 4.42 m/s),
-# where their closed loop is unstable; both front ends clamp it and stay upright.
-SLOW_TURN = """duration: 4.0
+# A step to 1.2 m/s in a turn, below the paper's gains' envelope (4.42 m/s): both clamp it.
+SLOW_TURN = """signs: benchmark
+duration: 4.0
 initial: {rear_wheel_rate: -21.3}
 steps:
   - {time: 0.0, yaw_rate: 0.0, rear_wheel_rate: -21.3}
@@ -329,8 +329,8 @@ def test_a_fallen_bicycle_freezes_is_logged_once_and_reset_recovers_it(graph):
     recorder = Recorder(graph)
     StandIn(graph, recorder)       # zero torque: no control
     start = graph.tmp_path / 'perturbed.yaml'
-    start.write_text('duration: 5.0\ninitial: {rear_wheel_rate: -20.0, rider_lean: 0.05}\n'
-                     'steps: [{time: 0.0}]\n')
+    start.write_text('signs: benchmark\nduration: 5.0\n'
+                     'initial: {rear_wheel_rate: -20.0, rider_lean: 0.05}\nsteps: [{time: 0.0}]\n')
     client = graph.node.create_client(Trigger, 'plant/reset')
     # From a small rider lean, the uncontrolled leaning rider falls within seconds.
     graph.start_node('plant', '-p', f'scenario:={start}')
@@ -364,8 +364,8 @@ def test_killed_nodes_rejoin_the_running_graph(graph):
     # a simulated second while its scenario plays (after it, only for 3 s after its own
     # start), so a restarted one is heard however long it took to start.
     long_scenario = graph.tmp_path / 'long.yaml'
-    long_scenario.write_text('duration: 3600.0\ninitial: {rear_wheel_rate: -21.3}\n'
-                             'steps:\n  - {time: 0.0, yaw_rate: 0.0, rear_wheel_rate: -21.3}\n')
+    long_scenario.write_text('signs: benchmark\nduration: 3600.0\ninitial: {rear_wheel_rate: '
+                             '-21.3}\nsteps: [{time: 0.0, rear_wheel_rate: -21.3}]\n')
     scenario = ('-p', f'scenario:={long_scenario}')
     graph.start_node('plant', *scenario)
     graph.start_node('controller')

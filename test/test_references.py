@@ -126,9 +126,10 @@ def test_a_speed_reference_before_any_state_needs_no_measured_speed(settings, lq
 
 def test_a_step_below_the_envelope_falls_unshaped_and_is_held_upright_shaped(free, settings):
     # 1.2 m/s while turning: the paper's gains are unstable below 4.42 m/s.
-    play = scenario.parse({'duration': 8.0, 'initial': {'rear_wheel_rate': -21.3}, 'steps': [
-        {'time': 0.0, 'yaw_rate': 0.0, 'rear_wheel_rate': -21.3},
-        {'time': 1.0, 'yaw_rate': 0.2, 'speed': 1.2}]}, free.parameters['rR'])
+    play = scenario.parse({
+        'signs': 'benchmark', 'duration': 8.0, 'initial': {'rear_wheel_rate': -21.3},
+        'steps': [{'time': 0.0, 'yaw_rate': 0.0, 'rear_wheel_rate': -21.3},
+                  {'time': 1.0, 'yaw_rate': 0.2, 'speed': 1.2}]}, free.parameters['rR'])
     controller = modes.build(free, settings)
     assert sim.closed_loop(free, controller, play, settings['rate']).fallen
     shaping = references.References.of_controller(free, controller, settings)

@@ -284,10 +284,11 @@ def bad_files():
                  'torque_limits: [0, 20]\n', 'schedule_speeds: [1, 10, 1.5]\n',
                  'speed_range: [5, 2]\n', 'actuator_enabled: yes please\n', 'kp: 1\n'):
         yield 'controller', text.strip(), text
-    for text in ('steps: []\n', 'duration: 0\nsteps: [{time: 0}]\n',
-                 'duration: 5\nsteps: [{time: -1}]\n', 'duration: 5\nsteps: {time: 0}\n',
-                 'duration: 5\nsteps: [{time: 0, speed: .nan}]\n',
-                 'duration: 5\ninitial: {lean: x}\nsteps: [{time: 0}]\n'):
+    for text in ('signs: rep103\nsteps: []\n', 'signs: rep103\nduration: 0\nsteps: [{time: 0}]\n',
+                 'signs: rep103\nduration: 5\nsteps: [{time: -1}]\n',
+                 'signs: rep103\nduration: 5\nsteps: {time: 0}\n',
+                 'signs: rep103\nduration: 5\nsteps: [{time: 0, speed: .nan}]\n',
+                 'signs: rep103\nduration: 5\ninitial: {lean: x}\nsteps: [{time: 0}]\n'):
         yield 'scenario', text.strip().replace('\n', ' / '), text
 
 

@@ -120,7 +120,7 @@ def test_the_rider_stays_physical_under_every_draw(parameters):
 
 def test_a_scenario_file_is_scaled_to_the_operating_speed(parameters):
     radius = parameters['rR']
-    data = {'duration': 12.0, 'initial': {'rear_wheel_rate': -4.0 / radius},
+    data = {'signs': 'benchmark', 'duration': 12.0, 'initial': {'rear_wheel_rate': -4.0 / radius},
             'steps': [{'time': 0.0, 'yaw_rate': 0.0, 'speed': 4.0},
                       {'time': 1.0, 'yaw_rate': 0.2, 'speed': 9.0}]}
     point = sweep.Point(8.0, 7.0, 'lqr', 'change.yaml', None)
@@ -154,7 +154,7 @@ def test_a_row_holds_the_bare_loops_tracking_figures(context, parameters, settin
     assert row['error'] == ''
     assert row['upright'] == upright == int(not run.fallen)
     assert row['yaw_rate_error_rms [rad/s]'] == tracking.rms_yaw_rate_error
-    assert row['yaw_rate_error_final [rad/s]'] == tracking.final_yaw_rate_error
+    assert row['yaw_rate_error_final [rad/s] (REP 103)'] == -tracking.final_yaw_rate_error
     assert row['peak_rider_lean_torque [N m]'] == tracking.peak_rider_lean_torque
     assert row['peak_rear_wheel_torque [N m]'] == tracking.peak_rear_wheel_torque
     assert row['ticks'] == len(run.rows)
@@ -167,7 +167,8 @@ def test_a_row_holds_the_bare_loops_tracking_figures(context, parameters, settin
 
 def test_a_point_that_raises_is_a_row_with_its_error(context):
     # A scenario file that starts at rest has no speed to scale to: the run raises.
-    data = {'duration': 1.0, 'steps': [{'time': 0.0, 'yaw_rate': 0.0, 'rear_wheel_rate': 0}]}
+    data = {'signs': 'benchmark', 'duration': 1.0,
+            'steps': [{'time': 0.0, 'yaw_rate': 0.0, 'rear_wheel_rate': 0}]}
     point = sweep.Point(5.0, 7.0, 'lqr', 'rest.yaml', None)
     row = sweep.run_point(point, dict(context, scenarios={'rest.yaml': data}))
     assert row['error'].startswith('ValueError: rest.yaml: starts at rest')
@@ -347,7 +348,7 @@ BAD_SPECS = [
     ('missing_scenario', 'grid: {scenario: [nowhere.yaml]}\n',
      'grid.scenario: ', 'nowhere.yaml: cannot read'),
     ('bad_scenario', 'grid: {scenario: [bad_scenario_file.yaml]}\n',
-     'grid.scenario: bad_scenario_file.yaml: duration: missing'),
+     'grid.scenario: bad_scenario_file.yaml: signs: missing'),
     ('zero_duration', 'duration: 0\ngrid: {speed: 5}\n', 'duration: must be in (0, 3600] s'),
 ]
 

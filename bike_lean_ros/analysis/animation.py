@@ -56,6 +56,30 @@ def check_output(path, force):
     return 'pillow' if suffix == '.gif' else 'ffmpeg'
 
 
+def _columns(path, header):
+    """
+    Return ({name: index} of NEEDED and the OPTIONAL present, the names in REP 103 signs).
+
+    A column headed as `simulate` heads it now ('steer [rad] (REP 103)') is in REP 103
+    signs; one with its bare name and unit ('steer [rad]', the CSVs of earlier versions)
+    in the model's.
+    """
+    from bike_lean_ros.sim.columns import csv_column
+    index, signed = {}, set()
+    for name in NEEDED + OPTIONAL:
+        for column in dict.fromkeys((csv_column(name), names.column(name))):
+            if column in header:
+                index[name] = header.index(column)
+                if column != names.column(name):
+                    signed.add(name)
+                break
+        else:
+            if name in NEEDED:
+                raise AnimationError(f'{path}: no column {csv_column(name)!r} (expected a '
+                                     'CSV of bike-lean simulate --output)')
+    return index, signed
+
+
 def read_csv(path):
     """Return the run of a `bike-lean simulate` CSV: {name: array} of NEEDED (model signs)."""
     try:
@@ -71,15 +95,8 @@ def read_csv(path):
             header = next(reader, None)
             if header is None:
                 raise AnimationError(f'{path}: empty, not a CSV of bike-lean simulate')
-            index = {}
-            for name in NEEDED:
-                column = names.column(name)
-                if column not in header:
-                    raise AnimationError(f'{path}: no column {column!r} (expected a CSV of '
-                                         'bike-lean simulate --output)')
-                index[name] = header.index(column)
-            read = NEEDED + tuple(n for n in OPTIONAL if names.column(n) in header)
-            index.update((n, header.index(names.column(n))) for n in read if n not in index)
+            index, signed = _columns(path, header)
+            read = tuple(index)
             rows = []
             for number, fields in enumerate(reader, start=2):
                 if len(fields) != len(header):
@@ -99,7 +116,8 @@ def read_csv(path):
     if len(rows) < 2:
         raise AnimationError(f'{path}: fewer than two rows to animate')
     table = np.array(rows, dtype=float)
-    out = {name: table[:, i] for i, name in enumerate(read)}
+    out = {name: conventions.model_value(name, table[:, i]) if name in signed else table[:, i]
+           for i, name in enumerate(read)}
     out.setdefault('steer_torque', np.zeros(len(table)))
     return out
 

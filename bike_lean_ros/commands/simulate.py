@@ -7,14 +7,14 @@ from typing import Callable, NamedTuple
 
 from bike_lean_ros.commands.design import _json, load_controller_settings, load_model, \
     load_parameters
-from bike_lean_ros.core import errors, limits, paths
+from bike_lean_ros.core import conventions, errors, limits, paths
 from bike_lean_ros.core.arguments import check_output_file, open_output_file, STEER_MODES, \
     UsageError
 from bike_lean_ros.core.errors import EXIT_FELL, Interrupted, quote
 
 
 def parse_initial(text, radius):
-    """Parse the --initial JSON object into {state name: value}, each within its bound."""
+    """Parse --initial (JSON, REP 103 signs) into {state name: model value}, each bounded."""
     import json
 
     from bike_lean_ros.control import scenario
@@ -56,6 +56,9 @@ class _Sink:
         self.rows = 0
         self.last = None
         self.index = {name: i for i, name in enumerate(columns)}
+        self.columns = columns
+        from bike_lean_ros.sim import csv_line
+        self.line = csv_line    # REP 103 signs, as the header says
         self.energy = [math.inf, -math.inf, None]      # min, max, first
         self.peaks = [0.0, 0.0, 0.0]
         self.signals = []       # SIGINT sets it; the next row ends the run
@@ -67,7 +70,7 @@ class _Sink:
             # can land inside a compiled numba call, which then fails with a SystemError.
             raise KeyboardInterrupt
         if self.out is not None:
-            self.out.write(','.join('%.17g' % v for v in row) + '\n')
+            self.out.write(self.line(row, self.columns))
             if (self.rows + 1) % self.FLUSH_ROWS == 0:
                 self.out.flush()
         self.rows += 1
@@ -214,9 +217,9 @@ def _controlled_run(args, parameters, initial, followed):
                                         play.duration, on_row=sink, keep_rows=False)
         sink.path_summary = outcome.summary()
         return outcome.run
-    header += ''.join(f',{name} [{path_following.UNITS[name]}]'
-                      for name in path_following.PATH_COLUMNS)
-    return _Run(start, settings, followed, columns + path_following.PATH_COLUMNS, header)
+    columns += path_following.PATH_COLUMNS
+    return _Run(start, settings, followed, columns,
+                sim.csv_header(columns, path_following.UNITS))
 
 
 def _free_run(args, parameters, initial):
@@ -272,11 +275,13 @@ def _summary(args, run, result, sink):
         summary['energy_drift'] = (high - low) / abs(first) if first else math.nan
         return summary
     mode = run.settings['mode']
+    rep103 = conventions.rep103_value
     summary.update({
-        'controller': mode, 'rate': run.settings['rate'],
-        'final_yaw_rate_error': sink.value('yaw_rate') - sink.value('yaw_rate_ref'),
-        'final_rear_wheel_rate_error': (sink.value('rear_wheel_rate')
-                                        - sink.value('rear_wheel_rate_ref')),
+        'controller': mode, 'rate': run.settings['rate'], 'signs': conventions.REP103_NOTE,
+        'final_yaw_rate_error': rep103('yaw_rate', sink.value('yaw_rate')
+                                       - sink.value('yaw_rate_ref')),
+        'final_rear_wheel_rate_error': rep103('rear_wheel_rate', sink.value('rear_wheel_rate')
+                                              - sink.value('rear_wheel_rate_ref')),
         'peak_torques': list(sink.peaks[:3 if mode in STEER_MODES else 2])})
     if run.followed is not None:
         summary.update({'path': str(args.path), **sink.path_summary})

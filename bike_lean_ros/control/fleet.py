@@ -6,7 +6,8 @@ A fleet file (`config/fleets/three.yaml`)::
     description: three bicycles side by side     # optional
     bicycles:                                    # bike0, bike1, ... in this order
       - scenario: ../scenarios/paper.yaml        # relative to this file; default the paper's
-        initial: {y: -4.0}                       # states by name, over the scenario's initial
+        initial: {y: 4.0}                        # states by name (REP 103: 4 m to the left),
+                                                 # over the scenario's initial
       - {initial: {lean: 0.05}}
 
 Every key is checked (one line naming the file and the key): an unknown key, a scenario
@@ -22,7 +23,7 @@ from dataclasses import dataclass
 import pathlib
 
 from bike_lean_ros.control import scenario
-from bike_lean_ros.core import paths
+from bike_lean_ros.core import conventions, paths
 from bike_lean_ros.core.errors import quote, quote_text
 from bike_lean_ros.model.parameters import ParameterError, read_yaml
 import yaml
@@ -116,13 +117,25 @@ def _bicycle(entry, k, namespace, path, source, rear_wheel_radius):
     return FleetBicycle(namespace, pathlib.Path(scenario_path), initial)
 
 
+def _merged_initial(document, initial):
+    """Return a scenario document's initial states with `initial` (model signs) over them."""
+    merged = dict(document.get('initial') or {})
+    if 'rear_wheel_rate' in initial:
+        merged.pop('speed', None)
+    signs = document.get('signs')
+    merged.update((name, value if signs == conventions.BENCHMARK
+                   else conventions.rep103_value(name, value))
+                  for name, value in initial.items())
+    return merged
+
+
 def write_scenarios(bicycles, directory):
     """Write each bicycle's scenario, its initial state merged in; return the paths."""
     directory = pathlib.Path(directory)
     written = []
     for bicycle in bicycles:
         document = dict(read_yaml(bicycle.scenario))
-        document['initial'] = dict(document.get('initial') or {}, **bicycle.initial)
+        document['initial'] = _merged_initial(document, bicycle.initial)
         target = directory / f'{bicycle.namespace.strip("/").replace("/", "_")}.yaml'
         target.write_text(yaml.safe_dump(document, sort_keys=False))
         written.append(target)

@@ -1,17 +1,22 @@
 """
 Scenarios: an initial state and timed reference steps in yaw rate and speed.
 
-A scenario file (`config/scenarios/*.yaml`) in the paper's (benchmark) signs::
+A scenario file (`config/scenarios/*.yaml`) says its sign convention, REP 103 as the
+topics' (a positive yaw rate turns left, a positive rear wheel rate rolls forward)::
 
+    signs: rep103                      # or benchmark: the paper's (positive turns right)
     duration: 8.0                      # [s]
-    initial: {rear_wheel_rate: -21.3}  # states by name, missing ones zero
+    initial: {speed: 6.39}             # states by name (or speed [m/s]), missing ones zero
     steps:                             # each holds until the next; missing values carry on
-      - {time: 0.0, yaw_rate: 0.0, rear_wheel_rate: -21.3}
-      - {time: 1.0, yaw_rate: 0.2, speed: 7.0}
+      - {time: 0.0, yaw_rate: 0.0, rear_wheel_rate: 21.3}
+      - {time: 1.0, yaw_rate: -0.2, speed: 7.0}
 
-`yaw_rate` is in rad/s (positive turns right); each step gives the wheel either as
-`rear_wheel_rate` [rad/s] (negative forward) or as `speed` [m/s], converted with
-rear_wheel_rate = -speed / rR.
+`yaw_rate` is in rad/s; the wheel is given either as `rear_wheel_rate` [rad/s] or as
+`speed` [m/s] (forward, the same in both conventions), rear_wheel_rate = speed / rR in
+REP 103. `signs` is required: a file without it may be in either convention (the files of
+earlier versions were in the benchmark's), and read in the wrong one it would turn the
+other way without a word; the refusal says how to convert. Every value is converted to the
+model's (benchmark) signs here, through `core.conventions`: a `Scenario` holds model signs.
 
 Bounds (the same for the command line and the ROS nodes, which load scenarios here): a
 duration in (0, 3600] s, at most 10000 steps at times in [0, 3600] s, |yaw_rate| <= 10
@@ -30,6 +35,7 @@ from bike_lean_ros.model.parameters import check_number, check_range, ParameterE
     read_yaml
 
 STEP_KEYS = ('time', 'yaw_rate', 'rear_wheel_rate', 'speed')
+TOP_KEYS = ('signs', 'duration', 'initial', 'steps', 'description')
 MAX_STEPS = 10_000
 # Largest |value| of each initial state (SI units); the rear wheel rate is bounded by
 # MAX_SPEED through the wheel radius. Angles past the fall limit (60 deg) are accepted: the
@@ -54,24 +60,60 @@ def check_wheel_rate(value, rear_wheel_radius, source, key):
     return rate
 
 
-def check_initial(values, rear_wheel_radius, source, prefix='initial.'):
-    """Return {state name: float} of a mapping of initial states, each within its bound."""
+def check_initial(values, rear_wheel_radius, source, prefix='initial.',
+                  signs=conventions.REP103):
+    """
+    Return {state name: float, model signs} of a mapping of initial states in `signs`.
+
+    Each within its bound; `speed` [m/s] stands for the rear wheel rate of that speed.
+    """
     if not isinstance(values, dict):
         raise ParameterError(f'{source}: {prefix.rstrip(".")}: expected a mapping of state '
                              f'names, got {quote(values)}')
+    if 'speed' in values and 'rear_wheel_rate' in values:
+        raise ParameterError(f'{source}: {prefix.rstrip(".")}: give speed or '
+                             'rear_wheel_rate, not both')
     out = {}
     for key, value in values.items():
+        where = f'{prefix}{quote_text(key, 80)}'
+        if key == 'speed':
+            out['rear_wheel_rate'] = conventions.speed_to_rear_wheel_rate(
+                _check_speed(value, source, where), rear_wheel_radius)
+            continue
         if key not in names.FULL_STATE_INDEX:
-            raise ParameterError(f'{source}: {prefix}{quote_text(key, 80)}: '
-                                 f'unknown state (expected one of '
-                                 f'{", ".join(names.FULL_STATES)})')
-        where = f'{prefix}{key}'
+            raise ParameterError(f'{source}: {where}: unknown state (expected speed or one '
+                                 f'of {", ".join(names.FULL_STATES)})')
         if key == 'rear_wheel_rate':
-            out[key] = check_wheel_rate(value, rear_wheel_radius, source, where)
+            value = check_wheel_rate(value, rear_wheel_radius, source, where)
         else:
             bound, unit = INITIAL_BOUNDS[key]
-            out[key] = check_range(value, source, where, -bound, bound, unit)
+            value = check_range(value, source, where, -bound, bound, unit)
+        out[key] = conventions.model_value(key, value, signs)
     return out
+
+
+def _check_speed(value, source, where):
+    """Return a forward speed [m/s] within [MIN_SPEED, MAX_SPEED]."""
+    speed = check_number(value, source, where)
+    if speed <= 0:
+        raise ParameterError(f'{source}: {where}: must be positive (forward), got {speed!r}')
+    return check_range(speed, source, where, MIN_SPEED, MAX_SPEED, 'm/s')
+
+
+def check_signs(data, source):
+    """Return the `signs` of a scenario mapping (REP103 or BENCHMARK); refuse a missing one."""
+    if 'signs' not in data:
+        raise ParameterError(
+            f'{source}: signs: missing; add `signs: rep103` (positive yaw rate turns left, '
+            'positive rear_wheel_rate rolls forward, as the topics), or `signs: benchmark` '
+            "to read a file written in the paper's signs as it is (to convert one to "
+            'rep103, negate its yaw_rate, rear_wheel_rate, steer, steer_rate, y, yaw and '
+            'wheel angles; docs/driving.md)')
+    signs = data['signs']
+    if signs not in conventions.SIGNS:
+        raise ParameterError(f'{source}: signs: expected {" or ".join(conventions.SIGNS)}, '
+                             f'got {quote(signs)}')
+    return signs
 
 
 @dataclass
@@ -114,10 +156,11 @@ def parse(data, rear_wheel_radius, source='<scenario>'):
     """Build a Scenario from a mapping; ParameterError names the file and the key."""
     if not isinstance(data, dict):
         raise ParameterError(f'{source}: expected a mapping with duration, initial and steps')
-    unknown = sorted(set(data) - {'duration', 'initial', 'steps', 'description'})
+    unknown = sorted(str(key) for key in set(data) - set(TOP_KEYS))
     if unknown:
-        raise ParameterError(f'{source}: {unknown[0]}: unknown key (expected duration, '
-                             'initial, steps, description)')
+        raise ParameterError(f'{source}: {quote_text(unknown[0], 80)}: unknown key '
+                             f'(expected {", ".join(TOP_KEYS)})')
+    signs = check_signs(data, source)
     if 'duration' not in data:
         raise ParameterError(f'{source}: duration: missing')
     duration = check_number(data['duration'], source, 'duration')
@@ -127,7 +170,7 @@ def parse(data, rear_wheel_radius, source='<scenario>'):
     initial = data.get('initial') or {}
     if not isinstance(initial, dict):
         raise ParameterError(f'{source}: initial: expected a mapping of state names')
-    initial = check_initial(initial, rear_wheel_radius, source)
+    initial = check_initial(initial, rear_wheel_radius, source, signs=signs)
     raw_steps = data.get('steps')
     if not isinstance(raw_steps, list) or not raw_steps:
         raise ParameterError(f'{source}: steps: expected a non-empty list of steps')
@@ -139,7 +182,7 @@ def parse(data, rear_wheel_radius, source='<scenario>'):
     steps, last_time = [], -math.inf
     for i, step in enumerate(raw_steps):
         time, yaw_rate, wheel = _parse_step(step, f'steps[{i}]', last_time, yaw_rate, wheel,
-                                            rear_wheel_radius, source)
+                                            rear_wheel_radius, (source, signs))
         steps.append((time, yaw_rate, wheel))
         last_time = time
     if steps[0][0] > 0:
@@ -147,8 +190,9 @@ def parse(data, rear_wheel_radius, source='<scenario>'):
     return Scenario(duration, initial, steps, source=str(source))
 
 
-def _parse_step(step, where, last_time, yaw_rate, wheel, rear_wheel_radius, source):
-    """Return (time, yaw rate, rear wheel rate) of one step; what it omits holds."""
+def _parse_step(step, where, last_time, yaw_rate, wheel, rear_wheel_radius, file):
+    """Return (time, yaw rate, rear wheel rate) of one step, model signs; omitted ones hold."""
+    source, signs = file
     if not isinstance(step, dict):
         raise ParameterError(f'{source}: {where}: expected a mapping')
     bad = sorted(str(k) for k in set(step) - set(STEP_KEYS))
@@ -165,19 +209,27 @@ def _parse_step(step, where, last_time, yaw_rate, wheel, rear_wheel_radius, sour
     if 'speed' in step and 'rear_wheel_rate' in step:
         raise ParameterError(f'{source}: {where}: give speed or rear_wheel_rate, not both')
     if 'yaw_rate' in step:
-        yaw_rate = check_range(step['yaw_rate'], source, f'{where}.yaw_rate',
-                               -MAX_YAW_RATE, MAX_YAW_RATE, 'rad/s')
+        yaw_rate = conventions.model_value('yaw_rate', check_range(
+            step['yaw_rate'], source, f'{where}.yaw_rate', -MAX_YAW_RATE, MAX_YAW_RATE,
+            'rad/s'), signs)
     if 'rear_wheel_rate' in step:
-        wheel = check_wheel_rate(step['rear_wheel_rate'], rear_wheel_radius, source,
-                                 f'{where}.rear_wheel_rate')
+        wheel = conventions.model_value('rear_wheel_rate', check_wheel_rate(
+            step['rear_wheel_rate'], rear_wheel_radius, source, f'{where}.rear_wheel_rate'),
+            signs)
     if 'speed' in step:
-        speed = check_number(step['speed'], source, f'{where}.speed')
-        if speed <= 0:
-            raise ParameterError(f'{source}: {where}.speed: must be positive (forward), '
-                                 f'got {speed!r}')
-        speed = check_range(speed, source, f'{where}.speed', MIN_SPEED, MAX_SPEED, 'm/s')
+        speed = _check_speed(step['speed'], source, f'{where}.speed')
         wheel = conventions.speed_to_rear_wheel_rate(speed, rear_wheel_radius)
     return time, yaw_rate, wheel
+
+
+def document(play):
+    """Return the mapping of a Scenario as a `signs: rep103` file holds it (`parse` inverts)."""
+    rep103 = conventions.rep103_value
+    return {'signs': conventions.REP103, 'duration': play.duration,
+            'initial': {name: rep103(name, value) for name, value in play.initial.items()},
+            'steps': [{'time': time, 'yaw_rate': rep103('yaw_rate', yaw),
+                       'rear_wheel_rate': rep103('rear_wheel_rate', wheel)}
+                      for time, yaw, wheel in play.steps]}
 
 
 def load(path, rear_wheel_radius):

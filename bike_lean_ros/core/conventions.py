@@ -35,6 +35,47 @@ TORQUE_JOINTS = ('rider_lean', 'rear_wheel')
 ALL_TORQUE_JOINTS = TORQUE_JOINTS + ('steer',)
 YAW_SIGN = -1.0
 
+# What users read and write speaks REP 103 too: scenario files (`signs: rep103`), the
+# --initial of `bike-lean simulate`, its CSV and its summary. Each quantity named as the
+# model names it, with the sign s of REP 103 value = s * model value; a name not listed
+# (time, speed, energy) is the same in both. Every conversion of a user's number goes
+# through `rep103_value` / `model_value` (the sign is its own inverse; + 0.0 makes a
+# negated zero 0.0, not -0.0).
+REP103_SIGNS = {
+    'lean': 1.0, 'steer': JOINT_SIGNS['steer'], 'rider_lean': JOINT_SIGNS['rider_lean'],
+    'lean_rate': 1.0, 'rear_wheel_rate': JOINT_SIGNS['rear_wheel'],
+    'steer_rate': JOINT_SIGNS['steer'], 'rider_lean_rate': JOINT_SIGNS['rider_lean'],
+    'x': 1.0, 'y': YAW_SIGN, 'yaw': YAW_SIGN, 'rear_wheel_angle': JOINT_SIGNS['rear_wheel'],
+    'front_wheel_angle': JOINT_SIGNS['front_wheel'], 'pitch': -1.0, 'yaw_rate': YAW_SIGN,
+    'pitch_rate': -1.0, 'front_wheel_rate': JOINT_SIGNS['front_wheel'],
+    'rider_lean_torque': JOINT_SIGNS['rider_lean'],
+    'rear_wheel_torque': JOINT_SIGNS['rear_wheel'], 'steer_torque': JOINT_SIGNS['steer'],
+    'yaw_rate_ref': YAW_SIGN, 'rear_wheel_rate_ref': JOINT_SIGNS['rear_wheel'],
+    'cross_track_error': YAW_SIGN, 'heading_error': YAW_SIGN,   # a path run's: y-like
+}
+# The `signs:` of a scenario file: REP 103 (the topics', positive yaw rate turns left,
+# positive rear wheel rate rolls forward) or the benchmark's (the model's and the paper's,
+# positive yaw rate turns right, negative rear wheel rate rolls forward).
+REP103 = 'rep103'
+BENCHMARK = 'benchmark'
+SIGNS = (REP103, BENCHMARK)
+REP103_NOTE = 'REP 103: positive yaw rate turns left'
+
+
+def rep103_value(name, value):
+    """Return the REP 103 value of a quantity given in the model's signs, by its name."""
+    return REP103_SIGNS.get(name, 1.0) * value + 0.0
+
+
+def model_value(name, value, signs=REP103):
+    """Return the model's value of a quantity given in `signs` (REP103 or BENCHMARK)."""
+    return value if signs == BENCHMARK else REP103_SIGNS.get(name, 1.0) * value + 0.0
+
+
+def rep103_row(columns, row):
+    """Return a row of values named by `columns` (model signs) in REP 103 signs."""
+    return [REP103_SIGNS.get(name, 1.0) * value + 0.0 for name, value in zip(columns, row)]
+
 
 # The functions below run for every message of every tick (the plant builds odom, the
 # controller reads it back), so they are closed forms on Python floats: about 10x faster

@@ -1,8 +1,13 @@
-"""The rows of a run: CSV_COLUMNS, one row of a state, and the CSV text of rows."""
+"""
+The rows of a run: CSV_COLUMNS, one row of a state, and the CSV text of rows.
+
+A row holds the model's (benchmark) signs; the CSV is written in REP 103 signs, as the
+topics, its header saying so of every column with a sign (`csv_column`).
+"""
 
 import math
 
-from bike_lean_ros.core import names
+from bike_lean_ros.core import conventions, names
 from bike_lean_ros.model.bicycle import PitchError
 
 _WHEEL_RATE = names.FULL_STATE_INDEX['rear_wheel_rate']
@@ -33,11 +38,26 @@ def record(model, time, state, torques, reference, out=None):
             speed, out['energy']]
 
 
-def csv_header():
-    """Return the CSV header line (without newline): each column's name and unit."""
-    return ','.join(names.column(name) for name in CSV_COLUMNS)
+def csv_column(name, unit=None):
+    """
+    Return the CSV header of a column: its name and unit, then its signs if it has any.
+
+    'yaw_rate [rad/s] (REP 103)': the CSV speaks REP 103 (`rep103_line`), and a column
+    whose sign depends on the axes says so; 'time [s]', 'speed [m/s]' have no sign to say.
+    """
+    text = names.column(name) if unit is None else f'{name} [{unit}]'
+    return text + SIGNS_MARK if name in conventions.REP103_SIGNS else text
 
 
-def csv_line(row):
-    """One CSV line of a row (with newline), formatted as `Run.write_csv` formats it."""
-    return ','.join('%.17g' % value for value in row) + '\n'
+SIGNS_MARK = ' (REP 103)'
+
+
+def csv_header(columns=CSV_COLUMNS, units=None):
+    """Return the CSV header line (without newline): each column's name, unit and signs."""
+    units = units or {}
+    return ','.join(csv_column(name, units.get(name)) for name in columns)
+
+
+def csv_line(row, columns=CSV_COLUMNS):
+    """One CSV line (with newline) of a row in model signs, written in REP 103 signs."""
+    return ','.join('%.17g' % value for value in conventions.rep103_row(columns, row)) + '\n'

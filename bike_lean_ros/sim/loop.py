@@ -4,7 +4,7 @@ from dataclasses import dataclass
 import math
 
 from bike_lean_ros.core import conventions, names
-from bike_lean_ros.sim.columns import CSV_COLUMNS, csv_header, record
+from bike_lean_ros.sim.columns import CSV_COLUMNS, csv_header, csv_line, record
 from bike_lean_ros.sim.plant import initial_state, Plant
 from bike_lean_ros.sim.ticker import Do, Ticker
 import numpy as np
@@ -31,9 +31,10 @@ class Run:
         return self.table[:, CSV_COLUMNS.index(name)]
 
     def write_csv(self, path):
-        """Write the run with a header naming each column and its unit."""
-        np.savetxt(path, self.table, delimiter=',', header=csv_header(), comments='',
-                   fmt='%.17g')
+        """Write the run as `bike-lean simulate` does: REP 103 signs, a header saying so."""
+        with open(path, 'w', encoding='utf-8') as out:
+            out.write(csv_header() + '\n')
+            out.writelines(csv_line(row) for row in self.rows)
 
 
 def check_steps(duration, dt):

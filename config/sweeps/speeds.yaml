@@ -12,4 +12,4 @@ grid:
   design_speed: {from: 4.0, to: 10.0, step: 1.0}
   mode: [lqr, lqi, scheduled]
   scenario: [turn]
-  yaw_rate: [0.2]
+  yaw_rate: [-0.2]                # REP 103: the right-hand turn

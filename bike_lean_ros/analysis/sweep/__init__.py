@@ -12,7 +12,7 @@ reference and the rider's parameters::
       design_speed: [5.0, 7.0, 9.0]     # [m/s] (not an input of `scheduled`)
       mode: [lqr, lqi, scheduled]
       scenario: [turn]                  # `turn`, or a scenario file (relative to the spec)
-      yaw_rate: [0.2]                   # [rad/s] the turn's reference (benchmark signs)
+      yaw_rate: [-0.2]                  # [rad/s] the turn's reference (REP 103: right)
     monte_carlo:                        # `samples` draws at every grid point
       samples: 20
       seed: 1

@@ -18,10 +18,10 @@ from bike_lean_ros.core.errors import quote_text
 CSV_NAME, SPEC_NAME = 'sweep.csv', 'spec.json'
 # The columns of sweep.csv, inputs first, then the results (names.column style units).
 INPUT_COLUMNS = ('point', 'speed [m/s]', 'design_speed [m/s]', 'mode', 'scenario',
-                 'yaw_rate [rad/s]', 'sample', 'rider_mass [kg]', 'hinge_height [m]',
+                 'yaw_rate [rad/s] (REP 103)', 'sample', 'rider_mass [kg]', 'hinge_height [m]',
                  'rider_inertia_scale')
 RESULT_COLUMNS = ('upright', 'fall_time [s]', 'yaw_rate_error_rms [rad/s]',
-                  'yaw_rate_error_final [rad/s]', 'peak_rider_lean_torque [N m]',
+                  'yaw_rate_error_final [rad/s] (REP 103)', 'peak_rider_lean_torque [N m]',
                   'peak_rear_wheel_torque [N m]', 'ticks', 'run_time [s]', 'error')
 COLUMNS = INPUT_COLUMNS + RESULT_COLUMNS
 

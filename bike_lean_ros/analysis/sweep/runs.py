@@ -14,6 +14,7 @@ import time
 from bike_lean_ros.analysis.sweep.rows import COLUMNS
 from bike_lean_ros.analysis.sweep.spec import TURN, TURN_DURATION, TURN_SPEED, \
     TURN_STEP_TIME
+from bike_lean_ros.core import conventions
 from bike_lean_ros.core.errors import BadInput, quote_text
 
 
@@ -41,8 +42,9 @@ def scenario_of(point, data, rear_wheel_radius, duration=None):
     from bike_lean_ros.control import scenario as scenarios
     if point.scenario == TURN:
         speed = TURN_SPEED if point.speed is None else point.speed
-        data = {'duration': TURN_DURATION if duration is None else duration,
-                'initial': {'rear_wheel_rate': -speed / rear_wheel_radius},
+        data = {'signs': conventions.REP103,
+                'duration': TURN_DURATION if duration is None else duration,
+                'initial': {'speed': speed},
                 'steps': [{'time': 0.0, 'yaw_rate': 0.0, 'speed': speed},
                           {'time': TURN_STEP_TIME, 'yaw_rate': point.yaw_rate}]}
         return scenarios.parse(data, rear_wheel_radius, source=TURN)
@@ -130,7 +132,8 @@ def run_point(point, context):
         'upright': int(not result.fallen),
         'fall_time [s]': math.nan if result.fall_time is None else result.fall_time,
         'yaw_rate_error_rms [rad/s]': tracking.rms_yaw_rate_error,
-        'yaw_rate_error_final [rad/s]': tracking.final_yaw_rate_error,
+        'yaw_rate_error_final [rad/s] (REP 103)': conventions.rep103_value(
+            'yaw_rate', tracking.final_yaw_rate_error),
         'peak_rider_lean_torque [N m]': tracking.peak_rider_lean_torque,
         'peak_rear_wheel_torque [N m]': tracking.peak_rear_wheel_torque,
         'ticks': tracking.ticks,
@@ -152,7 +155,7 @@ def inputs_row(point, values, context):
         'point': point.key, 'speed [m/s]': speed,
         'design_speed [m/s]': '' if point.design_speed is None else point.design_speed,
         'mode': point.mode, 'scenario': point.scenario,
-        'yaw_rate [rad/s]': '' if point.yaw_rate is None else point.yaw_rate,
+        'yaw_rate [rad/s] (REP 103)': '' if point.yaw_rate is None else point.yaw_rate,
         'sample': point.sample, 'rider_mass [kg]': values['mBR'] * point.rider_mass,
         'hinge_height [m]': values['hR'] * point.hinge_height,
         'rider_inertia_scale': point.rider_inertia,

@@ -24,7 +24,8 @@ from bike_lean_ros.model.parameters import check_number, check_range, ParameterE
 MODES = ('lqr', 'lqi', 'scheduled')
 TURN = 'turn'                       # the built-in scenario
 TURN_SPEED = 7.0                    # [m/s] its speed without a speed axis (the paper's)
-TURN_YAW_RATE = 0.2                 # [rad/s] its reference without a yaw_rate axis
+TURN_YAW_RATE = -0.2                # [rad/s] its reference without a yaw_rate axis (REP
+#                                     103: the paper's right-hand turn)
 TURN_DURATION = 8.0                 # [s] (the paper's run)
 TURN_STEP_TIME = 1.0                # [s]
 MAX_POINTS = 50_000                 # a sweep's points: about 1.5 h of this 2-core machine
