@@ -120,7 +120,7 @@ def test_simulate_path_adds_the_error_columns_and_the_summary(tmp_path):
         assert key in summary
     with out.open() as f:
         rows = list(csv.reader(f))
-    assert rows[0][-2:] == ['cross_track_error [m]', 'heading_error [rad]']
+    assert rows[0][-2:] == ['cross_track_error [m] (REP 103)', 'heading_error [rad] (REP 103)']
     errors = np.array([float(r[-2]) for r in rows[1:]])
     assert np.sqrt(np.mean(errors[:int(summary['completion_time'] * 200) + 1] ** 2)) == \
         pytest.approx(summary['rms_cross_track_error'], rel=1e-9)

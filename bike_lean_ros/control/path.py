@@ -12,9 +12,12 @@ A path file (YAML, benchmark axes: x forward, y right; metres)::
 Checked on loading, each fault one line naming the file (ParameterError, exit 2 at the
 command line): at least MIN_POINTS points of three finite numbers; the arc length
 strictly increasing and equal to the length of the polyline (within ARC_TOLERANCE of the
-spacing); points no further apart than MAX_SPACING; the speed within the bounds of a
+spacing); points no further apart than MAX_SPACING and no closer than MIN_SPACING (no
+zero-length segment); no turn of more than MAX_TURN between neighbouring segments (a path
+that doubles back); the speed within the bounds of a
 speed reference; every turn wide enough for the speed: the tightest radius (the circle
-through three neighbouring points) at least speed^2 / MAX_LATERAL_ACCELERATION (the
+through three neighbouring points, and the turn between two segments over their mean
+length) at least speed^2 / MAX_LATERAL_ACCELERATION (the
 controller's clamp of yaw-rate references: 3 m/s^2, about 17 degrees of lean), so that
 the yaw rate the path asks for, speed / radius, is one the controller accepts. The arc
 length used is the polyline's own (the file's s is checked against it); `from_points`
@@ -37,6 +40,8 @@ import numpy as np
 MIN_POINTS = 3
 MAX_POINTS = 100_000
 MAX_SPACING = 2.0              # [m] between neighbouring points
+MIN_SPACING = 1e-6             # [m] closer is a zero-length segment
+MAX_TURN = math.pi / 2         # [rad] between neighbouring segments; more doubles back
 ARC_TOLERANCE = 1e-3           # relative to the spacing: s must be the polyline's length
 MAX_LATERAL_ACCELERATION = 3.0  # [m/s^2] as the controller's max_lateral_acceleration
 SPACING = 0.25                 # [m] of the generated paths
@@ -86,6 +91,36 @@ def _circumradii(x, y):
     return radius
 
 
+def _check_turns(x, y, speed, tightest, source):
+    """
+    Refuse a path that doubles back, or turns more sharply than the bicycle can ride.
+
+    The turn at each point is the angle between the segments before and after it. More
+    than MAX_TURN is a reversal (points in a line that go back and forth have an infinite
+    circumradius, so the radius check alone lets them through); the turn over the mean of
+    the two segments is the curvature there, at most 1 / tightest radius.
+    """
+    dx, dy = np.diff(x), np.diff(y)
+    turn = np.abs(np.arctan2(dx[:-1] * dy[1:] - dy[:-1] * dx[1:],
+                             dx[:-1] * dx[1:] + dy[:-1] * dy[1:]))
+    back = np.nonzero(turn > MAX_TURN)[0]
+    if len(back):
+        i = int(back[0]) + 1
+        raise ParameterError(f'{source}: points[{i}]: the path doubles back on itself (it '
+                             f'turns by {math.degrees(turn[i - 1]):.4g} deg there; at most '
+                             f'{math.degrees(MAX_TURN):g} deg between neighbouring '
+                             'segments)')
+    gaps = np.hypot(dx, dy)
+    curvature = turn / (0.5 * (gaps[:-1] + gaps[1:]))
+    sharp = np.nonzero(curvature * tightest > 1.0 + 1e-9)[0]
+    if len(sharp):
+        i = int(sharp[0]) + 1
+        raise ParameterError(
+            f'{source}: points[{i}]: turn radius {1.0 / curvature[i - 1]:.4g} m is too '
+            f'tight for {speed:g} m/s: at least {tightest:.4g} m (speed^2 / '
+            f'{MAX_LATERAL_ACCELERATION:g} m/s^2 lateral acceleration)')
+
+
 def _arc_length(table, source):
     """
     Return (s, x, y) of checked [s, x, y] rows; ParameterError names the first bad point.
@@ -96,12 +131,18 @@ def _arc_length(table, source):
     """
     s, x, y = table.T
     ds = np.diff(s)
+    gaps = np.hypot(np.diff(x), np.diff(y))
+    same = np.nonzero(gaps < MIN_SPACING)[0]
+    if len(same):
+        i = int(same[0]) + 1
+        raise ParameterError(f'{source}: points[{i}]: {gaps[i - 1]:.3g} m from the point '
+                             f'before: a zero-length segment (points at least '
+                             f'{MIN_SPACING:g} m apart)')
     bad = np.nonzero(ds <= 0.0)[0]
     if len(bad):
         i = int(bad[0]) + 1
         raise ParameterError(f'{source}: points[{i}]: arc length s = {s[i]:g} m does not '
                              f'increase (the point before has {s[i - 1]:g} m)')
-    gaps = np.hypot(np.diff(x), np.diff(y))
     far = np.nonzero(gaps > MAX_SPACING)[0]
     if len(far):
         i = int(far[0]) + 1
@@ -152,6 +193,7 @@ def parse(data, source='<path>'):
     s, x, y = _arc_length(np.array(points, dtype=float), source)
     path = Path(s, x, y, float(speed), source, str(data.get('description', '')))
     tightest = speed ** 2 / MAX_LATERAL_ACCELERATION
+    _check_turns(x, y, speed, tightest, source)
     radii = _circumradii(x, y)
     if np.min(radii) < tightest:
         i = int(np.argmin(radii)) + 1

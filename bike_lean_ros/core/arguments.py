@@ -10,6 +10,7 @@ import math
 import os
 import re
 import sys
+import tempfile
 
 from bike_lean_ros.core import errors, limits, names
 from bike_lean_ros.core.errors import BadInput, EXIT_BAD_INPUT, quote
@@ -123,12 +124,42 @@ def namespace(text):
 
 
 # -- outputs: checked before anything runs ---------------------------------------------------
+def try_writing(directory):
+    """
+    Make `directory` (and its missing parents) and write a file in it, then undo both.
+
+    Raises OSError if either fails: the only sure test, as the work will do it. os.access
+    says yes to root where the writing fails (/proc, /sys, a read-only bind mount seen
+    through a writable one) and no where it works (ACLs).
+    """
+    made, existing = [], os.path.abspath(directory)
+    while not os.path.lexists(existing):
+        made.append(existing)
+        existing = os.path.dirname(existing)
+    try:
+        for folder in reversed(made):
+            os.mkdir(folder)
+        descriptor, probe = tempfile.mkstemp(prefix='.bike-lean-write-test-', dir=directory)
+        os.close(descriptor)
+        os.unlink(probe)
+    finally:
+        for folder in made:           # the deepest first; one not made was never there
+            try:
+                os.rmdir(folder)
+            except OSError:
+                pass
+
+
+def _cannot(option, path, error):
+    return UsageError(f'{option}: {path}: cannot write there: {error.strerror or error}')
+
+
 def check_output_dir(path, option='--out'):
     """
-    Check that the output directory is one or can be made; BadInput if not.
+    Check that the output directory is one or can be made, by trying; BadInput if not.
 
-    Creates nothing: the command makes the directory when it writes into it, after its
-    inputs were checked (a missing bag leaves no empty --out behind).
+    Leaves nothing behind: the command makes the directory when it writes into it, after
+    its inputs were checked (a missing bag leaves no empty --out behind).
     """
     if os.path.lexists(path) and not os.path.isdir(path):
         raise UsageError(f'{option}: {path} exists and is not a directory')
@@ -138,10 +169,10 @@ def check_output_dir(path, option='--out'):
     if not os.path.isdir(existing):
         raise UsageError(f'{option}: cannot create the directory {path}: {existing} is not '
                          'a directory')
-    if not os.access(existing, os.W_OK | os.X_OK):
-        what = 'the directory is not writable' if existing == os.path.abspath(path) else \
-            f'cannot create it in {existing}: permission denied'
-        raise UsageError(f'{option}: {path}: {what}')
+    try:
+        try_writing(path)
+    except OSError as error:
+        raise _cannot(option, path, error) from None
 
 
 def check_output_file(path, force, option='--output'):
@@ -155,8 +186,10 @@ def check_output_file(path, force, option='--output'):
     if not os.path.isdir(parent):
         raise UsageError(f'{option}: {path}: the directory {os.path.dirname(path) or parent} '
                          'does not exist')
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise UsageError(f'{option}: {path}: the directory {parent} is not writable')
+    try:
+        try_writing(parent)
+    except OSError as error:
+        raise _cannot(option, path, error) from None
 
 
 def open_output_file(path, force, option='--output'):

@@ -10,10 +10,9 @@ the description.
 
 import dataclasses
 import math
-import os
 import pathlib
 
-from bike_lean_ros.core import limits, names
+from bike_lean_ros.core import arguments, limits, names
 from bike_lean_ros.model.parameters import ParameterError, read_yaml, ros_parameters
 
 
@@ -127,8 +126,11 @@ def check_record(record):
     parent = path.resolve().parent
     if not parent.is_dir():
         raise ParameterError(f'--record: {str(parent)[:200]}: no such directory')
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise ParameterError(f'--record: {str(parent)[:200]}: not writable')
+    try:
+        arguments.try_writing(parent)      # by trying: os.access says yes to root
+    except OSError as error:
+        raise ParameterError(f'--record: {str(parent)[:200]}: cannot write there: '
+                             f'{error.strerror or error}') from None
     return str(path.resolve())
 
 
