@@ -16,7 +16,7 @@ import os
 import signal
 import sys
 
-from bike_lean_ros.core import blas, errors, paths
+from bike_lean_ros.core import blas, errors, limits, paths
 from bike_lean_ros.core.arguments import check_output_dir, CONNECT_TIMEOUT, \
     CONTROLLER_MODES, DEFAULT_CONNECT_TIMEOUT, DESIGN_SPEED, DURATION, FPS, namespace, Parser, \
     RATE, SPEED, STEP, SUBSCRIBERS, WORKERS
@@ -103,8 +103,9 @@ def _add_simulate(command):
         'simulate the nonlinear model, free or under a controller')))
     p.add_argument('--duration', type=DURATION, default=None,
                    help=f"simulated time, {DURATION.bounds} (default: the scenario's)")
-    p.add_argument('--dt', type=STEP, default=0.005,
-                   help=f'output step without a controller, {STEP.bounds} (default 0.005)')
+    p.add_argument('--dt', type=STEP, default=None,
+                   help=f'output step without a controller, {STEP.bounds} (default '
+                   f'{limits.FREE_RUN_STEP:g}; a controlled run steps at its --rate)')
     p.add_argument('--initial', default='',
                    help='JSON object of initial states by name, REP 103 signs as the '
                    'topics (missing states are zero; "speed" [m/s] sets the rear wheel rate)')

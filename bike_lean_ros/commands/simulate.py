@@ -123,8 +123,23 @@ class _Run(NamedTuple):
     header: str
 
 
+def check_options(args):
+    """Refuse an option that means nothing without another (UsageError, one line)."""
+    if args.force and not args.output:
+        raise UsageError('--force: it replaces an existing --output file; give it with '
+                         '--output')
+    controlled = args.scenario or args.controller or args.path
+    if controlled and args.dt is not None:
+        raise UsageError('--dt: the output step of a run without a controller; a controlled '
+                         'run writes a row each control period (--rate)')
+    if not controlled and args.rate is not None:
+        raise UsageError('--rate: the control rate; give it with --controller, --scenario '
+                         'or --path')
+
+
 def cmd_simulate(args):
     """Simulate the nonlinear model; write a CSV and print a one-line JSON summary."""
+    check_options(args)
     if args.output:
         check_output_file(args.output, args.force)
     # Every file and option is checked before numpy, scipy and numba are imported.
@@ -226,15 +241,16 @@ def _free_run(args, parameters, initial):
     """Return the `_Run` of the torque-free bicycle from --initial."""
     if args.duration is None:
         raise UsageError('--duration is required without --scenario')
-    _check_ticks(args.duration, args.dt, '--duration')
+    dt = limits.FREE_RUN_STEP if args.dt is None else args.dt
+    _check_ticks(args.duration, dt, '--duration')
     from bike_lean_ros import sim
     model = load_model(args, parameters)
     state = initial_vector(model, initial)
     try:
-        sim.check_steps(args.duration, args.dt)
+        sim.check_steps(args.duration, dt)
     except ValueError as error:
         raise UsageError(f'--duration, --dt: {error}') from None
-    return _Run(lambda sink: sim.run(model, state, args.duration, args.dt, on_row=sink,
+    return _Run(lambda sink: sim.run(model, state, args.duration, dt, on_row=sink,
                                      keep_rows=False),
                 None, None, sim.CSV_COLUMNS, sim.csv_header())
 

@@ -113,13 +113,31 @@ FPS = number(1.0, 60.0, 'Hz')
 CONNECT_TIMEOUT = number(0.0, 600.0, 's', low_open=True)
 DEFAULT_CONNECT_TIMEOUT = 10.0     # [s] to reach a sweep's --scheduler
 NAMESPACE = re.compile(r'^/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$')
+# The longest name of a graph under a namespace: a fleet's bicycle, then the longest node
+# name and its longest parameter service. With it a name stays within ROS's 247 characters
+# (RMW_TOPIC_MAX_NAME_LENGTH), which rclpy enforces by raising when the node is made.
+LONGEST_NAME_UNDER = '/bike63/path_follower/describe_parameters'
+MAX_NAMESPACE = 247 - len('/' + LONGEST_NAME_UNDER)
+
+
+def namespace_problem(text):
+    """Return what is wrong with a ROS namespace ('' for none), or None if nothing is."""
+    if not text:
+        return None
+    if not NAMESPACE.match(text):
+        return 'not a valid ROS namespace (letters, digits, _ and /; no token starts with a digit)'
+    length = len(text.lstrip('/'))
+    if length > MAX_NAMESPACE:
+        return (f'{length} characters: a ROS namespace has at most {MAX_NAMESPACE} here '
+                "(the graph's names under it must stay within ROS's 247)")
+    return None
 
 
 def namespace(text):
     """Check a ROS namespace for argparse ('' for none) and return it."""
-    if text and not NAMESPACE.match(text):
-        raise argparse.ArgumentTypeError(f'not a valid ROS namespace (letters, digits, _ '
-                                         f'and /), got {quote(text)}')
+    problem = namespace_problem(text)
+    if problem:
+        raise argparse.ArgumentTypeError(f'{problem}; got {quote(text)}')
     return text
 
 

@@ -13,6 +13,7 @@ MAX_SPEED = 30.0            # [m/s] highest speed anywhere (108 km/h)
 MIN_RATE = 1.0              # [Hz] control rate
 MAX_RATE = 10000.0          # [Hz]
 MIN_STEP = 1.0 / MAX_RATE   # [s] output step of a torque-free simulation
+FREE_RUN_STEP = 0.005       # [s] its default (simulate --dt)
 MAX_STEP = 1.0 / MIN_RATE   # [s]
 MAX_DURATION = 3600.0       # [s] simulated time of one run
 MAX_TICKS = 2_000_000       # control periods (or output steps) of one run: about 2 min of CPU

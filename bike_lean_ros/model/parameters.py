@@ -158,13 +158,15 @@ def _expanded_size(node):
     return size(node, 1)
 
 
-def read_text(path):
+def read_text(path, limit=MAX_FILE_BYTES, kind='YAML text'):
     """
-    Return the text of a small UTF-8 file; ParameterError names it and says what is wrong.
+    Return the text of a UTF-8 file; ParameterError names it and says what is wrong.
 
-    Reads at most MAX_FILE_BYTES (a device such as /dev/zero or /dev/urandom costs one
-    bounded read, never a hang); refuses directories, FIFOs and sockets, binary files
-    (a NUL byte) and text that is not UTF-8.
+    The one reader of the package's text files (YAML, JSON, CSV). Reads at most `limit`
+    bytes (MAX_FILE_BYTES, a configuration file's; a device such as /dev/zero or
+    /dev/urandom costs one bounded read, never a hang); refuses directories, FIFOs and
+    sockets, binary files (a NUL byte) and text that is not UTF-8. `kind` names what the
+    file should have been.
     """
     path = pathlib.Path(path)
     try:
@@ -177,16 +179,17 @@ def read_text(path):
         raise ParameterError(f'{path}: cannot read: is a directory, not a file')
     if stat.S_ISFIFO(info.st_mode) or stat.S_ISSOCK(info.st_mode):
         raise ParameterError(f'{path}: cannot read: a FIFO or socket, not a regular file')
-    limit = f'larger than {MAX_FILE_BYTES // (1 << 20)} MiB, the limit of a configuration file'
-    if stat.S_ISREG(info.st_mode) and info.st_size > MAX_FILE_BYTES:
-        raise ParameterError(f'{path}: {limit} ({info.st_size} bytes)')
+    too_large = f'larger than {limit // (1 << 20)} MiB, the limit of ' + (
+        'a configuration file' if limit == MAX_FILE_BYTES else f'its {kind}')
+    if stat.S_ISREG(info.st_mode) and info.st_size > limit:
+        raise ParameterError(f'{path}: {too_large} ({info.st_size} bytes)')
     chunks, size = [], 0
     try:
         # O_NONBLOCK: a terminal or other device without data fails at once, never waits.
         fd = os.open(path, os.O_RDONLY | getattr(os, 'O_NONBLOCK', 0))
         with os.fdopen(fd, 'rb', buffering=0) as f:
-            while size <= MAX_FILE_BYTES:
-                chunk = f.read(MAX_FILE_BYTES + 1 - size)
+            while size <= limit:
+                chunk = f.read(limit + 1 - size)
                 if not chunk:
                     break
                 chunks.append(chunk)
@@ -194,11 +197,11 @@ def read_text(path):
     except OSError as error:
         raise ParameterError(f'{path}: cannot read: {error.strerror or error}') from None
     data = b''.join(chunks)
-    if len(data) > MAX_FILE_BYTES:
-        raise ParameterError(f'{path}: {limit}')
+    if len(data) > limit:
+        raise ParameterError(f'{path}: {too_large}')
     nul = data.find(b'\0')
     if nul >= 0:
-        raise ParameterError(f'{path}: a binary file (NUL byte at offset {nul}), not YAML text')
+        raise ParameterError(f'{path}: a binary file (NUL byte at offset {nul}), not {kind}')
     try:
         return data.decode('utf-8-sig')
     except UnicodeDecodeError as error:
@@ -238,6 +241,17 @@ def parse_yaml(text, path):
     finally:
         if loader is not None:
             loader.dispose()
+
+
+def read_json(path, limit=MAX_FILE_BYTES):
+    """Parse a JSON file; unreadable or malformed files raise ParameterError naming it."""
+    import json
+    text = read_text(path, limit, 'JSON text')
+    try:
+        return json.loads(text)
+    except (ValueError, RecursionError) as error:     # JSONDecodeError is a ValueError
+        raise ParameterError(f'{path}: not valid JSON: '
+                             f'{quote_text(" ".join(str(error).split()))}') from None
 
 
 def read_yaml(path):

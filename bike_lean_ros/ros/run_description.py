@@ -144,6 +144,9 @@ def check_namespace(namespace):
     except InvalidNamespaceException as error:
         reason = str(error).splitlines()[0].rstrip(':').strip()
         raise ParameterError(f'--namespace: {namespace[:200]!r}: {reason}') from None
+    problem = arguments.namespace_problem(absolute)
+    if problem:
+        raise ParameterError(f'--namespace: {namespace[:200]!r}: {problem}')
     return absolute
 
 

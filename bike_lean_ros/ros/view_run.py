@@ -103,6 +103,11 @@ def viewer_command(args, params_dir, ros_arguments):
 def check(args):
     """Check --view's options: return the checked {view_port, view_host} (ParameterError)."""
     if not getattr(args, 'view', False):
+        for option, given, default in (('--view-port', args.view_port, '0'),
+                                       ('--view-host', args.view_host, '127.0.0.1')):
+            if str(given) != default:
+                raise ParameterError(f'{option}: an option of the web viewer; give it with '
+                                     '--view')
         return {}
     # Imported here: bringup without --view starts sooner without the viewer's modules.
     from bike_lean_ros.analysis import view_rerun

@@ -13,9 +13,11 @@ import os
 import pathlib
 
 from bike_lean_ros.analysis.sweep.spec import SweepError
-from bike_lean_ros.core.errors import quote_text
+from bike_lean_ros.core.errors import quote
+from bike_lean_ros.model.parameters import ParameterError, read_json, read_text
 
 CSV_NAME, SPEC_NAME = 'sweep.csv', 'spec.json'
+MAX_CSV_BYTES = 256 << 20       # a sweep's most points (50 000) take about 15 MiB
 # The columns of sweep.csv, inputs first, then the results (names.column style units).
 INPUT_COLUMNS = ('point', 'speed [m/s]', 'design_speed [m/s]', 'mode', 'scenario',
                  'yaw_rate [rad/s] (REP 103)', 'sample', 'rider_mass [kg]', 'hinge_height [m]',
@@ -35,8 +37,10 @@ def cell(value):
 
 def read_rows(path):
     """Return the complete rows of a sweep.csv (dicts of strings); SweepError if foreign."""
-    with open(path, newline='', encoding='utf-8') as f:
-        text = f.read()
+    try:
+        text = read_text(path, MAX_CSV_BYTES, 'CSV text')
+    except ParameterError as error:
+        raise SweepError(f'--out: {error}; give another --out') from None
     lines = text.splitlines(keepends=True)
     if not lines:
         return []
@@ -73,14 +77,16 @@ def prepare_output(out, spec, identity):
     stamp, table = out / SPEC_NAME, out / CSV_NAME
     if stamp.exists():
         try:
-            recorded = json.loads(stamp.read_text(encoding='utf-8'))
-        except (OSError, ValueError, UnicodeDecodeError) as error:
-            raise SweepError(f'--out: {stamp}: unreadable ({quote_text(error, 120)}); give '
-                             'another --out') from None
-        if not isinstance(recorded, dict) or recorded.get('identity') != identity:
+            recorded = read_json(stamp)
+        except ParameterError as error:
+            raise SweepError(f'--out: {error}; give another --out') from None
+        if not isinstance(recorded, dict):
+            raise SweepError(f'--out: {stamp}: expected a JSON object of a sweep, got '
+                             f'{quote(recorded)}; give another --out')
+        if recorded.get('identity') != identity:
             raise SweepError(f'--out: {out} holds another sweep (its {SPEC_NAME} records '
-                             f'another spec or other settings: {recorded.get("spec")!r}); '
-                             'give another --out')
+                             f'another spec or other settings: '
+                             f'{quote(recorded.get("spec"))}); give another --out')
     elif table.exists():
         raise SweepError(f'--out: {table} exists without {SPEC_NAME}; give another --out')
     rows = read_rows(table) if table.exists() else []

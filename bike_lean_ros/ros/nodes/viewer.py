@@ -23,8 +23,8 @@ import time
 
 from bike_lean_ros.analysis import view_layout as layout
 from bike_lean_ros.analysis import view_rerun
-from bike_lean_ros.core import conventions
-from bike_lean_ros.core.errors import BadInput, EXIT_FAILURE
+from bike_lean_ros.core import arguments, conventions
+from bike_lean_ros.core.errors import BadInput, EXIT_FAILURE, quote
 from bike_lean_ros.model import visual
 from bike_lean_ros.model.parameters import ParameterError
 from bike_lean_ros.ros import messages, node_parameters, runtime
@@ -113,6 +113,10 @@ class ViewerNode(Node):
         try:
             if not namespaces or len(set(namespaces)) != len(namespaces):
                 raise ParameterError(f'namespaces: expected distinct names, got {namespaces}')
+            for namespace in namespaces:      # before rclpy, which raises on a bad name
+                problem = arguments.namespace_problem(namespace)
+                if problem:
+                    raise ParameterError(f'namespaces: {quote(namespace)}: {problem}')
             self.server = view_rerun.Server(view_rerun.check_host(host),
                                             view_rerun.check_port(port))
             self.server.start()
