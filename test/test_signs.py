@@ -48,6 +48,12 @@ def test_a_file_without_signs_is_refused_in_one_line_saying_how_to_convert(tmp_p
         assert words in lines[0]
 
 
+def test_a_description_that_is_not_text_is_refused():
+    with pytest.raises(ParameterError, match=r'description: expected text, got \[1\]'):
+        scenario.parse({'signs': 'rep103', 'duration': 1.0, 'steps': [{'time': 0.0}],
+                        'description': [1]}, RADIUS)
+
+
 @pytest.mark.parametrize('value', ['REP103', 'ros', '1', '[rep103]'])
 def test_an_unknown_signs_value_is_refused(tmp_path, value):
     path = tmp_path / 's.yaml'

@@ -161,6 +161,9 @@ def parse(data, rear_wheel_radius, source='<scenario>'):
         raise ParameterError(f'{source}: {quote_text(unknown[0], 80)}: unknown key '
                              f'(expected {", ".join(TOP_KEYS)})')
     signs = check_signs(data, source)
+    if not isinstance(data.get('description', ''), str):
+        raise ParameterError(f'{source}: description: expected text, got '
+                             f'{quote(data["description"])}')
     if 'duration' not in data:
         raise ParameterError(f'{source}: duration: missing')
     duration = check_number(data['duration'], source, 'duration')
