@@ -10,6 +10,7 @@ import math
 import os
 import re
 import sys
+import tempfile
 
 from bike_lean_ros.core import errors, limits, names
 from bike_lean_ros.core.errors import BadInput, EXIT_BAD_INPUT, quote
@@ -113,23 +114,71 @@ CONNECT_TIMEOUT = number(0.0, 600.0, 's', low_open=True)
 DEFAULT_CONNECT_TIMEOUT = 10.0     # [s] to reach a sweep's --scheduler
 WAIT_TIMEOUT = number(0.0, 1e6, 's')   # [s wall] to wait for a graph (0: forever)
 NAMESPACE = re.compile(r'^/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$')
+# The longest name of a graph under a namespace: a fleet's bicycle, then the longest node
+# name and its longest parameter service. With it a name stays within ROS's 247 characters
+# (RMW_TOPIC_MAX_NAME_LENGTH), which rclpy enforces by raising when the node is made.
+LONGEST_NAME_UNDER = '/bike63/path_follower/describe_parameters'
+MAX_NAMESPACE = 247 - len('/' + LONGEST_NAME_UNDER)
+
+
+def namespace_problem(text):
+    """Return what is wrong with a ROS namespace ('' for none), or None if nothing is."""
+    if not text:
+        return None
+    if not NAMESPACE.match(text):
+        return 'not a valid ROS namespace (letters, digits, _ and /; no token starts with a digit)'
+    length = len(text.lstrip('/'))
+    if length > MAX_NAMESPACE:
+        return (f'{length} characters: a ROS namespace has at most {MAX_NAMESPACE} here '
+                "(the graph's names under it must stay within ROS's 247)")
+    return None
 
 
 def namespace(text):
     """Check a ROS namespace for argparse ('' for none) and return it."""
-    if text and not NAMESPACE.match(text):
-        raise argparse.ArgumentTypeError(f'not a valid ROS namespace (letters, digits, _ '
-                                         f'and /), got {quote(text)}')
+    problem = namespace_problem(text)
+    if problem:
+        raise argparse.ArgumentTypeError(f'{problem}; got {quote(text)}')
     return text
 
 
 # -- outputs: checked before anything runs ---------------------------------------------------
+def try_writing(directory):
+    """
+    Make `directory` (and its missing parents) and write a file in it, then undo both.
+
+    Raises OSError if either fails: the only sure test, as the work will do it. os.access
+    says yes to root where the writing fails (/proc, /sys, a read-only bind mount seen
+    through a writable one) and no where it works (ACLs).
+    """
+    made, existing = [], os.path.abspath(directory)
+    while not os.path.lexists(existing):
+        made.append(existing)
+        existing = os.path.dirname(existing)
+    try:
+        for folder in reversed(made):
+            os.mkdir(folder)
+        descriptor, probe = tempfile.mkstemp(prefix='.bike-lean-write-test-', dir=directory)
+        os.close(descriptor)
+        os.unlink(probe)
+    finally:
+        for folder in made:           # the deepest first; one not made was never there
+            try:
+                os.rmdir(folder)
+            except OSError:
+                pass
+
+
+def _cannot(option, path, error):
+    return UsageError(f'{option}: {path}: cannot write there: {error.strerror or error}')
+
+
 def check_output_dir(path, option='--out'):
     """
-    Check that the output directory is one or can be made; BadInput if not.
+    Check that the output directory is one or can be made, by trying; BadInput if not.
 
-    Creates nothing: the command makes the directory when it writes into it, after its
-    inputs were checked (a missing bag leaves no empty --out behind).
+    Leaves nothing behind: the command makes the directory when it writes into it, after
+    its inputs were checked (a missing bag leaves no empty --out behind).
     """
     if os.path.lexists(path) and not os.path.isdir(path):
         raise UsageError(f'{option}: {path} exists and is not a directory')
@@ -139,10 +188,10 @@ def check_output_dir(path, option='--out'):
     if not os.path.isdir(existing):
         raise UsageError(f'{option}: cannot create the directory {path}: {existing} is not '
                          'a directory')
-    if not os.access(existing, os.W_OK | os.X_OK):
-        what = 'the directory is not writable' if existing == os.path.abspath(path) else \
-            f'cannot create it in {existing}: permission denied'
-        raise UsageError(f'{option}: {path}: {what}')
+    try:
+        try_writing(path)
+    except OSError as error:
+        raise _cannot(option, path, error) from None
 
 
 def check_output_file(path, force, option='--output'):
@@ -156,8 +205,10 @@ def check_output_file(path, force, option='--output'):
     if not os.path.isdir(parent):
         raise UsageError(f'{option}: {path}: the directory {os.path.dirname(path) or parent} '
                          'does not exist')
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise UsageError(f'{option}: {path}: the directory {parent} is not writable')
+    try:
+        try_writing(parent)
+    except OSError as error:
+        raise _cannot(option, path, error) from None
 
 
 def open_output_file(path, force, option='--output'):
