@@ -301,9 +301,9 @@ def test_bad_torque_commands_are_ignored_and_stale_commands_give_zero_torque(gra
     log = graph.log('plant')
     assert "torque_cmd ignored: joint names ['rider_lean', 'wheel']" in log
     # Tick 0 unanswered: sent again each resend_period, and said (a lost answer shows).
-    assert graph.spin(10, until=lambda: 'state at t = 0.000 s sent again: no torque_cmd '
-                      'answered it for 1 s (torque_cmd publishers: 1)' in graph.log('plant')), \
-        graph.log('plant')
+    resent = ('state at t = 0.000 s sent again: no torque_cmd answered it for 1 s; waiting '
+              'for a torque_cmd stamped 0.000 s (torque_cmd publishers: 1)')
+    assert graph.spin(10, until=lambda: resent in graph.log('plant')), graph.log('plant')
 
     # Commands come: the plant runs and reports OK.
     stand_in.answering = True

@@ -8,6 +8,7 @@ Each check runs in a fresh interpreter, where nothing is imported yet.
 """
 
 import json
+import re
 import signal
 import subprocess
 import sys
@@ -122,6 +123,13 @@ def test_only_a_node_run_as_a_module_makes_sigint_quiet_while_it_imports():
         assert result.stdout.strip() == quiet, (how, result.stderr)
 
 
+# CPython answers a SIGINT that comes while the interpreter itself starts (its `site` module
+# running the .pth files, the ROS wheels' bootstrapper among them; runpy), before any code
+# of the package can take the signal, with exit 1 and a traceback of its own frozen frames
+# only: a loaded machine stretches that phase past the first moment below
+# (docs/robustness.md). A traceback through any file (the package's, a dependency's) fails.
+
+
 @pytest.mark.graph
 def test_a_node_interrupted_at_any_moment_of_its_start_prints_no_traceback():
     # From the interpreter's start to the node spinning; SIGINT before Python handles it
@@ -136,5 +144,7 @@ def test_a_node_interrupted_at_any_moment_of_its_start_prints_no_traceback():
             output, _ = process.communicate(timeout=60)
         finally:
             pids.stop(process)
+        if process.returncode == 1 and not re.search(r'File "(?!<frozen )', output):
+            continue        # the interpreter's own start, before any code of the package
         assert process.returncode in (0, -signal.SIGINT), (delay, output)
         assert 'Traceback' not in output, (delay, output)

@@ -9,9 +9,9 @@ start gate it gives up (exit 1). The protocol of a tick, what the plant waits fo
 controller answers: docs/time-modes.md. A plant that shares its namespace and domain with
 another graph stops with one line and exit 1 (`plant_gate.conflict_line`): before tick 0
 on another plant's clock (this one publishes none yet), later on a second answer to a
-state (`Counts.doubled`). Diagnostics (`core.reports.PlantReport`) go out once
-a `diagnostics_period` (wall) and at once when the status changes (the diagnostic_updater
-convention). Services: ~/reset (back to the initial state, time runs on) and ~/pause. While
+state (`Counts.doubled`) with two torque_cmd writers in the graph. Diagnostics
+(`core.reports.PlantReport`) go out once a `diagnostics_period` (wall) and at once when the
+status changes (the diagnostic_updater convention). Services: ~/reset (back to the initial state, time runs on) and ~/pause. While
 a recorder is there (a `recorder/progress` publisher), a lockstep or paced step waits for it
 (`Ticker.hold_for`, `follow_recorder`).
 """
@@ -209,7 +209,7 @@ class PlantNode(Node):
         if self.conflict:
             return
         self.act(self.ticker.on_command(messages.nanoseconds_of(msg.header.stamp), torques))
-        if self.ticker.counts.doubled:
+        if self.ticker.counts.doubled and self.count_publishers('torque_cmd') > 1:
             self.stop_for_conflict('two controllers answer the state of '
                                    f't = {self.ticker.command[0] * 1e-9:.3f} s')
         elif self.ticker.finished:
