@@ -11,9 +11,9 @@ another graph stops with one line and exit 1 (`plant_gate.conflict_line`): befor
 on another plant's clock (this one publishes none yet), later on a second answer to a
 state (`Counts.doubled`) with two torque_cmd writers in the graph. Diagnostics
 (`core.reports.PlantReport`) go out once a `diagnostics_period` (wall) and at once when the
-status changes (the diagnostic_updater convention). Services: ~/reset (back to the initial state, time runs on) and ~/pause. While
-a recorder is there (a `recorder/progress` publisher), a lockstep or paced step waits for it
-(`Ticker.hold_for`, `follow_recorder`).
+status changes (the diagnostic_updater convention). Services: ~/reset (back to the initial
+state, time runs on) and ~/pause. While a recorder is there (a `recorder/progress`
+publisher), a lockstep or paced step waits for it (`Ticker.hold_for`, `follow_recorder`).
 """
 
 import math
