@@ -4,7 +4,7 @@ import re
 
 from bike_lean_ros.analysis import bags
 from bike_lean_ros.control import config
-from bike_lean_ros.core import topics
+from bike_lean_ros.core import graph, topics
 from bike_lean_ros.ros import declarations
 from conftest import ROOT
 import pytest
@@ -23,6 +23,7 @@ def test_the_readme_topic_table_lists_exactly_the_catalogue_with_its_types():
     ('topics.md', topics.markdown, 'python -m bike_lean_ros.core.topics --markdown'),
     ('parameters.md', declarations.markdown,
      'python -m bike_lean_ros.ros.declarations --markdown'),
+    ('graph.md', graph.markdown, 'python -m bike_lean_ros.core.graph --markdown'),
 ])
 def test_the_generated_docs_are_current(document, markdown, command):
     path = ROOT / 'docs' / document

@@ -12,14 +12,13 @@ The start every node of the package shares, in one place: the preamble of its co
   with its descriptor (range, read-only flag); time_mode first and on its own, then the
   others each checked on its own or together by `validate(values)`;
 - `warn`: warnings throttled per kind (`node_parameters.Warnings`);
-- with `diagnostics`: `diag_pub` on `diagnostics` (the catalogue's depth) and a timer that
-  calls the node's `publish_diagnostics()` every DIAGNOSTICS_PERIOD wall seconds.
+- with `diagnostics`: `diag_pub` on `diagnostics` (the graph's table: ros/wiring.py) and a
+  timer that calls the node's `publish_diagnostics()` every DIAGNOSTICS_PERIOD wall seconds.
 
 A bad parameter raises ParameterError, which `runtime.run` turns into one line and exit 2.
 """
 
-from bike_lean_ros.core import topics
-from bike_lean_ros.ros import declarations, messages, node_parameters
+from bike_lean_ros.ros import declarations, node_parameters, wiring
 from diagnostic_msgs.msg import DiagnosticArray
 
 DIAGNOSTICS_PERIOD = 1.0   # [s wall] between a node's diagnostics (and at once on a change)
@@ -39,7 +38,6 @@ def begin(node, validate=None, diagnostics=False):
     values.update(node_parameters.declare_settings(node, table, validate=validate))
     node.warn = node_parameters.Warnings(node.get_logger())
     if diagnostics:
-        node.diag_pub = messages.quiet_publisher(node, DiagnosticArray, 'diagnostics',
-                                                 topics.BY_NAME['diagnostics'].depth)
+        node.diag_pub = wiring.publisher(node, DiagnosticArray, 'diagnostics')
         node.create_timer(DIAGNOSTICS_PERIOD, node.publish_diagnostics)
     return bicycle, values

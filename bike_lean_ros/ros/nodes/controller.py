@@ -27,7 +27,8 @@ from bike_lean_ros.control.lqr import DesignError
 from bike_lean_ros.core import conventions, names, reports
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import diagnostics, messages, node_parameters, preamble, runtime
+from bike_lean_ros.ros import diagnostics, messages, node_parameters, preamble, runtime, \
+    wiring
 from bike_lean_ros.sim.answering import Answer, Answering, Resend, StampPairs
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
@@ -74,16 +75,17 @@ class ControllerNode(Node):
         self.last_diagnostics = -math.inf
         self.redesigned = None          # (settings, law) checked, waiting to be applied
 
-        self.torque_pub = messages.quiet_publisher(self, JointState, 'torque_cmd')
-        messages.quiet_subscription(self, JointState, 'joint_states', self.on_joint_state, 10)
-        messages.quiet_subscription(self, Odometry, 'odom', self.on_odometry, 10)
-        self.create_subscription(Float64, 'yaw_rate_ref', self.on_yaw_rate_ref, 10)
-        self.create_subscription(Float64, 'speed_ref', self.on_speed_ref, 10)
-        self.create_subscription(Twist, 'cmd_vel', self.on_cmd_vel, 10)
+        # The topics and their QoS: the graph's table (core/graph.py).
+        self.torque_pub = wiring.publisher(self, JointState, 'torque_cmd')
+        for message_class, topic, callback in (
+                (JointState, 'joint_states', self.on_joint_state),
+                (Odometry, 'odom', self.on_odometry),
+                (Float64, 'yaw_rate_ref', self.on_yaw_rate_ref),
+                (Float64, 'speed_ref', self.on_speed_ref), (Twist, 'cmd_vel', self.on_cmd_vel),
+                (DiagnosticArray, 'diagnostics', self.on_diagnostics)):
+            wiring.subscription(self, message_class, topic, callback)
         if self.time_mode == 'lockstep':
-            messages.quiet_subscription(self, TwistStamped, 'reference',
-                                        self.on_stamped_reference, 100)
-        messages.quiet_subscription(self, DiagnosticArray, 'diagnostics', self.on_diagnostics, 10)
+            wiring.subscription(self, TwistStamped, 'reference', self.on_stamped_reference)
         self.add_on_set_parameters_callback(self.check_parameters)
         self.add_post_set_parameters_callback(self.apply_parameters)
         self.get_logger().info(f'{self.law.mode} controller at {self.settings["rate"]} Hz, '

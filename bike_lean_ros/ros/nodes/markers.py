@@ -39,7 +39,8 @@ import struct
 from bike_lean_ros.core import conventions, drain, names, topics
 from bike_lean_ros.core.drain import Drain
 from bike_lean_ros.model import geometry, visual
-from bike_lean_ros.ros import declarations, messages, node_parameters, preamble, runtime
+from bike_lean_ros.ros import declarations, messages, node_parameters, preamble, runtime, \
+    wiring
 from bike_lean_ros.sim.answering import StampPairs
 from geometry_msgs.msg import Point
 from nav_msgs.msg import Odometry
@@ -59,12 +60,11 @@ COLOURS = {'wheels': (0.15, 0.15, 0.15, 0.9), 'frame': (0.1, 0.35, 0.8, 1.0),
            'rider': (0.9, 0.75, 0.3, 0.9), 'track': (0.2, 0.6, 0.2, 1.0)}
 KINDS = {'cylinder': Marker.CYLINDER, 'line_strip': Marker.LINE_STRIP}
 S = names.FULL_STATE_INDEX
-QUEUE = topics.TICK_DEPTH   # deep: a lockstep burst must not push out a tick unread
-MARKER_QUEUE = 300            # arrays kept for a slow subscriber: 10 s at 30 Hz
 WATCH_CHECK = 0.1             # [s wall] between looks for subscribers of markers
 # Messages of one topic kept waiting for the other's: the executor may take one topic's
-# burst before the other's (64 lost frames of a loaded lockstep fleet).
-UNPAIRED = QUEUE
+# burst before the other's (64 lost frames of a loaded lockstep fleet): as many as the
+# per-tick topics keep.
+UNPAIRED = topics.TICK_DEPTH
 DRAIN = 5.0                   # [s wall] at most between the stop signal and the exit
 
 
@@ -138,8 +138,9 @@ class MarkersNode(Node):
         self.track = visual.GroundTrack(points, point=lambda x, y, z: Point(x=x, y=y, z=z))
         self.pairs = StampPairs(keep=UNPAIRED)   # joint_states and odom, raw, by stamp
         self.published = 0
-        # A recorder that falls behind gets up to MARKER_QUEUE arrays late, not lost.
-        self.publisher = self.create_publisher(MarkerArray, 'markers', MARKER_QUEUE)
+        # A recorder that falls behind gets up to 300 arrays (10 s at 30 Hz; the graph's
+        # table) late, not lost.
+        self.publisher = wiring.publisher(self, MarkerArray, 'markers')
         self.state_subscriptions = []
         self.add_on_set_parameters_callback(self.check_parameters)
         self.drain = Drain(DRAIN)
@@ -156,8 +157,7 @@ class MarkersNode(Node):
             self.pairs.clear()
             self.track.clear()
             self.state_subscriptions = [
-                self.create_subscription(message_type, topic, callback, QUEUE, raw=True,
-                                         event_callbacks=messages.QUIET_SUBSCRIPTION)
+                wiring.subscription(self, message_type, topic, callback, raw=True)
                 for message_type, topic, callback in (
                     (JointState, 'joint_states', self.on_joint_states),
                     (Odometry, 'odom', self.on_odom))]

@@ -26,7 +26,8 @@ import time
 from bike_lean_ros.control.path_following import PathFollower, PathTracking
 from bike_lean_ros.core import conventions, reports
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import diagnostics, messages, path_messages, preamble, runtime
+from bike_lean_ros.ros import diagnostics, messages, path_messages, preamble, runtime, \
+    wiring
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry, Path
@@ -54,15 +55,14 @@ class PathFollowerNode(Node):
         self.pending = None        # an odom that came before any path
         self.rejected = 0
         self.last_diagnostics = -math.inf
-        self.yaw_pub = messages.quiet_publisher(self, Float64, 'yaw_rate_ref', 10)
-        self.speed_pub = messages.quiet_publisher(self, Float64, 'speed_ref', 10)
-        self.stamped_pub = (messages.quiet_publisher(self, TwistStamped, 'reference')
+        self.yaw_pub = wiring.publisher(self, Float64, 'yaw_rate_ref')
+        self.speed_pub = wiring.publisher(self, Float64, 'speed_ref')
+        self.stamped_pub = (wiring.publisher(self, TwistStamped, 'reference')
                             if self.time_mode == 'lockstep' else None)
-        self.create_subscription(Path, 'path', self.on_path, path_messages.LATCHED)
-        messages.quiet_subscription(self, Odometry, 'odom', self.on_odometry, 10)
+        wiring.subscription(self, Path, 'path', self.on_path)
+        wiring.subscription(self, Odometry, 'odom', self.on_odometry)
         self.resets_seen = None
-        messages.quiet_subscription(self, DiagnosticArray, 'diagnostics', self.on_diagnostics,
-                                    10)
+        wiring.subscription(self, DiagnosticArray, 'diagnostics', self.on_diagnostics)
         self.add_on_set_parameters_callback(self.check_parameters)
         self.get_logger().info(f'following paths at {self.speed:g} m/s for the {self.mode} '
                                f'inner loop, {self.time_mode}; waiting for a path')

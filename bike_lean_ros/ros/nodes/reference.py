@@ -17,7 +17,7 @@ own: the plant's `clock` messages are its time (use_sim_time true is refused).
 
 from bike_lean_ros.control import scenario
 from bike_lean_ros.core import paths
-from bike_lean_ros.ros import messages, preamble, runtime
+from bike_lean_ros.ros import messages, preamble, runtime, wiring
 from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -38,12 +38,12 @@ class ReferenceNode(Node):
         self.sent_ahead = None    # [ns] stamp of the last reference sent a tick ahead
         self.scenario = scenario.load(path or paths.config_file('scenarios/paper.yaml'),
                                       self.radius)
-        self.yaw_pub = messages.quiet_publisher(self, Float64, 'yaw_rate_ref', 10)
-        self.speed_pub = messages.quiet_publisher(self, Float64, 'speed_ref', 10)
+        self.yaw_pub = wiring.publisher(self, Float64, 'yaw_rate_ref')
+        self.speed_pub = wiring.publisher(self, Float64, 'speed_ref')
         if self.time_mode == 'lockstep':
-            self.stamped_pub = messages.quiet_publisher(self, TwistStamped, 'reference')
+            self.stamped_pub = wiring.publisher(self, TwistStamped, 'reference')
             self.stamped = TwistStamped()     # filled in place each tick, as the plant's
-        messages.quiet_subscription(self, Clock, 'clock', self.on_clock, 100)
+        wiring.subscription(self, Clock, 'clock', self.on_clock)
         self.last = None
         self.last_heartbeat = None
         self.first_clock = None

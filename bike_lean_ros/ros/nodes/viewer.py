@@ -27,21 +27,17 @@ from bike_lean_ros.core import conventions
 from bike_lean_ros.core.errors import BadInput, EXIT_FAILURE
 from bike_lean_ros.model import visual
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import messages, preamble, runtime
+from bike_lean_ros.ros import messages, preamble, runtime, wiring
 from bike_lean_ros.ros.nodes.markers import state_from_messages
 from bike_lean_ros.sim.answering import StampPairs
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.clock import Clock as SteadyClock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-QUEUE = 10          # messages a topic keeps for the viewer: it drops, the graph goes on
 UNPAIRED = 50       # states of one topic kept waiting for the other's of their stamp
-BEST_EFFORT = QoSProfile(depth=QUEUE, reliability=QoSReliabilityPolicy.BEST_EFFORT)
-LATCHED = QoSProfile(depth=1, durability=QoSDurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class Bicycle:
@@ -134,18 +130,14 @@ class ViewerNode(Node):
                     self.warn('state', f'{bike.name}: state of stamp {stamp} ns not shown: '
                               f'{error}')
             return callback
-        quiet = messages.QUIET_SUBSCRIPTION
-        for message_type, topic, callback, qos in (
-                (JointState, 'joint_states', pair(bike.pairs.first), BEST_EFFORT),
-                (Odometry, 'odom', pair(bike.pairs.second), BEST_EFFORT),
-                (TwistStamped, 'reference', lambda m: self.on_reference(bike, m),
-                 BEST_EFFORT),
-                (Float64, 'yaw_rate_ref', lambda m: self.on_float(bike, 'yaw_rate_ref', m),
-                 QUEUE),
-                (Float64, 'speed_ref', lambda m: self.on_float(bike, 'speed_ref', m), QUEUE),
-                (Path, 'path', lambda m: self.on_path(bike, m), LATCHED)):
-            self.create_subscription(message_type, prefix + topic, callback, qos,
-                                     event_callbacks=quiet)
+        for message_type, topic, callback in (     # QoS: the graph's table (core/graph.py)
+                (JointState, 'joint_states', pair(bike.pairs.first)),
+                (Odometry, 'odom', pair(bike.pairs.second)),
+                (TwistStamped, 'reference', lambda m: self.on_reference(bike, m)),
+                (Float64, 'yaw_rate_ref', lambda m: self.on_float(bike, 'yaw_rate_ref', m)),
+                (Float64, 'speed_ref', lambda m: self.on_float(bike, 'speed_ref', m)),
+                (Path, 'path', lambda m: self.on_path(bike, m))):
+            wiring.subscription(self, message_type, topic, callback, prefix=prefix)
 
     def on_reference(self, bike, msg):
         self.set_references(bike, msg.twist.angular.z, msg.twist.linear.x)

@@ -1,0 +1,111 @@
+"""
+The graph's table (core/graph.py) is what the nodes do.
+
+Each node wired from the table is built in this process (lockstep, so that every endpoint
+it may have exists) and its publishers and subscriptions, with their QoS, are compared with
+the table: one the table does not say, or one it says that the node lacks, fails. The
+table agrees with the executables, the parameter tables and the topic catalogue.
+"""
+
+from types import SimpleNamespace
+
+from bike_lean_ros.core import graph, topics
+from bike_lean_ros.ros import declarations, executables
+import domains
+import pytest
+
+RCLPY_OWN = {'/rosout', '/parameter_events'}    # every rclpy node's own publishers
+WIRED = [name for name, node in graph.NODES.items() if node.wired]
+
+
+def test_the_table_names_every_node_with_its_executable_and_parameter_table():
+    assert set(graph.NODES) == set(declarations.NODES) == set(declarations.SIM_TIME)
+    for name, node in graph.NODES.items():
+        assert executables.EXECUTABLES[name] == f'{node.module}:main'
+    assert set(executables.EXECUTABLES) == set(graph.NODES) | {'bringup'}
+    assert WIRED == ['controller', 'reference', 'path_follower', 'markers', 'viewer']
+
+
+def test_the_table_and_the_topic_catalogue_agree_on_topics_and_publishers():
+    for node in graph.NODES.values():
+        for endpoint in (*node.publishes, *node.subscribes):
+            assert endpoint.topic in topics.BY_NAME, (node.name, endpoint.topic)
+    for topic in topics.CATALOGUE:
+        ours = {n.name for n in graph.NODES.values()
+                if any(e.topic == topic.name for e in n.publishes)}
+        assert ours == {p for p in topic.publishers if p in graph.NODES}, topic.name
+
+
+def test_the_wiring_refuses_what_the_table_does_not_say():
+    from bike_lean_ros.ros import wiring
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    node = SimpleNamespace(NAME='reference')
+    with pytest.raises(wiring.GraphError, match="says reference publishes no 'torque_cmd'"):
+        wiring.publisher(node, JointState, 'torque_cmd')
+    with pytest.raises(wiring.GraphError, match='is std_msgs/msg/Float64'):
+        wiring.publisher(node, JointState, 'speed_ref')
+    with pytest.raises(wiring.GraphError, match="says reference subscribes no 'odom'"):
+        wiring.subscription(node, Float64, 'odom', print)
+
+
+def endpoints(entities, own=()):
+    """Return {(topic, depth, reliable, latched, quiet)} of rclpy publishers/subscriptions."""
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+    return {(e.topic_name.lstrip('/'), e.qos_profile.depth,
+             e.qos_profile.reliability == ReliabilityPolicy.RELIABLE,
+             e.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL,
+             not e.event_handlers) for e in entities if e.topic_name not in own}
+
+
+def described(table):
+    return {(e.topic, e.depth, e.reliable, e.latched, e.quiet) for e in table}
+
+
+class FakeServer:
+    """The viewer's Rerun server, not started."""
+
+    grpc_url = url = 'rerun+http://127.0.0.1:1/proxy'
+
+    def __init__(self, *args):
+        pass
+
+    def start(self):
+        pass
+
+    def alive(self):
+        return True
+
+    def stop(self):
+        pass
+
+
+@pytest.mark.graph
+@pytest.mark.parametrize('name', WIRED)
+def test_a_node_publishes_and_subscribes_exactly_what_the_table_says(name, monkeypatch):
+    import importlib
+    import rclpy
+    from rclpy.parameter import Parameter
+    entry = graph.NODES[name]
+    module = importlib.import_module(entry.module)
+    overrides = []
+    if 'time_mode' in {s.name for s in declarations.NODES[name]}:
+        overrides.append(Parameter('time_mode', Parameter.Type.STRING, 'lockstep'))
+    if name == 'viewer':
+        monkeypatch.setattr(module.view_rerun, 'Server', FakeServer)
+        monkeypatch.setattr(module.view_rerun, 'Sink', lambda *args: SimpleNamespace(
+            flush=lambda timeout: None))
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domains.of_this_test())
+    try:
+        node = getattr(module, entry.node_class)(context=context, parameter_overrides=overrides)
+        if name == 'markers':     # its state subscriptions exist while it is watched
+            monkeypatch.setattr(node.publisher, 'get_subscription_count', lambda: 1)
+            node.follow_watchers()
+        try:
+            assert endpoints(node.publishers, RCLPY_OWN) == described(entry.publishes)
+            assert endpoints(node.subscriptions) == described(entry.subscribes)
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
