@@ -140,7 +140,7 @@ def _add_report_commands(command):
 
     p = with_controller(with_params(command(
         'steer-report', 'bike_lean_ros.analysis.steer_report:cmd_steer_report',
-        'the steer torque (issue 12): zeros to yaw rate of each input set over speed, and '
+        'the steer torque: zeros to yaw rate of each input set over speed, and '
         "lqr, lean_steer and steer on the paper's scenario (PNG and Markdown)")))
     p.add_argument('--out', required=True, help='output directory (created if missing)')
     p.add_argument('--paths', action='store_true',

@@ -1,5 +1,5 @@
 """
-`bike-lean steer-report`: what the steer torque changes (issue 12), as figures and tables.
+`bike-lean steer-report`: what the steer torque changes, as figures and tables.
 
 Writes into --out: `zeros.png` and `zeros.md` (the transmission zeros to yaw rate of each
 input set over 1..10 m/s, `zeros.py`), `steer_modes.png` (the paper's scenario under lqr,

@@ -13,7 +13,7 @@ kernels loaded and the controller designed in every worker: a cost of a cluster'
 reported as such, not of a run). A cluster row's wall time is from submitting the points
 to the last row back. Overhead per run = (workers x wall / points) - the bare run time:
 what a run costs on a worker beyond the loop itself (scheduling, pickling, the parameter
-set and the model built per point). Target of issue 13: 2 workers >= 1.7x 1 worker.
+set and the model built per point). The target: 2 workers >= 1.7x 1 worker.
 """
 
 import argparse

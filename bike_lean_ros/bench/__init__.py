@@ -34,7 +34,7 @@ ratio of the two:
    workers, overhead per run against the bare loop): `bench/fleet.py`, also alone as
    `python -m bike_lean_ros.bench.fleet`.
 
-`--soak` adds the 10-minute realtime soak of issue 6 (random seeded cmd_vel references,
+`--soak` adds the 10-minute realtime soak (random seeded cmd_vel references,
 memory sampled every 10 s). ROS processes run with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 (unless set) in the ROS_DOMAIN_ID of the environment (default 0), and are always stopped
 by their process ids. The references of items 4-6 are bare rclpy processes (HELPER: rclpy

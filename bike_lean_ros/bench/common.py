@@ -17,7 +17,7 @@ from bike_lean_ros.model.parameters import BicycleParameters
 import numpy as np
 
 PAPER_DURATION = 8.0        # [s] the paper scenario
-FREE_DURATION = 10.0        # [s] torque-free run of issue 2
+FREE_DURATION = 10.0        # [s] the torque-free rigid-rider run
 FREE_SPEED = 5.0            # [m/s]
 FREE_DT = 0.01              # [s]
 DESIGN_SPEED = 7.0          # [m/s]

@@ -116,7 +116,7 @@ def bench_state_derivative(model, number=2000, repeats=7):
             'the terms from `sympy.lambdify(cse=True)` of `derive()` in the same numeric '
             'elimination, in Python', t_ref * 1e6,
             note=f'{best}; compiled with numba; {agreement}; the Python path with our '
-            f'terms (complex step) {t_python * 1e6:.1f} us; issue 2 target < 50 us'),
+            f'terms (complex step) {t_python * 1e6:.1f} us; target < 50 us'),
         row('1', 'generated terms only (configuration + velocity terms)', g_ours * 1e6, 'us',
             'the same terms from `sympy.lambdify(cse=True)`', g_ref * 1e6,
             note=f'{best}; derive() took {derive_s:.1f} s, lambdify {lambdify_s:.1f} s'),
@@ -141,7 +141,7 @@ def bench_paper_scenario(model, settings, parameters, duration=PAPER_DURATION,
             note=f'best of {PAPER_REPEATS}; {ticks} ticks, {wall / ticks * 1e3:.3f} ms per tick; '
             f'{"FELL" if result.fallen else "upright"}'),
         row('2', 'paper scenario without ROS, multiple of real time', duration / wall,
-            'x real time', 'target of issue 3 (not measured)', 100.0),
+            'x real time', 'target (not measured)', 100.0),
     ]
     repeats = 5
     design, bare = [], []
@@ -168,7 +168,7 @@ def bench_paper_scenario(model, settings, parameters, duration=PAPER_DURATION,
 
 
 def bench_torque_free(parameters, duration=FREE_DURATION, dt=FREE_DT):
-    """Item 3: the torque-free rigid-rider run of issue 2."""
+    """Item 3: the torque-free rigid-rider run."""
     log(f'3. {duration:g} s torque-free simulation (rigid rider, {FREE_SPEED:g} m/s, '
         f'dt {dt:g} s)')
     model = Bicycle(parameters, rigid_rider=True)

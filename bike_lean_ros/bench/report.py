@@ -44,7 +44,7 @@ def bench_cli_startup(repeats=3):
     value = _wall(command + ['--help'], repeats)
     return [row('8', '`bike-lean --help`, wall time (best of '
                 f'{repeats})', value, 's', "`python -c 'import rclpy'`", reference,
-                note='target of issue 10: at most 2x the reference; '
+                note='target: at most 2x the reference; '
                 + ' '.join(pathlib.Path(c).name for c in command[:1]))]
 
 

@@ -117,7 +117,7 @@ def soak_rows(result, duration):
             + ('upright throughout' if result['fell_at'] is None else
                f'FELL at {result["fell_at"]:.1f} s')),
         row('soak', 'soak: memory growth (worst node, first to last sample)', worst, '%',
-            'limit of issue 6', 10.0, note=per_node),
+            'limit', 10.0, note=per_node),
         bag_row(result['bag'], result['commands']),
     ]
 

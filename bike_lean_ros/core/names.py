@@ -36,7 +36,7 @@ INPUTS = (
 )
 
 # Every input the model takes: the paper's two, then the steer torque of its future work
-# (issue 12), which the lean-only controllers leave at zero.
+# (the steer torque), which the lean-only controllers leave at zero.
 ALL_INPUTS = INPUTS + (
     'steer_torque',       # tau_delta: on the fork and handlebar about the steer axis,
                           # reaction on the frame, positive in the benchmark's positive
