@@ -182,12 +182,16 @@ def _add_bag_commands(command):
                             "the paper's Figures 3 and 4 and the ground path from a bag "
                             '(PNG)'), bag_params)
     p.add_argument('bag', help='rosbag2 bag directory (as bringup --record writes)')
-    p.add_argument('--out', required=True, help='output directory (created if missing)')
+    p.add_argument('--out', required=True, help='output directory (created if missing); '
+                   'figures of an earlier plot in it are refused without --force')
+    p.add_argument('--force', action='store_true', help="replace the figures in --out")
     p = with_params(command('compare', 'bike_lean_ros.analysis.plots:cmd_compare',
                             'one Markdown table of tracking, torque, energy and falls per '
                             'bag'), bag_params)
     p.add_argument('bags', nargs='+', help='rosbag2 bag directories')
-    p.add_argument('--out', default='', help='also write overlay PNGs into this directory')
+    p.add_argument('--out', default='', help='also write overlay PNGs into this directory '
+                   '(overlays of an earlier compare in it are refused without --force)')
+    p.add_argument('--force', action='store_true', help='replace the overlays in --out')
     p = with_params(command('view', 'bike_lean_ros.analysis.view_bag:cmd_view',
                             "the live view's 3D bicycle and plots of a bag, in a browser "
                             '(Rerun web viewer; needs the view extra)'), 'bicycle parameter file')

@@ -211,3 +211,23 @@ def test_bringup_refuses_an_option_that_needs_another(args, words):
                             capture_output=True, text=True, timeout=TIMEOUT, env=ros_env())
     assert result.returncode == 2, result
     assert result.stderr.splitlines() == [f'bringup: error: {words}'], result.stderr
+
+
+# -- outputs that would be overwritten ---------------------------------------------------------
+@pytest.mark.parametrize('command, figure', [('plot', 'fig4_torques_and_angles.png'),
+                                             ('compare', 'compare_path.png')])
+def test_plot_and_compare_refuse_to_overwrite_figures_without_force(tmp_path, command, figure):
+    (tmp_path / figure).write_bytes(b'keep me')
+    bag = tmp_path / 'no_bag'
+    line = one_line(run_in_process([command, bag, '--out', tmp_path]),
+                    f'--out: {tmp_path / figure} exists already; not overwriting it (add '
+                    '--force')
+    assert 'no_bag' not in line                    # refused before the bag is read
+    # With --force the figures may be replaced: what fails then is the missing bag.
+    one_line(run_in_process([command, bag, '--out', tmp_path, '--force']), 'no_bag')
+    assert (tmp_path / figure).read_bytes() == b'keep me'
+
+
+def test_compare_refuses_force_without_out(tmp_path):
+    one_line(run_in_process(['compare', tmp_path / 'no_bag', '--force']),
+             '--force: it replaces the overlays of --out; give it with --out')

@@ -19,6 +19,7 @@ import sys
 from bike_lean_ros.analysis import bags, run_figures
 from bike_lean_ros.analysis.plotting import pyplot, save
 from bike_lean_ros.core import conventions
+from bike_lean_ros.core.arguments import check_output_files, UsageError
 from bike_lean_ros.core.errors import BadInput, EXIT_BAD_INPUT
 from bike_lean_ros.model.parameters import BicycleParameters
 import numpy as np
@@ -227,6 +228,7 @@ def _labels(runs, given):
 
 def cmd_plot(args):
     """Write the figures of one bag; exit 2 with one line if it is not a usable bag."""
+    check_output_files(args.out, PLOT_FILES, args.force)
     try:
         run = load(args.bag, _radius(args))
     except BagUsageError as error:
@@ -239,6 +241,10 @@ def cmd_plot(args):
 
 def cmd_compare(args):
     """Print the comparison table of the bags (and with --out, the overlays)."""
+    if args.out:
+        check_output_files(args.out, COMPARE_FILES, args.force)
+    elif args.force:
+        raise UsageError('--force: it replaces the overlays of --out; give it with --out')
     radius = _radius(args)
     try:
         runs = [load(path, radius) for path in args.bags]

@@ -210,6 +210,15 @@ def check_output_file(path, force, option='--output'):
         raise _cannot(option, path, error) from None
 
 
+def check_output_files(directory, file_names, force, option='--out'):
+    """Refuse an output directory that holds a file the command writes (without `force`)."""
+    taken = [name for name in file_names if os.path.lexists(os.path.join(directory, name))]
+    if taken and not force:
+        raise UsageError(f'{option}: {os.path.join(directory, taken[0])} exists already; not '
+                         'overwriting it (add --force to replace '
+                         f'{"it" if len(taken) == 1 else f"the {len(taken)} files"})')
+
+
 def open_output_file(path, force, option='--output'):
     """Open an output file for text, created exclusively unless `force`."""
     try:
