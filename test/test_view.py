@@ -2,11 +2,14 @@
 
 import math
 import os
+import signal
 import socket
 import subprocess
 import sys
+import time
 
 from bike_lean_ros.analysis import view_layout as layout
+from bike_lean_ros.analysis import view_rerun
 from bike_lean_ros.core import names
 from cli_util import run, write_bag
 from conftest import ROOT
@@ -191,7 +194,6 @@ def test_the_view_extra_is_pinned_where_setup_reads_it():
 
 
 def test_a_killed_viewers_settings_are_removed_by_the_next_viewer(tmp_path, monkeypatch):
-    from bike_lean_ros.analysis import view_rerun
     monkeypatch.setattr(view_rerun.tempfile, 'tempdir', str(tmp_path))
     gone = subprocess.Popen([sys.executable, '-c', ''])
     gone.wait()
@@ -206,3 +208,27 @@ def test_a_killed_viewers_settings_are_removed_by_the_next_viewer(tmp_path, monk
     assert living.is_dir() and unnamed.is_dir()
     assert home.parent == tmp_path and home.name.startswith(f'{prefix}{os.getpid()}_')
     assert (home / 'rerun' / 'analytics.json').is_file()
+
+
+def test_ctrl_c_of_bike_lean_view_exits_130_with_one_line(tmp_path):
+    if view_rerun.available():
+        pytest.skip(view_rerun.available())
+    bag = state_bag(tmp_path / 'bag')
+    log = tmp_path / 'view.log'
+    with open(log, 'w') as out:
+        view = subprocess.Popen([sys.executable, '-m', 'bike_lean_ros', 'view', str(bag)],
+                                cwd=ROOT, stdout=out, stderr=subprocess.PIPE, text=True,
+                                start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while 'open http' not in log.read_text() and time.monotonic() < deadline:
+            assert view.poll() is None, view.stderr.read()
+            time.sleep(0.1)
+        view.send_signal(signal.SIGINT)
+        assert view.wait(60) == 130
+        said = view.stderr.read().splitlines()
+        assert said == [f'bike-lean: interrupted; the view of {bag} is closed'], said
+    finally:
+        if view.poll() is None:
+            view.kill()
+            view.wait()

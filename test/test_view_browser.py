@@ -136,7 +136,7 @@ def test_bike_lean_view_shows_a_recorded_run(graph, tmp_path):
     assert min(counts.values()) >= 40, counts
     assert not outside, outside
     view.send_signal(signal.SIGINT)
-    assert view.wait(30) == 0, graph.log('view')[-2000:]
+    assert view.wait(30) == 130, graph.log('view')[-2000:]      # Ctrl-C: 130, one line
 
 
 def test_a_viewer_that_dies_during_the_run_is_one_warning(graph):

@@ -11,11 +11,12 @@ The URL is printed; the view stays open until Ctrl-C (exit 0).
 """
 
 import pathlib
+import signal
 import sys
 
 from bike_lean_ros.analysis import view_layout as layout
 from bike_lean_ros.analysis import view_rerun
-from bike_lean_ros.core.errors import EXIT_BAD_INPUT
+from bike_lean_ros.core.errors import EXIT_BAD_INPUT, Interrupted
 from bike_lean_ros.model import visual
 import numpy as np
 
@@ -116,10 +117,13 @@ def cmd_view(args):
             log_run(sink, bike, parameters, states, curves, points)
         sink.flush()
         print(f'bike-lean view: {args.bag}: open {server.url}  (Ctrl-C to stop)', flush=True)
-        why = view_rerun.hold(server)
+        received = []
+        why = view_rerun.hold(server, signals=received)
         if why:
             print(f'bike-lean view: error: {why}', file=sys.stderr)
             return EXIT_BAD_INPUT
+        if signal.SIGINT in received:     # Ctrl-C: 130 and one line, as every subcommand
+            raise Interrupted(f'interrupted; the view of {args.bag} is closed')
         return 0
     finally:
         server.stop()

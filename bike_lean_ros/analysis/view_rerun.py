@@ -431,14 +431,14 @@ class Sink:
         self.stream.flush(timeout_sec=timeout)
 
 
-def hold(server, already_stopped=lambda: False, poll=0.2):
+def hold(server, already_stopped=lambda: False, poll=0.2, signals=None):
     """
     Keep the view open until SIGINT or SIGTERM; return '' then, or why it closed early.
 
     The signal handlers are this function's for as long as it runs (the previous ones are
-    put back).
+    put back); the signals received are appended to `signals` if given.
     """
-    signals = []
+    signals = [] if signals is None else signals
     previous = {s: signal.signal(s, lambda number, frame: signals.append(number))
                 for s in (signal.SIGINT, signal.SIGTERM)}
     try:
