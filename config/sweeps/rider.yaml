@@ -6,7 +6,7 @@
 description: >
   Monte Carlo: lqr and lqi designed at 7 m/s on the nominal bicycle, ridden by 12 riders
   with +-20 % on mass, hinge height and inertia of the upper body, at 4..9 m/s; the
-  built-in turn (0.2 rad/s from 1 s), 8 s.
+  built-in turn (a right turn of 0.2 rad/s, REP 103 yaw rate -0.2, from 1 s), 8 s.
 grid:
   speed: [4.0, 4.5, 5.0, 7.0, 9.0]      # 4..4.5 m/s: the edge of the gains' envelope (4.42)
   design_speed: [7.0]
