@@ -32,14 +32,17 @@ SLOW_TIMEOUT = 1200     # [s] of a test marked slow (pytest.ini: the others)
 # The session's own user directories (one for the session and its xdist workers, which
 # inherit the variable): the suite reads nothing of the user's ~/.cache, ~/.config,
 # ~/.local/share or ~/.ros, and writes nothing there. The designs of control/designs.py,
-# matplotlib's matplotlibrc and font cache, Rerun's settings, ROS's logs.
+# matplotlib's matplotlibrc and font cache, Rerun's settings, ROS's logs, and whatever
+# reads `~` itself (dask's ~/.config/dask): HOME is the session's too.
 OWN_HOME = 'BIKE_LEAN_TEST_HOME'
 
 
 def own_user_directories(home):
     """Return the variables that point every user cache and setting the code reads at home."""
     home = pathlib.Path(home)
-    return {'XDG_CACHE_HOME': str(home / 'cache'), 'XDG_CONFIG_HOME': str(home / 'config'),
+    (home / 'home').mkdir(exist_ok=True)
+    return {'HOME': str(home / 'home'),
+            'XDG_CACHE_HOME': str(home / 'cache'), 'XDG_CONFIG_HOME': str(home / 'config'),
             'XDG_DATA_HOME': str(home / 'data'), 'XDG_STATE_HOME': str(home / 'state'),
             'BIKE_LEAN_ROS_DESIGN_CACHE': str(home / 'cache' / 'bike_lean_ros' / 'designs'),
             'MPLCONFIGDIR': str(home / 'config' / 'matplotlib'), 'ROS_HOME': str(home / 'ros')}
