@@ -31,7 +31,7 @@ import subprocess
 import sys
 import time
 
-from bike_lean_ros.core import blas, names, paths
+from bike_lean_ros.core import blas, graph, names, paths, topics
 from bike_lean_ros.core.arguments import Parser
 from bike_lean_ros.core.children import die_with_parent
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL, \
@@ -41,7 +41,6 @@ from bike_lean_ros.model.parameters import ParameterError
 from bike_lean_ros.ros import path_run, plant_gate, view_run
 from bike_lean_ros.ros.monitor import DEFAULT_STALL_TIMEOUT, Monitor
 
-NODES = ('plant', 'controller', 'reference')
 CHECK_PERIOD = 0.02   # [s wall] how often the run's end, a dead node and progress are looked at
 # [s wall] at most, at the end of a recorded run, for the recorder to have every tick: longer
 # than the heartbeat period after which a reliable writer repairs a lost message (the graph's
@@ -184,8 +183,23 @@ class Graph:
         args = self.args
         if args.path:
             return ('plant', 'controller', 'path_follower')
-        return tuple(n for n in NODES if not (n == 'reference' and args.no_reference)
+        return tuple(n for n in graph.RUN if not (n == 'reference' and args.no_reference)
                      and not (n == 'controller' and args.external))
+
+    def recorder_waits(self):
+        """
+        Return the topics whose publishers the run's recorder sees before the states.
+
+        Every recorded topic that the run's nodes (with --controller external, yours in the
+        controller's place) publish from their start, by the graph's table, but the states
+        themselves: subscribed last, so that the bag has everything of tick 0.
+        """
+        args = self.args
+        nodes = [*self.node_list(), *(['controller'] if args.external else []),
+                 *([] if args.no_markers else ['markers'])]
+        waits = {endpoint.topic for name in nodes for endpoint in graph.NODES[name].publishes
+                 if endpoint.when in ('', args.mode)}
+        return sorted(waits & set(topics.RECORDED) - {'joint_states', 'odom'})
 
     def extra(self, node):
         """Return the arguments that the run gives `node` (the plant's: its own rules)."""
@@ -193,12 +207,8 @@ class Graph:
         if node == 'plant':
             return plant_gate.arguments(args)
         if node == 'recorder':
-            waits = ['clock', 'diagnostics', 'torque_cmd']
-            if args.mode == 'lockstep' and not args.no_reference:
-                waits.append('reference')
-            if not args.no_markers:
-                waits.append('markers')
-            return ['-p', f'path:={args.record}', '-p', f'wait_for:={",".join(waits)}',
+            return ['-p', f'path:={args.record}', '-p',
+                    f'wait_for:={",".join(self.recorder_waits())}',
                     '-p', 'announce:=false']
         if node in ('controller', 'path_follower') and args.path:
             return path_run.node_arguments(node, args)
@@ -240,10 +250,8 @@ class Graph:
     def build(self, node):
         """Build one node in this process, with its own arguments (a component)."""
         import importlib
-        module = importlib.import_module(f'bike_lean_ros.ros.nodes.{node}')
-        node_class = {'plant': 'PlantNode', 'controller': 'ControllerNode',
-                      'reference': 'ReferenceNode', 'path_follower': 'PathFollowerNode'}[node]
-        built = getattr(module, node_class)(
+        entry = graph.NODES[node]
+        built = getattr(importlib.import_module(entry.module), entry.node_class)(
             context=self.context, cli_args=node_arguments(
                 node, self.params_dir, self.args.mode, self.args.scenario, self.extra(node)))
         self.nodes[node] = built
@@ -252,7 +260,7 @@ class Graph:
     def spawn(self, node):
         """Start one node in a process of its own (own session: bringup stops it)."""
         args = self.args
-        command = [sys.executable, '-m', f'bike_lean_ros.ros.nodes.{node}', '--executor',
+        command = [sys.executable, '-m', graph.NODES[node].module, '--executor',
                    args.executor] + graph_arguments(args.namespace) + node_arguments(
                        node, self.params_dir, args.mode, args.scenario, self.extra(node))
         self.children[node] = subprocess.Popen(command, start_new_session=True,

@@ -1,10 +1,11 @@
 """
 The graph's table (core/graph.py) is what the nodes do.
 
-Each node wired from the table is built in this process (lockstep, so that every endpoint
-it may have exists) and its publishers and subscriptions, with their QoS, are compared with
-the table: one the table does not say, or one it says that the node lacks, fails. The
-table agrees with the executables, the parameter tables and the topic catalogue.
+Each node is built in this process (lockstep, so that every endpoint it may have exists)
+and its publishers and subscriptions, with their QoS, are compared with the table: one the
+table does not say, or one it says that the node lacks, fails. The table agrees with the
+executables, the parameter tables and the topic catalogue, and the plant's start gate
+counts what it says.
 """
 
 from types import SimpleNamespace
@@ -15,7 +16,6 @@ import domains
 import pytest
 
 RCLPY_OWN = {'/rosout', '/parameter_events'}    # every rclpy node's own publishers
-WIRED = [name for name, node in graph.NODES.items() if node.wired]
 
 
 def test_the_table_names_every_node_with_its_executable_and_parameter_table():
@@ -23,7 +23,18 @@ def test_the_table_names_every_node_with_its_executable_and_parameter_table():
     for name, node in graph.NODES.items():
         assert executables.EXECUTABLES[name] == f'{node.module}:main'
     assert set(executables.EXECUTABLES) == set(graph.NODES) | {'bringup'}
-    assert WIRED == ['controller', 'reference', 'path_follower', 'markers', 'viewer']
+    assert graph.RUN == ('plant', 'controller', 'reference')
+
+
+def test_the_plants_start_gate_counts_the_subscriptions_the_table_gives_each_node():
+    from bike_lean_ros.ros import plant_gate
+    # Of joint_states and odom together, of odom alone, of clock (the recorder's time
+    # source subscribes to clock as well: it runs on use_sim_time).
+    assert {n: c for n, c in plant_gate.STATE_SUBSCRIBERS.items() if c} == {
+        'controller': 1, 'markers': 1, 'recorder': 1, 'viewer': 1}
+    assert {n: c for n, c in plant_gate.ODOM_SUBSCRIBERS.items() if c} == {'path_follower': 1}
+    assert {n: c for n, c in plant_gate.CLOCK_SUBSCRIBERS.items() if c} == {
+        'reference': 1, 'recorder': 2}
 
 
 def test_the_table_and_the_topic_catalogue_agree_on_topics_and_publishers():
@@ -81,8 +92,9 @@ class FakeServer:
 
 
 @pytest.mark.graph
-@pytest.mark.parametrize('name', WIRED)
-def test_a_node_publishes_and_subscribes_exactly_what_the_table_says(name, monkeypatch):
+@pytest.mark.parametrize('name', list(graph.NODES))
+def test_a_node_publishes_and_subscribes_exactly_what_the_table_says(name, monkeypatch,
+                                                                     tmp_path):
     import importlib
     import rclpy
     from rclpy.parameter import Parameter
@@ -91,6 +103,10 @@ def test_a_node_publishes_and_subscribes_exactly_what_the_table_says(name, monke
     overrides = []
     if 'time_mode' in {s.name for s in declarations.NODES[name]}:
         overrides.append(Parameter('time_mode', Parameter.Type.STRING, 'lockstep'))
+    if name == 'recorder':      # a bag of its own; its signal handlers not this process's
+        overrides += [Parameter('path', Parameter.Type.STRING, str(tmp_path / 'bag')),
+                      Parameter('announce', Parameter.Type.BOOL, False)]
+        monkeypatch.setattr(module.signal, 'signal', lambda *args: None)
     if name == 'viewer':
         monkeypatch.setattr(module.view_rerun, 'Server', FakeServer)
         monkeypatch.setattr(module.view_rerun, 'Sink', lambda *args: SimpleNamespace(
@@ -104,7 +120,10 @@ def test_a_node_publishes_and_subscribes_exactly_what_the_table_says(name, monke
             node.follow_watchers()
         try:
             assert endpoints(node.publishers, RCLPY_OWN) == described(entry.publishes)
-            assert endpoints(node.subscriptions) == described(entry.subscribes)
+            expected = described(entry.subscribes)
+            if entry.sim_time[0]:
+                expected |= described([graph.SIM_TIME_CLOCK])
+            assert endpoints(node.subscriptions) == expected
         finally:
             node.destroy_node()
     finally:

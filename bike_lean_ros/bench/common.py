@@ -10,7 +10,7 @@ import time
 
 from bike_lean_ros.control import config, designs
 from bike_lean_ros.control import scenario as scenarios
-from bike_lean_ros.core import paths
+from bike_lean_ros.core import graph, paths
 from bike_lean_ros.model import warm_up
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
@@ -30,7 +30,7 @@ SOAK_INTERVAL = (2.0, 5.0)  # [s wall] between cmd_vel changes
 SOAK_SPEEDS = (4.0, 8.0)    # [m/s]
 SOAK_YAW_RATES = (-0.2, 0.2)  # [rad/s] REP 103
 JOINT_NAMES = ('steer', 'rider_lean', 'rear_wheel', 'front_wheel')
-GRAPH_NODES = ('plant', 'controller', 'reference')
+GRAPH_NODES = graph.RUN       # the processes of a per-node run's graph
 PAPER_REPEATS = 5
 BUSY = 2                    # CPU-bound processes beside the loaded paced run
 EXECUTOR_NAMES = {'events': 'EventsExecutor', 'single': 'SingleThreadedExecutor'}

@@ -15,7 +15,7 @@ import threading
 import time
 
 from bike_lean_ros.bench.common import BenchError, GRAPH_NODES
-from bike_lean_ros.core import reports
+from bike_lean_ros.core import graph, reports
 import psutil
 
 
@@ -130,7 +130,7 @@ def node_pids(bringup, names=GRAPH_NODES, timeout=180.0):
     """Node name -> pid of the node processes that bringup started (its children)."""
     deadline = time.monotonic() + timeout
     found = {}
-    modules = {f'bike_lean_ros.ros.nodes.{name}': name for name in names}
+    modules = {graph.NODES[name].module: name for name in names}
     while time.monotonic() < deadline and bringup.poll() is None:
         try:
             children = psutil.Process(bringup.pid).children()

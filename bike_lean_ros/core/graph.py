@@ -3,17 +3,18 @@ The graph: which nodes there are, and what each publishes and subscribes with wh
 
 One ROS-free table, `NODES`: each node's name (its parameter table in
 `ros/declarations.py` and its `ros2 run` name in `ros/executables.py` are keyed by it), its
-module and class, and its publications and subscriptions, each an `Endpoint`: the topic's
+module and class, its sim-time rule (the value use_sim_time must keep, and why: a node on
+/clock has rclpy's time source subscribe to it as well, `clock_subscriptions`), and its
+publications and subscriptions, each an `Endpoint`: the topic's
 relative name (a topic of `core/topics.py`), the history depth (keep last), reliable or best
 effort, volatile or latched (transient local), quiet (no QoS event handlers: the graph's own
 topics) or not (a user's input, where an incompatible publisher is reported), and when the
 node has it (`when`, in words; empty: always). The nodes create their publishers and
 subscriptions from it through `ros/wiring.py`, which refuses one the table does not list; a
-test starts the nodes and compares what they have with the table.
-
-The controller, the reference node, the path follower, the markers and the viewer wire from
-it; the plant and the recorder are described here (and tested against it in a later
-change), their wiring still their own.
+test starts the nodes and compares what they have with the table. What follows from it is
+derived, not restated: the plant's start gate counts the subscriptions of a run's nodes
+(`subscriptions`), bringup builds and spawns the nodes by their module and class, and the
+nodes of a default run (`RUN`) are bringup's and the benchmark's.
 """
 
 from dataclasses import dataclass
@@ -45,7 +46,7 @@ class Node:
     node_class: str
     publishes: tuple
     subscribes: tuple
-    wired: bool = True          # creates its endpoints through ros/wiring.py
+    sim_time: tuple = (False, '')   # (the value use_sim_time keeps, why): refused otherwise
 
     def publication(self, topic):
         """Return the Endpoint of its publication of `topic`; KeyError if it has none."""
@@ -75,36 +76,62 @@ NODES = {node.name: node for node in (
          publishes=(Endpoint('clock', TICK), Endpoint('joint_states', TICK),
                     Endpoint('odom', TICK), _DIAGNOSTICS_OUT),
          subscribes=(Endpoint('torque_cmd', TICK, quiet=False),
-                     Endpoint(topics.PROGRESS, 1, when='to hold its step for a recorder')),
-         wired=False),
+                     Endpoint(topics.PROGRESS, 1, when='to hold its step for a recorder'),
+                     Endpoint('clock', 1, when="until its tick 0: another plant's (another "
+                              "graph's)")),
+         sim_time=(False, 'the plant publishes the clock; it cannot run on one')),
     Node('controller', 'bike_lean_ros.ros.nodes.controller', 'ControllerNode',
          publishes=(Endpoint('torque_cmd', TICK), _DIAGNOSTICS_OUT),
          subscribes=(Endpoint('joint_states', 10), Endpoint('odom', 10),
                      Endpoint('yaw_rate_ref', 10, quiet=False),
                      Endpoint('speed_ref', 10, quiet=False), Endpoint('cmd_vel', 10, quiet=False),
-                     Endpoint('reference', 100, when='lockstep'), _DIAGNOSTICS_IN)),
+                     Endpoint('reference', 100, when='lockstep'), _DIAGNOSTICS_IN),
+         sim_time=(False, 'the controller takes simulation time from the stamps of the '
+                   'states it answers; its timers are wall-clock')),
     Node('reference', 'bike_lean_ros.ros.nodes.reference', 'ReferenceNode',
-         publishes=_REFERENCES_OUT, subscribes=(Endpoint('clock', 100),)),
+         publishes=_REFERENCES_OUT, subscribes=(Endpoint('clock', 100),),
+         sim_time=(False, 'the reference node takes simulation time from the clock messages '
+                   'it subscribes to; it has no timer')),
     Node('path_follower', 'bike_lean_ros.ros.nodes.path_follower', 'PathFollowerNode',
          publishes=(*_REFERENCES_OUT, _DIAGNOSTICS_OUT),
          subscribes=(Endpoint('path', 1, latched=True, quiet=False), Endpoint('odom', 10),
-                     _DIAGNOSTICS_IN)),
+                     _DIAGNOSTICS_IN),
+         sim_time=(False, 'the path follower takes simulation time from the stamps of '
+                   'odom; its timers are wall-clock')),
     Node('markers', 'bike_lean_ros.ros.nodes.markers', 'MarkersNode',
          publishes=(Endpoint('markers', 300, quiet=False),),
          subscribes=(Endpoint('joint_states', TICK, when='while markers has a subscriber'),
-                     Endpoint('odom', TICK, when='while markers has a subscriber'))),
+                     Endpoint('odom', TICK, when='while markers has a subscriber')),
+         sim_time=(False, 'the markers node takes simulation time from the stamps of the '
+                   'states; its timers are wall-clock')),
     Node('recorder', 'bike_lean_ros.ros.nodes.recorder', 'RecorderNode',
          publishes=(Endpoint(topics.PROGRESS, topics.BY_NAME[topics.PROGRESS].depth,
                              quiet=False),),
          subscribes=tuple(Endpoint(name, TICK, quiet=False) for name in topics.RECORDED),
-         wired=False),
+         sim_time=(True, 'the recorder stamps every message with the simulation time of '
+                   'clock')),
     Node('viewer', 'bike_lean_ros.ros.nodes.viewer', 'ViewerNode', publishes=(),
          subscribes=(Endpoint('joint_states', 10, **_VIEWED), Endpoint('odom', 10, **_VIEWED),
                      Endpoint('reference', 10, **_VIEWED),
                      Endpoint('yaw_rate_ref', 10, when=_VIEWED['when']),
                      Endpoint('speed_ref', 10, when=_VIEWED['when']),
-                     Endpoint('path', 1, latched=True, when=_VIEWED['when']))),
+                     Endpoint('path', 1, latched=True, when=_VIEWED['when'])),
+         sim_time=(False, 'the viewer takes simulation time from the stamps of the states; '
+                   'its timers are wall-clock')),
 )}
+# The nodes of a default run (bringup without --path, --no-reference or --controller
+# external), in the graph's one process; the markers and the recorder run beside it.
+RUN = ('plant', 'controller', 'reference')
+# rclpy's time source on a node with use_sim_time: one /clock subscription more.
+SIM_TIME_CLOCK = Endpoint('clock', 1, reliable=False, quiet=False,
+                          when="use_sim_time: rclpy's time source")
+
+
+def subscriptions(name, topic):
+    """Return how many subscriptions node `name` holds on `topic` (its time source's too)."""
+    node = NODES[name]
+    own = sum(endpoint.topic == topic for endpoint in node.subscribes)
+    return own + int(topic == SIM_TIME_CLOCK.topic and node.sim_time[0])
 
 
 def markdown():

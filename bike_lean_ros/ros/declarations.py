@@ -16,7 +16,7 @@ import sys
 
 from bike_lean_ros import sim
 from bike_lean_ros.control import config
-from bike_lean_ros.core import limits, names, paths
+from bike_lean_ros.core import graph, limits, names, paths
 from bike_lean_ros.model import visual
 from bike_lean_ros.model.parameters import bounds, read_yaml, ros_parameters
 
@@ -130,22 +130,9 @@ NODES = {
 }
 BICYCLE_NODES = ('plant', 'controller', 'reference', 'path_follower', 'markers', 'viewer')
 # The value use_sim_time must keep on each node, and why: refused otherwise, at the start
-# and live. Only the recorder runs on /clock; the others take simulation time from the
-# stamps of the messages, and their timers are wall-clock.
-SIM_TIME = {
-    'plant': (False, 'the plant publishes the clock; it cannot run on one'),
-    'controller': (False, 'the controller takes simulation time from the stamps of the '
-                   'states it answers; its timers are wall-clock'),
-    'reference': (False, 'the reference node takes simulation time from the clock messages '
-                  'it subscribes to; it has no timer'),
-    'path_follower': (False, 'the path follower takes simulation time from the stamps of '
-                      'odom; its timers are wall-clock'),
-    'markers': (False, 'the markers node takes simulation time from the stamps of the states; '
-                'its timers are wall-clock'),
-    'recorder': (True, 'the recorder stamps every message with the simulation time of clock'),
-    'viewer': (False, 'the viewer takes simulation time from the stamps of the states; its '
-               'timers are wall-clock'),
-}
+# and live (the graph's table, core/graph.py). Only the recorder runs on /clock; the others
+# take simulation time from the stamps of the messages, and their timers are wall-clock.
+SIM_TIME = {name: node.sim_time for name, node in graph.NODES.items()}
 
 
 def range_text(setting):

@@ -155,6 +155,8 @@ class Monitor:
             f'  stalled             {stalls:>10}  (longest {longest:.1f} s wall)']
             + ([f'  peak steer torque   {c.peak_steer_torque:10.3f} N m']
                if c.peak_steer_torque > 0.0 else [])
+            + ([f'  time went back      {c.time_went_back:>10}  (the controller reset its law '
+                'each time: a plant restarted)'] if c.time_went_back else [])
             + ([path_run.summary_line(self.follower)] if self.follower else []))
 
     def summary_line(self, wall):

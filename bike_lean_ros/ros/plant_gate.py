@@ -11,13 +11,18 @@ opens. Light and without rclpy:
 bringup imports it before any node.
 """
 
-# The subscriptions each of the run's other nodes holds on the plant's topics. The
-# controller is bringup's or, with --controller external, yours: one joint_states and odom
-# subscription either way (docs/your-controller.md).
-STATE_SUBSCRIBERS = {'controller': 1, 'recorder': 1, 'markers': 1}   # joint_states and odom
-ODOM_SUBSCRIBERS = {'path_follower': 1}                            # odom alone, besides
+from bike_lean_ros.core import graph
+
+# The subscriptions each of the run's other nodes holds on the plant's topics, from the
+# graph's table. The controller is bringup's or, with --controller external, yours: one
+# joint_states and odom subscription either way (docs/your-controller.md).
+_OTHERS = [name for name in graph.NODES if name != 'plant']
+STATE_SUBSCRIBERS = {name: min(graph.subscriptions(name, 'joint_states'),    # both topics
+                               graph.subscriptions(name, 'odom')) for name in _OTHERS}
+ODOM_SUBSCRIBERS = {name: graph.subscriptions(name, 'odom') - STATE_SUBSCRIBERS[name]
+                    for name in _OTHERS}                                   # odom alone
 # The recorder follows /clock twice: its own subscription and its use_sim_time's.
-CLOCK_SUBSCRIBERS = {'reference': 1, 'recorder': 2}
+CLOCK_SUBSCRIBERS = {name: graph.subscriptions(name, 'clock') for name in _OTHERS}
 
 
 def initial_values(settings, rear_wheel_radius):

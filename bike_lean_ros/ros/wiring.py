@@ -52,9 +52,13 @@ def publisher(node, message_class, topic, prefix=''):
     return node.create_publisher(message_class, prefix + topic, qos(endpoint), **events)
 
 
-def subscription(node, message_class, topic, callback, prefix='', raw=False):
-    """Create the node's subscription to `topic` as the table says."""
+def subscription(node, message_class, topic, callback, prefix='', raw=False, info=False):
+    """Create the node's subscription to `topic` as the table says (`info`: with rmw's)."""
     endpoint = _endpoint(node, message_class, topic, 'subscription')
     events = {'event_callbacks': messages.QUIET_SUBSCRIPTION} if endpoint.quiet else {}
+    if info:
+        from bike_lean_ros.ros.runtime import subscribe_with_info
+        return subscribe_with_info(node, message_class, prefix + topic, callback,
+                                   qos(endpoint), raw=raw, **events)
     return node.create_subscription(message_class, prefix + topic, callback, qos(endpoint),
                                     raw=raw, **events)

@@ -25,7 +25,7 @@ from bike_lean_ros.core import announcements, conventions, names, reports, topic
 from bike_lean_ros.core.errors import EXIT_FAILURE
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.ros import declarations, diagnostics, messages, node_parameters, \
-    plant_gate, runtime
+    plant_gate, preamble, runtime, wiring
 from bike_lean_ros.sim.loop import advance
 from bike_lean_ros.sim.ticker import Do, Phase, RECORDER_LAG, Ticker
 from builtin_interfaces.msg import Time
@@ -58,14 +58,9 @@ class PlantNode(Node):
 
     def __init__(self, **node_options):
         super().__init__(self.NAME, **node_options)
-        node_parameters.hold_sim_time(self)
-        self.exit_status = None
-        parameters = node_parameters.declare_bicycle_parameters(self)
-        self.time_mode = node_parameters.declare_time_mode(self)
-        rate = node_parameters.declare_rate(self, 'the plant steps once a control period')
-        self.settings = node_parameters.declare_settings(self, declarations.PLANT_SETTINGS)
+        parameters, self.settings = preamble.begin(self)
+        self.time_mode, rate = self.settings['time_mode'], self.settings['rate']
         self.model = Bicycle(parameters)
-        self.warn = node_parameters.Warnings(self.get_logger())
         start = plant_gate.initial_values(self.settings, parameters['rR'])
         start = sim.initial_state(self.model, start)
         self.plant = sim.Plant(self.model, start,
@@ -82,16 +77,16 @@ class PlantNode(Node):
 
         self.clock_msg, self.joint_msg = Clock(), messages.new_joint_state()
         self.odom_msg = messages.new_odometry()
-        self.clock_pub = messages.quiet_publisher(self, Clock, 'clock')
-        self.joint_pub = messages.quiet_publisher(self, JointState, 'joint_states')
-        self.odom_pub = messages.quiet_publisher(self, Odometry, 'odom')
-        self.diag_pub = messages.quiet_publisher(self, DiagnosticArray, 'diagnostics', 100)
+        self.clock_pub = wiring.publisher(self, Clock, 'clock')
+        self.joint_pub = wiring.publisher(self, JointState, 'joint_states')
+        self.odom_pub = wiring.publisher(self, Odometry, 'odom')
+        self.diag_pub = wiring.publisher(self, DiagnosticArray, 'diagnostics')
         # Deep: the controller's 200 Hz answers and anyone else's commands share the one
         # reader history; none may be dropped unseen (each bad one is counted).
-        self.create_subscription(JointState, 'torque_cmd', self.on_command, topics.TICK_DEPTH)
+        wiring.subscription(self, JointState, 'torque_cmd', self.on_command)
         # Until tick 0 a clock is another plant's; the subscription goes with tick 0.
-        self.foreign_clock = messages.quiet_subscription(
-            self, Clock, 'clock', lambda msg: self.stop_for_conflict(FOREIGN_CLOCK), 1)
+        self.foreign_clock = wiring.subscription(
+            self, Clock, 'clock', lambda msg: self.stop_for_conflict(FOREIGN_CLOCK))
         self.create_service(Trigger, '~/reset', self.on_reset)
         self.create_service(SetBool, '~/pause', self.on_pause)
         self.tick_timer = None
@@ -237,7 +232,7 @@ class PlantNode(Node):
     # -- the recorder ---------------------------------------------------------------------------
     def follow_recorder(self):
         """While a recorder is there (a recorder/progress publisher), steps wait for it."""
-        messages.quiet_subscription(self, Time, topics.PROGRESS, self.on_progress, 1)
+        wiring.subscription(self, Time, topics.PROGRESS, self.on_progress)
         self.create_timer(HOUSEKEEPING, lambda: self.act(self.ticker.hold_for(
             RECORDER_LAG if self.count_publishers(topics.PROGRESS) else 0)))
 

@@ -45,13 +45,12 @@ from bike_lean_ros.core import announcements, drain, topics
 from bike_lean_ros.core.drain import Drain
 from bike_lean_ros.core.receive_clock import ReceiveClock
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import declarations, node_parameters, runtime
+from bike_lean_ros.ros import node_parameters, preamble, runtime, wiring
 from bike_lean_ros.ros.replay import message_class
 from builtin_interfaces.msg import Time
 from rclpy.clock import Clock as SteadyClock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, \
     QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
@@ -69,10 +68,6 @@ STAMP_BYTES = slice(4, 12)
 RECENT = 16   # stamps remembered per topic (a re-send repeats the last one or two)
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 BAG_VERSION = 9
-# Deep queues: the recorder must not drop what it falls behind on.
-QUEUE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                   reliability=ReliabilityPolicy.RELIABLE,
-                   durability=DurabilityPolicy.VOLATILE)
 SETTLE = 0.5   # [s wall] after every awaited publisher is seen, before subscribing GATED
 DRAIN = 10.0   # [s wall] at most between SIGINT / SIGTERM and closing the bag (a recorder
 #                behind a fast lockstep run on a busy machine takes seconds to catch up)
@@ -168,12 +163,11 @@ class RecorderNode(Node):
     NAME = 'recorder'
 
     def __init__(self, **node_options):
-        super().__init__(self.NAME, parameter_overrides=[
-            Parameter('use_sim_time', Parameter.Type.BOOL, True)], **node_options)
-        self.exit_status = None
+        overrides = [Parameter('use_sim_time', Parameter.Type.BOOL, True),
+                     *node_options.pop('parameter_overrides', ())]
+        super().__init__(self.NAME, parameter_overrides=overrides, **node_options)
+        _, values = preamble.begin(self)
         self.closed = False
-        node_parameters.hold_sim_time(self)
-        values = node_parameters.declare_settings(self, declarations.RECORDER_SETTINGS)
         path, storage, wait_for = values['path'], values['storage'], values['wait_for']
         where = node_parameters.where(self)
         if not path:
@@ -196,8 +190,7 @@ class RecorderNode(Node):
         self.drain = Drain(DRAIN)
         self.receive_clock = ReceiveClock()
         # First, so that whoever discovers the recorder's subscriptions finds it too.
-        self.progress_pub = self.create_publisher(Time, topics.PROGRESS,
-                                                  topics.BY_NAME[topics.PROGRESS].depth)
+        self.progress_pub = wiring.publisher(self, Time, topics.PROGRESS)
         self.written = {}              # per-tick topic -> last stamp [ns] written
         self.progress = (None, 0)      # (stamp [ns] published last, written since)
         for topic, cls, _ in TOPICS:
@@ -227,12 +220,12 @@ class RecorderNode(Node):
 
     def _subscribe(self, topic, cls):
         if topic in STAMPED_PER_TICK and topic != 'clock':
-            subscription = self.create_subscription(
-                cls, topic, lambda data, t=topic: self.on_message(t, data), QUEUE, raw=True)
+            subscription = wiring.subscription(
+                self, cls, topic, lambda data, t=topic: self.on_message(t, data), raw=True)
         else:      # /clock and the unstamped topics: their wall times (core/receive_clock.py)
-            subscription = runtime.subscribe_with_info(
+            subscription = wiring.subscription(
                 self, cls, topic, lambda data, info, t=topic: self.on_message(t, data, info),
-                QUEUE, raw=True)
+                raw=True, info=True)
         self.topic_names[topic] = subscription.topic_name
 
     def open_gate(self):
