@@ -128,3 +128,37 @@ def test_a_node_publishes_and_subscribes_exactly_what_the_table_says(name, monke
             node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
+
+
+@pytest.mark.graph
+def test_the_worked_example_of_a_new_topic_in_the_docs_is_what_the_tables_take(monkeypatch):
+    # docs/development.md's three lines: the catalogue's row, the plant's endpoint, the
+    # node's publisher; applied to the tables, the plant makes the publisher with its QoS.
+    import dataclasses
+    import pathlib
+    import re
+    import rclpy
+    from bike_lean_ros.ros import wiring
+    from std_msgs.msg import Bool
+    text = (pathlib.Path(__file__).parents[1] / 'docs' / 'development.md').read_text()
+    block = re.search(r'<!-- worked example: test/test_graph_table.py -->\n```python\n(.*?)```',
+                      text, re.S).group(1)
+    topic_row, endpoint_row, node_line = [line for line in block.splitlines()
+                                          if not line.startswith('#')]
+    topic = eval(topic_row, {'Topic': topics.Topic})
+    monkeypatch.setitem(topics.BY_NAME, topic.name, topic)
+    monkeypatch.setitem(topics.TYPES, topic.name, topic.msgtype)
+    plant = graph.NODES['plant']
+    monkeypatch.setitem(graph.NODES, 'plant', dataclasses.replace(
+        plant, publishes=plant.publishes + (eval(endpoint_row, {'Endpoint': graph.Endpoint}),)))
+    assert '`lean_alarm` 10' in graph.markdown()
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domains.of_this_test())
+    try:
+        node = rclpy.create_node('plant', context=context)
+        node.NAME = 'plant'
+        exec(node_line.strip(), {'wiring': wiring, 'Bool': Bool}, {'self': node})
+        assert endpoints(node.publishers, RCLPY_OWN) == {('lean_alarm', 10, True, False, True)}
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
