@@ -184,7 +184,7 @@ def _add_bag_commands(command):
     p.add_argument('bag', help='rosbag2 bag directory (as bringup --record writes)')
     p.add_argument('--out', required=True, help='output directory (created if missing); '
                    'figures of an earlier plot in it are refused without --force')
-    p.add_argument('--force', action='store_true', help="replace the figures in --out")
+    p.add_argument('--force', action='store_true', help='replace the figures in --out')
     p = with_params(command('compare', 'bike_lean_ros.analysis.plots:cmd_compare',
                             'one Markdown table of tracking, torque, energy and falls per '
                             'bag'), bag_params)
