@@ -196,6 +196,8 @@ def test_the_viewer_node_refuses_a_bad_namespace_parameter_in_one_line():
     (['simulate', '--scenario', ROOT / 'config/scenarios/paper.yaml', '--dt', 0.01], '--dt'),
     (['simulate', '--duration', 1, '--rate', 100], '--rate: the control rate; give it with '
      '--controller'),
+    (['simulate', '--duration', 1, '--controller-config', ROOT / 'config/controller.yaml.x'],
+     '--controller-config: the controller settings; give it with --controller'),
 ])
 def test_simulate_refuses_an_option_that_needs_another(args, words):
     one_line(run_in_process(args), words)

@@ -1,6 +1,7 @@
 """`bike-lean simulate`: the nonlinear model, free or in the closed loop, to a CSV."""
 
 import math
+import os
 import signal
 import sys
 from typing import Callable, NamedTuple
@@ -135,6 +136,10 @@ def check_options(args):
     if not controlled and args.rate is not None:
         raise UsageError('--rate: the control rate; give it with --controller, --scenario '
                          'or --path')
+    default_settings = os.path.realpath(paths.config_file('controller.yaml'))
+    if not controlled and os.path.realpath(args.controller_config) != default_settings:
+        raise UsageError('--controller-config: the controller settings; give it with '
+                         '--controller, --scenario or --path')
 
 
 def cmd_simulate(args):
