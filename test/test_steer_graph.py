@@ -169,7 +169,7 @@ def bad_paths(good):
     yield 'at least 3', message([], [])
     yield 'not a finite number', message(x[:5] + [math.nan] + x[6:], y)
     yield "frame 'map'", message(x, y, frame='map')
-    yield 'does not increase', message(x[:5] + [x[4]] + x[6:], y[:5] + [y[4]] + y[6:])
+    yield 'a zero-length segment', message(x[:5] + [x[4]] + x[6:], y[:5] + [y[4]] + y[6:])
     tight = np.linspace(0.0, math.pi, 40)      # a half circle of 2 m: too tight at 5 m/s
     yield 'too tight', message(2.0 * np.sin(tight), 2.0 - 2.0 * np.cos(tight))
 

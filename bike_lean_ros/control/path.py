@@ -209,7 +209,7 @@ def from_points(x, y, speed, source='<path>'):
     Return the checked Path through points x, y [m] (benchmark axes) ridden at `speed`.
 
     The checks of a path file (`parse`) with the arc length of the points themselves: a
-    repeated point is an arc length that does not increase; ParameterError names `source`.
+    repeated point is a zero-length segment; ParameterError names `source`.
     """
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     with np.errstate(invalid='ignore'):
