@@ -377,7 +377,8 @@ def test_compare_prints_one_markdown_row_per_bag_with_the_numbers_of_the_run(
     t, yaw, ref = run.column('time'), run.column('yaw_rate'), run.column('yaw_rate_ref')
     assert float(cells[1]) == pytest.approx(math.sqrt(np.mean((yaw - ref) ** 2)), abs=1e-4)
     last = t >= t[-1] - 1.0
-    assert float(cells[2]) == pytest.approx(np.mean(yaw[last] - ref[last]), abs=1e-4)
+    # REP 103, as simulate's and bringup's summaries: the model's error negated.
+    assert float(cells[2]) == pytest.approx(-np.mean(yaw[last] - ref[last]), abs=1e-4)
     assert float(cells[4]) == pytest.approx(np.abs(run.column('rider_lean_torque')).max(),
                                             abs=1e-3)
     assert float(cells[5]) == pytest.approx(np.abs(run.column('rear_wheel_torque')).max(),

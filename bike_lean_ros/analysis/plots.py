@@ -29,7 +29,8 @@ STEADY_WINDOW = 1.0      # [s] steady-state error: mean over the last second
 PLOT_FILES = ('fig3_yaw_rate_and_wheel_rate.png', 'fig4_torques_and_angles.png', 'path.png')
 COMPARE_FILES = ('compare_yaw_rate.png', 'compare_torques.png', 'compare_path.png')
 SIGNS = run_figures.BAG_SIGNS
-COLUMNS = ('bag', 'yaw-rate RMS error [rad/s]', 'steady-state yaw-rate error [rad/s]',
+COLUMNS = ('bag', 'yaw-rate RMS error [rad/s]',
+           'steady-state yaw-rate error [rad/s] (REP 103)',
            'settling time [s]', 'peak rider lean torque [N m]',
            'peak rear wheel torque [N m]', 'energy [J]', 'fell')
 
@@ -98,7 +99,8 @@ def metrics(run):
     last = known & (t >= t[-1] - STEADY_WINDOW)
     return {
         'rms': float(np.sqrt(np.mean(error ** 2))) if len(error) else math.nan,
-        'steady': float(np.mean(yaw[last] - ref[last])) if last.any() else math.nan,
+        'steady': conventions.rep103_value('yaw_rate', float(np.mean(yaw[last] - ref[last])))
+        if last.any() else math.nan,
         'settling': settling_time(t[known], yaw[known], ref[known]) if known.any()
         else math.nan,
         'peak_rider': float(np.max(np.abs(run['rider_lean_torque'])))
