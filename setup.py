@@ -33,7 +33,10 @@ setup(
     version='0.1.0',
     packages=find_packages(exclude=['test']),
     # The Fast DDS profile of the graph's processes (ros/runtime.py: dds_profile).
-    package_data={package_name + '.ros': ['fastdds_profile.xml']},
+    package_data={package_name + '.ros': ['fastdds_profile.xml'],
+                  # The bicycles and riders of model/catalog.py (data/SOURCES.md).
+                  package_name: ['data/*.md', 'data/*.txt', 'data/bicycles/*.txt',
+                                 'data/parameter_sets/*.yml']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),

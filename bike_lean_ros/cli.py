@@ -57,6 +57,18 @@ class _Commands:
                        help=f'{what} (default {self.default_params})')
         return p
 
+    def with_bicycle(self, p, what='bicycle parameter file'):
+        """--params, and --bicycle/--rider (model/catalog.py: a name or a file, a rider)."""
+        self.with_params(p, what)
+        p.add_argument('--bicycle', metavar='NAME|FILE', default=None,
+                       help='a bicycle of `bike-lean bicycles` (case-insensitive) or a file: '
+                       'the config/bicycle.yaml layout, a <Name>Benchmark.txt or a '
+                       'BicycleParameters parameter-set YAML (in place of --params)')
+        p.add_argument('--rider', metavar='NAME', default=None,
+                       help='a rider of `bike-lean bicycles` on the --bicycle (its upper body '
+                       'leans; its legs ride in the rear frame)')
+        return p
+
     def with_controller(self, p):
         p.add_argument('--controller-config', default=self.default_controller,
                        help=f'controller settings (default {self.default_controller})')
@@ -65,7 +77,7 @@ class _Commands:
 
 def _add_model_commands(command):
     """Add linearize, design and envelope."""
-    with_params, with_controller = command.with_params, command.with_controller
+    with_params, with_controller = command.with_bicycle, command.with_controller
     p = with_params(command('linearize', 'bike_lean_ros.commands.design:cmd_linearize',
                             'linearize about the upright state'))
     p.add_argument('--speed', type=SPEED, required=True,
@@ -97,7 +109,7 @@ def _add_model_commands(command):
 
 def _add_simulate(command):
     """Add simulate."""
-    with_params, with_controller = command.with_params, command.with_controller
+    with_params, with_controller = command.with_bicycle, command.with_controller
     p = with_controller(with_params(command(
         'simulate', 'bike_lean_ros.commands.simulate:cmd_simulate',
         'simulate the nonlinear model, free or under a controller')))
@@ -127,9 +139,15 @@ def _add_simulate(command):
 
 
 def _add_report_commands(command):
-    """Add figures, steer-report and bench."""
+    """Add bicycles, figures, steer-report and bench."""
     with_params, with_controller = command.with_params, command.with_controller
-    p = with_controller(with_params(command(
+    p = command('bicycles', 'bike_lean_ros.commands.bicycles:cmd_bicycles',
+                'the bicycles and riders known by name, with their sources; --show NAME '
+                'prints the values with their uncertainties')
+    p.add_argument('--show', metavar='NAME|FILE', default=None,
+                   help='print this bicycle (a name or a file) as read and as simulated')
+    p.add_argument('--rider', metavar='NAME', default=None, help='with --show: on this rider')
+    p = with_controller(command.with_bicycle(command(
         'figures', 'bike_lean_ros.analysis.figures:cmd_figures',
         "write the paper's Figures 3-7, two extra figures and summary.md")))
     p.add_argument('--out', required=True, help='output directory (created if missing)')
@@ -200,7 +218,7 @@ def _add_bag_commands(command):
 def _add_scale_commands(command):
     """Add sweep and animate."""
     with_params, with_controller = command.with_params, command.with_controller
-    p = with_controller(with_params(command(
+    p = with_controller(command.with_bicycle(command(
         'sweep', 'bike_lean_ros.analysis.sweep:cmd_sweep',
         'many ROS-free closed-loop runs on dask.distributed (grid and Monte Carlo): CSV, '
         'heat maps, summary.md'), 'nominal bicycle parameter file'))

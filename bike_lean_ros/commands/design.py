@@ -7,15 +7,24 @@ from bike_lean_ros.core.arguments import UsageError
 
 def load_parameters(args):
     """Load and check --params (numpy-free: a bad file is answered fast)."""
-    from bike_lean_ros.model.parameters import BicycleParameters
-    return BicycleParameters.from_yaml(args.params)
+    from bike_lean_ros.model import catalog
+    return catalog.from_arguments(args)
 
 
-def load_model(args, parameters=None):
-    """Build the bicycle model of --params (and --rigid-rider)."""
+def load_model(args, parameters=None, controlled=False):
+    """
+    Build the bicycle model of --params or --bicycle/--rider (and --rigid-rider).
+
+    A bicycle without a rider (a Whipple bicycle of the catalogue) has its rider lean
+    locked; under a controller, which leans the rider, it is refused (ParameterError).
+    """
     parameters = load_parameters(args) if parameters is None else parameters
+    from bike_lean_ros.model import catalog
     from bike_lean_ros.model.bicycle import Bicycle
-    return Bicycle(parameters, rigid_rider=getattr(args, 'rigid_rider', False))
+    if controlled:
+        catalog.require_rider(parameters)
+    rigid = getattr(args, 'rigid_rider', False) or not parameters.has_rider
+    return Bicycle(parameters, rigid_rider=rigid)
 
 
 def _matrix(m):
@@ -89,7 +98,7 @@ def cmd_design(args):
     from bike_lean_ros.control.lqr import design_lqr, DesignError
     from bike_lean_ros.model import linear
     import numpy as np
-    model = load_model(args, parameters)
+    model = load_model(args, parameters, controlled=True)
     speed = settings['design_speed'] if args.speed is None else args.speed
     try:
         gains = design_lqr(linear.linearize(model, speed), settings['output_weights'],
@@ -114,7 +123,7 @@ def cmd_envelope(args):
     settings = load_controller_settings(args)
     from bike_lean_ros.control import modes, stability
     from bike_lean_ros.control.lqr import DesignError
-    model = load_model(args, parameters)
+    model = load_model(args, parameters, controlled=True)
     try:
         controller = modes.build(model, settings)
         envelope = stability.envelope(model, controller, settings)

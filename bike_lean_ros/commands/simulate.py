@@ -185,7 +185,7 @@ def _controlled_run(args, parameters, initial, followed):
     _check_ticks(play.duration, period, what)
     from bike_lean_ros import sim
     from bike_lean_ros.control.lqr import DesignError
-    model = load_model(args, parameters)
+    model = load_model(args, parameters, controlled=True)
     initial_vector(model, play.initial)
     try:
         sim.check_steps(play.duration, period)

@@ -286,10 +286,15 @@ def principal_moments(xx, yy, zz, xz):
 class BicycleParameters:
     """A validated parameter set of the bicycle with a leaning rider (SI units)."""
 
-    def __init__(self, values, source='<parameters>'):
+    def __init__(self, values, source='<parameters>', measured=False):
         self.source = str(source)
-        self.values = self._validate(dict(values), self.source)
+        self.values = self._validate(dict(values), self.source, measured)
         self.as_tuple = tuple(self.values[name] for name in PARAMETER_NAMES)
+
+    @property
+    def has_rider(self):
+        """Whether the upper body BR has mass (a Whipple bicycle's has none: lock it)."""
+        return self.values['mBR'] > 0.0
 
     @classmethod
     def from_yaml(cls, path):
@@ -324,7 +329,7 @@ class BicycleParameters:
         return mass, centre, inertia
 
     @staticmethod
-    def _validate(values, path):
+    def _validate(values, path, measured=False):
         missing = [k for k in PARAMETER_NAMES if k not in values]
         if missing:
             raise ParameterError(f'{path}: {missing[0]}: missing parameter'
@@ -335,7 +340,14 @@ class BicycleParameters:
             raise ParameterError(f'{path}: {quote_text(unknown[0], 80)}: unknown parameter '
                                  f'(expected only {", ".join(PARAMETER_NAMES)})')
         values = {k: check_number(values[k], path, k) for k in PARAMETER_NAMES}
+        # `measured`: a bicycle of the field's data set (model/catalog.py). A Whipple
+        # bicycle's upper body has no mass and no inertia (model/bicycle_files.py), and
+        # measured inertias may break the triangle inequality by their measurement errors
+        # (the Browser's frame does), which the equations do not need.
+        no_rider = measured and all(values[k] == 0.0 for k in ('mBR',) + INERTIAS['BR'])
         for key in MASSES + LENGTHS_POSITIVE + ('g',):
+            if no_rider and key == 'mBR':
+                continue
             if values[key] <= 0.0:
                 raise ParameterError(f'{path}: {key}: must be positive, got {values[key]!r}')
             if values[key] < SMALLEST_POSITIVE:
@@ -349,6 +361,8 @@ class BicycleParameters:
             raise ParameterError(f'{path}: lam: the steer axis tilt must lie within '
                                  f'(-pi/2, pi/2) rad, got {values["lam"]!r}')
         for body, names in INERTIAS.items():
+            if no_rider and body == 'BR':
+                continue
             xx, yy, zz, xz = (0.0 if n is None else values[n] for n in names)
             key = '/'.join(dict.fromkeys(n for n in names if n is not None))
             principal = principal_moments(xx, yy, zz, xz)
@@ -358,7 +372,7 @@ class BicycleParameters:
                     f'(principal moments {", ".join(f"{m:.6g}" for m in principal)})')
             a, b, c = principal
             tolerance = 1e-12 * c
-            if c > a + b + tolerance:
+            if c > a + b + tolerance and not measured:
                 raise ParameterError(
                     f'{path}: {key}: the inertia matrix of {body} breaks the triangle '
                     f'inequality ({c:.6g} > {a:.6g} + {b:.6g}): no real body has it')

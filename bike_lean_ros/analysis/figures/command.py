@@ -23,6 +23,7 @@ from bike_lean_ros.analysis.plotting import pyplot
 from bike_lean_ros.control import config, modes
 from bike_lean_ros.control import scenario as scenarios
 from bike_lean_ros.core import paths
+from bike_lean_ros.model import catalog
 from bike_lean_ros.model.bicycle import Bicycle
 from bike_lean_ros.model.parameters import BicycleParameters
 
@@ -73,9 +74,13 @@ def _inputs(params_path, controller_path, rate):
         raise FiguresError(f'rate: expected a positive number of Hz, got {rate!r}')
     for duration in (PAPER_DURATION, LONG_DURATION):
         _whole_periods(duration, rate, 1e-9 * duration * rate)
-    params_path = str(params_path or paths.config_file('bicycle.yaml'))
+    if isinstance(params_path, BicycleParameters):     # a bicycle of model/catalog.py
+        parameters = catalog.require_rider(params_path)
+        params_path = getattr(parameters, 'name', parameters.source)
+    else:
+        params_path = str(params_path or paths.config_file('bicycle.yaml'))
+        parameters = BicycleParameters.from_yaml(params_path)
     controller_path = str(controller_path or paths.config_file('controller.yaml'))
-    parameters = BicycleParameters.from_yaml(params_path)
     base = config.load(controller_path)
     radius = parameters['rR']
     paper = scenarios.load(paths.config_file('scenarios/paper.yaml'), radius)
@@ -95,7 +100,8 @@ def write_figures(out_dir, params_path=None, controller_path=None, rate=200.0):
     """
     Write Figures 3-7, the two extra figures and summary.md into `out_dir`.
 
-    `params_path` and `controller_path` default to config/bicycle.yaml and
+    `params_path` (a file, or the BicycleParameters of `catalog.load_bicycle`) and
+    `controller_path` default to config/bicycle.yaml and
     config/controller.yaml; the controller file's mode and actuator switch are overridden
     per figure and its rate by `rate` [Hz]. Returns the measured numbers (a JSON-ready
     dict) plus 'files', the paths written.
@@ -156,7 +162,9 @@ def cmd_figures(args):
     """Write the figures and summary.md; print where. ParameterError propagates (exit 2)."""
     import sys
     try:
-        measured = write_figures(args.out, args.params, args.controller_config, args.rate)
+        chosen = args.params if args.bicycle is None and args.rider is None else \
+            catalog.from_arguments(args)
+        measured = write_figures(args.out, chosen, args.controller_config, args.rate)
     except FiguresError as error:
         print(f'bike-lean: error: {error}', file=sys.stderr)
         return 2

@@ -25,8 +25,8 @@ def _identity(spec, parameters, settings):
 def cmd_sweep(args):
     """Run `bike-lean sweep`; print where the outputs are and one line of totals."""
     from bike_lean_ros.control import config
-    from bike_lean_ros.model.parameters import BicycleParameters
-    parameters = BicycleParameters.from_yaml(args.params)
+    from bike_lean_ros.model import catalog
+    parameters = catalog.require_rider(catalog.from_arguments(args))
     settings = config.load(args.controller_config)
     spec = load_spec(args.spec, settings, parameters['rR'])
     scheduler = args.scheduler

@@ -1,0 +1,189 @@
+"""
+Bicycles and riders by name or by file: `load_bicycle(bicycle, rider)`.
+
+The names are BicycleParameters' ten measured bicycles (their `<Name>Benchmark.txt`, in
+bike_lean_ros/data/bicycles/, sources in bike_lean_ros/data/SOURCES.md) and its riders
+(`jason`); a file is the project's layout (config/bicycle.yaml), a `<Name>Benchmark.txt` or
+a BicycleParameters parameter-set YAML (model/bicycle_files.py). Nothing here imports
+BicycleParameters: the data the project needs at run time is in the repository.
+
+`load_bicycle()` with no arguments is `BicycleParameters.from_yaml(config/bicycle.yaml)`,
+the paper's bicycle, unchanged. The Benchmark bicycle's rear frame already holds its rider,
+so `benchmark` is that same file (the paper's split of it, Peterson & Hubbard 2008 Table 2),
+its Benchmark.txt giving the values' uncertainties. Every other bicycle alone is a Whipple
+bicycle (no upper body to lean: `has_rider` is False, lock the rider lean); with a rider its
+rear frame carries the rider's lower body and the upper body leans about the hinge.
+"""
+
+import pathlib
+
+from bike_lean_ros.core import paths
+from bike_lean_ros.core.errors import quote_text
+from bike_lean_ros.model import bicycle_files
+from bike_lean_ros.model.parameters import BicycleParameters, ParameterError, read_yaml
+
+DATA = pathlib.Path(__file__).resolve().parent.parent / 'data'
+BICYCLES = ('Benchmark', 'Browser', 'Browserins', 'Crescendo', 'Fisher', 'Pista', 'Rigid',
+            'Silver', 'Yellow', 'Yellowrev')
+# Each rider: the bicycles it has been measured on, each a parameter set in data/.
+RIDERS = {
+    'jason': {'Browser': 'parameter_sets/mooreriderlean2012-browserjason.yml'},
+}
+SOURCE = ('BicycleParameters 1.5.2 (Moore, Hubbard, Kooijman, Dembia; BSD), '
+          'data/bicycles/{name}/Parameters/{name}Benchmark.txt')
+RIDER_SOURCE = ('BicycleParameters 1.5.2, parameter_dicts.mooreriderlean2012_browser_jason '
+                "(Moore 2012, the dissertation's leaning-rider model; yeadon's Jason)")
+
+
+def bicycle_names():
+    """Return the known bicycles' names as typed (lower case)."""
+    return tuple(name.lower() for name in BICYCLES)
+
+
+def load_bicycle(bicycle=None, rider=None):
+    """
+    Return the `BicycleParameters` of a bicycle (a name or a file) with a rider (a name).
+
+    Besides its values the object carries `name`, `rider`, `measured` (a
+    `bicycle_files.Measured`: the nominal values and uncertainties of the file it was read
+    from, by that file's keys; None for the project's layout) and `passive` (the hinge's
+    spring k9 [N m/rad] and damper c9 [N m s/rad] of a MooreRiderLean2012 set, else 0).
+    Bad input raises ParameterError (one line naming the option or file and the key).
+    """
+    if rider is not None and not isinstance(rider, str):
+        raise ParameterError(f'--rider: expected a name, got {rider!r}')
+    if bicycle is None or str(bicycle).lower() == 'benchmark':
+        return _benchmark(rider)
+    text = str(bicycle)
+    if text.lower() in bicycle_names():
+        name = BICYCLES[bicycle_names().index(text.lower())]
+        return _named(name, rider)
+    path = pathlib.Path(text)
+    if not path.exists() and '/' not in text and path.suffix == '':
+        raise ParameterError(f'--bicycle: unknown bicycle {quote_text(text, 80)} (known: '
+                             f'{", ".join(bicycle_names())}, or a file)')
+    if rider is not None:
+        raise ParameterError(f'--rider: a rider goes on a named bicycle ({", ".join(BICYCLES[1:])}'
+                             f'), not on the file {quote_text(text, 80)}')
+    return _from_file(path)
+
+
+def _benchmark(rider):
+    if rider is not None:
+        _known_rider(rider)
+        raise ParameterError('--rider: the Benchmark bicycle already holds its rider (the '
+                             f"paper's split of it); {rider} rides "
+                             f'{", ".join(RIDERS[rider.lower()])}')
+    parameters = BicycleParameters.from_yaml(paths.config_file('bicycle.yaml'))
+    measured = bicycle_files.read_benchmark_text(DATA / 'bicycles' / 'BenchmarkBenchmark.txt')
+    return _described(parameters, 'benchmark', None, measured, {})
+
+
+def _known_rider(rider):
+    if rider.lower() not in RIDERS:
+        raise ParameterError(f'--rider: unknown rider {quote_text(rider, 80)} (known: '
+                             f'{", ".join(RIDERS)})')
+    return RIDERS[rider.lower()]
+
+
+def _named(name, rider):
+    if rider is None:
+        path = DATA / 'bicycles' / f'{name}Benchmark.txt'
+        measured = bicycle_files.read_benchmark_text(path)
+        parameters = BicycleParameters(bicycle_files.whipple_values(measured.nominal),
+                                       source=f'{name} ({path.name})', measured=True)
+        return _described(parameters, name.lower(), None, measured, {})
+    sets = _known_rider(rider)
+    if name not in sets:
+        raise ParameterError(f'--rider: {rider} has no measurements on the {name} (measured '
+                             f'on: {", ".join(sets)})')
+    parameters = _from_file(DATA / sets[name])
+    parameters.name, parameters.rider = name.lower(), rider.lower()
+    return parameters
+
+
+def _from_file(path):
+    """Read a file of any of the three formats, told apart by its suffix and its keys."""
+    if path.suffix.lower() == '.txt':
+        measured = bicycle_files.read_benchmark_text(path)
+        parameters = BicycleParameters(bicycle_files.whipple_values(measured.nominal),
+                                       source=path, measured=True)
+        return _described(parameters, str(path), None, measured, {})
+    data = read_yaml(path)
+    if isinstance(data, dict) and 'parameterization' in data:
+        measured = bicycle_files.read_parameter_set(path)
+        if measured.parameterization == 'benchmark':
+            parameters = BicycleParameters(bicycle_files.whipple_values(measured.nominal),
+                                           source=path, measured=True)
+            return _described(parameters, str(path), None, measured, {})
+        values, passive = bicycle_files.moore_rider_lean_values(measured.nominal, path)
+        for key, value in passive.items():
+            if value < 0.0:
+                raise ParameterError(f'{path}: values: {key}: must not be negative, got '
+                                     f'{value!r}')
+        return _described(BicycleParameters(values, source=path, measured=True), str(path), None,
+                          measured,
+                          passive)
+    return _described(BicycleParameters.from_yaml(path), str(path), None, None, {})
+
+
+def _described(parameters, name, rider, measured, passive):
+    parameters.name, parameters.rider, parameters.measured = name, rider, measured
+    parameters.passive = {'k9': 0.0, 'c9': 0.0, **passive}
+    return parameters
+
+
+def from_arguments(args):
+    """Return the parameters an argparse namespace names: --bicycle/--rider, else --params."""
+    bicycle, rider = getattr(args, 'bicycle', None), getattr(args, 'rider', None)
+    if bicycle is None and rider is None:
+        return BicycleParameters.from_yaml(args.params)
+    return load_bicycle(bicycle, rider)
+
+
+def require_rider(parameters, what='--bicycle'):
+    """Raise ParameterError if the bicycle has no upper body to lean (a Whipple bicycle)."""
+    if not parameters.has_rider:
+        riders = '; '.join(f'{r} on {", ".join(s).lower()}' for r, s in RIDERS.items())
+        raise ParameterError(f'{what}: {getattr(parameters, "name", parameters.source)} is a '
+                             'Whipple bicycle, with no upper body to lean: add --rider '
+                             f'(known: {riders})')
+    return parameters
+
+
+def listing():
+    """Lines of `bike-lean bicycles`: every bicycle and rider with its source."""
+    lines = ['bicycles (--bicycle NAME, case-insensitive; or --bicycle FILE):']
+    for name in BICYCLES:
+        riders = [r for r, sets in RIDERS.items() if name in sets]
+        extra = ' (its rear frame holds its rider: the default, config/bicycle.yaml, ' \
+                'Peterson & Hubbard 2008 Table 2)' if name == 'Benchmark' else ''
+        with_riders = f'; riders: {", ".join(riders)}' if riders else ''
+        lines.append(f'  {name.lower():<11} {SOURCE.format(name=name)}{extra}{with_riders}')
+    lines.append('riders (--rider NAME):')
+    for rider, sets in RIDERS.items():
+        lines.append(f'  {rider:<11} on {", ".join(sets)}: {RIDER_SOURCE}')
+    lines.append('files: config/bicycle.yaml layout, <Name>Benchmark.txt, parameter-set YAML '
+                 f'(parameterization: {", ".join(bicycle_files.PARAMETERIZATIONS)})')
+    return lines
+
+
+def show(parameters):
+    """Lines of `bike-lean bicycles --show NAME`: the file's values and the simulated ones."""
+    lines = [f'{parameters.name}' + (f' with {parameters.rider}' if parameters.rider else '')
+             + f' ({parameters.source})']
+    measured = parameters.measured
+    if measured is not None:
+        lines.append(f'as read ({measured.parameterization} parameterization; nominal '
+                     '+/- standard uncertainty):')
+        for key, value in measured.nominal.items():
+            spread = measured.uncertainty.get(key, 0.0)
+            lines.append(f'  {key:<6} {value:.12g} +/- {spread:.3g}')
+    lines.append('simulated (config/bicycle.yaml names; nominal values):')
+    for key, value in parameters.values.items():
+        lines.append(f'  {key:<6} {value!r}')
+    for key, value in parameters.passive.items():
+        lines.append(f'  {key:<6} {value!r}')
+    if not parameters.has_rider:
+        lines.append('  (no upper body: a Whipple bicycle; the rider lean is locked)')
+    return lines
