@@ -208,3 +208,44 @@ def lean_torque_to_yaw_rate(model, speed):
     c = lm.G[names.OUTPUT_INDEX['yaw_rate'], keep]
     return {'poles': np.sort_complex(np.linalg.eigvals(a)),
             'zeros': transmission_zeros(a, b, c), 'A': a, 'B': b, 'C': c}
+
+
+def _first_crossing(function, speeds, rising):
+    """Return the first root of `function` on the grid `speeds` where its sign changes, or None."""
+    from scipy import optimize   # analysis only
+    values = [function(v) for v in speeds]
+    for (v0, f0), (v1, f1) in zip(zip(speeds, values), zip(speeds[1:], values[1:])):
+        if f0 is None or f1 is None or (f0 < 0.0) == (f1 < 0.0):
+            continue
+        if (f1 > f0) == rising:
+            return optimize.brentq(function, v0, v1, xtol=1e-13, rtol=1e-15)
+    return None
+
+
+def stability_speeds(eigenvalues_at, low=0.0, high=10.0, step=0.1):
+    """
+    Weave and capsize speeds [m/s] of a Whipple bicycle from its lateral eigenvalues.
+
+    `eigenvalues_at(v)` gives the eigenvalues of the lean and steer (four: any model's,
+    BicycleParameters' included). The weave speed is the first speed of [low, high] at
+    which the largest real part of the oscillatory pair falls through zero; the capsize
+    speed the first one above it at which the largest real eigenvalue rises through zero.
+    Either is None where it does not cross in [low, high].
+    """
+    import numpy as np
+
+    def weave(v):
+        values = np.asarray(eigenvalues_at(v))
+        oscillatory = values[np.abs(values.imag) > 1e-9]
+        return float(oscillatory.real.max()) if len(oscillatory) else None
+
+    def capsize(v):
+        values = np.asarray(eigenvalues_at(v))
+        return float(values[np.abs(values.imag) <= 1e-9].real.max())
+
+    grid = list(np.arange(low, high + step / 2, step))
+    weave_speed = _first_crossing(weave, grid, rising=False)
+    above = [v for v in grid if weave_speed is not None and v > weave_speed]
+    capsize_speed = _first_crossing(capsize, [weave_speed] + above, rising=True) \
+        if above else None
+    return {'weave': weave_speed, 'capsize': capsize_speed}

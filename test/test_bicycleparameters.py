@@ -1,0 +1,180 @@
+"""
+The project's model against BicycleParameters' own (bicycleparameters 1.5.2, a test dependency).
+
+* Each of the ten measured bicycles alone (a Whipple bicycle: BF = B, no upper body, the
+  rider lean locked): the eigenvalues of the project's linearization equal
+  `Meijaard2007Model`'s at 0 to 10 m/s within 1e-9 relative, the weave and capsize speeds
+  within 1e-6 m/s.
+* Moore's leaning rider (`mooreriderlean2012_browser_jason`, Jason on the Browser): A and B
+  equal `MooreRiderLean2012Model`'s on the states and inputs both models have within 1e-9,
+  at 1 to 10 m/s; its rear frame alone is `meijaard2007_browser_jasonlegs`.
+* BicycleParameters' data, read from the repository's copies, are the package's.
+"""
+
+import bicycleparameters
+from bicycleparameters import parameter_dicts
+from bicycleparameters.models import Meijaard2007Model, MooreRiderLean2012Model
+from bicycleparameters.parameter_sets import Meijaard2007ParameterSet, \
+    MooreRiderLean2012ParameterSet
+from bike_lean_ros.model import bicycle_files, catalog, linear
+from bike_lean_ros.model.bicycle import Bicycle
+import numpy as np
+import pytest
+
+SPEEDS = np.linspace(0.0, 10.0, 21)
+# The shared states and inputs: the project's names, Moore's.
+SHARED_STATES = {'lean': 'q4', 'steer': 'q7', 'rider_lean': 'q9', 'lean_rate': 'u4',
+                 'steer_rate': 'u7', 'rider_lean_rate': 'u9'}
+SHARED_INPUTS = {'steer_torque': 'T7', 'rider_lean_torque': 'T9'}
+
+
+def _sorted(values):
+    values = np.asarray(values)
+    return values[np.lexsort((values.imag, values.real))]
+
+
+def _meijaard(parameters):
+    values = {k: parameters.measured.nominal[k] for k in bicycle_files.BENCHMARK_KEYS}
+    return Meijaard2007Model(Meijaard2007ParameterSet(dict(values, v=1.0), True))
+
+
+@pytest.fixture(scope='module', params=catalog.bicycle_names())
+def alone(request):
+    """(name, the project's locked model, BicycleParameters' Meijaard2007Model)."""
+    parameters = catalog.load_bicycle(request.param)
+    return request.param, Bicycle(parameters, rigid_rider=True), _meijaard(parameters)
+
+
+def test_each_bicycle_alone_has_meijaard2007models_eigenvalues(alone):
+    name, model, theirs = alone
+    for speed in SPEEDS:
+        ours = _sorted(linear.lateral_eigenvalues(model, speed))
+        reference = _sorted(theirs.calc_eigen(v=speed)[0])
+        error = np.abs(ours - reference) / np.abs(reference)
+        assert error.max() <= 1e-9, (name, speed, ours, reference)
+
+
+def test_each_bicycle_alone_has_meijaard2007models_weave_and_capsize_speeds(alone):
+    name, model, theirs = alone
+    ours = linear.stability_speeds(lambda v: linear.lateral_eigenvalues(model, v))
+    reference = linear.stability_speeds(lambda v: theirs.calc_eigen(v=v)[0])
+    assert ours['weave'] == pytest.approx(reference['weave'], abs=1e-6), name
+    if reference['capsize'] is None:      # the Yellowrev stays stable to 10 m/s
+        assert ours['capsize'] is None, name
+    else:
+        assert ours['capsize'] == pytest.approx(reference['capsize'], abs=1e-6), name
+
+
+def test_the_benchmark_alone_has_meijaard_2007s_printed_speeds():
+    model = Bicycle(catalog.load_bicycle('benchmark'), rigid_rider=True)
+    speeds = linear.stability_speeds(lambda v: linear.lateral_eigenvalues(model, v))
+    assert speeds['weave'] == pytest.approx(4.292382536, abs=1e-9)
+    assert speeds['capsize'] == pytest.approx(6.024262015, abs=1e-9)
+
+
+def _moore(parameters, **overrides):
+    return MooreRiderLean2012Model(MooreRiderLean2012ParameterSet(
+        dict(parameters.measured.nominal, **overrides)))
+
+
+@pytest.mark.parametrize('speed', [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0])
+def test_the_leaning_rider_has_moore_2012s_a_and_b(speed):
+    """MooreRiderLean2012Model's A and B on the shared states and inputs, k9 = c9 = 0."""
+    parameters = catalog.load_bicycle('browser', 'jason')
+    assert parameters.passive == {'k9': 0.0, 'c9': 0.0}
+    ours = linear.linearize(Bicycle(parameters), speed, steer_torque=True)
+    theirs = _moore(parameters)
+    a, b = theirs.form_state_space_matrices(v=speed)
+    rows = [ours.states.index(s) for s in SHARED_STATES]
+    moore_rows = [theirs.state_vars.index(s) for s in SHARED_STATES.values()]
+    columns = [ours.inputs.index(i) for i in SHARED_INPUTS]
+    moore_columns = [theirs.input_vars.index(i) for i in SHARED_INPUTS.values()]
+    our_a, their_a = ours.A[np.ix_(rows, rows)], a[np.ix_(moore_rows, moore_rows)]
+    our_b, their_b = ours.B[np.ix_(rows, columns)], b[np.ix_(moore_rows, moore_columns)]
+    assert np.abs(our_a - their_a).max() <= 1e-9 * np.abs(their_a).max()
+    assert np.abs(our_b - their_b).max() <= 1e-9 * np.abs(their_b).max()
+    # The other states do not enter the shared rows (ignorable: x, y, yaw, wheel angles).
+    others = [i for i, s in enumerate(ours.states) if s not in SHARED_STATES]
+    assert np.all(ours.A[np.ix_(rows, others)] == 0.0)
+
+
+def test_moores_rear_frame_is_meijaard2007_browser_jasonlegs():
+    """C (the frame with Jason's legs) and E, re-expressed level: the legs-only set."""
+    parameters = catalog.load_bicycle('browser', 'jason')
+    legs = parameter_dicts.meijaard2007_browser_jasonlegs
+    for ours, theirs in [('IBFxx', 'IBxx'), ('IBFyy', 'IByy'), ('IBFzz', 'IBzz'),
+                         ('IBFxz', 'IBxz'), ('mBF', 'mB'), ('xH', 'xH'), ('zH', 'zH'),
+                         ('IHxx', 'IHxx'), ('IHxz', 'IHxz'), ('IHzz', 'IHzz'), ('w', 'w'),
+                         ('c', 'c'), ('lam', 'lam')]:
+        assert parameters[ours] == pytest.approx(legs[theirs], rel=1e-10), ours
+
+
+def _combined_whipple(parameters):
+    """Meijaard 2007 values of a split bicycle with BF and BR made one rear body B."""
+    mass, centre, inertia = parameters.combined_rear_body()
+    v = parameters.values
+    values = {k: v[k] for k in ('w', 'c', 'lam', 'g', 'rR', 'mR', 'IRxx', 'IRyy', 'xH', 'zH',
+                                'mH', 'IHxx', 'IHyy', 'IHzz', 'IHxz', 'rF', 'mF', 'IFxx',
+                                'IFyy')}
+    values.update(mB=mass, xB=centre[0], zB=centre[1], IBxx=inertia[0, 0],
+                  IByy=inertia[1, 1], IBzz=inertia[2, 2], IBxz=inertia[0, 2], v=1.0)
+    return values
+
+
+def test_browser_with_jason_rigid_is_the_whipple_bicycle_of_his_rigid_body():
+    """
+    Locked, Moore's Browser + Jason is Meijaard2007Model's bicycle of C + G as one body.
+
+    BicycleParameters' `meijaard2007_browser_jason` is not that body: its xB, zB and IB
+    differ from C + G of `mooreriderlean2012_browser_jason` by up to 5e-5 (relative), and
+    it has the wheels' IRxx and IFxx the other way round from the leaning set and the
+    Browser's Benchmark.txt; so the locked model is checked against C + G, and the
+    differences of the two sets are pinned here (this fails if BicycleParameters changes
+    either).
+    """
+    parameters = catalog.load_bicycle('browser', 'jason')
+    locked = Bicycle(parameters, rigid_rider=True)
+    combined = _combined_whipple(parameters)
+    theirs = Meijaard2007Model(Meijaard2007ParameterSet(combined, True))
+    for speed in SPEEDS:
+        ours = _sorted(linear.lateral_eigenvalues(locked, speed))
+        reference = _sorted(theirs.calc_eigen(v=speed)[0])
+        assert (np.abs(ours - reference) / np.abs(reference)).max() <= 1e-9, speed
+    printed = parameter_dicts.meijaard2007_browser_jason
+    assert (printed['IRxx'], printed['IFxx']) == (combined['IFxx'], combined['IRxx'])
+    assert printed['mB'] == pytest.approx(combined['mB'], rel=1e-15)
+    for key in ('xB', 'zB', 'IBxx', 'IByy', 'IBzz', 'IBxz'):
+        difference = abs(printed[key] / combined[key] - 1.0)
+        assert 1e-6 < difference < 5e-5, key
+
+
+# The values of the wheel's app-data copies that are not the repository's value rounded to
+# the digits they print (BicycleParameters 1.5.2; both trees are the package's own).
+APP_DATA_DIFFERS = {('browser', 'xB'), ('browserins', 'IBxz'), ('crescendo', 'IByy'),
+                    ('crescendo', 'mB'), ('pista', 'zH'), ('rigid', 'mG'), ('rigid', 'mS'),
+                    ('silver', 'rF')}
+
+
+@pytest.mark.parametrize('name', catalog.bicycle_names())
+def test_the_repositorys_benchmark_txt_files_are_the_packages_unrounded(name):
+    """
+    The wheel's app-data copies are the repository's files rounded, but for a few values.
+
+    The project reads the repository's (full precision, the files `bicycleparameters.
+    Bicycle(name, pathToData=...)` reads); the app-data copies feed its web app.
+    """
+    import pathlib
+    folder = pathlib.Path(bicycleparameters.__file__).parent / 'app-data' / 'bicycles'
+    cased = catalog.BICYCLES[catalog.bicycle_names().index(name)]
+    shipped = folder / cased / 'Parameters' / f'{cased}Benchmark.txt'
+    ours = catalog.load_bicycle(name).measured
+    rounded = bicycle_files.read_benchmark_text(shipped)
+    for line in shipped.read_text().splitlines():
+        key, _, value = (part.strip() for part in line.partition('='))
+        nominal = value.split('+/-')[0]
+        decimals = len(nominal.partition('.')[2])
+        same = round(ours.nominal[key], decimals) == pytest.approx(
+            rounded.nominal[key], rel=1e-15, abs=1e-15)
+        assert same != ((name, key) in APP_DATA_DIFFERS), (
+            key, ours.nominal[key], rounded.nominal[key])
+        assert ours.uncertainty[key] == pytest.approx(rounded.uncertainty[key], rel=1e-12)
