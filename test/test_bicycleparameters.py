@@ -80,7 +80,7 @@ def _moore(parameters, **overrides):
 @pytest.mark.parametrize('speed', [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0])
 def test_the_leaning_rider_has_moore_2012s_a_and_b(speed):
     """MooreRiderLean2012Model's A and B on the shared states and inputs, k9 = c9 = 0."""
-    parameters = catalog.load_bicycle('browser', 'jason')
+    parameters = catalog.load_bicycle(str(catalog.MOORE_BROWSER_JASON))
     assert parameters.passive == {'k9': 0.0, 'c9': 0.0}
     ours = linear.linearize(Bicycle(parameters), speed, steer_torque=True)
     theirs = _moore(parameters)
@@ -100,7 +100,7 @@ def test_the_leaning_rider_has_moore_2012s_a_and_b(speed):
 
 def test_moores_rear_frame_is_meijaard2007_browser_jasonlegs():
     """C (the frame with Jason's legs) and E, re-expressed level: the legs-only set."""
-    parameters = catalog.load_bicycle('browser', 'jason')
+    parameters = catalog.load_bicycle(str(catalog.MOORE_BROWSER_JASON))
     legs = parameter_dicts.meijaard2007_browser_jasonlegs
     for ours, theirs in [('IBFxx', 'IBxx'), ('IBFyy', 'IByy'), ('IBFzz', 'IBzz'),
                          ('IBFxz', 'IBxz'), ('mBF', 'mB'), ('xH', 'xH'), ('zH', 'zH'),
@@ -132,7 +132,7 @@ def test_browser_with_jason_rigid_is_the_whipple_bicycle_of_his_rigid_body():
     differences of the two sets are pinned here (this fails if BicycleParameters changes
     either).
     """
-    parameters = catalog.load_bicycle('browser', 'jason')
+    parameters = catalog.load_bicycle(str(catalog.MOORE_BROWSER_JASON))
     locked = Bicycle(parameters, rigid_rider=True)
     combined = _combined_whipple(parameters)
     theirs = Meijaard2007Model(Meijaard2007ParameterSet(combined, True))
@@ -178,3 +178,60 @@ def test_the_repositorys_benchmark_txt_files_are_the_packages_unrounded(name):
         assert same != ((name, key) in APP_DATA_DIFFERS), (
             key, ours.nominal[key], rounded.nominal[key])
         assert ours.uncertainty[key] == pytest.approx(rounded.uncertainty[key], rel=1e-12)
+
+
+def test_the_riders_file_is_what_its_generator_writes():
+    """data/riders/jason.yaml is codegen/riders.py's output from the repository's data."""
+    from bike_lean_ros.codegen import riders
+    path = catalog.DATA / 'riders' / 'jason.yaml'
+    assert path.read_text() == riders.generate('Jason')
+
+
+@pytest.fixture(scope='module')
+def jason_by_bicycleparameters(tmp_path_factory):
+    """Each bicycle with Jason as BicycleParameters makes it (rider.configure_rider)."""
+    import shutil
+    from bicycleparameters import io, rider
+    from bike_lean_ros.codegen import riders
+    folder = tmp_path_factory.mktemp('riders') / 'Jason'
+    shutil.copytree(riders.RAW / 'riders' / 'Jason', folder)
+    made = {}
+    for name in riders.BICYCLES:
+        configuration = riders.RIDERS['Jason'].get(name, 'JasonBrowserYeadonCFG.txt')
+        target = folder / 'RawData' / f'Jason{name}YeadonCFG.txt'
+        if not target.exists():
+            shutil.copy(folder / 'RawData' / configuration, target)
+        bicycle = io.load_parameter_text_file(
+            str(catalog.DATA / 'bicycles' / f'{name}Benchmark.txt'))
+        measured = io.load_parameter_text_file(
+            str(riders.RAW / 'bicycles' / name / 'RawData' / f'{name}Measured.txt'))
+        rider_alone, _, combined = rider.configure_rider(str(folder), name, bicycle, measured,
+                                                         False)
+        made[name.lower()] = (rider_alone, combined)
+    return made
+
+
+@pytest.mark.parametrize('name', catalog.riders_bicycles('jason'))
+def test_jason_rigid_on_each_bicycle_is_bicycleparameters_rigid_rider(
+        name, jason_by_bicycleparameters):
+    """
+    Locked, the bicycle with Jason is Meijaard2007Model's of BicycleParameters' add_rider.
+
+    Split at the hips and put back together, the rider is BicycleParameters' whole rider,
+    and the eigenvalues of the locked model are those of its combined bicycle at 0-10 m/s.
+    """
+    rider_alone, combined = jason_by_bicycleparameters[name]
+    ridden = catalog.load_bicycle(name, 'jason')
+    mass, centre, inertia = ridden.combined_rear_body()
+    nominal = {k: getattr(v, 'nominal_value', v) for k, v in combined.items()}
+    assert mass == pytest.approx(nominal['mB'], rel=1e-12)
+    assert centre == pytest.approx([nominal['xB'], nominal['zB']], rel=1e-12)
+    assert inertia[[0, 1, 2, 0], [0, 1, 2, 2]] == pytest.approx(
+        [nominal[k] for k in ('IBxx', 'IByy', 'IBzz', 'IBxz')], rel=1e-10)
+    values = {k: nominal[k] for k in bicycle_files.BENCHMARK_KEYS}
+    theirs = Meijaard2007Model(Meijaard2007ParameterSet(dict(values, v=1.0), True))
+    locked = Bicycle(ridden, rigid_rider=True)
+    for speed in SPEEDS:
+        ours = _sorted(linear.lateral_eigenvalues(locked, speed))
+        reference = _sorted(theirs.calc_eigen(v=speed)[0])
+        assert (np.abs(ours - reference) / np.abs(reference)).max() <= 1e-9, speed

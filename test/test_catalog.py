@@ -60,11 +60,11 @@ def test_browser_uncertainties_are_the_files():
     assert measured.uncertainty['g'] == 0.01
 
 
-def test_jason_on_the_browser_is_moores_leaning_rider():
+def test_moores_leaning_jason_maps_body_for_body():
     """The mapping of Moore's bodies: hinge height rr - d4, G level, C pitched by lam."""
-    jason = catalog.load_bicycle('browser', 'Jason')
+    jason = catalog.load_bicycle(str(catalog.MOORE_BROWSER_JASON))
     moore = jason.measured.nominal
-    assert jason.has_rider and jason.rider == 'jason'
+    assert jason.has_rider
     assert jason['hR'] == pytest.approx(moore['rr'] - moore['d4'], rel=1e-15)
     assert jason['mBF'] == moore['mc'] and jason['mBR'] == moore['mg']
     assert jason['zBR'] == pytest.approx(moore['l6'] - jason['hR'], rel=1e-15)
@@ -73,6 +73,23 @@ def test_jason_on_the_browser_is_moores_leaning_rider():
     assert jason['lam'] == pytest.approx(0.399680398707, abs=1e-13)
     assert jason['w'] == pytest.approx(1.121, abs=1e-12)
     assert jason['c'] == pytest.approx(0.0685808540382, abs=1e-12)
+
+
+@pytest.mark.parametrize('name', catalog.riders_bicycles('jason'))
+def test_jason_on_a_bicycle_is_its_frame_with_his_legs_and_his_upper_body(name):
+    """BF + BR is the bicycle's B with all of Jason; the hinge is at his hip joints."""
+    ridden = catalog.load_bicycle(name, 'jason')
+    assert ridden.has_rider and ridden.rider == 'jason'
+    seated = catalog._seated_bodies('jason')[catalog.BICYCLES[NAMES.index(name)]]
+    b = ridden.measured.nominal
+    mass, _, _ = ridden.combined_rear_body()
+    rider = seated['lower']['mass'] + seated['upper']['mass']
+    assert mass == pytest.approx(b['mB'] + rider, rel=1e-14)
+    assert rider == pytest.approx(83.5, rel=1e-12)       # Jason's measured mass
+    assert ridden['hR'] == seated['hinge_height']
+    assert ridden['mBR'] == seated['upper']['mass']
+    for key in ('w', 'c', 'lam', 'rR', 'rF', 'mH', 'IHxz'):
+        assert ridden[key] == b[key]
 
 
 def test_a_parameter_set_file_reads_as_the_bicycle_it_names():
@@ -95,7 +112,9 @@ def _central_difference(model, x0, h=1e-6):
     return np.array(columns).T
 
 
-@pytest.mark.parametrize('name,rider', [(n, None) for n in NAMES] + [('browser', 'jason')])
+@pytest.mark.parametrize('name,rider', [(n, None) for n in NAMES]
+                         + [(n, 'jason') for n in catalog.riders_bicycles('jason')]
+                         + [(str(catalog.MOORE_BROWSER_JASON), None)])
 def test_finite_differences_of_the_compiled_equations_give_the_analytic_linearization(
         name, rider):
     parameters = catalog.load_bicycle(name, rider)
@@ -146,7 +165,7 @@ def test_a_bad_bicycle_file_is_one_line_and_exit_2(tmp_path, name, content, word
     (['linearize', '--bicycle', 'browser', '--rider', 'zed', '--speed', '5'],
      'unknown rider zed (known: jason)'),
     (['linearize', '--bicycle', 'fisher', '--rider', 'jason', '--speed', '5'],
-     'jason has no measurements on the Fisher'),
+     'jason cannot be seated on the Fisher'),
     (['linearize', '--rider', 'jason', '--speed', '5'], 'already holds its rider'),
     (['design', '--bicycle', 'fisher'], 'fisher is a Whipple bicycle'),
     (['simulate', '--bicycle', 'pista', '--controller', 'lqr'], 'pista is a Whipple bicycle'),
@@ -166,7 +185,8 @@ def test_bicycles_lists_every_bicycle_and_rider_with_its_source():
     for name in NAMES:
         assert f'\n  {name} ' in result.stdout
         assert f'{name.capitalize()}Benchmark.txt' in result.stdout
-    assert 'jason' in result.stdout and 'mooreriderlean2012_browser_jason' in result.stdout
+    assert 'jason       on browser, browserins, crescendo, rigid, silver, yellow, ' \
+        'yellowrev' in result.stdout
 
 
 def test_show_prints_the_values_with_their_uncertainties():

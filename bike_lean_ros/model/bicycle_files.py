@@ -177,3 +177,36 @@ def moore_rider_lean_values(m, path):
         values.update({f'I{body}xx': xx, f'I{body}yy': yy, f'I{body}zz': zz,
                        f'I{body}xz': xz})
     return values, {'k9': m['k9'], 'c9': m['c9']}
+
+
+def _parallel_axes(bodies):
+    """Mass, mass centre (x, z) and (xx, yy, zz, xz) inertia of bodies taken together."""
+    mass = sum(b['mass'] for b in bodies)
+    x = sum(b['mass'] * b['x'] for b in bodies) / mass
+    z = sum(b['mass'] * b['z'] for b in bodies) / mass
+    xx = sum(b['Ixx'] + b['mass'] * (b['z'] - z) ** 2 for b in bodies)
+    yy = sum(b['Iyy'] + b['mass'] * ((b['x'] - x) ** 2 + (b['z'] - z) ** 2) for b in bodies)
+    zz = sum(b['Izz'] + b['mass'] * (b['x'] - x) ** 2 for b in bodies)
+    xz = sum(b['Ixz'] - b['mass'] * (b['x'] - x) * (b['z'] - z) for b in bodies)
+    return mass, x, z, (xx, yy, zz, xz)
+
+
+def with_rider(b, seated):
+    """
+    Return the project's values of a Whipple bicycle `b` with a seated rider's two bodies.
+
+    `seated` is one bicycle's entry of data/riders/<rider>.yaml (codegen/riders.py): the
+    lower body joins the rear frame B as BF, the upper body is BR, leaning about the hinge
+    at `hinge_height` (hR).
+    """
+    values = whipple_values(b)
+    frame = {'mass': b['mB'], 'x': b['xB'], 'z': b['zB'], 'Ixx': b['IBxx'], 'Iyy': b['IByy'],
+             'Izz': b['IBzz'], 'Ixz': b['IBxz']}
+    mass, x, z, inertia = _parallel_axes([frame, seated['lower']])
+    values.update({'mBF': mass, 'xBF': x, 'zBF': z})
+    values.update(zip(('IBFxx', 'IBFyy', 'IBFzz', 'IBFxz'), inertia))
+    upper = seated['upper']
+    values.update({'mBR': upper['mass'], 'xBR': upper['x'], 'zBR': upper['z'],
+                   'IBRxx': upper['Ixx'], 'IBRyy': upper['Iyy'], 'IBRzz': upper['Izz'],
+                   'IBRxz': upper['Ixz'], 'hR': seated['hinge_height']})
+    return values

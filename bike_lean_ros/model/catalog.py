@@ -25,14 +25,15 @@ from bike_lean_ros.model.parameters import BicycleParameters, ParameterError, re
 DATA = pathlib.Path(__file__).resolve().parent.parent / 'data'
 BICYCLES = ('Benchmark', 'Browser', 'Browserins', 'Crescendo', 'Fisher', 'Pista', 'Rigid',
             'Silver', 'Yellow', 'Yellowrev')
-# Each rider: the bicycles it has been measured on, each a parameter set in data/.
-RIDERS = {
-    'jason': {'Browser': 'parameter_sets/mooreriderlean2012-browserjason.yml'},
-}
+# Each rider: its bodies seated on each bicycle it can ride (codegen/riders.py writes them).
+RIDERS = {'jason': 'riders/jason.yaml'}
+# Moore 2012's own leaning Jason on the Browser (MooreRiderLean2012Model's parameters).
+MOORE_BROWSER_JASON = DATA / 'parameter_sets' / 'mooreriderlean2012-browserjason.yml'
 SOURCE = ('BicycleParameters 1.5.2 (Moore, Hubbard, Kooijman, Dembia; BSD), '
           'data/bicycles/{name}/Parameters/{name}Benchmark.txt')
-RIDER_SOURCE = ('BicycleParameters 1.5.2, parameter_dicts.mooreriderlean2012_browser_jason '
-                "(Moore 2012, the dissertation's leaning-rider model; yeadon's Jason)")
+RIDER_SOURCE = ("yeadon 2.0.1's human from BicycleParameters 1.5.2's measurements (data/riders/"
+                '{name}/RawData), seated by bicycleparameters.rider.rider_on_bike, split at '
+                'the hip joints (bike_lean_ros/data/riders/{rider}.yaml)')
 
 
 def bicycle_names():
@@ -70,36 +71,50 @@ def load_bicycle(bicycle=None, rider=None):
 
 def _benchmark(rider):
     if rider is not None:
-        _known_rider(rider)
+        _seated_bodies(rider)
         raise ParameterError('--rider: the Benchmark bicycle already holds its rider (the '
-                             f"paper's split of it); {rider} rides "
-                             f'{", ".join(RIDERS[rider.lower()])}')
+                             "paper's split of it); "
+                             f'{rider} rides {", ".join(riders_bicycles(rider))}')
     parameters = BicycleParameters.from_yaml(paths.config_file('bicycle.yaml'))
     measured = bicycle_files.read_benchmark_text(DATA / 'bicycles' / 'BenchmarkBenchmark.txt')
     return _described(parameters, 'benchmark', None, measured, {})
 
 
-def _known_rider(rider):
+def _seated_bodies(rider):
+    """Return the rider's bodies on each bicycle it rides, by bicycle (data/riders/<rider>.yaml)."""
     if rider.lower() not in RIDERS:
         raise ParameterError(f'--rider: unknown rider {quote_text(rider, 80)} (known: '
                              f'{", ".join(RIDERS)})')
-    return RIDERS[rider.lower()]
+    path = DATA / RIDERS[rider.lower()]
+    data = read_yaml(path)
+    try:
+        return {name: data['bicycles'][name] for name in data['bicycles']}
+    except (KeyError, TypeError):
+        raise ParameterError(f'{path}: bicycles: missing (regenerate it: python -m '
+                             'bike_lean_ros.codegen.riders)') from None
+
+
+def riders_bicycles(rider):
+    """Return the names of the bicycles a rider can ride (lower case)."""
+    return tuple(name.lower() for name in _seated_bodies(rider))
 
 
 def _named(name, rider):
+    path = DATA / 'bicycles' / f'{name}Benchmark.txt'
+    measured = bicycle_files.read_benchmark_text(path)
     if rider is None:
-        path = DATA / 'bicycles' / f'{name}Benchmark.txt'
-        measured = bicycle_files.read_benchmark_text(path)
         parameters = BicycleParameters(bicycle_files.whipple_values(measured.nominal),
                                        source=f'{name} ({path.name})', measured=True)
         return _described(parameters, name.lower(), None, measured, {})
-    sets = _known_rider(rider)
-    if name not in sets:
-        raise ParameterError(f'--rider: {rider} has no measurements on the {name} (measured '
-                             f'on: {", ".join(sets)})')
-    parameters = _from_file(DATA / sets[name])
-    parameters.name, parameters.rider = name.lower(), rider.lower()
-    return parameters
+    bodies = _seated_bodies(rider)
+    if name not in bodies:
+        raise ParameterError(f'--rider: {rider} cannot be seated on the {name}: its '
+                             'measurements lack the seat and handlebar geometry (rides: '
+                             f'{", ".join(riders_bicycles(rider))})')
+    values = bicycle_files.with_rider(measured.nominal, bodies[name])
+    source = f'{name} ({path.name}) with {rider.lower()} ({RIDERS[rider.lower()]})'
+    return _described(BicycleParameters(values, source=source, measured=True), name.lower(),
+                      rider.lower(), measured, {})
 
 
 def _from_file(path):
@@ -144,7 +159,7 @@ def from_arguments(args):
 def require_rider(parameters, what='--bicycle'):
     """Raise ParameterError if the bicycle has no upper body to lean (a Whipple bicycle)."""
     if not parameters.has_rider:
-        riders = '; '.join(f'{r} on {", ".join(s).lower()}' for r, s in RIDERS.items())
+        riders = '; '.join(f'{r} on {", ".join(riders_bicycles(r))}' for r in RIDERS)
         raise ParameterError(f'{what}: {getattr(parameters, "name", parameters.source)} is a '
                              'Whipple bicycle, with no upper body to lean: add --rider '
                              f'(known: {riders})')
@@ -152,19 +167,21 @@ def require_rider(parameters, what='--bicycle'):
 
 
 def listing():
-    """Lines of `bike-lean bicycles`: every bicycle and rider with its source."""
+    """Return the lines of `bike-lean bicycles`: every bicycle and rider with its source."""
     lines = ['bicycles (--bicycle NAME, case-insensitive; or --bicycle FILE):']
     for name in BICYCLES:
-        riders = [r for r, sets in RIDERS.items() if name in sets]
+        riders = [r for r in RIDERS if name.lower() in riders_bicycles(r)]
         extra = ' (its rear frame holds its rider: the default, config/bicycle.yaml, ' \
-                'Peterson & Hubbard 2008 Table 2)' if name == 'Benchmark' else ''
+            'Peterson & Hubbard 2008 Table 2)' if name == 'Benchmark' else ''
         with_riders = f'; riders: {", ".join(riders)}' if riders else ''
         lines.append(f'  {name.lower():<11} {SOURCE.format(name=name)}{extra}{with_riders}')
     lines.append('riders (--rider NAME):')
-    for rider, sets in RIDERS.items():
-        lines.append(f'  {rider:<11} on {", ".join(sets)}: {RIDER_SOURCE}')
+    for rider in RIDERS:
+        lines.append(f'  {rider:<11} on {", ".join(riders_bicycles(rider))}: '
+                     + RIDER_SOURCE.format(name=rider.capitalize(), rider=rider))
     lines.append('files: config/bicycle.yaml layout, <Name>Benchmark.txt, parameter-set YAML '
-                 f'(parameterization: {", ".join(bicycle_files.PARAMETERIZATIONS)})')
+                 f'(parameterization: {", ".join(bicycle_files.PARAMETERIZATIONS)}; e.g. '
+                 f"Moore 2012's leaning Jason: {MOORE_BROWSER_JASON.relative_to(DATA.parent)})")
     return lines
 
 
