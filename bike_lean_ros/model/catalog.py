@@ -81,7 +81,7 @@ def _benchmark(rider):
 
 
 def _seated_bodies(rider):
-    """Return the rider's bodies on each bicycle it rides, by bicycle (data/riders/<rider>.yaml)."""
+    """Return the rider's bodies on each bicycle it rides (data/riders/<rider>.yaml)."""
     if rider.lower() not in RIDERS:
         raise ParameterError(f'--rider: unknown rider {quote_text(rider, 80)} (known: '
                              f'{", ".join(RIDERS)})')
