@@ -36,6 +36,10 @@
     IBRzz: 1.4132894736842103
     IBRxz: 1.4443421052631575
     hR: 0.9
+    # the hinge's passive spring [N m/rad] and damper [N m s/rad] (Moore 2012's k9, c9;
+    # 0: the paper's free hinge; optional in a file, 0 when absent)
+    k9: 0.0
+    c9: 0.0
     # front fork and handlebar H
     xH: 0.9
     zH: -0.7

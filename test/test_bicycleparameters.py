@@ -77,13 +77,16 @@ def _moore(parameters, **overrides):
         dict(parameters.measured.nominal, **overrides)))
 
 
+@pytest.mark.parametrize('k9,c9', [(0.0, 0.0), (120.0, 0.0), (0.0, 35.0), (300.0, 50.0)])
 @pytest.mark.parametrize('speed', [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0])
-def test_the_leaning_rider_has_moore_2012s_a_and_b(speed):
-    """MooreRiderLean2012Model's A and B on the shared states and inputs, k9 = c9 = 0."""
-    parameters = catalog.load_bicycle(str(catalog.MOORE_BROWSER_JASON))
-    assert parameters.passive == {'k9': 0.0, 'c9': 0.0}
+def test_the_leaning_rider_has_moore_2012s_a_and_b(speed, k9, c9):
+    """MooreRiderLean2012Model's A and B on the shared states and inputs, k9, c9 as given."""
+    from bike_lean_ros.model.parameters import BicycleParameters
+    moore = catalog.load_bicycle(str(catalog.MOORE_BROWSER_JASON))
+    assert (moore['k9'], moore['c9']) == (0.0, 0.0)      # the set's own
+    parameters = BicycleParameters(dict(moore.values, k9=k9, c9=c9), measured=True)
     ours = linear.linearize(Bicycle(parameters), speed, steer_torque=True)
-    theirs = _moore(parameters)
+    theirs = _moore(moore, k9=k9, c9=c9)
     a, b = theirs.form_state_space_matrices(v=speed)
     rows = [ours.states.index(s) for s in SHARED_STATES]
     moore_rows = [theirs.state_vars.index(s) for s in SHARED_STATES.values()]
@@ -96,6 +99,9 @@ def test_the_leaning_rider_has_moore_2012s_a_and_b(speed):
     # The other states do not enter the shared rows (ignorable: x, y, yaw, wheel angles).
     others = [i for i, s in enumerate(ours.states) if s not in SHARED_STATES]
     assert np.all(ours.A[np.ix_(rows, others)] == 0.0)
+    if k9 or c9:     # the spring and damper matter: the matrices differ from k9 = c9 = 0
+        plain, _ = _moore(moore).form_state_space_matrices(v=speed)
+        assert np.abs(plain[np.ix_(moore_rows, moore_rows)] - their_a).max() > 1.0
 
 
 def test_moores_rear_frame_is_meijaard2007_browser_jasonlegs():

@@ -24,7 +24,7 @@ def test_the_default_is_config_bicycle_yaml_to_the_bit():
     default = catalog.load_bicycle()
     assert default.as_tuple == BicycleParameters.from_yaml(BICYCLE_YAML).as_tuple
     assert catalog.load_bicycle('Benchmark').as_tuple == default.as_tuple
-    assert default.passive == {'k9': 0.0, 'c9': 0.0}
+    assert (default['k9'], default['c9']) == (0.0, 0.0)
 
 
 def test_the_benchmark_split_adds_up_to_its_benchmark_txt():
@@ -204,3 +204,21 @@ def test_linearize_of_a_whipple_bicycle_locks_the_rider(tmp_path):
     assert result.returncode == 0, result.stderr
     data = json.loads(result.stdout)
     assert 'rider_lean' not in data['states'] and 'K0' in data
+
+
+def test_the_hinges_spring_and_damper_linearize_as_a_torque_on_the_rider_lean():
+    """k9 and c9 add -k9 and -c9 to the rider lean's generalized force, nothing else."""
+    moore = catalog.load_bicycle(str(catalog.MOORE_BROWSER_JASON))
+    sprung = BicycleParameters(dict(moore.values, k9=150.0, c9=20.0), measured=True)
+    free, held = Bicycle(moore), Bicycle(sprung)
+    for speed in (2.0, 6.0):
+        a_free, a_held = linear.linearize(free, speed).A, linear.linearize(held, speed).A
+        b = linear.linearize(free, speed).B[:, 0]        # the rider lean torque's column
+        rows = list(free.states)
+        lean, rate = rows.index('rider_lean'), rows.index('rider_lean_rate')
+        expected = a_free.copy()
+        expected[:, lean] -= 150.0 * b
+        expected[:, rate] -= 20.0 * b
+        assert np.abs(a_held - expected).max() <= 1e-12 * np.abs(a_free).max()
+        numeric = _central_difference(held, linear.upright_state(held, speed))
+        assert np.abs(numeric - a_held).max() <= 1e-7 * np.abs(a_held).max()

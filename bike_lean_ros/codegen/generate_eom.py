@@ -19,7 +19,9 @@ benchmark bicycle of Meijaard et al. 2007), derived with sympy.physics.mechanics
   points of both wheels at their contacts have zero velocity (two rows for the rear wheel,
   three for the front wheel: its vertical row is the time derivative of the holonomic
   constraint), five velocity constraints A(q) u = 0 in all.
-* Loads: gravity on every body; tau_phi_r on BR about c1 with its reaction on BF;
+* Loads: gravity on every body; tau_phi_r on BR about c1 with its reaction on BF, and
+  there too the hinge's passive spring and damper, -(k9 rider_lean + c9 d/dt rider_lean)
+  (Moore 2012's leaning rider; k9 = c9 = 0 unless a bicycle gives them);
   tau_theta_r on R about c2 with its reaction on BF; the steer torque tau_delta on the
   fork and handlebar H about the steer axis (positive in the benchmark's positive steer
   direction, d3 of frame D) with its reaction on the rear frame BF (Meijaard 2007's T_delta).
@@ -61,6 +63,7 @@ PARAMETER_NAMES = (
     'mBR', 'xBR', 'zBR', 'IBRxx', 'IBRyy', 'IBRzz', 'IBRxz', 'hR',
     'xH', 'zH', 'mH', 'IHxx', 'IHyy', 'IHzz', 'IHxz',
     'rF', 'mF', 'IFxx', 'IFyy',
+    'k9', 'c9',
 )
 
 COORDINATES = ('x', 'y', 'yaw', 'lean', 'pitch', 'rear_wheel_angle', 'steer',
@@ -181,6 +184,7 @@ def _kane_terms(b, p, qd):
 
     zero_qdd = {qdi.diff(me.dynamicsymbols._t): 0 for qdi in qd}
     n3 = sm.Matrix([0, 0, 1])
+    passive = _passive_hinge_torque(b, p, qd)
     rates = sm.Matrix(qd)
     jv_rows, jw_rows, k_v_rows, k_w_rows, f_v, f_w = [], [], [], [], [], []
     for name in BODIES:
@@ -199,12 +203,32 @@ def _kane_terms(b, p, qd):
         k_v_rows.append(mass * jv)
         k_w_rows.append(inertia * jw)
         f_v.append(mass * (p['g'] * n3 - av))
-        f_w.append(-(inertia * aw + omega.cross(inertia * omega)))
+        f_w.append(-(inertia * aw + omega.cross(inertia * omega))
+                   + passive.get(name, sm.zeros(3, 1)))
     return {
         'J': sm.Matrix.vstack(*jv_rows, *jw_rows),
         'K': sm.Matrix.vstack(*k_v_rows, *k_w_rows),
         'force_terms': sm.Matrix.vstack(*f_v, *f_w),
     }
+
+
+def _passive_hinge_torque(b, p, qd):
+    """
+    Return the hinge's spring and damper as torques on BR and BF, in their inertia frames.
+
+    T = -(k9 rider_lean + c9 d/dt rider_lean) about c1 on BR, -T on BF: its generalized
+    force is T on the rider lean alone (the partial angular velocities of BR and BF differ
+    by c1 in the rider lean's column).
+    """
+    import sympy as sm
+
+    rate = qd[COORDINATES.index('rider_lean')]
+    torque = -(p['k9'] * rate.expr + p['c9'] * rate)
+
+    def along_c1(frame):
+        return sm.Matrix([b.C.x.dot(e) for e in (frame.x, frame.y, frame.z)])
+    return {'BR': torque * along_c1(b.inertia_frames['BR']),
+            'BF': -torque * along_c1(b.inertia_frames['BF'])}
 
 
 def _velocity_constraints(b, qd, t):

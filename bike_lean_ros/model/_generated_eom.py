@@ -10,7 +10,7 @@ Generated equations of motion of the bicycle with a leaning rider (see generate_
 functions: math's for speed, cmath's for complex-step differentiation.
 """
 
-PARAMETER_NAMES = ('w', 'c', 'lam', 'g', 'rR', 'mR', 'IRxx', 'IRyy', 'mBF', 'xBF', 'zBF', 'IBFxx', 'IBFyy', 'IBFzz', 'IBFxz', 'mBR', 'xBR', 'zBR', 'IBRxx', 'IBRyy', 'IBRzz', 'IBRxz', 'hR', 'xH', 'zH', 'mH', 'IHxx', 'IHyy', 'IHzz', 'IHxz', 'rF', 'mF', 'IFxx', 'IFyy')
+PARAMETER_NAMES = ('w', 'c', 'lam', 'g', 'rR', 'mR', 'IRxx', 'IRyy', 'mBF', 'xBF', 'zBF', 'IBFxx', 'IBFyy', 'IBFzz', 'IBFxz', 'mBR', 'xBR', 'zBR', 'IBRxx', 'IBRyy', 'IBRzz', 'IBRxz', 'hR', 'xH', 'zH', 'mH', 'IHxx', 'IHyy', 'IHzz', 'IHxz', 'rF', 'mF', 'IFxx', 'IFyy', 'k9', 'c9')
 COORDINATES = ('x', 'y', 'yaw', 'lean', 'pitch', 'rear_wheel_angle', 'steer', 'front_wheel_angle', 'rider_lean')
 BODIES = ('R', 'BF', 'BR', 'H', 'F')
 # Blocks of the flat outputs, row-major; the functions return only the entries that are not
@@ -28,7 +28,7 @@ def build(sin, cos, tan, sqrt):
     """Return the generated functions bound to these elementary functions."""
     def configuration_terms(yaw, lean, pitch, steer, rider_lean, p):
         """J and K (M = J^T K) and the constraint matrix A, flattened row-major."""
-        w, c, lam, g, rR, mR, IRxx, IRyy, mBF, xBF, zBF, IBFxx, IBFyy, IBFzz, IBFxz, mBR, xBR, zBR, IBRxx, IBRyy, IBRzz, IBRxz, hR, xH, zH, mH, IHxx, IHyy, IHzz, IHxz, rF, mF, IFxx, IFyy, = p
+        w, c, lam, g, rR, mR, IRxx, IRyy, mBF, xBF, zBF, IBFxx, IBFyy, IBFzz, IBFxz, mBR, xBR, zBR, IBRxx, IBRyy, IBRzz, IBRxz, hR, xH, zH, mH, IHxx, IHyy, IHzz, IHxz, rF, mF, IFxx, IFyy, k9, c9, = p
         t0 = cos(yaw)
         t1 = sin(yaw)
         t2 = sin(lean)
@@ -482,7 +482,7 @@ def build(sin, cos, tan, sqrt):
 
     def velocity_terms(yaw, lean, pitch, steer, rider_lean, x_d, y_d, yaw_d, lean_d, pitch_d, rear_wheel_angle_d, steer_d, front_wheel_angle_d, rider_lean_d, p):
         """Body force terms b (f = J^T b) and d/dt(A) u at du/dt = 0, flattened."""
-        w, c, lam, g, rR, mR, IRxx, IRyy, mBF, xBF, zBF, IBFxx, IBFyy, IBFzz, IBFxz, mBR, xBR, zBR, IBRxx, IBRyy, IBRzz, IBRxz, hR, xH, zH, mH, IHxx, IHyy, IHzz, IHxz, rF, mF, IFxx, IFyy, = p
+        w, c, lam, g, rR, mR, IRxx, IRyy, mBF, xBF, zBF, IBFxx, IBFyy, IBFzz, IBFxz, mBR, xBR, zBR, IBRxx, IBRyy, IBRzz, IBRxz, hR, xH, zH, mH, IHxx, IHyy, IHzz, IHxz, rF, mF, IFxx, IFyy, k9, c9, = p
         t0 = cos(lean)
         t1 = t0*yaw_d
         t2 = lean_d*rR
@@ -673,119 +673,121 @@ def build(sin, cos, tan, sqrt):
         t187 = t0*t186 + t148*t159 + t162*t98 + t172*t185 + t173*t185 + t183*t3 + t74
         t188 = t142*t3
         t189 = rear_wheel_angle_d + t17
-        t190 = IBFxz*t25 + IBFzz*t22
-        t191 = IBFxx*t25 + IBFxz*t22
-        t192 = rider_lean_d*t44
-        t193 = rider_lean_d*t47
-        t194 = lean_d*pitch_d*t14*t44 + lean_d*t71*yaw_d - t17*t192 - t193*t22 - t24*t46
-        t195 = IBRxz*t55 + IBRzz*t60
-        t196 = lean_d*yaw_d
-        t197 = IBRxx*t55 + IBRxz*t60
-        t198 = t17*t77
-        t199 = lean_d*pitch_d
-        t200 = pitch_d*t1
-        t201 = t168*t88
-        t202 = t105*t198 - t105*t201 - t116*t200 + t118*t199 + t181*t196
-        t203 = -t103*t198 + t103*t201 + t122*t199 + t180*t196 - t200*t85
-        t204 = IHxz*t120 + IHzz*t124
-        t205 = steer_d*t168
-        t206 = lean_d*pitch_d*t96 + lean_d*t175*yaw_d - steer_d*t17*t88 - t200*t91 - t205*t77
-        t207 = IHxx*t120 + IHxz*t124
-        t208 = front_wheel_angle_d + t99
-        t209 = yaw_d*sin(yaw)
-        t210 = t209*x_d
-        t211 = cos(yaw)
-        t212 = t211*yaw_d
-        t213 = t212*x_d
-        t214 = t209*y_d
-        t215 = t142**2
-        t216 = t159**2 + t215*t4
-        t217 = 1/sqrt(t216)
-        t218 = rF*t217
-        t219 = t159*t218
-        t220 = steer_d*(-t147 + t219)
-        t221 = lean_d*t132
-        t222 = steer_d*t93
-        t223 = lean_d*t177
-        t224 = t14*t88
-        t225 = t103*t224 + t105*t19*t88 + t87*t89 - t87*t90
-        t226 = t0*t225
-        t227 = t221 + t222 - t223 + t226
-        t228 = t218*t227
-        t229 = t216**(-3/2)
-        t230 = lean_d*t0*t215*t3 - 1/2*t142*t4*(-2*t153 - 2*t154) - 1/2*t159*(2*t221 + 2*t222 - 2*t223 + 2*t226)
-        t231 = rF*t229*t230
-        t232 = t159*t231
-        t233 = steer_d*(t228 + t232)
-        t234 = t151*t3
-        t235 = t139*t218
-        t236 = t234*t235
-        t237 = t0*t155
-        t238 = t218*t237
-        t239 = t139*t238
-        t240 = steer_d*t19*t78*t88 - t105*t224 - t87*t94 - t87*t95
-        t241 = t185*t218
-        t242 = t240*t241
-        t243 = t185*t231
-        t244 = t139*t243
-        t245 = t140*t228 + t140*t232 + t150*t219 + t236 - t239 - t242 - t244
-        t246 = t150*t164
-        t247 = t155*t169
-        t248 = t142*t218
-        t249 = t151*t93
-        t250 = t0*t77
-        t251 = steer_d*t248*t250
-        t252 = steer_d*t132
-        t253 = t142*t252
-        t254 = t132*t91
-        t255 = t155*t218
-        t256 = t132*t248
-        t257 = t146*t75*t77 - t219*t77
-        t258 = t142*t231
-        t259 = rF*steer_d*t159*t217*t88 - t105*t146*t88 - t228*t77 - t232*t77
-        t260 = t0*t2
-        t261 = t188*t92
-        t262 = t0*t151
-        t263 = t219*t98
-        t264 = t146*t75*t98 - t263
-        t265 = t139*t241
-        t266 = t228*t98
-        t267 = t111*t219
-        t268 = t232*t98
-        t269 = t111*t146*t75 - t266 - t267 - t268
-        t270 = t219*t91
-        t271 = t146*t75*t91 - t270
-        t272 = rF*t140*t159*t217 - t140*t147 - t265
-        t273 = t107*t219
-        t274 = t228*t91
-        t275 = t232*t91
-        t276 = t107*t146*t75 - t273 - t274 - t275
-        t277 = -t147*t150 + t245
-        t278 = -lean_d*t93 - lean_d*t97 - t110*t3 - t252
-        t279 = t155*t3
-        t280 = t178*t218
-        t281 = t234*t280
-        t282 = t178*t238
-        t283 = -lean_d*t108 - lean_d*t158 + steer_d*t0*t77 - t225*t3
-        t284 = t241*t283
-        t285 = t178*t243
-        t286 = t149*t169
-        t287 = t286*t3
-        t288 = lean_d*t0
-        t289 = t167*t169
-        t290 = t132*t255
-        t291 = t132*t258
-        t292 = lean_d*t3
-        t293 = -t0*t289 + t164*t185
-        t294 = t164*t234
-        t295 = t164*t237
-        t296 = t0*t286
-        t297 = t289*t292
-        t298 = -t294 + t295 - t296 + t297
-        t299 = t140*t163*t75 - t142*t169
-        t300 = t246 - t247
-        t301 = t147*t98
-        t302 = t169*t182
+        t190 = c9*rider_lean_d
+        t191 = k9*rider_lean
+        t192 = IBFxz*t25 + IBFzz*t22
+        t193 = IBFxx*t25 + IBFxz*t22
+        t194 = rider_lean_d*t44
+        t195 = rider_lean_d*t47
+        t196 = lean_d*pitch_d*t14*t44 + lean_d*t71*yaw_d - t17*t194 - t195*t22 - t24*t46
+        t197 = IBRxz*t55 + IBRzz*t60
+        t198 = lean_d*yaw_d
+        t199 = IBRxx*t55 + IBRxz*t60
+        t200 = t17*t77
+        t201 = lean_d*pitch_d
+        t202 = pitch_d*t1
+        t203 = t168*t88
+        t204 = t105*t200 - t105*t203 - t116*t202 + t118*t201 + t181*t198
+        t205 = -t103*t200 + t103*t203 + t122*t201 + t180*t198 - t202*t85
+        t206 = IHxz*t120 + IHzz*t124
+        t207 = steer_d*t168
+        t208 = lean_d*pitch_d*t96 + lean_d*t175*yaw_d - steer_d*t17*t88 - t202*t91 - t207*t77
+        t209 = IHxx*t120 + IHxz*t124
+        t210 = front_wheel_angle_d + t99
+        t211 = yaw_d*sin(yaw)
+        t212 = t211*x_d
+        t213 = cos(yaw)
+        t214 = t213*yaw_d
+        t215 = t214*x_d
+        t216 = t211*y_d
+        t217 = t142**2
+        t218 = t159**2 + t217*t4
+        t219 = 1/sqrt(t218)
+        t220 = rF*t219
+        t221 = t159*t220
+        t222 = steer_d*(-t147 + t221)
+        t223 = lean_d*t132
+        t224 = steer_d*t93
+        t225 = lean_d*t177
+        t226 = t14*t88
+        t227 = t103*t226 + t105*t19*t88 + t87*t89 - t87*t90
+        t228 = t0*t227
+        t229 = t223 + t224 - t225 + t228
+        t230 = t220*t229
+        t231 = t218**(-3/2)
+        t232 = lean_d*t0*t217*t3 - 1/2*t142*t4*(-2*t153 - 2*t154) - 1/2*t159*(2*t223 + 2*t224 - 2*t225 + 2*t228)
+        t233 = rF*t231*t232
+        t234 = t159*t233
+        t235 = steer_d*(t230 + t234)
+        t236 = t151*t3
+        t237 = t139*t220
+        t238 = t236*t237
+        t239 = t0*t155
+        t240 = t220*t239
+        t241 = t139*t240
+        t242 = steer_d*t19*t78*t88 - t105*t226 - t87*t94 - t87*t95
+        t243 = t185*t220
+        t244 = t242*t243
+        t245 = t185*t233
+        t246 = t139*t245
+        t247 = t140*t230 + t140*t234 + t150*t221 + t238 - t241 - t244 - t246
+        t248 = t150*t164
+        t249 = t155*t169
+        t250 = t142*t220
+        t251 = t151*t93
+        t252 = t0*t77
+        t253 = steer_d*t250*t252
+        t254 = steer_d*t132
+        t255 = t142*t254
+        t256 = t132*t91
+        t257 = t155*t220
+        t258 = t132*t250
+        t259 = t146*t75*t77 - t221*t77
+        t260 = t142*t233
+        t261 = rF*steer_d*t159*t219*t88 - t105*t146*t88 - t230*t77 - t234*t77
+        t262 = t0*t2
+        t263 = t188*t92
+        t264 = t0*t151
+        t265 = t221*t98
+        t266 = t146*t75*t98 - t265
+        t267 = t139*t243
+        t268 = t230*t98
+        t269 = t111*t221
+        t270 = t234*t98
+        t271 = t111*t146*t75 - t268 - t269 - t270
+        t272 = t221*t91
+        t273 = t146*t75*t91 - t272
+        t274 = rF*t140*t159*t219 - t140*t147 - t267
+        t275 = t107*t221
+        t276 = t230*t91
+        t277 = t234*t91
+        t278 = t107*t146*t75 - t275 - t276 - t277
+        t279 = -t147*t150 + t247
+        t280 = -lean_d*t93 - lean_d*t97 - t110*t3 - t254
+        t281 = t155*t3
+        t282 = t178*t220
+        t283 = t236*t282
+        t284 = t178*t240
+        t285 = -lean_d*t108 - lean_d*t158 + steer_d*t0*t77 - t227*t3
+        t286 = t243*t285
+        t287 = t178*t245
+        t288 = t149*t169
+        t289 = t288*t3
+        t290 = lean_d*t0
+        t291 = t167*t169
+        t292 = t132*t257
+        t293 = t132*t260
+        t294 = lean_d*t3
+        t295 = -t0*t291 + t164*t185
+        t296 = t164*t236
+        t297 = t164*t239
+        t298 = t0*t288
+        t299 = t291*t294
+        t300 = -t296 + t297 - t298 + t299
+        t301 = t140*t163*t75 - t142*t169
+        t302 = t248 - t249
+        t303 = t147*t98
+        t304 = t169*t182
         # the entries of VELOCITY_LAYOUT at VELOCITY_NONZERO
         return (
             2*mR*t1*t2,
@@ -806,28 +808,28 @@ def build(sin, cos, tan, sqrt):
             -IRxx*t189*t22 - IRxx*(-rear_wheel_angle_d*t22 - t35) + IRyy*t189*t22,
             -IRyy*t28,
             IRxx*t189*t25 - IRxx*(pitch_d*t23 + rear_wheel_angle_d*t25 - t32 - t33) - IRyy*t189*t25,
-            -IBFxx*t36 - IBFxz*t34 + IBFyy*t17*t22 - t17*t190,
-            -IBFyy*t28 + t190*t25 - t191*t22,
-            -IBFxz*t36 - IBFyy*t30 - IBFzz*t34 + t17*t191,
-            -IBRxx*t36 - IBRxz*t194 + IBRyy*t53*t60 - t195*t53,
-            -IBRyy*(-t17*t193 + t192*t22 + t196*t69 - t24*t56 + t62) + t195*t55 - t197*t60,
-            -IBRxz*t36 - IBRyy*t67 - IBRzz*t194 + t197*t53,
-            -IHxx*t202 - IHxz*t203 + IHyy*t124*t99 - t204*t99,
-            -IHyy*t206 + t120*t204 - t124*t207,
-            -IHxz*t202 - IHyy*t128 - IHzz*t203 + t207*t99,
-            -IFxx*t144*t208 - IFxx*(-front_wheel_angle_d*t144 + lean_d*pitch_d*t157 + lean_d*t178*yaw_d + steer_d*t17*t77 - t139*t200 - t205*t88) + IFyy*t144*t208,
-            -IFyy*t206,
-            IFxx*t160*t208 - IFxx*(front_wheel_angle_d*t160 + pitch_d*t151 - t140*t200 + t152) - IFyy*t160*t208,
-            -t210 + t211*y_d*yaw_d,
-            -t213 - t214,
-            -front_wheel_angle_d*t245 + lean_d*(t107*t265 + t107*t272 + t140*t276 + t150*t271 - t235*t261 + t239*t91 + t242*t91 + t244*t91 + t277*t91) + pitch_d*(-t107*t256 + t108*t248*t92 + t139*t142*t231*t250 + t140*t259 + t150*t257 + t155*t235*t250 - t235*t249 - t235*t253 + t240*t248*t250 - t246 + t247 - t251*t91 - t254*t255 - t254*t258) + t107*t220 - t210 + t212*y_d + t233*t91 + yaw_d*(-t0*t141*t164 - t107*t147*t185 + t111*t265 + t140*t269 - t147*t237*t91 + t147*t261 + t150*t264 + t169*t262 - t236*t98 + t239*t98 + t242*t98 + t244*t98 - t246*t3 + t247*t3 - t260),
-            front_wheel_angle_d*(t188*t228 + t188*t232 + t219*t262 + t219*t279 - t281 + t282 + t284 + t285) + lean_d*(t0*t300 + t107*t178*t241 + t175*t277 - t188*t276 - t2*t3 - t261*t280 - t262*t271 - t271*t279 + t272*t278 + t282*t91 + t284*t91 + t285*t91 - t292*t299) + pitch_d*(lean_d*rF*t142*t175*t217*t3*t88 + lean_d*t0*t142*t163*t75 + rF*t0*t142*t178*t229*t230*t77 + rF*t0*t142*t217*t283*t77 + rF*t0*t155*t178*t217*t77 + t155*t163*t3*t75 - t175*t251 - t175*t290 - t175*t291 - t178*t248*t252 - t188*t259 - t249*t280 - t256*t278 - t257*t262 - t257*t279 - t287 - t288*t289) + t175*t233 - t213 - t214 + t220*t278 + yaw_d*(2*lean_d*t0*t142*t163*t3*t75 + lean_d*t142*t146*t175*t3*t75 + rF*t0*t111*t142*t178*t217 + rF*t0*t142*t178*t229*t230*t98 + rF*t0*t142*t217*t283*t98 + rF*t0*t155*t178*t217*t98 - 2*t0*t289*t292 + t0*t298 - t147*t175*t237 - t147*t185*t278 + t155*t163*t7*t75 - t188*t269 - t262*t264 - t264*t279 - t281*t98 - t286*t7 - t292*t293),
-            lean_d*(t111*t272 + t185*t273 + t185*t274 + t185*t275 + t185*t276 - t219*t261 - t234*t271 + t237*t270 + t237*t271 + t260 + t277*t98 + t288*t299 + t3*t300) + pitch_d*(lean_d*rF*t142*t217*t3*t88*t98 + rF*t0*t142*t159*t229*t230*t77 + rF*t0*t142*t217*t227*t77 + rF*t0*t155*t159*t217*t77 + t0*t142*t259 + t0*t155*t257 - t111*t256 - t219*t249 - t219*t253 - t234*t257 - t251*t98 - t290*t98 - t291*t98 + t294 - t295 + t296 - t297) + t111*t220 + t233*t98 + yaw_d*(-t0*t164*t279 + t0*t287 - t111*t147*t185 - t151*t164*t4 + t151*t164*t7 + t185*t266 + t185*t267 + t185*t268 + t185*t269 - t234*t263 - t234*t264 + t234*t301 + t237*t263 + t237*t264 - t237*t301 + t288*t293 + t298*t3 + t302*t4 - t302*t7),
+            -IBFxx*t36 - IBFxz*t34 + IBFyy*t17*t22 - t17*t192 + t190 + t191,
+            -IBFyy*t28 + t192*t25 - t193*t22,
+            -IBFxz*t36 - IBFyy*t30 - IBFzz*t34 + t17*t193,
+            -IBRxx*t36 - IBRxz*t196 + IBRyy*t53*t60 - t190 - t191 - t197*t53,
+            -IBRyy*(-t17*t195 + t194*t22 + t198*t69 - t24*t56 + t62) + t197*t55 - t199*t60,
+            -IBRxz*t36 - IBRyy*t67 - IBRzz*t196 + t199*t53,
+            -IHxx*t204 - IHxz*t205 + IHyy*t124*t99 - t206*t99,
+            -IHyy*t208 + t120*t206 - t124*t209,
+            -IHxz*t204 - IHyy*t128 - IHzz*t205 + t209*t99,
+            -IFxx*t144*t210 - IFxx*(-front_wheel_angle_d*t144 + lean_d*pitch_d*t157 + lean_d*t178*yaw_d + steer_d*t17*t77 - t139*t202 - t207*t88) + IFyy*t144*t210,
+            -IFyy*t208,
+            IFxx*t160*t210 - IFxx*(front_wheel_angle_d*t160 + pitch_d*t151 - t140*t202 + t152) - IFyy*t160*t210,
+            -t212 + t213*y_d*yaw_d,
+            -t215 - t216,
+            -front_wheel_angle_d*t247 + lean_d*(t107*t267 + t107*t274 + t140*t278 + t150*t273 - t237*t263 + t241*t91 + t244*t91 + t246*t91 + t279*t91) + pitch_d*(-t107*t258 + t108*t250*t92 + t139*t142*t233*t252 + t140*t261 + t150*t259 + t155*t237*t252 - t237*t251 - t237*t255 + t242*t250*t252 - t248 + t249 - t253*t91 - t256*t257 - t256*t260) + t107*t222 - t212 + t214*y_d + t235*t91 + yaw_d*(-t0*t141*t164 - t107*t147*t185 + t111*t267 + t140*t271 - t147*t239*t91 + t147*t263 + t150*t266 + t169*t264 - t238*t98 + t241*t98 + t244*t98 + t246*t98 - t248*t3 + t249*t3 - t262),
+            front_wheel_angle_d*(t188*t230 + t188*t234 + t221*t264 + t221*t281 - t283 + t284 + t286 + t287) + lean_d*(t0*t302 + t107*t178*t243 + t175*t279 - t188*t278 - t2*t3 - t263*t282 - t264*t273 - t273*t281 + t274*t280 + t284*t91 + t286*t91 + t287*t91 - t294*t301) + pitch_d*(lean_d*rF*t142*t175*t219*t3*t88 + lean_d*t0*t142*t163*t75 + rF*t0*t142*t178*t231*t232*t77 + rF*t0*t142*t219*t285*t77 + rF*t0*t155*t178*t219*t77 + t155*t163*t3*t75 - t175*t253 - t175*t292 - t175*t293 - t178*t250*t254 - t188*t261 - t251*t282 - t258*t280 - t259*t264 - t259*t281 - t289 - t290*t291) + t175*t235 - t215 - t216 + t222*t280 + yaw_d*(2*lean_d*t0*t142*t163*t3*t75 + lean_d*t142*t146*t175*t3*t75 + rF*t0*t111*t142*t178*t219 + rF*t0*t142*t178*t231*t232*t98 + rF*t0*t142*t219*t285*t98 + rF*t0*t155*t178*t219*t98 - 2*t0*t291*t294 + t0*t300 - t147*t175*t239 - t147*t185*t280 + t155*t163*t7*t75 - t188*t271 - t264*t266 - t266*t281 - t283*t98 - t288*t7 - t294*t295),
+            lean_d*(t111*t274 + t185*t275 + t185*t276 + t185*t277 + t185*t278 - t221*t263 - t236*t273 + t239*t272 + t239*t273 + t262 + t279*t98 + t290*t301 + t3*t302) + pitch_d*(lean_d*rF*t142*t219*t3*t88*t98 + rF*t0*t142*t159*t231*t232*t77 + rF*t0*t142*t219*t229*t77 + rF*t0*t155*t159*t219*t77 + t0*t142*t261 + t0*t155*t259 - t111*t258 - t221*t251 - t221*t255 - t236*t259 - t253*t98 - t292*t98 - t293*t98 + t296 - t297 + t298 - t299) + t111*t222 + t235*t98 + yaw_d*(-t0*t164*t281 + t0*t289 - t111*t147*t185 - t151*t164*t4 + t151*t164*t7 + t185*t268 + t185*t269 + t185*t270 + t185*t271 - t236*t265 - t236*t266 + t236*t303 + t239*t265 + t239*t266 - t239*t303 + t290*t295 + t3*t300 + t304*t4 - t304*t7),
         )
 
     def holonomic(lean, pitch, steer, p):
         """Height of the front contact point (zero on the ground) and its pitch derivative."""
-        w, c, lam, g, rR, mR, IRxx, IRyy, mBF, xBF, zBF, IBFxx, IBFyy, IBFzz, IBFxz, mBR, xBR, zBR, IBRxx, IBRyy, IBRzz, IBRxz, hR, xH, zH, mH, IHxx, IHyy, IHzz, IHxz, rF, mF, IFxx, IFyy, = p
+        w, c, lam, g, rR, mR, IRxx, IRyy, mBF, xBF, zBF, IBFxx, IBFyy, IBFzz, IBFxz, mBR, xBR, zBR, IBRxx, IBRyy, IBRzz, IBRxz, hR, xH, zH, mH, IHxx, IHyy, IHzz, IHxz, rF, mF, IFxx, IFyy, k9, c9, = p
         t0 = cos(lean)
         t1 = sin(lam)
         t2 = cos(pitch)
@@ -862,7 +864,7 @@ def build(sin, cos, tan, sqrt):
 
     def heights(lean, pitch, steer, rider_lean, p):
         """Heights of the mass centres above the ground [m], in the order of BODIES."""
-        w, c, lam, g, rR, mR, IRxx, IRyy, mBF, xBF, zBF, IBFxx, IBFyy, IBFzz, IBFxz, mBR, xBR, zBR, IBRxx, IBRyy, IBRzz, IBRxz, hR, xH, zH, mH, IHxx, IHyy, IHzz, IHxz, rF, mF, IFxx, IFyy, = p
+        w, c, lam, g, rR, mR, IRxx, IRyy, mBF, xBF, zBF, IBFxx, IBFyy, IBFzz, IBFxz, mBR, xBR, zBR, IBRxx, IBRyy, IBRzz, IBRxz, hR, xH, zH, mH, IHxx, IHyy, IHzz, IHxz, rF, mF, IFxx, IFyy, k9, c9, = p
         t0 = cos(lean)
         t1 = rR*t0
         t2 = sin(pitch)

@@ -45,10 +45,10 @@ def load_bicycle(bicycle=None, rider=None):
     """
     Return the `BicycleParameters` of a bicycle (a name or a file) with a rider (a name).
 
-    Besides its values the object carries `name`, `rider`, `measured` (a
-    `bicycle_files.Measured`: the nominal values and uncertainties of the file it was read
-    from, by that file's keys; None for the project's layout) and `passive` (the hinge's
-    spring k9 [N m/rad] and damper c9 [N m s/rad] of a MooreRiderLean2012 set, else 0).
+    Besides its values (k9, c9: the hinge's spring and damper of a MooreRiderLean2012 set,
+    else 0) the object carries `name`, `rider` and `measured` (a `bicycle_files.Measured`:
+    the nominal values and uncertainties of the file it was read from, by that file's keys;
+    None for the project's layout).
     Bad input raises ParameterError (one line naming the option or file and the key).
     """
     if rider is not None and not isinstance(rider, str):
@@ -77,7 +77,7 @@ def _benchmark(rider):
                              f'{rider} rides {", ".join(riders_bicycles(rider))}')
     parameters = BicycleParameters.from_yaml(paths.config_file('bicycle.yaml'))
     measured = bicycle_files.read_benchmark_text(DATA / 'bicycles' / 'BenchmarkBenchmark.txt')
-    return _described(parameters, 'benchmark', None, measured, {})
+    return _described(parameters, 'benchmark', None, measured)
 
 
 def _seated_bodies(rider):
@@ -105,7 +105,7 @@ def _named(name, rider):
     if rider is None:
         parameters = BicycleParameters(bicycle_files.whipple_values(measured.nominal),
                                        source=f'{name} ({path.name})', measured=True)
-        return _described(parameters, name.lower(), None, measured, {})
+        return _described(parameters, name.lower(), None, measured)
     bodies = _seated_bodies(rider)
     if name not in bodies:
         raise ParameterError(f'--rider: {rider} cannot be seated on the {name}: its '
@@ -114,7 +114,7 @@ def _named(name, rider):
     values = bicycle_files.with_rider(measured.nominal, bodies[name])
     source = f'{name} ({path.name}) with {rider.lower()} ({RIDERS[rider.lower()]})'
     return _described(BicycleParameters(values, source=source, measured=True), name.lower(),
-                      rider.lower(), measured, {})
+                      rider.lower(), measured)
 
 
 def _from_file(path):
@@ -123,28 +123,22 @@ def _from_file(path):
         measured = bicycle_files.read_benchmark_text(path)
         parameters = BicycleParameters(bicycle_files.whipple_values(measured.nominal),
                                        source=path, measured=True)
-        return _described(parameters, str(path), None, measured, {})
+        return _described(parameters, str(path), None, measured)
     data = read_yaml(path)
     if isinstance(data, dict) and 'parameterization' in data:
         measured = bicycle_files.read_parameter_set(path)
         if measured.parameterization == 'benchmark':
             parameters = BicycleParameters(bicycle_files.whipple_values(measured.nominal),
                                            source=path, measured=True)
-            return _described(parameters, str(path), None, measured, {})
+            return _described(parameters, str(path), None, measured)
         values, passive = bicycle_files.moore_rider_lean_values(measured.nominal, path)
-        for key, value in passive.items():
-            if value < 0.0:
-                raise ParameterError(f'{path}: values: {key}: must not be negative, got '
-                                     f'{value!r}')
-        return _described(BicycleParameters(values, source=path, measured=True), str(path), None,
-                          measured,
-                          passive)
-    return _described(BicycleParameters.from_yaml(path), str(path), None, None, {})
+        return _described(BicycleParameters({**values, **passive}, source=path, measured=True),
+                          str(path), None, measured)
+    return _described(BicycleParameters.from_yaml(path), str(path), None, None)
 
 
-def _described(parameters, name, rider, measured, passive):
+def _described(parameters, name, rider, measured):
     parameters.name, parameters.rider, parameters.measured = name, rider, measured
-    parameters.passive = {'k9': 0.0, 'c9': 0.0, **passive}
     return parameters
 
 
@@ -198,8 +192,6 @@ def show(parameters):
             lines.append(f'  {key:<6} {value:.12g} +/- {spread:.3g}')
     lines.append('simulated (config/bicycle.yaml names; nominal values):')
     for key, value in parameters.values.items():
-        lines.append(f'  {key:<6} {value!r}')
-    for key, value in parameters.passive.items():
         lines.append(f'  {key:<6} {value!r}')
     if not parameters.has_rider:
         lines.append('  (no upper body: a Whipple bicycle; the rider lean is locked)')

@@ -27,6 +27,13 @@ MAX_FILE_BYTES = 1 << 20         # a configuration file is read up to 1 MiB
 MAX_YAML_DEPTH = 50              # nesting of mappings and sequences
 MAX_YAML_NODES = 100_000         # nodes of a document with its aliases expanded
 LENGTHS_POSITIVE = ('w', 'rR', 'rF', 'hR')
+# The rider hinge's passive spring [N m/rad] and damper [N m s/rad] (Moore 2012's k9, c9):
+# not negative, and 0 when a file does not give them (then the hinge is free, as the paper's).
+PASSIVE_HINGE = {'k9': 0.0, 'c9': 0.0}
+PASSIVE_HINGE_DESCRIPTIONS = {
+    'k9': "the rider hinge's passive spring [N m/rad] (Moore 2012's k9; 0: a free hinge)",
+    'c9': "the rider hinge's passive damper [N m s/rad] (Moore 2012's c9; 0: none)",
+}
 # Each body's inertia matrix as (xx, yy, zz, xz) parameter names; None where zero by symmetry.
 INERTIAS = {
     'R': ('IRxx', 'IRyy', 'IRxx', None),
@@ -49,6 +56,8 @@ def bounds(name):
         return SMALLEST_POSITIVE, PARAMETER_BOUND
     if name == 'lam':
         return -math.pi / 2, math.pi / 2
+    if name in PASSIVE_HINGE:
+        return 0.0, PARAMETER_BOUND
     return -PARAMETER_BOUND, PARAMETER_BOUND
 
 
@@ -330,6 +339,7 @@ class BicycleParameters:
 
     @staticmethod
     def _validate(values, path, measured=False):
+        values = {**PASSIVE_HINGE, **values}
         missing = [k for k in PARAMETER_NAMES if k not in values]
         if missing:
             raise ParameterError(f'{path}: {missing[0]}: missing parameter'
@@ -357,6 +367,10 @@ class BicycleParameters:
             if abs(values[key]) > PARAMETER_BOUND:
                 raise ParameterError(f'{path}: {key}: must be within +-{PARAMETER_BOUND:g} '
                                      f'(SI units), got {values[key]!r}')
+        for key in PASSIVE_HINGE:
+            if values[key] < 0.0:
+                raise ParameterError(f'{path}: {key}: must not be negative (a passive spring '
+                                     f'or damper), got {values[key]!r}')
         if not abs(values['lam']) < math.pi / 2:
             raise ParameterError(f'{path}: lam: the steer axis tilt must lie within '
                                  f'(-pi/2, pi/2) rad, got {values["lam"]!r}')

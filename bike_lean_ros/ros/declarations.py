@@ -18,7 +18,8 @@ from bike_lean_ros import sim
 from bike_lean_ros.control import config
 from bike_lean_ros.core import limits, names, paths
 from bike_lean_ros.model import visual
-from bike_lean_ros.model.parameters import bounds, read_yaml, ros_parameters
+from bike_lean_ros.model.parameters import bounds, PASSIVE_HINGE_DESCRIPTIONS, read_yaml, \
+    ros_parameters
 
 Setting = config.Setting
 MAX_SUBSCRIBERS = 1000     # a start gate waits for at most this many subscribers
@@ -41,8 +42,9 @@ def rate(use):
 def bicycle():
     """Return the bicycle's parameters as read-only settings (defaults: config/bicycle.yaml)."""
     defaults = ros_parameters(read_yaml(paths.config_file('bicycle.yaml')), 'bicycle.yaml')
-    return tuple(Setting(name, float(value), f'bicycle parameter {name} (SI units, Meijaard '
-                         '2007 / Peterson & Hubbard 2008 Table 2)', low=bounds(name)[0],
+    return tuple(Setting(name, float(value), PASSIVE_HINGE_DESCRIPTIONS.get(
+                         name, f'bicycle parameter {name} (SI units, Meijaard 2007 / '
+                         'Peterson & Hubbard 2008 Table 2)'), low=bounds(name)[0],
                          high=bounds(name)[1], read_only=True)
                  for name, value in defaults.items())
 
