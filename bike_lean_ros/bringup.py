@@ -38,7 +38,7 @@ from bike_lean_ros.core.errors import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_FELL, \
     EXIT_STALLED
 from bike_lean_ros.core.quick_exit import exit_now
 from bike_lean_ros.model.parameters import ParameterError
-from bike_lean_ros.ros import path_run, plant_gate, view_run
+from bike_lean_ros.ros import bicycle_choice, path_run, plant_gate, view_run
 from bike_lean_ros.ros.monitor import DEFAULT_STALL_TIMEOUT, Monitor
 
 NODES = ('plant', 'controller', 'reference')
@@ -155,6 +155,7 @@ def build_parser():
                         help="the fleet's bicycles: scenario and initial state of each "
                         '(YAML, e.g. config/fleets/three.yaml)')
     parser.add_argument('--summary-line', action='store_true', help=argparse.SUPPRESS)
+    bicycle_choice.add_arguments(parser)
     view_run.add_arguments(parser)
     return parser
 

@@ -20,7 +20,8 @@ import pathlib
 from bike_lean_ros.core import paths
 from bike_lean_ros.core.errors import quote_text
 from bike_lean_ros.model import bicycle_files
-from bike_lean_ros.model.parameters import BicycleParameters, ParameterError, read_yaml
+from bike_lean_ros.model.parameters import BicycleParameters, ParameterError, read_yaml, \
+    ros_parameters
 
 DATA = pathlib.Path(__file__).resolve().parent.parent / 'data'
 BICYCLES = ('Benchmark', 'Browser', 'Browserins', 'Crescendo', 'Fisher', 'Pista', 'Rigid',
@@ -146,8 +147,59 @@ def from_arguments(args):
     """Return the parameters an argparse namespace names: --bicycle/--rider, else --params."""
     bicycle, rider = getattr(args, 'bicycle', None), getattr(args, 'rider', None)
     if bicycle is None and rider is None:
-        return BicycleParameters.from_yaml(args.params)
+        return read_params_file(args.params)
     return load_bicycle(bicycle, rider)
+
+
+def read_params_file(path):
+    """
+    Return the bicycle of a parameter file (plain or ROS params-file YAML).
+
+    The file gives the values (config/bicycle.yaml's layout) or names a bicycle of the
+    catalogue (`bicycle:`, `rider:`, as bringup --bicycle writes for its nodes); a value
+    given beside a name must be that bicycle's.
+    """
+    values = ros_parameters(read_yaml(path), path)
+    if 'bicycle' in values or 'rider' in values:
+        return from_mapping(values, path)
+    return BicycleParameters(values, source=path)
+
+
+def from_mapping(values, path):
+    """Return the bicycle a parameter mapping names (`bicycle:`, `rider:`, and its values)."""
+    values = dict(values)
+    choice = {key: values.pop(key, None) for key in ('bicycle', 'rider')}
+    for key, value in choice.items():
+        if value is not None and not isinstance(value, str):
+            raise ParameterError(f'{path}: {key}: expected a name, got {value!r:.200}')
+    chosen = chosen_for_node(choice['bicycle'], choice['rider'], path)
+    unknown = sorted(str(k) for k in values if k not in chosen.values)
+    if unknown:
+        raise ParameterError(f'{path}: {quote_text(unknown[0], 80)}: unknown parameter')
+    same_values(chosen, values, path)
+    return chosen
+
+
+def chosen_for_node(bicycle, rider, where):
+    """Return the bicycle of a node's `bicycle` and `rider`; ParameterError names `where`."""
+    try:
+        return require_rider(load_bicycle(bicycle or None, rider or None), 'bicycle')
+    except ParameterError as error:
+        text = str(error)
+        for option in ('--bicycle', '--rider'):
+            text = text.replace(option + ':', option.lstrip('-') + ':')
+        raise ParameterError(f'{where}: {text}') from None
+
+
+def same_values(chosen, values, where):
+    """Return the chosen bicycle's values if `values` (a node's) equal them, else raise."""
+    for name, value in values.items():
+        if value != chosen[name]:
+            raise ParameterError(
+                f'{where}: {name}: {value!r} given beside bicycle {chosen.name}'
+                + (f' with {chosen.rider}' if chosen.rider else '')
+                + f', whose {name} is {chosen[name]!r}: give the bicycle or its values')
+    return dict(chosen.values)
 
 
 def require_rider(parameters, what='--bicycle'):

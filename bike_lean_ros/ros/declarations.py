@@ -38,6 +38,16 @@ def rate(use):
                    low=limits.MIN_RATE, high=limits.MAX_RATE, unit='Hz', read_only=True)
 
 
+# The bicycle by name or file (model/catalog.py), read-only; empty: the numbers below.
+BICYCLE_CHOICE = (
+    Setting('bicycle', '', 'a bicycle of `bike-lean bicycles` (a name or a file; with '
+            '`rider`); its values become the parameters below (empty: they are given)',
+            read_only=True),
+    Setting('rider', '', 'a rider of `bike-lean bicycles` on `bicycle` (empty: none, or the '
+            "Benchmark's own)", read_only=True),
+)
+
+
 @functools.cache       # the package's own file: read once for the nodes of a process
 def bicycle():
     """Return the bicycle's parameters as read-only settings (defaults: config/bicycle.yaml)."""
@@ -203,7 +213,9 @@ def markdown():
               'Every node but the recorder declares these, read-only, with the defaults of '
               'config/bicycle.yaml; the node checks them together as well (positive '
               'definite inertias, the triangle inequality, the steer axis inside (-pi/2, '
-              'pi/2)).', '', *_rows(bicycle()), '']
+              "pi/2)). Given `bicycle` (and `rider`), the values are that bicycle's, and "
+              'one given beside it that differs is refused.', '',
+              *_rows(BICYCLE_CHOICE + bicycle()), '']
     return '\n'.join(lines)
 
 

@@ -13,6 +13,7 @@ parameters, the key, the value and the range (one line, exit 2). Floats accept i
 """
 
 import array
+import dataclasses
 import math
 import time
 import weakref
@@ -180,11 +181,25 @@ def as_float(value, source, name):
 
 
 def declare_bicycle_parameters(node):
-    """Declare the bicycle's parameters (read-only; defaults: config/bicycle.yaml)."""
-    return BicycleParameters(declare_settings(
-        node, declarations.bicycle(),
-        validate=lambda values: BicycleParameters(values, source=where(node)).values),
-        source=where(node))
+    """
+    Declare the bicycle's parameters (read-only; defaults: config/bicycle.yaml).
+
+    Given `bicycle` (and `rider`), a bicycle of model/catalog.py, its values are the
+    defaults, and one given beside it that differs is refused (ParameterError).
+    """
+    choice = declare_settings(node, declarations.BICYCLE_CHOICE)
+    if not (choice['bicycle'] or choice['rider']):
+        return BicycleParameters(declare_settings(
+            node, declarations.bicycle(),
+            validate=lambda values: BicycleParameters(values, source=where(node)).values),
+            source=where(node))
+    from bike_lean_ros.model import catalog
+    chosen = catalog.chosen_for_node(choice['bicycle'], choice['rider'], where(node))
+    settings = tuple(dataclasses.replace(s, default=chosen[s.name])
+                     for s in declarations.bicycle())
+    values = declare_settings(node, settings, validate=lambda values: catalog.same_values(
+        chosen, values, where(node)))
+    return BicycleParameters(values, source=chosen.source, measured=True)
 
 
 def declare_rate(node, use):

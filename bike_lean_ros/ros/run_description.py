@@ -65,9 +65,12 @@ def describe(args):
     params = pathlib.Path(args.params)
     if not params.is_dir():
         raise ParameterError(f'--params: {str(params)[:200]}: not a directory')
+    from bike_lean_ros.ros import bicycle_choice
+    params = bicycle_choice.params_dir(params, getattr(args, 'bicycle', None),
+                                       getattr(args, 'rider', None))
     from bike_lean_ros.control import config
-    from bike_lean_ros.model.parameters import BicycleParameters
-    bicycle = BicycleParameters.from_yaml(params / 'bicycle.yaml')
+    from bike_lean_ros.model import catalog
+    bicycle = catalog.read_params_file(params / 'bicycle.yaml')
     rate = config.defaults()['rate']
     if (params / 'controller.yaml').is_file():
         rate = config.load(params / 'controller.yaml')['rate']
