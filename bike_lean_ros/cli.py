@@ -147,6 +147,9 @@ def _add_report_commands(command):
     p.add_argument('--show', metavar='NAME|FILE', default=None,
                    help='print this bicycle (a name or a file) as read and as simulated')
     p.add_argument('--rider', metavar='NAME', default=None, help='with --show: on this rider')
+    p.add_argument('--ride', metavar='OUT', default=None,
+                   help="ride every bicycle with Jason under the paper's law re-designed for "
+                   'it: write OUT/bicycles.md (a table) and OUT/bicycles_eigenvalues.png')
     p = with_controller(command.with_bicycle(command(
         'figures', 'bike_lean_ros.analysis.figures:cmd_figures',
         "write the paper's Figures 3-7, two extra figures and summary.md")))

@@ -120,6 +120,10 @@ class _Run(NamedTuple):
     header: str
 
 
+class GainsCannotHold(Exception):
+    """The law designed for the bicycle holds it at no speed of its speed_range (exit 3)."""
+
+
 def cmd_simulate(args):
     """Simulate the nonlinear model; write a CSV and print a one-line JSON summary."""
     if args.output:
@@ -134,7 +138,11 @@ def cmd_simulate(args):
         followed = path_files.load(args.path)
     initial = parse_initial(args.initial, parameters['rR'])
     if args.scenario or args.controller or args.path:
-        run = _controlled_run(args, parameters, initial, followed)
+        try:
+            run = _controlled_run(args, parameters, initial, followed)
+        except GainsCannotHold as error:
+            print(f'bike-lean: the gains cannot hold this bicycle: {error}', file=sys.stderr)
+            return EXIT_FELL
     else:
         run = _free_run(args, parameters, initial)
     result, sink = _execute(args, run)
@@ -196,8 +204,10 @@ def _controlled_run(args, parameters, initial, followed):
         controller, envelope = designs.designed(model, settings)
         # The controller node's shaping: references clamped into the envelope of the gains.
         shaping = references.References(settings, model.parameters['rR'], envelope)
-    except (DesignError, stability.EnvelopeError) as error:
+    except DesignError as error:
         raise UsageError(str(error)) from None
+    except stability.EnvelopeError as error:
+        raise GainsCannotHold(str(error)) from None
     columns, header = sim.CSV_COLUMNS, sim.csv_header()
     if followed is None:
         return _Run(lambda sink: sim.closed_loop(model, controller, play, settings['rate'],
