@@ -1,6 +1,7 @@
 """
-Every bicycle ridden (analysis/bicycle_table.py): the committed table is the command's, a
-bicycle the gains cannot hold is one line and exit 3.
+Every bicycle ridden (analysis/bicycle_table.py).
+
+The committed table is the command's; a bicycle the gains cannot hold is one line, exit 3.
 """
 
 from bike_lean_ros.analysis import bicycle_table

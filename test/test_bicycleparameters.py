@@ -241,3 +241,24 @@ def test_jason_rigid_on_each_bicycle_is_bicycleparameters_rigid_rider(
         ours = _sorted(linear.lateral_eigenvalues(locked, speed))
         reference = _sorted(theirs.calc_eigen(v=speed)[0])
         assert (np.abs(ours - reference) / np.abs(reference)).max() <= 1e-9, speed
+
+
+def test_a_principal_set_is_bicycleparameters_conversion_of_it():
+    """Moore 2019's principal Browser + Jason, read as BicycleParameters converts it."""
+    import yaml
+    from bicycleparameters.parameter_sets import Moore2019ParameterSet
+    path = catalog.DATA / 'parameter_sets' / 'principal-browserjason.yml'
+    ours = catalog.load_bicycle(str(path))
+    assert not ours.has_rider         # its rider P is one rigid body: a Whipple bicycle
+    theirs = Moore2019ParameterSet(yaml.safe_load(path.read_text())['values']) \
+        .to_parameterization('Meijaard2007').parameters
+    for key in bicycle_files.BENCHMARK_KEYS:
+        project = key.replace('B', 'BF', 1) if key[:2] in ('mB', 'xB', 'zB', 'IB') else key
+        assert ours[project] == pytest.approx(theirs[key], rel=1e-12, abs=1e-15), key
+    model = Meijaard2007Model(Meijaard2007ParameterSet(
+        dict({k: theirs[k] for k in bicycle_files.BENCHMARK_KEYS}, v=1.0), True))
+    locked = Bicycle(ours, rigid_rider=True)
+    for speed in SPEEDS:
+        mine = _sorted(linear.lateral_eigenvalues(locked, speed))
+        reference = _sorted(model.calc_eigen(v=speed)[0])
+        assert (np.abs(mine - reference) / np.abs(reference)).max() <= 1e-9, speed

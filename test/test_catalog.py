@@ -138,8 +138,10 @@ BAD_FILES = [
     ('inertia.txt', TEXT.replace('IBxx = 0.5296', 'IBxx = -0.5296'), 'not positive definite'),
     ('typo.txt', TEXT + 'mBB = 1.0\n', 'mBB: unknown parameter'),
     ('binary.txt', b'w = 1\n\x00\x01', 'binary file'),
-    ('kind.yml', 'parameterization: principal\nvalues: {w: 1}\n',
-     "parameterization: unknown 'principal'"),
+    ('kind.yml', 'parameterization: moore2019\nvalues: {w: 1}\n',
+     "parameterization: unknown 'moore2019'"),
+    ('principal.yml', 'parameterization: principal\nvalues: {w: 1}\n',
+     'alphaD: missing parameter of the principal parameterization'),
     ('nogeometry.yml', 'parameterization: mooreriderlean2012\nvalues: {'
      + ', '.join(f'{k}: {100.0 if k == "rf" else 0.5}'
                  for k in bicycle_files.MOORE_RIDER_LEAN_KEYS) + '}\n',

@@ -40,7 +40,7 @@ def ride(name, settings=None):
     """Return the row of one bicycle (a dict; None values where it does not apply)."""
     parameters = ridden(name)
     row = {'bicycle': name, 'rider': None if parameters is None else (
-        parameters.rider or 'its own (the paper\'s split)')}
+        parameters.rider or "its own (the paper's split)")}
     if parameters is None:
         return row
     settings = settings or config.load(paths.config_file('controller.yaml'))
@@ -103,8 +103,8 @@ def table(rows, settings):
         'Each bicycle of `bike-lean bicycles` with Jason on it (yeadon, split at the hips), '
         "the Benchmark with its own rider (the paper's split). Weave and capsize: the "
         'bicycle with the rider locked (a Whipple bicycle), the speeds [m/s] where its '
-        'weave stops growing and its capsize starts. Poles: the closed loop of the paper\'s '
-        f'LQR designed from the bicycle\'s own linearization at {settings["design_speed"]:g} '
+        "weave stops growing and its capsize starts. Poles: the closed loop of the paper's "
+        f"LQR designed from the bicycle's own linearization at {settings['design_speed']:g} "
         'm/s (continuous time, [1/s], one of each conjugate pair). Envelope: the speeds '
         f'[m/s] where those gains hold at {settings["rate"]:g} Hz. The paper\'s scenario: '
         '`bike-lean simulate --bicycle NAME --rider jason --controller lqr` (8 s; RMS '
@@ -164,4 +164,3 @@ def unheld(rows):
     """Return the bicycles whose closed loop fell or whose gains cannot hold them."""
     return [row['bicycle'] for row in rows
             if row['rider'] is not None and (row.get('held') or row.get('fell'))]
-

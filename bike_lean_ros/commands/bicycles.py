@@ -10,7 +10,7 @@ def cmd_bicycles(args):
         from bike_lean_ros.analysis import bicycle_table
         rows, files = bicycle_table.write(args.ride)
         for name in bicycle_table.unheld(rows):
-            print(f'bike-lean: the paper\'s law does not hold the {name} with its rider '
+            print(f"bike-lean: the paper's law does not hold the {name} with its rider "
                   '(see the table)', file=sys.stderr)
         print('\n'.join(str(path) for path in files))
         return 0

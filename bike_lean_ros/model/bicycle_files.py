@@ -7,8 +7,9 @@ Two formats of the field's data set (BicycleParameters, Moore et al.):
   value written `1.121+/-0.002` (nominal and standard uncertainty) or plain; the rear frame
   B is one rigid body (a rider, if any, lumped into it).
 * a parameter-set YAML (`parameterization:`, `rider:`, `values:`): `benchmark` (Meijaard
-  2007, the same keys) or `mooreriderlean2012` (Moore 2012's Whipple bicycle with a leaning
-  upper body, the keys of BicycleParameters' `MooreRiderLean2012ParameterSet`).
+  2007, the same keys), `mooreriderlean2012` (Moore 2012's Whipple bicycle with a leaning
+  upper body, the keys of BicycleParameters' `MooreRiderLean2012ParameterSet`) or
+  `principal` (Moore and Hubbard 2019, `Moore2019ParameterSet`: a rigid rider P).
 
 Each is turned into the values of `parameters.PARAMETER_NAMES` (the split rear body BF + BR
 of Peterson & Hubbard 2008). A Whipple bicycle (one rear body B) becomes BF = B and an
@@ -42,7 +43,14 @@ MOORE_RIDER_LEAN_KEYS = ('c9', 'd1', 'd2', 'd3', 'd4', 'g', 'ic11', 'ic22', 'ic3
                          'id11', 'id22', 'ie11', 'ie22', 'ie31', 'ie33', 'if11', 'if22',
                          'ig11', 'ig22', 'ig31', 'ig33', 'k9', 'l1', 'l2', 'l3', 'l4', 'l5',
                          'l6', 'mc', 'md', 'me', 'mf', 'mg', 'rf', 'rr')
-PARAMETERIZATIONS = ('benchmark', 'mooreriderlean2012')
+# Moore and Hubbard 2019's principal parameters (Moore2019ParameterSet; a rigid rider P).
+PRINCIPAL_KEYS = ('alphaD', 'alphaH', 'alphaP', 'c', 'g', 'kDaa', 'kDbb', 'kDyy', 'kFaa',
+                  'kFyy', 'kHaa', 'kHbb', 'kHyy', 'kPaa', 'kPbb', 'kPyy', 'kRaa', 'kRyy', 'lP',
+                  'lam', 'mD', 'mF', 'mH', 'mP', 'mR', 'rF', 'rR', 'w', 'wP', 'xD', 'xH', 'xP',
+                  'zD', 'zH', 'zP')
+PRINCIPAL_EXTRA_KEYS = frozenset(('v', 'alphaF', 'alphaR', 'kFbb', 'kRbb', 'yD', 'yF', 'yH',
+                                  'yP', 'yR', 'zR', 'zF', 'xR', 'xF'))
+PARAMETERIZATIONS = ('benchmark', 'mooreriderlean2012', 'principal')
 _NUMBER = r'[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[-+]?(?:nan|inf)'
 _LINE = re.compile(rf'^\s*(\w+)\s*=\s*({_NUMBER})\s*(?:\+/-\s*({_NUMBER}))?\s*$',
                    re.IGNORECASE)
@@ -95,6 +103,8 @@ def read_parameter_set(path):
                for k, v in values.items()}
     if kind == 'benchmark':
         _check_keys(nominal, BENCHMARK_KEYS, BENCHMARK_EXTRA_KEYS, path, kind)
+    elif kind == 'principal':
+        _check_keys(nominal, PRINCIPAL_KEYS, PRINCIPAL_EXTRA_KEYS, path, kind)
     else:
         _check_keys(nominal, MOORE_RIDER_LEAN_KEYS, {'v'}, path, kind)
     return Measured(nominal, {k: 0.0 for k in nominal}, kind)
@@ -127,6 +137,35 @@ def whipple_values(b):
                    'mBR': 0.0, 'xBR': 0.0, 'zBR': -b['rR'], 'IBRxx': 0.0, 'IBRyy': 0.0,
                    'IBRzz': 0.0, 'IBRxz': 0.0, 'hR': b['rR'] / 2})
     return values
+
+
+def _principal_body(p, body):
+    """Mass, centre and (xx, yy, zz, xz) inertia of a body of Moore 2019's principal set."""
+    mass, angle = p[f'm{body}'], p[f'alpha{body}']
+    first, second = mass * p[f'k{body}aa'] ** 2, mass * p[f'k{body}bb'] ** 2
+    c, s = math.cos(angle), math.sin(angle)
+    return {'mass': mass, 'x': p[f'x{body}'], 'z': p[f'z{body}'],
+            'Ixx': c * c * first + s * s * second, 'Iyy': mass * p[f'k{body}yy'] ** 2,
+            'Izz': s * s * first + c * c * second, 'Ixz': -c * s * (first - second)}
+
+
+def principal_values(p):
+    """
+    Return the project's values of a principal set (Moore 2019): a Whipple bicycle.
+
+    Its rider P is one rigid body: with the rear frame D it is the rear body B (as
+    BicycleParameters converts it to Meijaard 2007's), and no upper body leans.
+    """
+    mass, x, z, (xx, yy, zz, xz) = _parallel_axes([_principal_body(p, 'D'),
+                                                   _principal_body(p, 'P')])
+    fork = _principal_body(p, 'H')
+    b = {'w': p['w'], 'c': p['c'], 'lam': p['lam'], 'g': p['g'], 'rR': p['rR'],
+         'mR': p['mR'], 'IRxx': p['mR'] * p['kRaa'] ** 2, 'IRyy': p['mR'] * p['kRyy'] ** 2,
+         'mB': mass, 'xB': x, 'zB': z, 'IBxx': xx, 'IByy': yy, 'IBzz': zz, 'IBxz': xz,
+         'mH': p['mH'], 'xH': p['xH'], 'zH': p['zH'], 'IHxx': fork['Ixx'],
+         'IHyy': fork['Iyy'], 'IHzz': fork['Izz'], 'IHxz': fork['Ixz'], 'rF': p['rF'],
+         'mF': p['mF'], 'IFxx': p['mF'] * p['kFaa'] ** 2, 'IFyy': p['mF'] * p['kFyy'] ** 2}
+    return whipple_values(b)
 
 
 def _steer_axis_tilt(m, path):

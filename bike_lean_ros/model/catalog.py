@@ -128,9 +128,11 @@ def _from_file(path):
     data = read_yaml(path)
     if isinstance(data, dict) and 'parameterization' in data:
         measured = bicycle_files.read_parameter_set(path)
-        if measured.parameterization == 'benchmark':
-            parameters = BicycleParameters(bicycle_files.whipple_values(measured.nominal),
-                                           source=path, measured=True)
+        if measured.parameterization in ('benchmark', 'principal'):
+            convert = (bicycle_files.whipple_values if measured.parameterization == 'benchmark'
+                       else bicycle_files.principal_values)
+            parameters = BicycleParameters(convert(measured.nominal), source=path,
+                                           measured=True)
             return _described(parameters, str(path), None, measured)
         values, passive = bicycle_files.moore_rider_lean_values(measured.nominal, path)
         return _described(BicycleParameters({**values, **passive}, source=path, measured=True),
