@@ -62,8 +62,8 @@ def test_the_lockstep_graph_rides_a_chosen_bicycle_as_simulate_does(tmp_path):
 @pytest.mark.parametrize('args,words', [
     (['--bicycle', 'fisher'], 'fisher is a Whipple bicycle'),
     (['--bicycle', 'fisher', '--rider', 'jason'], 'jason cannot be seated on the Fisher'),
-    (['--bicycle', 'penny'], 'unknown bicycle penny'),
-    (['--rider', 'zed'], 'unknown rider zed'),
+    (['--bicycle', 'penny'], "unknown bicycle 'penny'"),
+    (['--rider', 'zed'], "unknown rider 'zed'"),
 ])
 def test_bringup_refuses_a_bicycle_it_cannot_ride_in_one_line(args, words):
     result = subprocess.run([sys.executable, '-m', 'bike_lean_ros.bringup', *args],

@@ -163,9 +163,9 @@ def test_a_bad_bicycle_file_is_one_line_and_exit_2(tmp_path, name, content, word
 
 
 @pytest.mark.parametrize('args,words', [
-    (['linearize', '--bicycle', 'penny', '--speed', '5'], 'unknown bicycle penny (known: '),
+    (['linearize', '--bicycle', 'penny', '--speed', '5'], "unknown bicycle 'penny' (known: "),
     (['linearize', '--bicycle', 'browser', '--rider', 'zed', '--speed', '5'],
-     'unknown rider zed (known: jason)'),
+     "unknown rider 'zed' (known: jason)"),
     (['linearize', '--bicycle', 'fisher', '--rider', 'jason', '--speed', '5'],
      'jason cannot be seated on the Fisher'),
     (['linearize', '--rider', 'jason', '--speed', '5'], 'already holds its rider'),
@@ -173,6 +173,10 @@ def test_a_bad_bicycle_file_is_one_line_and_exit_2(tmp_path, name, content, word
     (['simulate', '--bicycle', 'pista', '--controller', 'lqr'], 'pista is a Whipple bicycle'),
     (['bicycles', '--show', '/no/such/file.txt'], '/no/such/file.txt: cannot read'),
     (['bicycles', '--rider', 'jason'], '--rider: give it with --show'),
+    (['bicycles', '--show', 'x' * 5000], "unknown bicycle 'xxxx"),
+    (['bicycles', '--show', ''], "--bicycle: expected a name or a file, got ''"),
+    (['bicycles', '--show', 'browser', '--rider', ''], "unknown rider '' (known: jason)"),
+    (['linearize', '--bicycle', 'a\x01b', '--speed', '5'], 'unknown bicycle'),
 ])
 def test_bad_names_are_one_line_and_exit_2(args, words):
     result = run_in_process(args)

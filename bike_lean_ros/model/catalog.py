@@ -18,7 +18,7 @@ rear frame carries the rider's lower body and the upper body leans about the hin
 import pathlib
 
 from bike_lean_ros.core import paths
-from bike_lean_ros.core.errors import quote_text
+from bike_lean_ros.core.errors import quote, quote_text
 from bike_lean_ros.model import bicycle_files
 from bike_lean_ros.model.parameters import BicycleParameters, ParameterError, read_yaml, \
     ros_parameters
@@ -60,14 +60,24 @@ def load_bicycle(bicycle=None, rider=None):
     if text.lower() in bicycle_names():
         name = BICYCLES[bicycle_names().index(text.lower())]
         return _named(name, rider)
+    if not text.strip():
+        raise ParameterError(f'--bicycle: expected a name or a file, got {quote(text, 80)}')
     path = pathlib.Path(text)
-    if not path.exists() and '/' not in text and path.suffix == '':
-        raise ParameterError(f'--bicycle: unknown bicycle {quote_text(text, 80)} (known: '
+    if not _exists(path) and '/' not in text and path.suffix == '':
+        raise ParameterError(f'--bicycle: unknown bicycle {quote(text, 80)} (known: '
                              f'{", ".join(bicycle_names())}, or a file)')
     if rider is not None:
         raise ParameterError(f'--rider: a rider goes on a named bicycle ({", ".join(BICYCLES[1:])}'
                              f'), not on the file {quote_text(text, 80)}')
     return _from_file(path)
+
+
+def _exists(path):
+    """Return whether a path exists (False for a name too long or with a NUL character)."""
+    try:
+        return path.exists()
+    except (OSError, ValueError):
+        return False
 
 
 def _benchmark(rider):
@@ -84,7 +94,7 @@ def _benchmark(rider):
 def _seated_bodies(rider):
     """Return the rider's bodies on each bicycle it rides (data/riders/<rider>.yaml)."""
     if rider.lower() not in RIDERS:
-        raise ParameterError(f'--rider: unknown rider {quote_text(rider, 80)} (known: '
+        raise ParameterError(f'--rider: unknown rider {quote(rider, 80)} (known: '
                              f'{", ".join(RIDERS)})')
     path = DATA / RIDERS[rider.lower()]
     data = read_yaml(path)
