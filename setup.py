@@ -36,7 +36,7 @@ setup(
     package_data={package_name + '.ros': ['fastdds_profile.xml'],
                   # The bicycles and riders of model/catalog.py (data/SOURCES.md).
                   package_name: ['data/*.md', 'data/*.txt', 'data/bicycles/*.txt',
-                                 'data/parameter_sets/*.yml']},
+                                 'data/parameter_sets/*.yml', 'data/riders/*.yaml']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -73,7 +73,10 @@ setup(
     license='Apache-2.0',
     # The live view (bringup --view, bike-lean view): tested with requirements-view.txt's pin;
     # the view code follows the Rerun 0.41 API.
-    extras_require={'test': ['pytest'], 'view': ['rerun-sdk>=0.41,<0.42']},
+    # codegen/riders.py seats the riders again with BicycleParameters and yeadon (`.[riders]`;
+    # nothing at run time imports them).
+    extras_require={'test': ['pytest'], 'view': ['rerun-sdk>=0.41,<0.42'],
+                    'riders': ['BicycleParameters', 'yeadon']},
     entry_points={
         'console_scripts': [
             f'{name} = {target}' for name, target in sorted(CONSOLE_SCRIPTS.items())

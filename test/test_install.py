@@ -122,7 +122,10 @@ def test_console_script_runs_its_command_from_the_prefix(prefix, tmp_path, name,
     assert result.stdout.startswith(usage)
 
 
-OPTIONAL_LIBRARIES = {'rerun': ('rerun-sdk', 'view')}
+OPTIONAL_LIBRARIES = {'rerun': ('rerun-sdk', 'view'),
+                      # codegen/riders.py only (seating the riders again), never at run time
+                      'bicycleparameters': ('BicycleParameters', 'riders'),
+                      'yeadon': ('yeadon', 'riders')}
 
 
 def test_install_requires_and_package_xml_name_every_imported_library(prefix):
@@ -161,6 +164,16 @@ def test_install_requires_and_package_xml_name_every_imported_library(prefix):
     assert requires == {pip_name for pip_name, _ in PYTHON_LIBRARIES.values()}
     tests = {e.text for e in manifest if e.tag == 'test_depend'}
     assert tests == {'ament_flake8', 'ament_pep257', 'python3-pytest'}
+
+
+def test_the_install_holds_the_bicycles_and_riders_the_catalogue_reads(prefix):
+    """model/catalog.py reads bike_lean_ros/data at run time: every file of it is there."""
+    source = ROOT / PACKAGE / 'data'
+    installed = _site_packages(prefix) / PACKAGE / 'data'
+    wanted = [p.relative_to(source) for p in source.rglob('*')
+              if p.is_file() and 'raw' not in p.relative_to(source).parts]
+    assert wanted and all((installed / p).is_file() for p in wanted), [
+        str(p) for p in wanted if not (installed / p).is_file()]
 
 
 @pytest.mark.parametrize('name', sorted(EXECUTABLES))

@@ -50,7 +50,7 @@ def test_every_parameter_is_described_with_its_range(nodes):
         listed = nodes.call(ListParameters, f'/{node}/list_parameters',
                             ListParameters.Request()).result.names
         table = [s.name for s in declarations.NODES[node]]
-        bicycle = [s.name for s in declarations.bicycle()]
+        bicycle = [s.name for s in declarations.BICYCLE_CHOICE + declarations.bicycle()]
         assert sorted(listed) == sorted(table + bicycle + RCLPY_OWN), node
         check_descriptors(nodes, node, declarations.NODES[node])
     check_descriptors(nodes, 'plant', declarations.bicycle())

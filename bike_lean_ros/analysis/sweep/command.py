@@ -39,7 +39,8 @@ def cmd_sweep(args):
     timeout = DEFAULT_CONNECT_TIMEOUT if args.connect_timeout is None else args.connect_timeout
     identity = _identity(spec, parameters.values, settings)
     context = {'id': identity, 'parameters': dict(parameters.values), 'settings': settings,
-               'scenarios': spec.scenarios, 'duration': spec.duration}
+               'scenarios': spec.scenarios, 'duration': spec.duration,
+               'measured': getattr(parameters, 'measured', None) is not None}
     workers = args.workers or (os.cpu_count() or 1)
     where = f'scheduler {scheduler}' if scheduler else f'LocalCluster, {workers} workers'
     try:

@@ -79,7 +79,8 @@ def controller_of(context, point):
     from bike_lean_ros.model.parameters import BicycleParameters
     cache = getattr(_local, 'cache', None)
     if cache is None or cache['id'] != context['id']:
-        nominal = Bicycle(BicycleParameters(context['parameters'], source='--params'))
+        nominal = Bicycle(BicycleParameters(context['parameters'], source='--params',
+                                            measured=context.get('measured', False)))
         cache = _local.cache = {'id': context['id'], 'nominal': nominal, 'controllers': {}}
     key = (point.mode, point.design_speed)
     if key not in cache['controllers']:
@@ -95,8 +96,10 @@ def run_point(point, context):
     Run one point; return its row (a dict of COLUMNS). Never raises for the run itself.
 
     `context`: {'id', 'parameters' (nominal values), 'settings' (controller), 'scenarios'
-    (label -> file data), 'duration'}. An exception in the run is the row's error; a run
-    whose integration failed is fallen and carries the integrator's message.
+    (label -> file data), 'duration', 'measured' (a bicycle of the field's data set: its
+    measured inertias may break the triangle inequality)}. An exception in the run is the
+    row's error; a run whose integration failed is fallen and carries the integrator's
+    message.
     """
     from bike_lean_ros import sim
     from bike_lean_ros.control.tracking import Tracking
@@ -109,7 +112,8 @@ def run_point(point, context):
         controller = controller_of(context, point)
         plant_values = perturbed(values, point.rider_mass, point.hinge_height,
                                  point.rider_inertia)
-        model = Bicycle(BicycleParameters(plant_values, source=f'point {point.key}'))
+        model = Bicycle(BicycleParameters(plant_values, source=f'point {point.key}',
+                                          measured=context.get('measured', False)))
         play = scenario_of(point, context['scenarios'].get(point.scenario), values['rR'],
                            context['duration'])
         tracking = Tracking()
