@@ -228,3 +228,15 @@ def test_the_hinges_spring_and_damper_linearize_as_a_torque_on_the_rider_lean():
         assert np.abs(a_held - expected).max() <= 1e-12 * np.abs(a_free).max()
         numeric = _central_difference(held, linear.upright_state(held, speed))
         assert np.abs(numeric - a_held).max() <= 1e-7 * np.abs(a_held).max()
+
+
+@pytest.mark.parametrize('command', [
+    ['figures', '--out', '{out}'], ['sweep', 'config/sweeps/speeds.yaml', '--out', '{out}']])
+def test_figures_and_sweep_refuse_a_whipple_bicycle_and_write_nothing(tmp_path, command):
+    out = tmp_path / 'out'
+    args = [a.format(out=out) for a in command] + ['--bicycle', 'fisher']
+    result = run_in_process(args)
+    assert result.returncode == 2, result
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and 'fisher is a Whipple bicycle' in lines[0], result.stderr
+    assert not out.exists() or not any(out.iterdir())

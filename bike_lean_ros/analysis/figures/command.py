@@ -76,7 +76,9 @@ def _inputs(params_path, controller_path, rate):
         _whole_periods(duration, rate, 1e-9 * duration * rate)
     if isinstance(params_path, BicycleParameters):     # a bicycle of model/catalog.py
         parameters = catalog.require_rider(params_path)
-        params_path = getattr(parameters, 'name', parameters.source)
+        rider = getattr(parameters, 'rider', None)
+        params_path = getattr(parameters, 'name', parameters.source) + (
+            f' with {rider}' if rider else '')
     else:
         params_path = str(params_path or paths.config_file('bicycle.yaml'))
         parameters = BicycleParameters.from_yaml(params_path)
