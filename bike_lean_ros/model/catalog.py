@@ -15,6 +15,7 @@ bicycle (no upper body to lean: `has_rider` is False, lock the rider lean); with
 rear frame carries the rider's lower body and the upper body leans about the hinge.
 """
 
+import functools
 import pathlib
 
 from bike_lean_ros.core import paths
@@ -87,7 +88,7 @@ def _benchmark(rider):
                              "paper's split of it); "
                              f'{rider} rides {", ".join(riders_bicycles(rider))}')
     parameters = BicycleParameters.from_yaml(paths.config_file('bicycle.yaml'))
-    measured = bicycle_files.read_benchmark_text(DATA / 'bicycles' / 'BenchmarkBenchmark.txt')
+    measured = _catalogue_text('Benchmark')
     return _described(parameters, 'benchmark', None, measured)
 
 
@@ -96,7 +97,12 @@ def _seated_bodies(rider):
     if rider.lower() not in RIDERS:
         raise ParameterError(f'--rider: unknown rider {quote(rider, 80)} (known: '
                              f'{", ".join(RIDERS)})')
-    path = DATA / RIDERS[rider.lower()]
+    return _read_seated_bodies(rider.lower())
+
+
+@functools.cache    # the package's own files: read once a process (its nodes share them)
+def _read_seated_bodies(rider):
+    path = DATA / RIDERS[rider]
     data = read_yaml(path)
     try:
         return {name: data['bicycles'][name] for name in data['bicycles']}
@@ -110,9 +116,14 @@ def riders_bicycles(rider):
     return tuple(name.lower() for name in _seated_bodies(rider))
 
 
+@functools.cache    # the package's own files: read once a process (its nodes share them)
+def _catalogue_text(name):
+    return bicycle_files.read_benchmark_text(DATA / 'bicycles' / f'{name}Benchmark.txt')
+
+
 def _named(name, rider):
     path = DATA / 'bicycles' / f'{name}Benchmark.txt'
-    measured = bicycle_files.read_benchmark_text(path)
+    measured = _catalogue_text(name)
     if rider is None:
         parameters = BicycleParameters(bicycle_files.whipple_values(measured.nominal),
                                        source=f'{name} ({path.name})', measured=True)
