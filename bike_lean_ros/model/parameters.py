@@ -27,6 +27,13 @@ MAX_FILE_BYTES = 1 << 20         # a configuration file is read up to 1 MiB
 MAX_YAML_DEPTH = 50              # nesting of mappings and sequences
 MAX_YAML_NODES = 100_000         # nodes of a document with its aliases expanded
 LENGTHS_POSITIVE = ('w', 'rR', 'rF', 'hR')
+# The rider hinge's passive spring [N m/rad] and damper [N m s/rad] (Moore 2012's k9, c9):
+# not negative, and 0 when a file does not give them (then the hinge is free, as the paper's).
+PASSIVE_HINGE = {'k9': 0.0, 'c9': 0.0}
+PASSIVE_HINGE_DESCRIPTIONS = {
+    'k9': "the rider hinge's passive spring [N m/rad] (Moore 2012's k9; 0: a free hinge)",
+    'c9': "the rider hinge's passive damper [N m s/rad] (Moore 2012's c9; 0: none)",
+}
 # Each body's inertia matrix as (xx, yy, zz, xz) parameter names; None where zero by symmetry.
 INERTIAS = {
     'R': ('IRxx', 'IRyy', 'IRxx', None),
@@ -49,6 +56,8 @@ def bounds(name):
         return SMALLEST_POSITIVE, PARAMETER_BOUND
     if name == 'lam':
         return -math.pi / 2, math.pi / 2
+    if name in PASSIVE_HINGE:
+        return 0.0, PARAMETER_BOUND
     return -PARAMETER_BOUND, PARAMETER_BOUND
 
 
@@ -300,10 +309,15 @@ def principal_moments(xx, yy, zz, xz):
 class BicycleParameters:
     """A validated parameter set of the bicycle with a leaning rider (SI units)."""
 
-    def __init__(self, values, source='<parameters>'):
+    def __init__(self, values, source='<parameters>', measured=False):
         self.source = str(source)
-        self.values = self._validate(dict(values), self.source)
+        self.values = self._validate(dict(values), self.source, measured)
         self.as_tuple = tuple(self.values[name] for name in PARAMETER_NAMES)
+
+    @property
+    def has_rider(self):
+        """Whether the upper body BR has mass (a Whipple bicycle's has none: lock it)."""
+        return self.values['mBR'] > 0.0
 
     @classmethod
     def from_yaml(cls, path):
@@ -338,7 +352,8 @@ class BicycleParameters:
         return mass, centre, inertia
 
     @staticmethod
-    def _validate(values, path):
+    def _validate(values, path, measured=False):
+        values = {**PASSIVE_HINGE, **values}
         missing = [k for k in PARAMETER_NAMES if k not in values]
         if missing:
             raise ParameterError(f'{path}: {missing[0]}: missing parameter'
@@ -349,7 +364,14 @@ class BicycleParameters:
             raise ParameterError(f'{path}: {quote_text(unknown[0], 80)}: unknown parameter '
                                  f'(expected only {", ".join(PARAMETER_NAMES)})')
         values = {k: check_number(values[k], path, k) for k in PARAMETER_NAMES}
+        # `measured`: a bicycle of the field's data set (model/catalog.py). A Whipple
+        # bicycle's upper body has no mass and no inertia (model/bicycle_files.py), and
+        # measured inertias may break the triangle inequality by their measurement errors
+        # (the Browser's frame does), which the equations do not need.
+        no_rider = measured and all(values[k] == 0.0 for k in ('mBR',) + INERTIAS['BR'])
         for key in MASSES + LENGTHS_POSITIVE + ('g',):
+            if no_rider and key == 'mBR':
+                continue
             if values[key] <= 0.0:
                 raise ParameterError(f'{path}: {key}: must be positive, got {values[key]!r}')
             if values[key] < SMALLEST_POSITIVE:
@@ -359,10 +381,16 @@ class BicycleParameters:
             if abs(values[key]) > PARAMETER_BOUND:
                 raise ParameterError(f'{path}: {key}: must be within +-{PARAMETER_BOUND:g} '
                                      f'(SI units), got {values[key]!r}')
+        for key in PASSIVE_HINGE:
+            if values[key] < 0.0:
+                raise ParameterError(f'{path}: {key}: must not be negative (a passive spring '
+                                     f'or damper), got {values[key]!r}')
         if not abs(values['lam']) < math.pi / 2:
             raise ParameterError(f'{path}: lam: the steer axis tilt must lie within '
                                  f'(-pi/2, pi/2) rad, got {values["lam"]!r}')
         for body, names in INERTIAS.items():
+            if no_rider and body == 'BR':
+                continue
             xx, yy, zz, xz = (0.0 if n is None else values[n] for n in names)
             key = '/'.join(dict.fromkeys(n for n in names if n is not None))
             principal = principal_moments(xx, yy, zz, xz)
@@ -372,7 +400,7 @@ class BicycleParameters:
                     f'(principal moments {", ".join(f"{m:.6g}" for m in principal)})')
             a, b, c = principal
             tolerance = 1e-12 * c
-            if c > a + b + tolerance:
+            if c > a + b + tolerance and not measured:
                 raise ParameterError(
                     f'{path}: {key}: the inertia matrix of {body} breaks the triangle '
                     f'inequality ({c:.6g} > {a:.6g} + {b:.6g}): no real body has it')

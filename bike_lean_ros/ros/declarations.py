@@ -18,7 +18,8 @@ from bike_lean_ros import sim
 from bike_lean_ros.control import config
 from bike_lean_ros.core import graph, limits, names, paths
 from bike_lean_ros.model import visual
-from bike_lean_ros.model.parameters import bounds, read_yaml, ros_parameters
+from bike_lean_ros.model.parameters import bounds, PASSIVE_HINGE_DESCRIPTIONS, read_yaml, \
+    ros_parameters
 
 Setting = config.Setting
 MAX_SUBSCRIBERS = 1000     # a start gate waits for at most this many subscribers
@@ -37,12 +38,23 @@ def rate(use):
                    low=limits.MIN_RATE, high=limits.MAX_RATE, unit='Hz', read_only=True)
 
 
+# The bicycle by name or file (model/catalog.py), read-only; empty: the numbers below.
+BICYCLE_CHOICE = (
+    Setting('bicycle', '', 'a bicycle of `bike-lean bicycles` (a name or a file; with '
+            '`rider`); its values become the parameters below (empty: they are given)',
+            read_only=True),
+    Setting('rider', '', 'a rider of `bike-lean bicycles` on `bicycle` (empty: none, or the '
+            "Benchmark's own)", read_only=True),
+)
+
+
 @functools.cache       # the package's own file: read once for the nodes of a process
 def bicycle():
     """Return the bicycle's parameters as read-only settings (defaults: config/bicycle.yaml)."""
     defaults = ros_parameters(read_yaml(paths.config_file('bicycle.yaml')), 'bicycle.yaml')
-    return tuple(Setting(name, float(value), f'bicycle parameter {name} (SI units, Meijaard '
-                         '2007 / Peterson & Hubbard 2008 Table 2)', low=bounds(name)[0],
+    return tuple(Setting(name, float(value), PASSIVE_HINGE_DESCRIPTIONS.get(
+                         name, f'bicycle parameter {name} (SI units, Meijaard 2007 / '
+                         'Peterson & Hubbard 2008 Table 2)'), low=bounds(name)[0],
                          high=bounds(name)[1], read_only=True)
                  for name, value in defaults.items())
 
@@ -199,7 +211,9 @@ def markdown():
               'Every node but the recorder declares these, read-only, with the defaults of '
               'config/bicycle.yaml; the node checks them together as well (positive '
               'definite inertias, the triangle inequality, the steer axis inside (-pi/2, '
-              'pi/2)).', '', *_rows(bicycle()), '']
+              "pi/2)). Given `bicycle` (and `rider`), the values are that bicycle's, and "
+              'one given beside it that differs is refused.', '',
+              *_rows(BICYCLE_CHOICE + bicycle()), '']
     return '\n'.join(lines)
 
 

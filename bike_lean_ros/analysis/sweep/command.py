@@ -25,8 +25,8 @@ def _identity(spec, parameters, settings):
 def cmd_sweep(args):
     """Run `bike-lean sweep`; print where the outputs are and one line of totals."""
     from bike_lean_ros.control import config
-    from bike_lean_ros.model.parameters import BicycleParameters
-    parameters = BicycleParameters.from_yaml(args.params)
+    from bike_lean_ros.model import catalog
+    parameters = catalog.require_rider(catalog.from_arguments(args))
     settings = config.load(args.controller_config)
     spec = load_spec(args.spec, settings, parameters['rR'])
     scheduler = args.scheduler
@@ -39,7 +39,8 @@ def cmd_sweep(args):
     timeout = DEFAULT_CONNECT_TIMEOUT if args.connect_timeout is None else args.connect_timeout
     identity = _identity(spec, parameters.values, settings)
     context = {'id': identity, 'parameters': dict(parameters.values), 'settings': settings,
-               'scenarios': spec.scenarios, 'duration': spec.duration}
+               'scenarios': spec.scenarios, 'duration': spec.duration,
+               'measured': getattr(parameters, 'measured', None) is not None}
     workers = args.workers or (os.cpu_count() or 1)
     where = f'scheduler {scheduler}' if scheduler else f'LocalCluster, {workers} workers'
     try:
