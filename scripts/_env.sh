@@ -69,6 +69,18 @@ _bike_env() {
     [ -f "$root/bike_lean_ros/model/__pycache__/_plant_kernels.json" ] || want="$want no-ahead"
     if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
         rm -f "$stamp"
+        # Kernel sources whose content changed (a pull, a merge, a regenerated model): their
+        # numba cache goes first. Seen: a cache of the equations before a regeneration that
+        # added parameters was taken for the new ones (a ValueError in the pitch's solve).
+        local sources
+        sources="$(cd "$root/bike_lean_ros/model" && sha256sum "${kernels[@]/%/.py}" \
+            2>/dev/null)"
+        if [ "$(cat "$venv/.kernel-sources" 2>/dev/null)" != "$sources" ]; then
+            for name in "${kernels[@]}"; do
+                rm -f "$root/bike_lean_ros/model/__pycache__/$name".*.nb[ic]
+            done
+            printf '%s\n' "$sources" > "$venv/.kernel-sources"
+        fi
         (cd "$root" && AMENT_PREFIX_PATH="$venv" "$venv/bin/python" \
             -m bike_lean_ros.model.warm_up) >&2 || return 1
         printf '%s\n' "$want" > "$stamp"
