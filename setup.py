@@ -70,7 +70,10 @@ setup(
     license='Apache-2.0',
     # The live view (bringup --view, bike-lean view): tested with requirements-view.txt's pin;
     # the view code follows the Rerun 0.41 API.
-    extras_require={'test': ['pytest'], 'view': ['rerun-sdk>=0.41,<0.42']},
+    # The learning environments (bike_lean_ros.envs) need gymnasium; the training example
+    # (examples/train_residual_policy.py) stable-baselines3 (which brings torch).
+    extras_require={'test': ['pytest'], 'view': ['rerun-sdk>=0.41,<0.42'],
+                    'rl': ['gymnasium>=1.0,<2', 'stable-baselines3>=2.3']},
     entry_points={
         'console_scripts': [
             f'{name} = {target}' for name, target in sorted(CONSOLE_SCRIPTS.items())

@@ -17,12 +17,19 @@ MAY_IMPORT = {
     'analysis': {'core', 'model', 'control', 'sim'},
     'commands': {'core', 'model', 'control', 'sim', 'analysis'},
     'ros': {'core', 'model', 'control', 'sim', 'analysis'},
+    # The learning environments: on the ROS-free loop, drawn by analysis' animation.
+    'envs': {'core', 'model', 'control', 'sim', 'analysis'},
 }
-ROS_FREE = ('core', 'model', 'codegen', 'control', 'sim', 'commands')
+ROS_FREE = ('core', 'model', 'codegen', 'control', 'sim', 'commands', 'envs')
+# Modules that belong with ros/ where they sit: the policy server is an external
+# controller of the graph (it imports rclpy and ros/), a node beside the environments.
+WITH_ROS = ('envs/serve.py',)
 
 
 def part_of(path):
     """Return the part of the package a file belongs to ('core', 'ros', 'cli', ...)."""
+    if path.relative_to(PACKAGE).as_posix() in WITH_ROS:
+        return 'ros'
     return path.relative_to(PACKAGE).parts[0].removesuffix('.py')
 
 
@@ -50,7 +57,8 @@ LAYERED = sorted(p for p in PACKAGE.rglob('*.py') if part_of(p) in MAY_IMPORT)
 @pytest.mark.parametrize('path', LAYERED, ids=lambda p: str(p.relative_to(PACKAGE)))
 def test_each_part_imports_only_the_parts_below_it(path):
     part = part_of(path)
-    wrong = sorted(set(package_parts_imported(path)) - MAY_IMPORT[part] - {part})
+    own = {path.relative_to(PACKAGE).parts[0]}     # a module WITH_ROS: its own folder too
+    wrong = sorted(set(package_parts_imported(path)) - MAY_IMPORT[part] - {part} - own)
     assert not wrong, f'{path.relative_to(PACKAGE)} ({part}/) imports {wrong}'
 
 

@@ -122,7 +122,7 @@ def test_console_script_runs_its_command_from_the_prefix(prefix, tmp_path, name,
     assert result.stdout.startswith(usage)
 
 
-OPTIONAL_LIBRARIES = {'rerun': ('rerun-sdk', 'view')}
+OPTIONAL_LIBRARIES = {'rerun': ('rerun-sdk', 'view'), 'gymnasium': ('gymnasium', 'rl')}
 
 
 def test_install_requires_and_package_xml_name_every_imported_library(prefix):
@@ -135,7 +135,8 @@ def test_install_requires_and_package_xml_name_every_imported_library(prefix):
                 imported.add(node.module.split('.')[0])
     imported -= set(sys.stdlib_module_names) | {PACKAGE}
     metadata = next(_site_packages(prefix).glob(f'{PACKAGE}-*.dist-info')) / 'METADATA'
-    # Optional libraries come with an extra (the live view: rerun-sdk, `.[view]`).
+    # Optional libraries come with an extra (the live view: rerun-sdk, `.[view]`; the
+    # learning environments: gymnasium, `.[rl]`).
     for module, (pip_name, extra) in OPTIONAL_LIBRARIES.items():
         assert module in imported, f'OPTIONAL_LIBRARIES names an unused library: {module}'
         assert re.search(rf'^Requires-Dist: {pip_name}\b.*extra == "{extra}"',

@@ -181,6 +181,11 @@ class Bicycle:
         self._pitch_guess = 0.0
 
     @property
+    def kernel_model(self):
+        """What the compiled integrator takes of the model: (free rider, p, masses, g)."""
+        return self._kernel_model
+
+    @property
     def default_terms(self):
         """Whether the model runs the package's own equations (not another implementation's)."""
         return self.terms is _REAL
