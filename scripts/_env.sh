@@ -57,7 +57,7 @@ _bike_env() {
     # The tests start nodes from the checkout (its modules come first on their path): warm
     # the checkout's own numba cache, when its sources or their times changed since (as
     # numba's cache index tells staleness) or the cache is gone; a second saved each time.
-    local kernels=(kernels holonomic dop853 _generated_eom) name
+    local kernels=(kernels holonomic dop853 _generated_eom batch) name
     stamp="$venv/.checkout-kernels"
     want="$package"
     for name in "${kernels[@]}"; do

@@ -224,3 +224,56 @@ def test_the_package_imports_without_gymnasium_and_envs_says_how_to_install():
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == ('bike_lean_ros.envs needs gymnasium: pip install ".[rl]" '
                                      '(or pip install gymnasium)')
+
+
+def make_vec(env_id, count, **options):
+    """Return the native vector environment of `count` bicycles."""
+    return gym.make_vec(env_id, num_envs=count, vectorization_mode='vector_entry_point',
+                        **options)
+
+
+@pytest.mark.parametrize('env_id', envs.IDS)
+def test_the_vector_environment_equals_single_environments_seeded_s_plus_i(env_id):
+    # Short episodes, and full torque on two bicycles: falls, truncations and next-step
+    # autoresets.
+    count, seed = 5, 11
+    vector = make_vec(env_id, count, duration=1.5)
+    singles = [make(env_id, duration=1.5) for _ in range(count)]
+    observations, _ = vector.reset(seed=seed)
+    single = [env.reset(seed=seed + i)[0] for i, env in enumerate(singles)]
+    assert np.max(np.abs(observations - np.array(single))) <= 1e-12
+    rng = np.random.default_rng(0)
+    ended, worst, seen = [False] * count, 0.0, {'fell': 0, 'end': 0, 'restart': 0}
+    for _ in range(700):
+        actions = rng.uniform(-0.02, 0.02, (count, 2)) * vector.single_action_space.high
+        actions[:2] = vector.single_action_space.high
+        observations, rewards, terminated, truncated, info = vector.step(actions)
+        for i, env in enumerate(singles):
+            if ended[i]:          # Gymnasium's next-step autoreset: a new episode, reward 0
+                observation, reward, done, cut = env.reset()[0], 0.0, False, False
+                seen['restart'] += 1
+            else:
+                observation, reward, done, cut, _ = env.step(actions[i])
+            worst = max(worst, np.max(np.abs(observation - observations[i])),
+                        abs(reward - rewards[i]))
+            assert (done, cut) == (terminated[i], truncated[i])
+            seen['fell'] += done
+            seen['end'] += cut
+            ended[i] = done or cut
+    assert worst <= 1e-12
+    assert min(seen.values()) > 0, seen
+
+
+def test_the_vector_environment_rejects_bad_actions_and_options():
+    vector = make_vec('BikeLean/TrackYawRate-v0', 3)
+    vector.reset(seed=0)
+    before = vector.unwrapped.states.copy()
+    with pytest.raises(ValueError, match=r'actions\[1, 0\] \(rider_lean_torque\): nan'):
+        vector.step(np.array([[0.0, 0.0], [math.nan, 0.0], [0.0, 0.0]]))
+    with pytest.raises(ValueError, match=r'expected shape \(3, 2\)'):
+        vector.step(np.zeros((2, 2)))
+    assert np.array_equal(vector.unwrapped.states, before)
+    with pytest.raises(envs.EnvError, match='num_envs: 0: expected a whole number'):
+        make_vec('BikeLean/Balance-v0', 0)
+    with pytest.raises(envs.EnvError, match='speed: unknown option'):
+        make_vec('BikeLean/Balance-v0', 2, speed=3)

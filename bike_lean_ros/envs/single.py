@@ -103,7 +103,7 @@ class BikeLeanEnv(gym.Env):
         truncated = not fell and self._ticker.at_end
         self._ended = fell or truncated
         self._remember(applied)
-        return (observation, task.reward(observation, applied, fell), fell, truncated,
+        return (observation, float(task.reward(observation, applied, fell)), fell, truncated,
                 self._info(applied, clipped))
 
     # -- what the agent sees ----------------------------------------------------------------

@@ -293,21 +293,24 @@ class Task:
         TrackYawRate: -dt (Q_y e_y^2 + Q_w e_w^2 + sum R_j u_j^2), the LQR's own cost (its
         output and input weights; e the errors of yaw rate and rear wheel rate [rad/s] to
         the reference, u the torques [N m]); Balance: dt (1 - (lean / 0.2 rad)^2 - 0.1 sum
-        (u_j / limit_j)^2). A fall costs `fall_penalty` more.
+        (u_j / limit_j)^2). A fall costs `fall_penalty` more. On one tick, or on a batch.
         """
         dt = self.period
         if self.name == 'TrackYawRate':
             q, r = self.weights
             i = len(MEASURED)
-            yaw_error = observed[i - 1] - observed[i]
-            wheel_error = observed[names.STATE_INDEX['rear_wheel_rate']] - observed[i + 1]
-            cost = q[0] * yaw_error ** 2 + q[1] * wheel_error ** 2 + float(r @ torques ** 2)
+            yaw_error = observed[..., i - 1] - observed[..., i]
+            wheel_error = (observed[..., names.STATE_INDEX['rear_wheel_rate']]
+                           - observed[..., i + 1])
+            cost = (q[0] * yaw_error ** 2 + q[1] * wheel_error ** 2
+                    + np.sum(r * torques ** 2, axis=-1))
             reward = -dt * cost
         else:
-            lean = observed[names.STATE_INDEX['lean']]
-            effort = float(np.sum((torques / self.limits) ** 2))
+            lean = observed[..., names.STATE_INDEX['lean']]
+            effort = np.sum((torques / self.limits) ** 2, axis=-1)
             reward = dt * (1.0 - (lean / BALANCE_LEAN_SCALE) ** 2 - BALANCE_EFFORT * effort)
-        return reward - self.fall_penalty if fell else reward
+        # Works on one tick or a batch (`fell` a bool or an array of them).
+        return reward - self.fall_penalty * np.asarray(fell, dtype=float)
 
 
 def _number(name, value):

@@ -34,7 +34,7 @@ import numpy as np
 
 
 # The modules whose functions numba compiles (their cache is beside them in __pycache__).
-KERNEL_MODULES = ('kernels', 'holonomic', 'dop853', '_generated_eom')
+KERNEL_MODULES = ('kernels', 'holonomic', 'dop853', '_generated_eom', 'batch')
 
 
 def adopt_cache(source_dir, target_dir):
@@ -101,6 +101,9 @@ def warm_up():
     model.integrate(step.state, (0.0, 0.0), 0.005, 0.005, 1e-11, 1e-11, 0.0, 0.0)  # a fall
     # The same kernels with the steer torque (a third input: same argument types).
     model.integrate(step.state, (0.0, 0.0, 0.0), 0.005, 0.005, 1e-11, 1e-11, 1.0, 1.0)
+    # The batch of the vector environments (numba's JIT only: prange).
+    from bike_lean_ros.model import batch
+    batch.warm_up(model)
     return time.perf_counter() - start
 
 
