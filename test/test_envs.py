@@ -5,22 +5,20 @@ import subprocess
 import sys
 import warnings
 
+from bike_lean_ros import envs
+from bike_lean_ros.core import names
+from bike_lean_ros.envs import spec
 import cli_util
 from conftest import ROOT
+import gymnasium as gym
+from gymnasium.utils.env_checker import check_env
 import numpy as np
 import pytest
-
-gym = pytest.importorskip('gymnasium', reason='the environments need gymnasium '
-                          '(requirements.txt installs it)')
-from bike_lean_ros import envs  # noqa: E402 (after the import check)
-from bike_lean_ros.core import names  # noqa: E402
-from bike_lean_ros.envs import spec  # noqa: E402
-from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 
 @pytest.fixture(autouse=True, scope='module')
 def own_design_cache(tmp_path_factory):
-    """The designs the environments make go to a directory of the test, not the user's."""
+    """Keep the designs the environments make in a directory of the test, not the user's."""
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv('BIKE_LEAN_ROS_DESIGN_CACHE', str(tmp_path_factory.mktemp('designs')))
         yield
@@ -277,3 +275,20 @@ def test_the_vector_environment_rejects_bad_actions_and_options():
         make_vec('BikeLean/Balance-v0', 0)
     with pytest.raises(envs.EnvError, match='speed: unknown option'):
         make_vec('BikeLean/Balance-v0', 2, speed=3)
+
+
+def test_the_learning_bench_gives_every_row_and_target(monkeypatch):
+    from bike_lean_ros.bench import learning
+    monkeypatch.setattr(learning, 'COUNTS', (1, 8))
+    monkeypatch.setattr(learning, 'SYNC_COUNTS', (1, 8))
+    monkeypatch.setattr(learning, 'TARGET_COUNT', 8)
+    monkeypatch.setattr(learning, 'MEMORY_COUNT', 8)
+    monkeypatch.setattr(learning, 'FLOOR_TICKS', 200)
+    monkeypatch.setitem(learning.SIZES, 'quick', {'steps': 0.05, 'floor_repeats': 1})
+    raw = {}
+    rows = learning.learning_rows('quick', raw)
+    assert len(rows) == 3 + 2 * 2 + 1
+    assert all(math.isfinite(r.value) and r.value > 0 for r in rows)
+    lines = raw['learning']['targets']
+    assert raw['learning']['memory'][0] > 12 * 8 and raw['learning']['cores'] >= 1
+    assert len(lines) == 4 and all(line.endswith(('(met)', '(NOT met)')) for line in lines)

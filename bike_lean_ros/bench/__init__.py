@@ -32,7 +32,13 @@ ratio of the two:
    N`: lockstep ticks per second against N, and PNG; how many bicycles hold paced at a
    real-time factor >= 0.98 each; target 3) and the sweep on Dask (runs/s on 1 and 2
    workers, overhead per run against the bare loop): `bench/fleet.py`, also alone as
-   `python -m bike_lean_ros.bench.fleet`.
+   `python -m bike_lean_ros.bench.fleet`;
+10. the learning environments (`bench/learning.py`, also alone as `python -m
+   bike_lean_ros.bench.learning`): bicycle-steps per second of the native vector
+   environment for N = 1, 64, 1024, 8192 beside Gymnasium's SyncVectorEnv of the single
+   environment, the compiled loop of one bicycle times the cores, and Gymnasium's CartPole
+   vector environment; a single environment's step against that loop's tick; the memory
+   per bicycle.
 
 `--soak` adds the 10-minute realtime soak of issue 6 (random seeded cmd_vel references,
 memory sampled every 10 s). ROS processes run with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST

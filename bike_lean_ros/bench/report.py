@@ -14,6 +14,7 @@ from bike_lean_ros.bench.common import BenchError, fmt, FREE_DURATION, GRAPH_RUN
     log, machine, machine_lines, PAPER_DURATION, row, setup, SIZES, SOAK_DURATION, table
 from bike_lean_ros.bench.fleet import fleet_rows, plot_fleet, target_lines as fleet_target_lines
 from bike_lean_ros.bench.graph import ros_rows, SHUTDOWN_TARGET, STARTUP_TARGET
+from bike_lean_ros.bench.learning import learning_rows
 from bike_lean_ros.bench.micro import bench_growth, bench_paper_scenario, bench_state_derivative, \
     bench_torque_free, plot_growth
 from bike_lean_ros.bench.soak import soak, soak_rows
@@ -121,8 +122,7 @@ def run_bench(quick=False, out=None, soak_run=False, ros=True, graph_seconds=Non
     sizes, grid = dict(SIZES[size]), GROWTH_GRID[size]
     if graph_seconds is not None:
         sizes.update(dict.fromkeys(GRAPH_RUNS, float(graph_seconds)))
-    info = machine()
-    model, settings, parameters = setup()
+    info, (model, settings, parameters) = machine(), setup()
     started = time.monotonic()
     rows, raw = ros_free_rows(model, settings, parameters, sizes, grid)
     with tempfile.TemporaryDirectory(prefix='bike_bench_') as tmp:
@@ -133,6 +133,7 @@ def run_bench(quick=False, out=None, soak_run=False, ros=True, graph_seconds=Non
         rows += bench_cli_startup()
         fleet_part, raw['fleet'] = fleet_rows(tmp, size, ros)
         rows += fleet_part
+        rows += learning_rows(size, raw)
         if soak_run:
             raw['soak'] = soak(tmp)
             rows += soak_rows(raw['soak'], SOAK_DURATION)
@@ -154,6 +155,7 @@ def run_bench(quick=False, out=None, soak_run=False, ros=True, graph_seconds=Non
                      'and the realtime /clock (arrival times, and the source timestamps of the '
                      "plant's own sends); CPU and VmRSS from /proc.")
         notes += target_lines(raw['ros']) + fleet_target_lines(raw['fleet'])
+    notes += raw['learning']['targets']
     text = '\n'.join([f'## {heading}', ''] + machine_lines(info)
                      + [f'- benchmark wall time {info["bench_wall_s"]:.0f} s', '', table(rows),
                         ''] + notes) + '\n'

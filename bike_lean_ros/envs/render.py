@@ -7,10 +7,9 @@ camera follows, its ground track, the torque strip) and returns the last frame a
 its extra (`pip install ".[view]"`) is installed.
 """
 
-import numpy as np
-
 from bike_lean_ros.core import names
 from bike_lean_ros.envs import spec
+import numpy as np
 
 
 def episode_run(history):
@@ -28,7 +27,7 @@ def episode_run(history):
 
 
 def frame(task, history, fps=20.0):
-    """Return the RGB frame (height, width, 3) uint8 of the episode's last tick."""
+    """Return the RGB frame, (height, width, 3) uint8, of the episode's last tick."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt

@@ -27,6 +27,7 @@ def render_available():
     from bike_lean_ros.analysis import view_rerun
     return not view_rerun.available()
 
+
 _STATE_SIGNS = np.array([spec.SIGNS[n] for n in names.FULL_STATES])
 
 
@@ -124,7 +125,7 @@ class BikeLeanEnv(gym.Env):
         return spec.observation(self.task, self._plant.state, self._yaw, self._ref)
 
     def _info(self, applied, clipped):
-        """The tick's time, named state and reference (REP 103), the torques applied."""
+        """Return the tick's time, named state and reference (REP 103), the torques applied."""
         state = self._plant.state * _STATE_SIGNS
         info = {'time': self._ticker.time,
                 'state': dict(zip(names.FULL_STATES, state.tolist())),

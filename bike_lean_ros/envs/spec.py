@@ -241,7 +241,7 @@ class Task:
         self._design()
 
     def _design(self):
-        """The paper's LQR at these settings: its gains and the envelope the steps keep to."""
+        """Design the paper's LQR at these settings: its gains, the envelope of the steps."""
         from bike_lean_ros.control import designs
         from bike_lean_ros.control.lqr import DesignError
         from bike_lean_ros.control.stability import EnvelopeError
@@ -325,7 +325,7 @@ def _number(name, value):
 
 def observation(task, state, yaw_rate, reference):
     """
-    Return the observation (REP 103) of a model state, its yaw rate and reference.
+    Return the REP 103 observation of a model state, its yaw rate and reference.
 
     `state` the full model state, `yaw_rate` its yaw rate [rad/s], `reference` the model
     reference (yaw rate, rear wheel rate) or None (Balance).

@@ -32,6 +32,8 @@ _STATE_COUNT = len(names.FULL_STATES)
 _PAPER_STATES = len(names.STATES)
 _S = names.FULL_STATE_INDEX
 MAX_ENVS = 1 << 20
+# Below this many bicycles a step runs in one thread: waking the others costs more.
+PARALLEL_FROM = 32
 
 
 class BikeLeanVector(gym.vector.VectorEnv):
@@ -80,6 +82,9 @@ class BikeLeanVector(gym.vector.VectorEnv):
         self._started = False
         self._tolerances = (RTOL, ATOL)
         self._limits = (DEFAULT_LEAN_LIMIT, DEFAULT_RIDER_LEAN_LIMIT)
+        parallel = n >= PARALLEL_FROM
+        self._step_kernel = batch.step if parallel else batch.serial_step
+        self._outputs_kernel = batch.outputs if parallel else batch.serial_outputs
 
     # -- episodes -----------------------------------------------------------------------------
     def reset(self, *, seed=None, options=None):
@@ -126,8 +131,8 @@ class BikeLeanVector(gym.vector.VectorEnv):
         self._ended[chosen] = False
         # Twice, as a Plant does: check_start, then the observation's outputs.
         for _ in range(2):
-            batch.outputs(self.states, chosen, self._guesses, task.model.kernel_model,
-                          self._yaw_rates)
+            self._outputs_kernel(self.states, chosen, self._guesses,
+                                 task.model.kernel_model, self._yaw_rates)
         lean, rider = np.abs(self.states[:, _S['lean']]), np.abs(self.states[:, _S['rider_lean']])
         bad = chosen & ~((lean < self._limits[0]) & (rider < self._limits[1])
                          & np.isfinite(self._yaw_rates))
@@ -161,15 +166,15 @@ class BikeLeanVector(gym.vector.VectorEnv):
         clipped = np.count_nonzero(applied != wanted, axis=1)
         torques = np.zeros((self.num_envs, len(task.plant_inputs)))
         torques[:, task.columns] = applied * task.action_signs
-        batch.step(self.states, torques, stepping, task.period, self._step_sizes,
-                   self._guesses, self._slopes, self._inputs, self._known_torques,
-                   task.model.kernel_model, self._tolerances, self._limits, self._status,
-                   self._end_times, self._yaw_rates)
+        self._step_kernel(self.states, torques, stepping, task.period, self._step_sizes,
+                          self._guesses, self._slopes, self._inputs, self._known_torques,
+                          task.model.kernel_model, self._tolerances, self._limits,
+                          self._status, self._end_times, self._yaw_rates)
         failed = stepping & (self._status != _OK)
         if failed.any():         # a fall, or a failed integration: fallen, its state frozen
             self._fallen |= failed
-            batch.outputs(self.states, failed, self._guesses, task.model.kernel_model,
-                          self._yaw_rates)
+            self._outputs_kernel(self.states, failed, self._guesses,
+                                 task.model.kernel_model, self._yaw_rates)
         self.ticks[stepping] += 1
         terminated = stepping & self._fallen
         truncated = stepping & ~self._fallen & (self.ticks >= self._end_tick)

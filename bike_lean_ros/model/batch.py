@@ -11,7 +11,8 @@ a bicycle of the batch follows the same steps as a `Plant` of its own. `outputs`
 yaw rate (and the pitch guess) of states not stepped here: a start, a fall.
 
 Compiled by numba's JIT on first use and cached (`warm_up.py` warms it): the extension of
-`ahead.py` takes no `prange`.
+`ahead.py` takes no `prange`. `serial_step` and `serial_outputs` are the same in one
+thread, for small batches.
 """
 
 import math
@@ -27,9 +28,8 @@ _YAW = COORDINATE_INDEX['yaw']
 _PITCH = COORDINATE_INDEX['pitch']
 
 
-@numba.njit(parallel=True, cache=True, error_model='numpy')
-def step(states, torques, active, duration, step_sizes, guesses, known_slopes, known_inputs,
-         known_torques, model, tolerances, limits, status, end_times, yaw_rates):
+def _step(states, torques, active, duration, step_sizes, guesses, known_slopes, known_inputs,
+          known_torques, model, tolerances, limits, status, end_times, yaw_rates):
     """
     Advance each bicycle i with active[i] by `duration` [s] with torques[i] held, in place.
 
@@ -60,8 +60,7 @@ def step(states, torques, active, duration, step_sizes, guesses, known_slopes, k
         yaw_rates[i] = advanced.end_energies[1][_YAW]
 
 
-@numba.njit(parallel=True, cache=True, error_model='numpy')
-def outputs(states, chosen, guesses, model, yaw_rates):
+def _outputs(states, chosen, guesses, model, yaw_rates):
     """
     Write the yaw rate [rad/s] of each chosen state, updating its pitch guess (in place).
 
@@ -78,14 +77,24 @@ def outputs(states, chosen, guesses, model, yaw_rates):
         yaw_rates[i] = rates[_YAW]
 
 
+# Each kernel twice: across the cores (numba's prange), and in one thread for batches too
+# small to pay for waking the others (where prange is a plain range).
+step = numba.njit(parallel=True, cache=True, error_model='numpy')(_step)
+serial_step = numba.njit(cache=True, error_model='numpy')(_step)
+outputs = numba.njit(parallel=True, cache=True, error_model='numpy')(_outputs)
+serial_outputs = numba.njit(cache=True, error_model='numpy')(_outputs)
+
+
 def warm_up(model):
-    """Compile (or load from the cache) both kernels for the paper's two and three inputs."""
-    for inputs in (2, 3):
+    """Compile (or load from the cache) the kernels for the paper's two and three inputs."""
+    for kernel, inputs in ((k, i) for k in (step, serial_step) for i in (2, 3)):
         states = np.array([model.upright_state(5.0)])
         shape = (1, states.shape[1])
-        step(states, np.zeros((1, inputs)), np.ones(1, dtype=np.bool_), 0.005,
-             np.full(1, 0.005), np.zeros(1), np.full(shape, math.nan),
-             np.full(shape + (inputs,), math.nan), np.zeros((1, inputs)),
-             model.kernel_model, (1e-11, 1e-11), (1.0, 1.0), np.zeros(1, dtype=np.int64),
-             np.zeros(1), np.zeros(1))
-    outputs(states, np.ones(1, dtype=np.bool_), np.zeros(1), model.kernel_model, np.zeros(1))
+        kernel(states, np.zeros((1, inputs)), np.ones(1, dtype=np.bool_), 0.005,
+               np.full(1, 0.005), np.zeros(1), np.full(shape, math.nan),
+               np.full(shape + (inputs,), math.nan), np.zeros((1, inputs)),
+               model.kernel_model, (1e-11, 1e-11), (1.0, 1.0), np.zeros(1, dtype=np.int64),
+               np.zeros(1), np.zeros(1))
+    for kernel in (outputs, serial_outputs):
+        kernel(states, np.ones(1, dtype=np.bool_), np.zeros(1), model.kernel_model,
+               np.zeros(1))

@@ -182,7 +182,7 @@ class Bicycle:
 
     @property
     def kernel_model(self):
-        """What the compiled integrator takes of the model: (free rider, p, masses, g)."""
+        """Return what the compiled integrator takes of the model: (free rider, p, masses, g)."""
         return self._kernel_model
 
     @property
