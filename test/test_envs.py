@@ -292,3 +292,42 @@ def test_the_learning_bench_gives_every_row_and_target(monkeypatch):
     lines = raw['learning']['targets']
     assert raw['learning']['memory'][0] > 12 * 8 and raw['learning']['cores'] >= 1
     assert len(lines) == 4 and all(line.endswith(('(met)', '(NOT met)')) for line in lines)
+
+
+def training_example():
+    """Import examples/train_residual_policy.py (stable-baselines3 installed, else skip)."""
+    pytest.importorskip('stable_baselines3', reason='the training libraries of '
+                        'requirements-rl.txt are not installed (scripts/test installs them '
+                        'where it can)')
+    import importlib.util
+    path = ROOT / 'examples' / 'train_residual_policy.py'
+    spec_ = importlib.util.spec_from_file_location('train_residual_policy', path)
+    module = importlib.util.module_from_spec(spec_)
+    spec_.loader.exec_module(module)
+    return module
+
+
+def test_the_training_example_is_short_and_uses_the_package_through_envs():
+    lines = (ROOT / 'examples' / 'train_residual_policy.py').read_text().splitlines()
+    assert len(lines) <= 100
+    assert [line for line in lines if 'bike_lean_ros' in line and 'import' in line] == [
+        'from bike_lean_ros import envs']
+
+
+def test_the_training_example_trains_saves_and_serves_a_residual_policy(tmp_path,
+                                                                        monkeypatch):
+    example = training_example()
+    monkeypatch.setattr(example, 'EVAL_SEEDS', range(1))
+    out = tmp_path / 'residual'
+    monkeypatch.setattr(sys, 'argv', ['train', '--steps', '2048', '--every', '2048',
+                                      '--out', str(out)])
+    example.main()
+    curve = np.loadtxt(out / 'curve.csv', delimiter=',', skiprows=1)
+    assert curve.shape == (2, 3) and curve[-1, 0] >= 2048 and np.isfinite(curve).all()
+    assert (out / 'curve.png').stat().st_size > 10_000
+    monkeypatch.setenv('BIKE_LEAN_RESIDUAL', str(out / 'model.zip'))
+    env = make()
+    served, lqr = example.Served(env), envs.LQRPolicy(env)
+    observation, _ = env.reset(seed=0)
+    action = served(observation)
+    assert action.shape == (2,) and np.all(np.abs(action - lqr(observation)) <= example.SCALE)

@@ -20,32 +20,32 @@ def own_design_cache(tmp_path, monkeypatch):
     monkeypatch.setenv('BIKE_LEAN_ROS_DESIGN_CACHE', str(tmp_path / 'designs'))
 
 
-def env_rollout(duration):
-    """Return {tick: the LQR policy's action in model signs} of the paper in the environment."""
+def env_rollout(duration, make_policy=envs.LQRPolicy):
+    """Return ({tick: the policy's action, model signs}, rate) of the paper in the env."""
     env = gym.make('BikeLean/TrackYawRate-v0', scenario='paper', duration=duration)
-    policy = envs.LQRPolicy(env)
+    policy = make_policy(env)
     task = env.unwrapped.task
     observation, _ = env.reset(seed=0)
     actions, truncated, tick = {}, False, 0
     while not truncated:
-        action = policy(observation)
-        actions[tick] = action * task.action_signs
-        observation, _, terminated, truncated, _ = env.step(action)
+        observation, _, terminated, truncated, info = env.step(policy(observation))
+        # What the plant was given: the action clipped to the limits (as serve clips it).
+        actions[tick] = np.array([info['torques'][n] for n in task.inputs]) * task.action_signs
         assert not terminated
         tick += 1
     return actions, task.rate
 
 
-def test_the_lqr_policy_served_in_the_graph_answers_as_the_environment_within_1e_9(graph):
-    expected, rate = env_rollout(DURATION)
-    server = graph.start('serve', 'bike_lean_ros.envs.serve',
-                         args=('bike_lean_ros.envs:LQRPolicy',))
+def served_answers(graph, policy, duration, rate, env=None):
+    """Serve `policy` beside a lockstep bringup of the paper; return {tick: torques}."""
+    graph.env.update(env or {})          # the environment of the processes it starts
+    server = graph.start('serve', 'bike_lean_ros.envs.serve', args=(policy,))
     assert graph.spin(120, until=lambda: 'waiting for the plant' in graph.log('serve')), \
         graph.log('serve')
     bag = graph.tmp_path / 'served'
     bringup = graph.start('bringup', 'bike_lean_ros.bringup', args=(
         '--controller', 'external', '--mode', 'lockstep', '--no-markers', '--quiet',
-        '--duration', str(DURATION), '--record', str(bag)))
+        '--duration', str(duration), '--record', str(bag)))
     assert graph.spin(300, until=lambda: bringup.poll() is not None), graph.log('bringup')
     assert bringup.returncode == 0, graph.log('bringup')
     summary = graph.log('bringup')
@@ -55,17 +55,47 @@ def test_the_lqr_policy_served_in_the_graph_answers_as_the_environment_within_1e
     for _, m in bags.read(bag).messages['torque_cmd']:
         answers.setdefault(bags.nanoseconds(m.header.stamp), m)
     dt_ns = round(1e9 / rate)
-    ticks = range(round(DURATION * rate))        # the last tick's state needs no answer
+    ticks = range(round(duration * rate))        # the last tick's state needs no answer
     assert [k for k in ticks if k * dt_ns not in answers] == []
-    worst = 0.0
+    torques = {}
     for k in ticks:
         msg = answers[k * dt_ns]
         assert list(msg.name) == list(conventions.TORQUE_JOINTS)
         efforts = dict(zip(msg.name, msg.effort))
-        ours = [conventions.JOINT_SIGNS[j] * efforts[j] for j in conventions.TORQUE_JOINTS]
-        worst = max(worst, np.abs(np.subtract(ours, expected[k][:len(names.INPUTS)])).max())
-    assert worst < 1e-9, worst
+        torques[k] = [conventions.JOINT_SIGNS[j] * efforts[j] for j in conventions.TORQUE_JOINTS]
+    return torques
+
+
+def worst_difference(answers, expected):
+    """Return the largest difference of the graph's torques from the environment's actions."""
+    return max(np.abs(np.subtract(torques, expected[k][:len(names.INPUTS)])).max()
+               for k, torques in answers.items())
+
+
+def test_the_lqr_policy_served_in_the_graph_answers_as_the_environment_within_1e_9(graph):
+    expected, rate = env_rollout(DURATION)
+    answers = served_answers(graph, 'bike_lean_ros.envs:LQRPolicy', DURATION, rate)
+    assert worst_difference(answers, expected) < 1e-9
     assert max(np.abs(a).max() for a in expected.values()) > 1.0     # torques of N m
+
+
+def test_a_trained_residual_policy_served_in_the_graph_answers_as_the_environment(
+        graph, tmp_path, monkeypatch):
+    from test_envs import training_example
+    example = training_example()
+    monkeypatch.setattr(example, 'EVAL_SEEDS', range(1))
+    out = tmp_path / 'residual'
+    monkeypatch.setattr(sys, 'argv', ['train', '--steps', '2048', '--every', '2048',
+                                      '--out', str(out)])
+    example.main()
+    monkeypatch.setenv('BIKE_LEAN_RESIDUAL', str(out / 'model.zip'))
+    duration = 1.5
+    expected, rate = env_rollout(duration, example.Served)
+    lqr, _ = env_rollout(duration)
+    assert worst_difference({k: v[:2] for k, v in lqr.items()}, expected) > 1e-6   # it learned
+    answers = served_answers(graph, 'examples.train_residual_policy:Served', duration, rate,
+                             env={'BIKE_LEAN_RESIDUAL': str(out / 'model.zip')})
+    assert worst_difference(answers, expected) < 1e-9
 
 
 @pytest.mark.parametrize('policy, words', [

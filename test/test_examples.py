@@ -35,7 +35,12 @@ def example(name):
     return module
 
 
-@pytest.mark.parametrize('path', sorted(EXAMPLES.glob('*.py')), ids=lambda p: p.name)
+# The examples of your own controller node (the training example of the learning
+# environments, examples/train_residual_policy.py, is test_envs.py's).
+CONTROLLERS = sorted(p for p in EXAMPLES.glob('*.py') if p.name != 'train_residual_policy.py')
+
+
+@pytest.mark.parametrize('path', CONTROLLERS, ids=lambda p: p.name)
 def test_each_example_is_short_and_imports_only_the_documented_helper(path):
     lines = path.read_text().splitlines()
     assert len(lines) <= 80, f'{path.name}: {len(lines)} lines'
