@@ -287,7 +287,7 @@ def test_the_learning_bench_gives_every_row_and_target(monkeypatch):
     monkeypatch.setitem(learning.SIZES, 'quick', {'steps': 0.05, 'floor_repeats': 1})
     raw = {}
     rows = learning.learning_rows('quick', raw)
-    assert len(rows) == 3 + 2 * 2 + 1
+    assert len(rows) == 4 + 2 * 2 + 1
     assert all(math.isfinite(r.value) and r.value > 0 for r in rows)
     lines = raw['learning']['targets']
     assert raw['learning']['memory'][0] > 12 * 8 and raw['learning']['cores'] >= 1

@@ -11,10 +11,12 @@ runs only these rows. Each figure beside a reference measured in the same run:
   (N = 1, 64, 1024) and Gymnasium's CartPole vector environment (a yardstick);
 - the floor: the plant's compiled step of one bicycle in a compiled loop of 10,000 ticks
   (`dop853.integrate` under the paper's LQR, a 0.2 rad/s turn from upright at 6 m/s, in
-  numba), and that times the cores numba uses; `sim.Plant.step` from Python on the same
-  turn; a single environment's `step` (its episodes of random steps, under the LQR);
-- the memory per bicycle of the batch: its arrays, and the resident memory that 8192
-  bicycles add.
+  numba), and that loop run on each of the cores numba uses at once (what the cores give
+  in this run, on a machine that others may share: the vector rows' reference);
+  `sim.Plant.step` from Python on the same turn; a single environment's `step` (its
+  episodes of random steps, under the LQR);
+- the memory per bicycle of the batch: its arrays, and all that 8192 bicycles hold (the
+  Python allocations tracemalloc sees: the arrays and each bicycle's episode).
 """
 
 import argparse
@@ -56,22 +58,43 @@ def _ticks(state, count, dt, guess, model, tolerances, limits, gains, feedforwar
     return state
 
 
-def floor_per_tick(task, repeats):
-    """Return the seconds a tick of the compiled loop of one bicycle takes (best of repeats)."""
+@numba.njit(parallel=True, cache=True, error_model='numpy')
+def _ticks_on_each_core(states, count, dt, model, tolerances, limits, gains, feedforward,
+                        reference):
+    """Run `_ticks` for each row of `states` at once, one a thread (numba's prange)."""
+    for i in numba.prange(states.shape[0]):
+        states[i] = _ticks(states[i].copy(), count, dt, 0.0, model, tolerances, limits, gains,
+                           feedforward, reference)
+
+
+def floor_per_tick(task, repeats, cores=1):
+    """
+    Return the seconds a tick of the compiled loop of one bicycle takes (best of repeats).
+
+    With `cores` > 1: that many loops at once, one a core: the seconds of a tick of all of
+    them, divided by `cores` (what the cores give now, on a machine that others share).
+    """
     from bike_lean_ros.sim.plant import ATOL, DEFAULT_LEAN_LIMIT, DEFAULT_RIDER_LEAN_LIMIT, \
         RTOL
     gains = task.controller.gains
     state = task.model.upright_state(6.0)
     reference = np.array([0.2, state[4]])      # a right turn at 6 m/s (benchmark signs)
-    args = (task.period, 0.0, task.model.kernel_model, (RTOL, ATOL),
-            (DEFAULT_LEAN_LIMIT, DEFAULT_RIDER_LEAN_LIMIT), np.ascontiguousarray(gains.K),
+    args = (task.model.kernel_model, (RTOL, ATOL), (DEFAULT_LEAN_LIMIT,
+            DEFAULT_RIDER_LEAN_LIMIT), np.ascontiguousarray(gains.K),
             np.ascontiguousarray(gains.feedforward), reference)
-    _ticks(state.copy(), 2, *args)               # compiled (or loaded) before timing
+    states = np.array([state] * cores)
+
+    def run(count):
+        if cores == 1:
+            _ticks(state.copy(), count, task.period, 0.0, *args)
+        else:
+            _ticks_on_each_core(states.copy(), count, task.period, *args)
+    run(2)                                       # compiled (or loaded) before timing
     best = math.inf
     for _ in range(repeats):
         start = time.perf_counter()
-        _ticks(state.copy(), FLOOR_TICKS, *args)
-        best = min(best, (time.perf_counter() - start) / FLOOR_TICKS)
+        run(FLOOR_TICKS)
+        best = min(best, (time.perf_counter() - start) / FLOOR_TICKS / cores)
     return best
 
 
@@ -149,15 +172,19 @@ def vector_figures(seconds):
 
 
 def memory_per_bicycle(count):
-    """Return (bytes of the batch's arrays, resident bytes added) per bicycle of `count`."""
+    """Return (bytes of the batch's arrays, bytes all of it holds) per bicycle of `count`."""
+    import tracemalloc
+
     import gymnasium as gym
-    import psutil
-    before = psutil.Process().memory_info().rss
-    native = gym.make_vec(ENV_ID, num_envs=count, vectorization_mode='vector_entry_point')
-    native.reset(seed=0)
-    native.step(np.zeros(native.action_space.shape))
-    added = psutil.Process().memory_info().rss - before
-    return native.unwrapped.memory_per_bicycle(), added / count
+    tracemalloc.start()
+    try:
+        native = gym.make_vec(ENV_ID, num_envs=count, vectorization_mode='vector_entry_point')
+        native.reset(seed=0)
+        native.step(np.zeros(native.action_space.shape))
+        held, _ = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    return native.unwrapped.memory_per_bicycle(), held / count
 
 
 def learning_rows(size='full', raw=None):
@@ -178,6 +205,7 @@ def learning_rows(size='full', raw=None):
     task = spec.Task('TrackYawRate')
     cores = numba.get_num_threads()
     floor = floor_per_tick(task, sizes['floor_repeats'])
+    floor_cores = floor_per_tick(task, sizes['floor_repeats'], cores)
     plant = plant_step_per_tick(task)
     single = single_step_seconds(sizes['steps'])
     figures = vector_figures(sizes['steps'])
@@ -188,26 +216,32 @@ def learning_rows(size='full', raw=None):
                 'the compiled loop, a tick', floor * 1e6),
             row('10', 'single environment `step` (gym.make, LQR policy)', single * 1e6, 'us',
                 'the compiled loop, a tick', floor * 1e6, 'target: at most 2x')]
-    per_core_floor = cores / floor
+    rows.append(row('10', f'the compiled loop on each of the {cores} cores at once, '
+                    'bicycle-ticks/s', 1.0 / floor_cores, '1/s',
+                    f'the compiled loop of one bicycle x {cores}', cores / floor,
+                    'what the cores give now: the reference of the vector rows'))
+    per_core_floor = 1.0 / floor_cores
     for count, (value, sync, cart) in figures.items():
         rows.append(row('10', f'vector environment, N = {count}: bicycle-steps/s', value,
-                        '1/s', f'the compiled loop x {cores} cores', per_core_floor,
+                        '1/s', f'the compiled loop on each of the {cores} cores', per_core_floor,
                         f'SyncVectorEnv {sync:.0f}/s; CartPole vector {cart:.0f}/s'))
         if count in SYNC_COUNTS:
             rows.append(row('10', f'vector environment, N = {count}, against SyncVectorEnv',
                             value, '1/s', 'SyncVectorEnv of the single environment', sync))
     rows.append(row('10', 'memory per bicycle of the batch (its arrays)', arrays, 'B',
-                    f'resident memory added by {MEMORY_COUNT} bicycles, per bicycle', resident))
+                    f'all that {MEMORY_COUNT} bicycles hold (tracemalloc: the episodes too), '
+                    'per bicycle', resident))
     at, n = figures[TARGET_COUNT], TARGET_COUNT
     checks = [(f'N = {n}: >= 50,000 bicycle-steps/s', at[0], 50_000, True),
               (f'N = {n}: >= 3x SyncVectorEnv', at[0] / at[1], 3.0, True),
-              (f'N = {n}: within 1.5x of the compiled loop x {cores} cores '
+              (f'N = {n}: within 1.5x of the compiled loop on each of the {cores} cores '
                f'({per_core_floor:.0f}/s)', per_core_floor / at[0], 1.5, False),
               ("single environment's step <= 2x the compiled loop's tick", single / floor, 2.0,
                False)]
     lines = [f'- target {text}: {value:.3g} ({"met" if (value >= limit if at_least else value <= limit) else "NOT met"})'  # noqa: E501
              for text, value, limit, at_least in checks]
-    raw['learning'] = {'cores': cores, 'floor_s': floor, 'plant_step_s': plant,
+    raw['learning'] = {'cores': cores, 'floor_s': floor, 'floor_cores_s': floor_cores,
+                       'plant_step_s': plant,
                        'single_step_s': single, 'vector': {str(k): v for k, v in figures.items()},
                        'memory': [arrays, resident], 'targets': lines}
     return rows

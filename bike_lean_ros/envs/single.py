@@ -181,9 +181,10 @@ class TrackYawRate(BikeLeanEnv):
     Reward of a tick: -dt (Q_y e_y^2 + Q_w e_w^2 + sum R_j u_j^2) with the LQR's weights
     (output_weights 1e4, 100; input_weights 1, 1), e the tracking errors [rad/s] and u the
     torques [N m]; a fall costs fall_penalty (100) more. Terminated on a fall (|lean| or
-    |rider lean| 60 deg); truncated at `duration`. Each episode draws steps of yaw rate and
-    speed inside the envelope of the paper's gains every 1.5-3 s, or plays `scenario`
-    ("paper": the paper's run, as `bike-lean simulate` does).
+    |rider lean| 60 deg); truncated at `duration` (10 s). Each episode starts straight at a
+    speed inside the envelope of the paper's gains and steps every 1.5-3 s to a yaw rate
+    within its bound and a speed at most 1 m/s away (inside the envelope), or plays
+    `scenario` ("paper": the paper's run, as `bike-lean simulate` does).
     """
 
     task_name = 'TrackYawRate'

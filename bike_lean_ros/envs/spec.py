@@ -44,6 +44,7 @@ BOUNDS = dict({name: math.pi for name in ('lean', 'steer', 'rider_lean')},
 BALANCE_SPEEDS = (3.0, 7.0)
 BALANCE_START = {'lean': 0.05, 'steer': 0.05, 'lean_rate': 0.3, 'steer_rate': 0.3}
 STEP_GAP = (1.5, 3.0)
+SPEED_CHANGE = 1.0          # [m/s] TrackYawRate's largest change of speed at a step
 DEFAULT_DURATION = 10.0     # [s] an episode of random steps, or of Balance
 FALL_PENALTY = {'TrackYawRate': 100.0, 'Balance': 10.0}
 BALANCE_LEAN_SCALE = 0.2    # [rad] the lean at which Balance's reward of a tick is zero
@@ -174,7 +175,13 @@ def shaped_steps(play, shaping):
 
 
 def random_steps(rng, envelope, duration, radius):
-    """Return the scenario of an episode of seeded steps inside the envelope of the gains."""
+    """
+    Return the scenario of an episode of seeded steps inside the envelope of the gains.
+
+    It starts straight at a speed drawn in the envelope; every 1.5-3 s the speed changes by
+    at most SPEED_CHANGE (within the envelope) and the yaw rate is drawn within the bound
+    of that speed.
+    """
     low, high = envelope.speed_low, envelope.speed_high
     speed = float(rng.uniform(low, high))
     steps, time = [{'time': 0.0, 'yaw_rate': 0.0, 'speed': speed}], 0.0
@@ -182,7 +189,7 @@ def random_steps(rng, envelope, duration, radius):
         time = round(time + float(rng.uniform(*STEP_GAP)), 3)
         if time >= duration:
             break
-        speed = float(rng.uniform(low, high))
+        speed = float(np.clip(speed + rng.uniform(-SPEED_CHANGE, SPEED_CHANGE), low, high))
         bound = envelope.yaw_rate_bound(speed)
         steps.append({'time': time, 'yaw_rate': float(rng.uniform(-bound, bound)),
                       'speed': speed})

@@ -23,13 +23,35 @@ from bike_lean_ros.model.status import Status
 import numba
 import numpy as np
 
+_jit = numba.njit(cache=True, error_model='numpy')
 _OK, _FELL = int(Status.OK), int(Status.FELL)
 _YAW = COORDINATE_INDEX['yaw']
 _PITCH = COORDINATE_INDEX['pitch']
 
 
-def _step(states, torques, active, duration, step_sizes, guesses, known_slopes, known_inputs,
-          known_torques, model, tolerances, limits, status, end_times, yaw_rates):
+@_jit
+def _advance(i, states, torques, duration, step_sizes, guesses, known_slopes, known_inputs,
+             known_torques, model, tolerances, limits, status, end_times, yaw_rates):
+    """Advance bicycle i by `duration` (`step`'s work for one bicycle)."""
+    advanced = dop853.integrate(
+        states[i].copy(), torques[i].copy(), duration, step_sizes[i], guesses[i], model,
+        tolerances, limits, (known_slopes[i].copy(), known_inputs[i].copy(),
+                             known_torques[i].copy()))
+    status[i] = advanced.status
+    end_times[i] = advanced.end_time
+    step_sizes[i] = advanced.step_size
+    guesses[i] = advanced.pitch_guess
+    if advanced.status == _OK or advanced.status == _FELL:
+        states[i, :] = advanced.state
+    known_slopes[i, :] = advanced.end_slope
+    known_inputs[i, :, :] = advanced.end_input
+    known_torques[i, :] = torques[i]
+    yaw_rates[i] = advanced.end_energies[1][_YAW]
+
+
+@numba.njit(parallel=True, cache=True, error_model='numpy')
+def step(states, torques, active, duration, step_sizes, guesses, known_slopes, known_inputs,
+         known_torques, model, tolerances, limits, status, end_times, yaw_rates):
     """
     Advance each bicycle i with active[i] by `duration` [s] with torques[i] held, in place.
 
@@ -40,49 +62,54 @@ def _step(states, torques, active, duration, step_sizes, guesses, known_slopes, 
     and `yaw_rates` (at the end; NaN unless it ended OK); a failed integration keeps its
     state, as `sim.Plant` does.
     """
-    count = states.shape[0]
-    for i in numba.prange(count):
-        if not active[i]:
-            continue
-        advanced = dop853.integrate(
-            states[i].copy(), torques[i].copy(), duration, step_sizes[i], guesses[i], model,
-            tolerances, limits, (known_slopes[i].copy(), known_inputs[i].copy(),
-                                 known_torques[i].copy()))
-        status[i] = advanced.status
-        end_times[i] = advanced.end_time
-        step_sizes[i] = advanced.step_size
-        guesses[i] = advanced.pitch_guess
-        if advanced.status == _OK or advanced.status == _FELL:
-            states[i, :] = advanced.state
-        known_slopes[i, :] = advanced.end_slope
-        known_inputs[i, :, :] = advanced.end_input
-        known_torques[i, :] = torques[i]
-        yaw_rates[i] = advanced.end_energies[1][_YAW]
+    for i in numba.prange(states.shape[0]):
+        if active[i]:
+            _advance(i, states, torques, duration, step_sizes, guesses, known_slopes,
+                     known_inputs, known_torques, model, tolerances, limits, status,
+                     end_times, yaw_rates)
 
 
-def _outputs(states, chosen, guesses, model, yaw_rates):
+@_jit
+def serial_step(states, torques, active, duration, step_sizes, guesses, known_slopes,
+                known_inputs, known_torques, model, tolerances, limits, status, end_times,
+                yaw_rates):
+    """Do what `step` does, in one thread (for batches too small to wake the others)."""
+    for i in range(states.shape[0]):
+        if active[i]:
+            _advance(i, states, torques, duration, step_sizes, guesses, known_slopes,
+                     known_inputs, known_torques, model, tolerances, limits, status,
+                     end_times, yaw_rates)
+
+
+@_jit
+def _output(i, states, guesses, model, yaw_rates):
+    """Write the yaw rate of state i and keep its pitch as the guess (`outputs`' work)."""
+    free_rider, p, masses, gravity = model
+    q, rates, _, _ = kernels.energies(states[i].copy(), free_rider, guesses[i], p, masses,
+                                      gravity)
+    if not math.isnan(q[_PITCH]):
+        guesses[i] = q[_PITCH]
+    yaw_rates[i] = rates[_YAW]
+
+
+@numba.njit(parallel=True, cache=True, error_model='numpy')
+def outputs(states, chosen, guesses, model, yaw_rates):
     """
     Write the yaw rate [rad/s] of each chosen state, updating its pitch guess (in place).
 
     As `Bicycle.outputs` does for one state: NaN where no pitch grounds the front wheel.
     """
-    free_rider, p, masses, gravity = model
     for i in numba.prange(states.shape[0]):
-        if not chosen[i]:
-            continue
-        q, rates, _, _ = kernels.energies(states[i].copy(), free_rider, guesses[i], p, masses,
-                                          gravity)
-        if not math.isnan(q[_PITCH]):
-            guesses[i] = q[_PITCH]
-        yaw_rates[i] = rates[_YAW]
+        if chosen[i]:
+            _output(i, states, guesses, model, yaw_rates)
 
 
-# Each kernel twice: across the cores (numba's prange), and in one thread for batches too
-# small to pay for waking the others (where prange is a plain range).
-step = numba.njit(parallel=True, cache=True, error_model='numpy')(_step)
-serial_step = numba.njit(cache=True, error_model='numpy')(_step)
-outputs = numba.njit(parallel=True, cache=True, error_model='numpy')(_outputs)
-serial_outputs = numba.njit(cache=True, error_model='numpy')(_outputs)
+@_jit
+def serial_outputs(states, chosen, guesses, model, yaw_rates):
+    """Do what `outputs` does, in one thread."""
+    for i in range(states.shape[0]):
+        if chosen[i]:
+            _output(i, states, guesses, model, yaw_rates)
 
 
 def warm_up(model):
