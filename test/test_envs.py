@@ -331,3 +331,18 @@ def test_the_training_example_trains_saves_and_serves_a_residual_policy(tmp_path
     observation, _ = env.reset(seed=0)
     action = served(observation)
     assert action.shape == (2,) and np.all(np.abs(action - lqr(observation)) <= example.SCALE)
+
+
+def test_human_logs_to_the_live_view_where_it_is_installed_and_close_stops_it():
+    from bike_lean_ros.envs import single
+    if not single.render_available():
+        assert 'human' not in single.BikeLeanEnv.metadata['render_modes']
+        pytest.skip('the live view (rerun-sdk, requirements-view.txt) is not installed')
+    env = make('BikeLean/Balance-v0', render_mode='human')
+    env.reset(seed=0)
+    env.step(np.zeros(2))
+    assert env.render() is None
+    server = env.unwrapped._view.server
+    assert server.alive()
+    env.close()
+    assert not server.alive()
