@@ -100,17 +100,19 @@ def test_an_lqr_rollout_of_the_paper_equals_bike_lean_simulate_row_for_row(tmp_p
         observation, _, terminated, truncated, info = env.step(action)
         assert not terminated
     assert truncated and len(rows) == len(table) == 1601
-    signs = spec.SIGNS
+    # Both speak REP 103 (the CSV's headers say so; the environment's names and signs are
+    # spec.SIGNS, from core/conventions.py as the CSV's).
+    assert all(h.endswith('(REP 103)') for h in header if h.split(' [')[0] in spec.SIGNS)
     for name in names.FULL_STATES:
-        env_column = [signs[name] * i['state'][name] for i, _ in rows]
+        env_column = [i['state'][name] for i, _ in rows]
         assert np.max(np.abs(env_column - table[:, column[name]])) <= 1e-12, name
     for k, name in enumerate(names.INPUTS):
-        env_column = [signs[name] * a[k] for _, a in rows]
+        env_column = [a[k] for _, a in rows]
         assert np.max(np.abs(env_column - table[:, column[name]])) <= 1e-12, name
     for name in ('yaw_rate_ref', 'rear_wheel_rate_ref'):
-        env_column = [signs[name] * i['reference'][name] for i, _ in rows]
+        env_column = [i['reference'][name] for i, _ in rows]
         assert np.max(np.abs(env_column - table[:, column[name]])) <= 1e-12, name
-    env_yaw = [signs['yaw_rate'] * i['yaw_rate'] for i, _ in rows]
+    env_yaw = [i['yaw_rate'] for i, _ in rows]
     assert np.max(np.abs(env_yaw - table[:, column['yaw_rate']])) <= 1e-12
     assert [i['time'] for i, _ in rows] == table[:, column['time']].tolist()
 
@@ -175,8 +177,10 @@ def test_a_bad_action_raises_naming_it_and_steps_nothing(action, words):
     ({'speed': 3}, 'speed: unknown option of BikeLean/TrackYawRate-v0 (expected bicycle'),
     ({'scenario': 'nowhere'}, "scenario: 'nowhere': expected None (random steps), one of "
                               'paper, speed_change'),
-    ({'bicycle': '/no/such.yaml'}, "bicycle: '/no/such.yaml': expected None or the path"),
-    ({'rider': 'Jason'}, "rider: 'Jason': only None"),
+    ({'bicycle': '/no/such.yaml'}, 'bicycle: /no/such.yaml: cannot read: No such file'),
+    ({'bicycle': 'nope'}, "bicycle: unknown bicycle 'nope' (known: benchmark, browser,"),
+    ({'bicycle': 3}, 'bicycle: 3: expected None, a name or a file'),
+    ({'rider': 'nobody'}, "rider: unknown rider 'nobody'"),
     ({'rate': math.nan}, 'rate'),
     ({'rate': 0.5}, 'rate: must be in [1, 10000] Hz'),
     ({'torque_limits': [-1.0, 2.0]}, 'torque_limits: must be positive'),
@@ -200,6 +204,15 @@ def test_a_bicycle_file_that_is_not_one_is_named(tmp_path):
     with pytest.raises(envs.EnvError, match='bicycle: .*junk.yaml'):
         make(bicycle=junk)
     assert make(bicycle=ROOT / 'config' / 'bicycle.yaml').unwrapped.task.radius == 0.3
+
+
+def test_a_measured_bicycle_with_a_rider_by_name_rides_as_the_command_line_takes_them():
+    from bike_lean_ros.model import catalog
+    env = make(bicycle='Browser', rider='jason')
+    assert env.unwrapped.task.radius == catalog.load_bicycle('browser', 'jason')['rR'] != 0.3
+    env.reset(seed=1)
+    observation, *_ = env.step(np.zeros(env.action_space.shape))
+    assert np.all(np.isfinite(observation))
 
 
 def test_rgb_array_renders_the_frame_of_bike_lean_animate():

@@ -62,23 +62,22 @@ def load_bicycle(bicycle=None, rider=None):
     """
     Return the parameters (model/parameters.py) of a bicycle and its rider.
 
-    `bicycle`: None (the package's config/bicycle.yaml) or the path of a file like it;
-    `rider`: None (the rider of that file). This is the one place the environments choose
-    a bicycle: it will call `bike_lean_ros.model.catalog.load_bicycle(bicycle, rider)`
-    once that catalogue is in the package (named bicycles and riders, as the CLI takes).
+    As the command line takes them (`model.catalog.load_bicycle`): `bicycle` None (the
+    package's config/bicycle.yaml), a name of `bike-lean bicycles` or a file; `rider` None
+    or a rider's name (`jason`). The one place the environments choose a bicycle.
     """
-    from bike_lean_ros.model.parameters import BicycleParameters
-    if rider is not None:
-        raise EnvError(f'rider: {quote(rider)}: only None (the rider of the bicycle file) '
-                       'is accepted')
-    path = paths.config_file('bicycle.yaml') if bicycle is None else bicycle
-    if not isinstance(path, (str, pathlib.Path)) or not pathlib.Path(path).is_file():
-        raise EnvError(f'bicycle: {quote(bicycle)}: expected None or the path of a bicycle '
-                       'file like config/bicycle.yaml')
+    from bike_lean_ros.model import catalog
+    for option, value in (('bicycle', bicycle), ('rider', rider)):
+        if value is not None and not isinstance(value, (str, pathlib.Path)):
+            raise EnvError(f'{option}: {quote(value)}: expected None, a name or a file')
     try:
-        return BicycleParameters.from_yaml(path)
+        return catalog.load_bicycle(None if bicycle is None else str(bicycle), rider)
     except (ParameterError, OSError, UnicodeDecodeError) as error:
-        raise EnvError(f'bicycle: {error}') from None
+        text = str(error)     # the catalogue's words name the command line's options
+        for option in ('bicycle', 'rider'):
+            if text.startswith(f'--{option}: '):
+                raise EnvError(f'{option}: {text[len(option) + 4:]}') from None
+        raise EnvError(f'bicycle: {text}') from None
 
 
 def check_inputs(inputs, task):
@@ -193,9 +192,8 @@ def random_steps(rng, envelope, duration, radius):
         bound = envelope.yaw_rate_bound(speed)
         steps.append({'time': time, 'yaw_rate': float(rng.uniform(-bound, bound)),
                       'speed': speed})
-    initial = {'rear_wheel_rate': conventions.speed_to_rear_wheel_rate(steps[0]['speed'],
-                                                                       radius)}
-    return scenarios.parse({'duration': duration, 'initial': initial, 'steps': steps}, radius,
+    return scenarios.parse({'signs': 'rep103', 'duration': duration,
+                            'initial': {'speed': steps[0]['speed']}, 'steps': steps}, radius,
                            source='<random steps>')
 
 
