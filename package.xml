@@ -7,7 +7,7 @@
   <maintainer email="maintainers@bike-lean-ros.invalid">bike_lean_ros maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <!-- ROS 2 packages (imported by bike_lean_ros/nodes, bringup.py, replay.py, paths.py). -->
+  <!-- ROS 2 packages (imported by bike_lean_ros/ros, bringup/, replay.py, paths.py). -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>

@@ -220,7 +220,7 @@ def _add_bag_commands(command):
     p.add_argument('--out', default='', help='also write overlay PNGs into this directory '
                    '(overlays of an earlier compare in it are refused without --force)')
     p.add_argument('--force', action='store_true', help='replace the overlays in --out')
-    p = with_params(command('view', 'bike_lean_ros.analysis.view_bag:cmd_view',
+    p = with_params(command('view', 'bike_lean_ros.view.bag:cmd_view',
                             "the live view's 3D bicycle and plots of a bag, in a browser "
                             '(Rerun web viewer; needs the view extra)'), 'bicycle parameter file')
     p.add_argument('bag', help="rosbag2 bag directory, or a fleet's --record directory")

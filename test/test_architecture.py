@@ -16,11 +16,16 @@ MAY_IMPORT = {
     'sim': {'core', 'model', 'control'},
     'analysis': {'core', 'model', 'control', 'sim'},
     'commands': {'core', 'model', 'control', 'sim', 'analysis'},
-    'ros': {'core', 'model', 'control', 'sim', 'analysis'},
-    # The learning environments: on the ROS-free loop, drawn by analysis' animation.
-    'envs': {'core', 'model', 'control', 'sim', 'analysis'},
+    # The live view: what it shows, Rerun's server and logging, a bag in it.
+    'view': {'core', 'model', 'control', 'sim', 'analysis'},
+    'ros': {'core', 'model', 'control', 'sim', 'analysis', 'view'},
+    # The learning environments: on the ROS-free loop, drawn by analysis' animation (and,
+    # render_mode human, in the live view).
+    'envs': {'core', 'model', 'control', 'sim', 'analysis', 'view'},
+    # bringup's rooms: the options, the nodes' arguments, the graph, the monitor, the summary.
+    'bringup': {'core', 'model', 'control', 'sim', 'analysis', 'view', 'ros'},
 }
-ROS_FREE = ('core', 'model', 'codegen', 'control', 'sim', 'commands', 'envs')
+ROS_FREE = ('core', 'model', 'codegen', 'control', 'sim', 'commands', 'envs', 'view')
 # Modules that belong with ros/ where they sit: the policy server is an external
 # controller of the graph (it imports rclpy and ros/), a node beside the environments.
 WITH_ROS = ('envs/serve.py',)
@@ -72,7 +77,7 @@ def test_the_ros_free_core_imports_no_ros(path):
 
 def test_every_module_is_in_a_part_of_the_layout():
     loose = sorted(p.name for p in PACKAGE.glob('*.py'))
-    assert loose == ['__init__.py', '__main__.py', 'bringup.py', 'cli.py'], loose
+    assert loose == ['__init__.py', '__main__.py', 'cli.py'], loose
     assert {part_of(p) for p in LAYERED} == set(MAY_IMPORT)
 
 

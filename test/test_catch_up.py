@@ -2,7 +2,7 @@
 
 from types import SimpleNamespace
 
-from bike_lean_ros import bringup
+from bike_lean_ros.bringup import graph as bringup
 import pytest
 
 

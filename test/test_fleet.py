@@ -221,7 +221,7 @@ def test_sigusr1_prints_the_stacks_of_a_running_graph_and_it_runs_on(tmp_path):
 
 
 def test_a_fleet_asks_the_graphs_that_did_not_stop_for_their_stacks(monkeypatch, capsys):
-    from bike_lean_ros.ros import fleet as ros_fleet
+    from bike_lean_ros.bringup import fleet as ros_fleet
 
     class Stuck:
         def __init__(self):

@@ -108,8 +108,8 @@ def test_a_node_publishes_and_subscribes_exactly_what_the_table_says(name, monke
                       Parameter('announce', Parameter.Type.BOOL, False)]
         monkeypatch.setattr(module.signal, 'signal', lambda *args: None)
     if name == 'viewer':
-        monkeypatch.setattr(module.view_rerun, 'Server', FakeServer)
-        monkeypatch.setattr(module.view_rerun, 'Sink', lambda *args: SimpleNamespace(
+        monkeypatch.setattr(module.live, 'Server', FakeServer)
+        monkeypatch.setattr(module.live, 'Sink', lambda *args: SimpleNamespace(
             flush=lambda timeout: None))
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domains.of_this_test())

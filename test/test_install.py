@@ -97,7 +97,7 @@ def test_every_node_module_and_bringup_is_an_executable():
                      'markers', 'viewer'}
     for name in nodes:
         assert EXECUTABLES[name] == f'{PACKAGE}.ros.nodes.{name}:main'
-    assert EXECUTABLES['bringup'] == f'{PACKAGE}.bringup:entry'   # main, then a quick exit
+    assert EXECUTABLES['bringup'] == f'{PACKAGE}.bringup.main:entry'   # main, then a quick exit
     assert sorted(EXECUTABLES) == sorted(nodes | {'bringup'})
 
 

@@ -110,7 +110,7 @@ def plant_array(node, **values):
 
 
 def test_the_monitor_counts_a_plant_that_stands_still_and_not_one_that_waits_or_pauses():
-    from bike_lean_ros.ros.monitor import Monitor
+    from bike_lean_ros.bringup.monitor import Monitor
     now = [0.0]
     node = FakeNode()
     monitor = Monitor(node, stall_timeout=2.0, clock=lambda: now[0])
@@ -138,7 +138,7 @@ def test_the_monitor_counts_a_plant_that_stands_still_and_not_one_that_waits_or_
 
 
 def test_the_monitor_counts_the_start_up_from_bringups_start_to_tick_0():
-    from bike_lean_ros.ros.monitor import Monitor
+    from bike_lean_ros.bringup.monitor import Monitor
     now = [100.0]                 # bringup started at 100.0
     node = FakeNode()
     monitor = Monitor(node, clock=lambda: now[0])

@@ -11,7 +11,7 @@ import subprocess
 import sys
 from types import SimpleNamespace
 
-from bike_lean_ros import bringup
+from bike_lean_ros.bringup import graph as bringup
 from conftest import ROOT
 import domains
 import pytest
@@ -75,9 +75,9 @@ def test_a_stop_leaves_the_nodes_to_the_teardown_and_takes_only_their_publishers
     g.monitor = SimpleNamespace(node=Recorded(log, 'monitor'))
     g.context = SimpleNamespace(try_shutdown=lambda: log.append('context: try_shutdown'))
     monkeypatch.setattr('bike_lean_ros.ros.runtime.flush', lambda nodes: log.append('flush'))
-    monkeypatch.setattr(bringup, 'signal_children',
+    monkeypatch.setattr(bringup.processes, 'signal_children',
                         lambda children: log.append(f'signal {sorted(children)}'))
-    monkeypatch.setattr(bringup, 'stop_children', lambda children, signalled=False:
+    monkeypatch.setattr(bringup.processes, 'stop_children', lambda children, signalled=False:
                         log.append(f'stop {sorted(children)}'))
     g.stop()
     assert log == ['flush', "signal ['markers']", 'plant: destroy clock', 'plant: destroy odom',
@@ -94,8 +94,8 @@ import rclpy.node
 from bike_lean_ros.ros import runtime
 runtime.TEARDOWN_TIMEOUT = 1.0
 rclpy.node.Node.destroy_node = hang
-from bike_lean_ros import bringup
-bringup.entry()
+from bike_lean_ros.bringup import main
+main.entry()
 """
 
 

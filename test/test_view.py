@@ -8,8 +8,8 @@ import subprocess
 import sys
 import time
 
-from bike_lean_ros.analysis import view_layout as layout
-from bike_lean_ros.analysis import view_rerun
+from bike_lean_ros.view import layout
+from bike_lean_ros.view import live
 from bike_lean_ros.core import names
 from cli_util import run, write_bag
 from conftest import ROOT
@@ -194,16 +194,16 @@ def test_the_view_extra_is_pinned_where_setup_reads_it():
 
 
 def test_a_killed_viewers_settings_are_removed_by_the_next_viewer(tmp_path, monkeypatch):
-    monkeypatch.setattr(view_rerun.tempfile, 'tempdir', str(tmp_path))
+    monkeypatch.setattr(live.tempfile, 'tempdir', str(tmp_path))
     gone = subprocess.Popen([sys.executable, '-c', ''])
     gone.wait()
-    prefix = view_rerun.SETTINGS_PREFIX
+    prefix = live.SETTINGS_PREFIX
     orphan = tmp_path / f'{prefix}{gone.pid}_x'
     living = tmp_path / f'{prefix}{os.getppid()}_y'      # pytest's parent: alive
     unnamed = tmp_path / f'{prefix}abc_z'                 # not ours to judge
     for path in (orphan, living, unnamed):
         (path / 'rerun').mkdir(parents=True)
-    home = view_rerun.settings_home()
+    home = live.settings_home()
     assert not orphan.exists()
     assert living.is_dir() and unnamed.is_dir()
     assert home.parent == tmp_path and home.name.startswith(f'{prefix}{os.getpid()}_')
@@ -211,8 +211,8 @@ def test_a_killed_viewers_settings_are_removed_by_the_next_viewer(tmp_path, monk
 
 
 def test_ctrl_c_of_bike_lean_view_exits_130_with_one_line(tmp_path):
-    if view_rerun.available():
-        pytest.skip(view_rerun.available())
+    if live.available():
+        pytest.skip(live.available())
     bag = state_bag(tmp_path / 'bag')
     log = tmp_path / 'view.log'
     with open(log, 'w') as out:

@@ -3,7 +3,7 @@ The live view end to end: `bringup --view` and `bike-lean view BAG` in a real br
 
 Debian's chromium (/usr/bin/chromium), driven by Playwright with `executable_path` (no
 browser download), opens the printed URL; the screenshot must show the bicycle: pixels of
-the frame's, the rider's and the wheels' colours (`view_layout.COLOURS`) inside the 3D view.
+the frame's, the rider's and the wheels' colours (`view.layout.COLOURS`) inside the 3D view.
 No request of the page may get an answer from beyond 127.0.0.1 (the page's policy). Without
 chromium, Playwright or the Rerun SDK the tests skip and say which is missing.
 """
@@ -14,8 +14,8 @@ import re
 import signal
 import time
 
-from bike_lean_ros.analysis import view_layout as layout
-from bike_lean_ros.analysis import view_rerun
+from bike_lean_ros.view import layout
+from bike_lean_ros.view import live
 import numpy as np
 import pids
 import pytest
@@ -38,7 +38,7 @@ def need_browser():
         import playwright.sync_api  # noqa: F401
     except ImportError:
         pytest.skip('Playwright is not installed (pip install -r requirements-view.txt)')
-    why = view_rerun.available()
+    why = live.available()
     if why:
         pytest.skip(why)
 
@@ -140,8 +140,8 @@ def test_bike_lean_view_shows_a_recorded_run(graph, tmp_path):
 
 
 def test_a_viewer_that_dies_during_the_run_is_one_warning(graph):
-    if view_rerun.available():
-        pytest.skip(view_rerun.available())
+    if live.available():
+        pytest.skip(live.available())
     bringup = graph.start('bringup', 'bike_lean_ros.bringup', args=(
         '--mode', 'realtime', '--duration', '5', '--view', '--quiet'))
     wait_for(graph, 'bringup', 'bringup: view at', 240)
@@ -166,8 +166,8 @@ def fake_rerun(tmp_path):
 
 
 def test_a_viewer_that_exits_at_its_start_is_one_line(graph, tmp_path):
-    if view_rerun.available():
-        pytest.skip(view_rerun.available())
+    if live.available():
+        pytest.skip(live.available())
     import subprocess
     import sys
     from conftest import ROOT

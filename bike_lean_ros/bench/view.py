@@ -83,8 +83,8 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--quick', action='store_true', help='short version')
     args = parser.parse_args(argv)
-    from bike_lean_ros.analysis import view_rerun
-    why = view_rerun.available()
+    from bike_lean_ros.view import live
+    why = live.available()
     if why:
         print(f'bike-lean: error: bench: {why}', file=sys.stderr)
         return 2

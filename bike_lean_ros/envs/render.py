@@ -3,7 +3,7 @@ What the environments draw: the frame of `bike-lean animate`, or the live view (
 
 `frame` draws the episode so far with `analysis.animation.scene` (the 3D bicycle that the
 camera follows, its ground track, the torque strip) and returns the last frame as RGB.
-`LiveView` logs each tick to the view of `bringup --view` (analysis/view_rerun.py) where
+`LiveView` logs each tick to the view of `bringup --view` (analysis/live.py) where
 its extra (`pip install ".[view]"`) is installed.
 """
 
@@ -53,19 +53,19 @@ class LiveView:
     BIKE = 'bike'
 
     def __init__(self, task):
-        from bike_lean_ros.analysis import view_rerun
-        missing = view_rerun.available()
+        from bike_lean_ros.view import live
+        missing = live.available()
         if missing:
             raise spec.EnvError(f'render_mode "human": {missing}')
         self.task = task
-        self.server = view_rerun.Server()
+        self.server = live.Server()
         self.server.start()
-        self.sink = view_rerun.Sink(self.server.grpc_url, [self.BIKE])
+        self.sink = live.Sink(self.server.grpc_url, [self.BIKE])
         print(f'BikeLean: the live view is at {self.server.url}', flush=True)
 
     def show(self, tick):
         """Log one tick (time, model state, pitch, torques) to the view."""
-        from bike_lean_ros.analysis import view_layout
+        from bike_lean_ros.view import layout as view_layout
         time, state, pitch, _ = tick
         self.sink.log_frame(self.BIKE, time, view_layout.shapes(self.task.parameters, state,
                                                                 pitch))

@@ -24,8 +24,8 @@ _YAW = COORDINATE_INDEX['yaw']
 
 def render_available():
     """Return whether the live view can run (its SDK installed), without importing it."""
-    from bike_lean_ros.analysis import view_rerun
-    return not view_rerun.available()
+    from bike_lean_ros.view import live
+    return not live.available()
 
 
 _STATE_SIGNS = np.array([spec.SIGNS[n] for n in names.FULL_STATES])

@@ -25,7 +25,7 @@ EXECUTABLES = {
     'recorder': 'bike_lean_ros.ros.nodes.recorder:main',
     'markers': 'bike_lean_ros.ros.nodes.markers:main',
     'viewer': 'bike_lean_ros.ros.nodes.viewer:main',
-    'bringup': 'bike_lean_ros.bringup:entry',
+    'bringup': 'bike_lean_ros.bringup.main:entry',
 }
 
 # Commands on PATH. bike-lean-bringup is `bringup` under a name that cannot clash with
@@ -33,7 +33,7 @@ EXECUTABLES = {
 # command line it is the one way to start the whole graph from a shell.
 CONSOLE_SCRIPTS = {
     'bike-lean': 'bike_lean_ros.cli:main',
-    'bike-lean-bringup': 'bike_lean_ros.bringup:entry',
+    'bike-lean-bringup': 'bike_lean_ros.bringup.main:entry',
 }
 
 TRAMPOLINE_TEMPLATE = """\

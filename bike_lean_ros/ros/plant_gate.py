@@ -4,7 +4,7 @@ The plant's parameters for a run that bringup describes: its start gate, its sta
 The plant holds simulation time at 0 until the controller (a torque_cmd publisher) and the
 subscribers of its state and clock that the run's other nodes need from tick 0 are matched
 (`start_*` parameters; see `ros/nodes/plant.py`). Which they are follows from the run
-(`ros/run_description.RunDescription`); the plant's own rules are here, so that bringup
+(`bike_lean_ros.bringup.arguments`); the plant's own rules are here, so that bringup
 passes the run and never counts another node's subscriptions. `missing` and `unmatched`
 check the gate on the plant node (its graph queries, duck-typed) and `Gate` says when it
 opens. Light and without rclpy:
@@ -34,47 +34,6 @@ def initial_values(settings, rear_wheel_radius):
     from bike_lean_ros.core import paths
     return scenario.load(settings['scenario'] or paths.config_file('scenarios/paper.yaml'),
                          rear_wheel_radius).initial
-
-
-def members(run):
-    """Return the nodes of the run that need the plant's messages from tick 0."""
-    found = ['controller']
-    if run.references:      # the reference node, or in lockstep whoever sends the references
-        found.append('reference')
-    if run.path:
-        found.append('path_follower')
-    if run.record:
-        found.append('recorder')
-        # The markers node takes the states only while someone watches `markers`: here the
-        # recorder does, from tick 0. Unwatched it needs nothing from the plant.
-        if not run.no_markers:
-            found.append('markers')
-    return found
-
-
-def parameters(run):
-    """Return the plant's ROS parameters {name: value} for `run`: gate, path and end."""
-    present = members(run)
-    state = sum(STATE_SUBSCRIBERS.get(m, 0) for m in present)
-    values = {
-        'start_subscribers': state,
-        'start_odom_subscribers': (state + sum(ODOM_SUBSCRIBERS.get(m, 0) for m in present)
-                                   if run.path else 0),
-        'start_clock_subscribers': sum(CLOCK_SUBSCRIBERS.get(m, 0) for m in present),
-    }
-    if run.path:
-        values['path'] = run.path
-    if run.duration is not None:
-        values['end_time'] = float(run.duration)
-    return values
-
-
-def arguments(run):
-    """Return the plant's parameters for `run` as ROS arguments: -p name:=value, ..."""
-    arguments = []
-    for name, value in parameters(run).items():
-        arguments += ['-p', f'{name}:={value}']
-    return arguments
 
 
 def missing(node, settings, recorders=0, own_clock_subscriptions=0):

@@ -1,9 +1,9 @@
 """
 The viewer node: the run, live, in a browser (Rerun's web viewer; `bringup --view`).
 
-It starts a Rerun server (`analysis.view_rerun.Server`: the web viewer on `view_host`,
+It starts a Rerun server (`analysis.live.Server`: the web viewer on `view_host`,
 127.0.0.1 by default, port `view_port`, 0 for a free one), prints `viewer: open URL` on its
-standard output, and logs the description of `analysis.view_layout` (the same as `bike-lean
+standard output, and logs the description of `view.layout` (the same as `bike-lean
 view BAG`) for the graphs of `namespaces` ('' is the node's own; a fleet: /bike0, ...).
 
 Per graph it follows joint_states and odom (paired by stamp), reference (lockstep),
@@ -21,8 +21,8 @@ import math
 import sys
 import time
 
-from bike_lean_ros.analysis import view_layout as layout
-from bike_lean_ros.analysis import view_rerun
+from bike_lean_ros.view import layout
+from bike_lean_ros.view import live
 from bike_lean_ros.core import arguments, conventions
 from bike_lean_ros.core.errors import BadInput, EXIT_FAILURE, quote
 from bike_lean_ros.model import visual
@@ -106,13 +106,13 @@ class ViewerNode(Node):
                 problem = arguments.namespace_problem(namespace)
                 if problem:
                     raise ParameterError(f'namespaces: {quote(namespace)}: {problem}')
-            self.server = view_rerun.Server(view_rerun.check_host(host),
-                                            view_rerun.check_port(port))
+            self.server = live.Server(live.check_host(host),
+                                            live.check_port(port))
             self.server.start()
         except BadInput as error:
             raise ParameterError(str(error)) from None
         self.bicycles = [Bicycle(layout.bike_name(ns), parameters['rR']) for ns in namespaces]
-        self.sink = view_rerun.Sink(self.server.grpc_url, [b.name for b in self.bicycles])
+        self.sink = live.Sink(self.server.grpc_url, [b.name for b in self.bicycles])
         for namespace, bicycle in zip(namespaces, self.bicycles):
             self.subscribe(namespace.rstrip('/') + '/' if namespace else '', bicycle)
         self.next_track = self.next_plots = time.monotonic()

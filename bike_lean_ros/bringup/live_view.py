@@ -110,15 +110,15 @@ def check(args):
                                      '--view')
         return {}
     # Imported here: bringup without --view starts sooner without the viewer's modules.
-    from bike_lean_ros.analysis import view_rerun
+    from bike_lean_ros.view import live
     try:
         # The options' values first, as `bike-lean view` checks them: a bad one is named
         # whether or not the SDK is there.
-        checked = {'view_port': view_rerun.check_port(args.view_port),
-                   'view_host': view_rerun.check_host(args.view_host)}
-        why = view_rerun.available()
+        checked = {'view_port': live.check_port(args.view_port),
+                   'view_host': live.check_host(args.view_host)}
+        why = live.available()
         if why:
-            raise view_rerun.ViewError(f'--view: {why}')
+            raise live.ViewError(f'--view: {why}')
         return checked
     except BadInput as error:
         raise ParameterError(str(error)) from None
@@ -128,9 +128,9 @@ def start(args, params_dir, ros_arguments):
     """Start the viewer for `bringup --view` and print its URL; None without --view."""
     if not args.view:
         return None
-    from bike_lean_ros.analysis import view_rerun
+    from bike_lean_ros.view import live
     try:
-        view_rerun.free_port(args.view_host, port=args.view_port)
+        live.free_port(args.view_host, port=args.view_port)
     except BadInput as error:
         raise ParameterError(str(error)) from None
     command = viewer_command(args, params_dir, ros_arguments)

@@ -1,9 +1,9 @@
 """
 What the view of a run shows, and where: one description for the live viewer and for a bag.
 
-ROS-free and free of the viewer's library: `view_rerun` turns this description into Rerun
+ROS-free and free of the viewer's library: `view.live` turns this description into Rerun
 entities and a blueprint, the viewer node (`ros/nodes/viewer.py`) feeds it from the topics
-and `view_bag` from a recorded bag, so that both show the same thing the same way.
+and `view.bag` from a recorded bag, so that both show the same thing the same way.
 
 The 3D view is REP 103 (odom: x forward, y left, z up; metres). Each bicycle is drawn from
 `model.geometry.markers` (the nonlinear poses of the markers node): both wheels as discs

@@ -12,7 +12,7 @@ import math
 import time
 
 from bike_lean_ros.core import reports, topics
-from bike_lean_ros.ros import path_run
+from bike_lean_ros.bringup import path_run
 
 DEFAULT_STALL_TIMEOUT = 2.0   # [s wall] simulation time standing still this long is a stall
 

@@ -4,8 +4,8 @@
 The bag is a directory of `bike-lean-bringup --record` (joint_states and odom; torque_cmd,
 reference, yaw_rate_ref and speed_ref when they are there), or a fleet's `--record`
 directory of such bags (one bicycle each). The run is logged to a Rerun server
-(`view_rerun.Server`, 127.0.0.1 unless `--view-host`) with the description of
-`view_layout`, the one the live viewer node uses: frames at `view_layout.FRAME_RATE` per
+(`live.Server`, 127.0.0.1 unless `--view-host`) with the description of
+`view.layout`, the one the live viewer node uses: frames at `view.layout.FRAME_RATE` per
 second of simulated time and the plots at `PLOT_RATE`, on the timeline `sim_time`, to scrub.
 The URL is printed; the view stays open until Ctrl-C (exit 0).
 """
@@ -14,10 +14,9 @@ import pathlib
 import signal
 import sys
 
-from bike_lean_ros.analysis import view_layout as layout
-from bike_lean_ros.analysis import view_rerun
 from bike_lean_ros.core.errors import EXIT_BAD_INPUT, Interrupted
 from bike_lean_ros.model import visual
+from bike_lean_ros.view import layout, live
 import numpy as np
 
 
@@ -25,15 +24,15 @@ def bag_paths(path):
     """Return [(bicycle, bag path)] of a bag or of a fleet's directory of bags."""
     path = pathlib.Path(path)
     if not path.exists():
-        raise view_rerun.ViewError(f'{path}: no such bag')
+        raise live.ViewError(f'{path}: no such bag')
     if not path.is_dir():
-        raise view_rerun.ViewError(f'{path}: not a bag (a rosbag2 directory with '
+        raise live.ViewError(f'{path}: not a bag (a rosbag2 directory with '
                                    'metadata.yaml)')
     if (path / 'metadata.yaml').is_file():
         return [(None, path)]
     bags = sorted(p for p in path.iterdir() if (p / 'metadata.yaml').is_file())
     if not bags:
-        raise view_rerun.ViewError(f'{path}: not a rosbag2 bag (no metadata.yaml), nor a '
+        raise live.ViewError(f'{path}: not a rosbag2 bag (no metadata.yaml), nor a '
                                    "directory of bags (a fleet's --record)")
     return [(layout.bike_name(p.name), p) for p in bags]
 
@@ -44,7 +43,7 @@ def read_run(path, model):
     recording = bags.read(path)
     missing = [t for t in ('joint_states', 'odom') if not recording.messages.get(t)]
     if missing:
-        raise view_rerun.ViewError(f'{path}: no {" and no ".join(missing)} messages (needs '
+        raise live.ViewError(f'{path}: no {" and no ".join(missing)} messages (needs '
                                    'a bag of bike-lean-bringup --record)')
     states, curves = animation.bag_states(recording, model, path)
     points = []
@@ -55,7 +54,7 @@ def read_run(path, model):
 
 
 def plot_columns(curves, radius):
-    """Return the plots' values of a bag's curves (topic signs), `view_layout.plot_values`."""
+    """Return the plots' values of a bag's curves (topic signs), `view.layout.plot_values`."""
     model = {key: curves[key] for key in ('lean', 'steer', 'rider_lean', 'yaw_rate',
                                           'yaw_rate_ref')}
     model['speed'] = -radius * curves['rear_wheel_rate']
@@ -98,27 +97,27 @@ def cmd_view(args):
     """Run `bike-lean view BAG`: log the run, print the URL, serve until Ctrl-C."""
     from bike_lean_ros.model.bicycle import Bicycle
     from bike_lean_ros.model.parameters import BicycleParameters
-    host = view_rerun.check_host(args.view_host)
-    port = view_rerun.check_port(args.view_port)
+    host = live.check_host(args.view_host)
+    port = live.check_port(args.view_port)
     parameters = BicycleParameters.from_yaml(args.params)
     model = Bicycle(parameters)
     runs = []
     for bike, path in bag_paths(args.bag):
         states, curves, points, namespace = read_run(path, model)
         runs.append((bike or layout.bike_name(namespace), states, curves, points))
-    why = view_rerun.available()
+    why = live.available()
     if why:
-        raise view_rerun.ViewError(why)
-    server = view_rerun.Server(host, port)
+        raise live.ViewError(why)
+    server = live.Server(host, port)
     try:
         server.start()
-        sink = view_rerun.Sink(server.grpc_url, [bike for bike, *_ in runs])
+        sink = live.Sink(server.grpc_url, [bike for bike, *_ in runs])
         for bike, states, curves, points in runs:
             log_run(sink, bike, parameters, states, curves, points)
         sink.flush()
         print(f'bike-lean view: {args.bag}: open {server.url}  (Ctrl-C to stop)', flush=True)
         received = []
-        why = view_rerun.hold(server, signals=received)
+        why = live.hold(server, signals=received)
         if why:
             print(f'bike-lean view: error: {why}', file=sys.stderr)
             return EXIT_BAD_INPUT

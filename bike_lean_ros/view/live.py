@@ -4,7 +4,7 @@ The view in Rerun: its web viewer served on one host only, and what is logged to
 `Server` runs Rerun's own server (`rerun --serve-web`, from the rerun-sdk wheel) in a
 process of its own, bound to `host` (127.0.0.1 unless told otherwise): it keeps what was
 logged (up to SERVER_MEMORY) and serves the web viewer, so that a browser opened late, or
-after the run, sees the whole run. `Sink` logs `view_layout`'s description to it: the
+after the run, sees the whole run. `Sink` logs `view.layout`'s description to it: the
 blueprint (a 3D view that follows the first bicycle, and each bicycle's plots), the ground,
 each bicycle's frames and plot samples. Rerun's usage analytics are off: the server and the
 SDK read their settings from a directory of this run (XDG_CONFIG_HOME, XDG_DATA_HOME), where
@@ -29,9 +29,9 @@ import urllib.error
 import urllib.parse
 import urllib.request
 
-from bike_lean_ros.analysis import view_layout as layout
 from bike_lean_ros.core.children import die_with_parent
 from bike_lean_ros.core.errors import BadInput
+from bike_lean_ros.view import layout
 import numpy as np
 
 RERUN_VERSION = '0.41'       # the API this module is written against (requirements-view.txt)
@@ -313,7 +313,7 @@ class Server:
 
 
 def blueprint(rrb, bikes):
-    """Return the blueprint of `view_layout`: the 3D view beside each bicycle's plots."""
+    """Return the blueprint of `view.layout`: the 3D view beside each bicycle's plots."""
     def plots(bike):
         return rrb.Vertical(*[rrb.TimeSeriesView(origin=layout.plot_entity(bike, p.name),
                                                  name=p.title)
@@ -333,7 +333,7 @@ def blueprint(rrb, bikes):
 
 
 class Sink:
-    """Logs `view_layout`'s entities to a Rerun server at `grpc_url`."""
+    """Logs `view.layout`'s entities to a Rerun server at `grpc_url`."""
 
     def __init__(self, grpc_url, bikes, recording_id=None):
         os.environ.setdefault('RUST_LOG', 'off')   # the SDK's own log lines: we say it
@@ -369,7 +369,7 @@ class Sink:
         Log one frame of a bicycle at simulation time `time_s` [s], and its ground track.
 
         The newest part of the track goes with every frame, all of it (thinned:
-        `view_layout.thin_track`) if `whole_track`.
+        `view.layout.thin_track`) if `whole_track`.
         """
         rr = self.rr
         self.stream.set_time(layout.TIMELINE, duration=float(time_s))
