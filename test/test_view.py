@@ -8,9 +8,8 @@ import subprocess
 import sys
 import time
 
-from bike_lean_ros.view import layout
-from bike_lean_ros.view import live
 from bike_lean_ros.core import names
+from bike_lean_ros.view import layout, live
 from cli_util import run, write_bag
 from conftest import ROOT
 import domains
@@ -146,7 +145,7 @@ def state_bag(path, stamps=(0.0, 0.005)):
 
 def test_without_rerun_view_says_how_to_install_it(tmp_path):
     argv = ['--mode', 'lockstep', '--duration', '1', '--quiet', '--view']
-    for module, args, env in (('bringup', argv, domains.ros_env()),
+    for module, args, env in (('bringup.main', argv, domains.ros_env()),
                               ('cli', ['view', str(state_bag(tmp_path / 'bag'))], None)):
         result = subprocess.run([sys.executable, '-c', NO_RERUN.format(module=module,
                                                                        argv=args)],
@@ -157,7 +156,8 @@ def test_without_rerun_view_says_how_to_install_it(tmp_path):
 
 def test_without_rerun_a_bad_view_port_is_still_named():
     argv = ['--mode', 'lockstep', '--duration', '1', '--quiet', '--view', '--view-port', 'http']
-    result = subprocess.run([sys.executable, '-c', NO_RERUN.format(module='bringup', argv=argv)],
+    command = NO_RERUN.format(module='bringup.main', argv=argv)
+    result = subprocess.run([sys.executable, '-c', command],
                             cwd=ROOT, capture_output=True, text=True, timeout=120,
                             env=domains.ros_env())
     assert 'rerun-sdk' not in one_error_line(result, '--view-port', 'http')

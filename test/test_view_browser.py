@@ -14,8 +14,7 @@ import re
 import signal
 import time
 
-from bike_lean_ros.view import layout
-from bike_lean_ros.view import live
+from bike_lean_ros.view import layout, live
 import numpy as np
 import pids
 import pytest

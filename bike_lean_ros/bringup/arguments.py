@@ -109,5 +109,3 @@ def plant_arguments(run):
     for name, value in parameters(run).items():
         arguments += ['-p', f'{name}:={value}']
     return arguments
-
-

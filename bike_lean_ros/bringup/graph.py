@@ -78,7 +78,8 @@ class Graph:
         entry = graph.NODES[node]
         built = getattr(importlib.import_module(entry.module), entry.node_class)(
             context=self.context, cli_args=arguments.node_arguments(
-                node, self.params_dir, self.args.mode, self.args.scenario, arguments.extra(self.args, node)))
+                node, self.params_dir, self.args.mode, self.args.scenario,
+                arguments.extra(self.args, node)))
         self.nodes[node] = built
         self.executor.add_node(built)
 

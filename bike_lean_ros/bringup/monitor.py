@@ -11,8 +11,8 @@ gives no figures, none of them being this run's alone).
 import math
 import time
 
-from bike_lean_ros.core import reports, topics
 from bike_lean_ros.bringup import path_run
+from bike_lean_ros.core import reports, topics
 
 DEFAULT_STALL_TIMEOUT = 2.0   # [s wall] simulation time standing still this long is a stall
 

@@ -83,8 +83,6 @@ def build_parser():
     return parser
 
 
-
-
 # What checking adds to the options: (name, default, what it is).
 CHECKED = (
     ('path_data', None, 'the checked path (control.path.Path) of --path'),

@@ -41,5 +41,3 @@ def stop_children(children, timeout=5.0, signalled=False):
                 p.wait(max(0.0, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
                 pass
-
-

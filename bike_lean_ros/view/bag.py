@@ -27,13 +27,13 @@ def bag_paths(path):
         raise live.ViewError(f'{path}: no such bag')
     if not path.is_dir():
         raise live.ViewError(f'{path}: not a bag (a rosbag2 directory with '
-                                   'metadata.yaml)')
+                             'metadata.yaml)')
     if (path / 'metadata.yaml').is_file():
         return [(None, path)]
     bags = sorted(p for p in path.iterdir() if (p / 'metadata.yaml').is_file())
     if not bags:
         raise live.ViewError(f'{path}: not a rosbag2 bag (no metadata.yaml), nor a '
-                                   "directory of bags (a fleet's --record)")
+                             "directory of bags (a fleet's --record)")
     return [(layout.bike_name(p.name), p) for p in bags]
 
 
@@ -44,7 +44,7 @@ def read_run(path, model):
     missing = [t for t in ('joint_states', 'odom') if not recording.messages.get(t)]
     if missing:
         raise live.ViewError(f'{path}: no {" and no ".join(missing)} messages (needs '
-                                   'a bag of bike-lean-bringup --record)')
+                             'a bag of bike-lean-bringup --record)')
     states, curves = animation.bag_states(recording, model, path)
     points = []
     for _, message in recording.messages.get('path', ())[-1:]:

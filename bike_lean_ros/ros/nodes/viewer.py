@@ -21,8 +21,6 @@ import math
 import sys
 import time
 
-from bike_lean_ros.view import layout
-from bike_lean_ros.view import live
 from bike_lean_ros.core import arguments, conventions
 from bike_lean_ros.core.errors import BadInput, EXIT_FAILURE, quote
 from bike_lean_ros.model import visual
@@ -30,6 +28,7 @@ from bike_lean_ros.model.parameters import ParameterError
 from bike_lean_ros.ros import messages, preamble, runtime, wiring
 from bike_lean_ros.ros.nodes.markers import state_from_messages
 from bike_lean_ros.sim.answering import StampPairs
+from bike_lean_ros.view import layout, live
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.clock import Clock as SteadyClock, ClockType
@@ -106,8 +105,7 @@ class ViewerNode(Node):
                 problem = arguments.namespace_problem(namespace)
                 if problem:
                     raise ParameterError(f'namespaces: {quote(namespace)}: {problem}')
-            self.server = live.Server(live.check_host(host),
-                                            live.check_port(port))
+            self.server = live.Server(live.check_host(host), live.check_port(port))
             self.server.start()
         except BadInput as error:
             raise ParameterError(str(error)) from None
