@@ -3,8 +3,11 @@ The view in Rerun: its web viewer served on one host only, and what is logged to
 
 `Server` runs Rerun's own server (`rerun --serve-web`, from the rerun-sdk wheel) in a
 process of its own, bound to `host` (127.0.0.1 unless told otherwise): it keeps what was
-logged (up to SERVER_MEMORY) and serves the web viewer, so that a browser opened late, or
-after the run, sees the whole run. `Sink` logs `view_layout`'s description to it: the
+logged, up to a memory limit, and serves the web viewer. A bag's view keeps all of it
+(BAG_MEMORY: every page sees the whole run); the live view keeps the newest few tens of
+seconds (LIVE_MEMORY), so that a page opened late starts near the present instead of
+playing the run from t = 0, which a software-rendered page takes minutes to get through
+(docs/viewing.md, measured). `Sink` logs `view_layout`'s description to it: the
 blueprint (a 3D view that follows the first bicycle, and each bicycle's plots), the ground,
 each bicycle's frames and plot samples. Rerun's usage analytics are off: the server and the
 SDK read their settings from a directory of this run (XDG_CONFIG_HOME, XDG_DATA_HOME), where
@@ -37,7 +40,8 @@ import numpy as np
 RERUN_VERSION = '0.41'       # the API this module is written against (requirements-view.txt)
 INSTALL = ("pip install 'bike_lean_ros[view]' (in a checkout: bash scripts/main --view "
            'installs it into .venv)')
-SERVER_MEMORY = '1GiB'       # what the server keeps for browsers that come late
+BAG_MEMORY = '1GiB'          # what the server keeps of a bag (all of it) for every page
+LIVE_MEMORY = '10MiB'        # of a live run: its newest part, for a page that comes late
 START_TIMEOUT = 60.0         # [s wall] for the server to listen
 LOOPBACK = ('127.0.0.1', 'localhost', '::1')
 ANY_HOST = ('0.0.0.0', '::', '')
@@ -213,8 +217,9 @@ class _FrontHandler(http.server.BaseHTTPRequestHandler):
 class Server:
     """Rerun's gRPC and web viewer server, listening on `host` only, in a process of its own."""
 
-    def __init__(self, host='127.0.0.1', web_port=0):
+    def __init__(self, host='127.0.0.1', web_port=0, memory=BAG_MEMORY):
         self.host = host
+        self.memory = memory            # rerun's --server-memory-limit
         self.home = settings_home()
         self.env = environment(self.home)
         self.front = Front(host, web_port, self)     # the page, under a CSP (its port)
@@ -231,7 +236,7 @@ class Server:
         binary = pathlib.Path(importlib.util.find_spec('rerun_cli').origin).parent / 'rerun'
         command = [str(binary), '--serve-web', '--bind', self.host, '--port',
                    str(self.grpc_port), '--web-viewer-port', str(self.rerun_web_port),
-                   '--server-memory-limit', SERVER_MEMORY]
+                   '--server-memory-limit', self.memory]
         if self.host not in LOOPBACK:        # the page comes from this host, not localhost
             command += ['--cors-allow-origin', f'http://*:{self.web_port}']
         with open(self.log_path, 'wb') as log:

@@ -118,7 +118,8 @@ class ViewerNode(Node):
                 if problem:
                     raise ParameterError(f'namespaces: {quote(namespace)}: {problem}')
             self.server = view_rerun.Server(view_rerun.check_host(host),
-                                            view_rerun.check_port(port))
+                                            view_rerun.check_port(port),
+                                            memory=view_rerun.LIVE_MEMORY)
             self.server.start()
         except BadInput as error:
             raise ParameterError(str(error)) from None
