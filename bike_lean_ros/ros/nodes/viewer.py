@@ -105,7 +105,8 @@ class ViewerNode(Node):
                 problem = arguments.namespace_problem(namespace)
                 if problem:
                     raise ParameterError(f'namespaces: {quote(namespace)}: {problem}')
-            self.server = live.Server(live.check_host(host), live.check_port(port))
+            self.server = live.Server(live.check_host(host), live.check_port(port),
+                                      memory=live.LIVE_MEMORY)
             self.server.start()
         except BadInput as error:
             raise ParameterError(str(error)) from None
