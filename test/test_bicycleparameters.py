@@ -189,45 +189,46 @@ def test_the_repositorys_benchmark_txt_files_are_the_packages_unrounded(name):
 def test_the_riders_file_is_what_its_generator_writes():
     """data/riders/jason.yaml is codegen/riders.py's output from the repository's data."""
     from bike_lean_ros.codegen import riders
-    path = catalog.DATA / 'riders' / 'jason.yaml'
-    assert path.read_text() == riders.generate('Jason')
+    for rider in riders.RIDERS:
+        path = catalog.DATA / 'riders' / f'{rider.lower()}.yaml'
+        assert path.read_text() == riders.generate(rider), rider
 
 
 @pytest.fixture(scope='module')
-def jason_by_bicycleparameters(tmp_path_factory):
-    """Each bicycle with Jason as BicycleParameters makes it (rider.configure_rider)."""
+def seated_by_bicycleparameters(tmp_path_factory):
+    """Each bicycle with each rider as BicycleParameters makes it (rider.configure_rider)."""
     import shutil
     from bicycleparameters import io, rider
     from bike_lean_ros.codegen import riders
-    folder = tmp_path_factory.mktemp('riders') / 'Jason'
-    shutil.copytree(riders.RAW / 'riders' / 'Jason', folder)
     made = {}
-    for name in riders.BICYCLES:
-        configuration = riders.RIDERS['Jason'].get(name, 'JasonBrowserYeadonCFG.txt')
-        target = folder / 'RawData' / f'Jason{name}YeadonCFG.txt'
-        if not target.exists():
-            shutil.copy(folder / 'RawData' / configuration, target)
-        bicycle = io.load_parameter_text_file(
-            str(catalog.DATA / 'bicycles' / f'{name}Benchmark.txt'))
-        measured = io.load_parameter_text_file(
-            str(riders.RAW / 'bicycles' / name / 'RawData' / f'{name}Measured.txt'))
-        rider_alone, _, combined = rider.configure_rider(str(folder), name, bicycle, measured,
-                                                         False)
-        made[name.lower()] = (rider_alone, combined)
+    for person in riders.RIDERS:
+        folder = tmp_path_factory.mktemp('riders') / person
+        shutil.copytree(riders.RAW / 'riders' / person, folder)
+        for name in riders.BICYCLES:
+            target = folder / 'RawData' / f'{person}{name}YeadonCFG.txt'
+            if not target.exists():
+                shutil.copy(folder / 'RawData' / riders.configuration(person, name), target)
+            bicycle = io.load_parameter_text_file(
+                str(catalog.DATA / 'bicycles' / f'{name}Benchmark.txt'))
+            measured = io.load_parameter_text_file(
+                str(riders.RAW / 'bicycles' / name / 'RawData' / f'{name}Measured.txt'))
+            _, _, combined = rider.configure_rider(str(folder), name, bicycle, measured, False)
+            made[name.lower(), person.lower()] = combined
     return made
 
 
-@pytest.mark.parametrize('name', catalog.riders_bicycles('jason'))
-def test_jason_rigid_on_each_bicycle_is_bicycleparameters_rigid_rider(
-        name, jason_by_bicycleparameters):
+@pytest.mark.parametrize('name,person', [(n, r) for r in catalog.RIDERS
+                                         for n in catalog.riders_bicycles(r)])
+def test_a_rigid_rider_on_each_bicycle_is_bicycleparameters_rigid_rider(
+        name, person, seated_by_bicycleparameters):
     """
-    Locked, the bicycle with Jason is Meijaard2007Model's of BicycleParameters' add_rider.
+    Locked, a bicycle with its rider is Meijaard2007Model's of BicycleParameters' seating.
 
     Split at the hips and put back together, the rider is BicycleParameters' whole rider,
     and the eigenvalues of the locked model are those of its combined bicycle at 0-10 m/s.
     """
-    rider_alone, combined = jason_by_bicycleparameters[name]
-    ridden = catalog.load_bicycle(name, 'jason')
+    combined = seated_by_bicycleparameters[name, person]
+    ridden = catalog.load_bicycle(name, person)
     mass, centre, inertia = ridden.combined_rear_body()
     nominal = {k: getattr(v, 'nominal_value', v) for k, v in combined.items()}
     assert mass == pytest.approx(nominal['mB'], rel=1e-12)

@@ -75,17 +75,22 @@ def test_moores_leaning_jason_maps_body_for_body():
     assert jason['c'] == pytest.approx(0.0685808540382, abs=1e-12)
 
 
-@pytest.mark.parametrize('name', catalog.riders_bicycles('jason'))
-def test_jason_on_a_bicycle_is_its_frame_with_his_legs_and_his_upper_body(name):
-    """BF + BR is the bicycle's B with all of Jason; the hinge is at his hip joints."""
-    ridden = catalog.load_bicycle(name, 'jason')
-    assert ridden.has_rider and ridden.rider == 'jason'
-    seated = catalog._seated_bodies('jason')[catalog.BICYCLES[NAMES.index(name)]]
+# Each rider's measured mass (his yeadon measurement file's), which yeadon scales him to.
+RIDER_MASSES = {'jason': 83.5, 'luke': 84.273}
+RIDDEN = [(n, r) for r in catalog.RIDERS for n in catalog.riders_bicycles(r)]
+
+
+@pytest.mark.parametrize('name,rider', RIDDEN)
+def test_a_rider_on_a_bicycle_is_its_frame_with_his_legs_and_his_upper_body(name, rider):
+    """BF + BR is the bicycle's B with all of the rider; the hinge is at his hip joints."""
+    ridden = catalog.load_bicycle(name, rider)
+    assert ridden.has_rider and ridden.rider == rider
+    seated = catalog._seated_bodies(rider)[catalog.BICYCLES[NAMES.index(name)]]
     b = ridden.measured.nominal
     mass, _, _ = ridden.combined_rear_body()
     rider = seated['lower']['mass'] + seated['upper']['mass']
     assert mass == pytest.approx(b['mB'] + rider, rel=1e-14)
-    assert rider == pytest.approx(83.5, rel=1e-12)       # Jason's measured mass
+    assert rider == pytest.approx(RIDER_MASSES[ridden.rider], rel=1e-12)
     assert ridden['hR'] == seated['hinge_height']
     assert ridden['mBR'] == seated['upper']['mass']
     for key in ('w', 'c', 'lam', 'rR', 'rF', 'mH', 'IHxz'):
@@ -113,7 +118,7 @@ def _central_difference(model, x0, h=1e-6):
 
 
 @pytest.mark.parametrize('name,rider', [(n, None) for n in NAMES]
-                         + [(n, 'jason') for n in catalog.riders_bicycles('jason')]
+                         + RIDDEN
                          + [(str(catalog.MOORE_BROWSER_JASON), None)])
 def test_finite_differences_of_the_compiled_equations_give_the_analytic_linearization(
         name, rider):
@@ -165,7 +170,7 @@ def test_a_bad_bicycle_file_is_one_line_and_exit_2(tmp_path, name, content, word
 @pytest.mark.parametrize('args,words', [
     (['linearize', '--bicycle', 'penny', '--speed', '5'], "unknown bicycle 'penny' (known: "),
     (['linearize', '--bicycle', 'browser', '--rider', 'zed', '--speed', '5'],
-     "unknown rider 'zed' (known: jason)"),
+     "unknown rider 'zed' (known: jason, luke)"),
     (['linearize', '--bicycle', 'fisher', '--rider', 'jason', '--speed', '5'],
      'jason cannot be seated on the Fisher'),
     (['linearize', '--rider', 'jason', '--speed', '5'], 'already holds its rider'),
@@ -175,7 +180,7 @@ def test_a_bad_bicycle_file_is_one_line_and_exit_2(tmp_path, name, content, word
     (['bicycles', '--rider', 'jason'], '--rider: give it with --show'),
     (['bicycles', '--show', 'x' * 5000], "unknown bicycle 'xxxx"),
     (['bicycles', '--show', ''], "--bicycle: expected a name or a file, got ''"),
-    (['bicycles', '--show', 'browser', '--rider', ''], "unknown rider '' (known: jason)"),
+    (['bicycles', '--show', 'browser', '--rider', ''], "unknown rider '' (known: jason, luke)"),
     (['linearize', '--bicycle', 'a\x01b', '--speed', '5'], 'unknown bicycle'),
 ])
 def test_bad_names_are_one_line_and_exit_2(args, words):
@@ -191,8 +196,9 @@ def test_bicycles_lists_every_bicycle_and_rider_with_its_source():
     for name in NAMES:
         assert f'\n  {name} ' in result.stdout
         assert f'{name.capitalize()}Benchmark.txt' in result.stdout
-    assert 'jason       on browser, browserins, crescendo, rigid, silver, yellow, ' \
-        'yellowrev' in result.stdout
+    for rider in ('jason', 'luke'):
+        assert f'{rider:<11} on browser, browserins, crescendo, rigid, silver, yellow, ' \
+            'yellowrev' in result.stdout
 
 
 def test_show_prints_the_values_with_their_uncertainties():

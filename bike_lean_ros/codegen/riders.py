@@ -32,16 +32,29 @@ DATA = pathlib.Path(__file__).resolve().parent.parent / 'data'
 RAW = DATA / 'raw'
 LOWER = ('J1', 'J2', 'K1', 'K2')
 UPPER = ('P', 'T', 'C', 'A1', 'A2', 'B1', 'B2')
-# The rider's yeadon configuration on each bicycle: BicycleParameters' own where it has one.
-RIDERS = {'Jason': {'Browserins': 'JasonBrowserinsYeadonCFG.txt',
-                    'Rigid': 'JasonRigidYeadonCFG.txt'}}
-DEFAULT_CONFIGURATION = '{rider}BrowserYeadonCFG.txt'
+# Each rider's yeadon configuration (only its somersault, the trunk's forward lean, is
+# kept: rider_on_bike solves the limbs for each bicycle): BicycleParameters' own for a
+# bicycle where it has one, else the rider's default (Luke's is that of the Rigidcl, the
+# one bicycle BicycleParameters seats him on). Charlie is not seated: yeadon 2.0.1 refuses
+# his measurements (scaling his segments to his measured 78.75 kg stops at 78.74 kg).
+RIDERS = {
+    'Jason': ('JasonBrowserYeadonCFG.txt', {'Browserins': 'JasonBrowserinsYeadonCFG.txt',
+                                            'Rigid': 'JasonRigidYeadonCFG.txt'}),
+    'Luke': ('LukeRigidclYeadonCFG.txt', {}),
+}
+
 # The bicycles whose raw measurements seat a rider (the seat tube, seat post, bottom
 # bracket and handlebar: hbb, lcs, lsp, lst, lamst, whb, LhbR, LhbF). The Fisher's and the
 # Pista's lack them; the Benchmark's rear frame already holds its rider.
 BICYCLES = ('Browser', 'Browserins', 'Crescendo', 'Rigid', 'Silver', 'Yellow', 'Yellowrev')
 # yeadon's axes to the benchmark's (BicycleParameters' rider.py): x forward, z down.
 TO_BICYCLE = ((0.0, -1.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 0.0, -1.0))
+
+
+def configuration(rider, bicycle):
+    """Return the file name of the rider's yeadon configuration on the bicycle."""
+    default, own = RIDERS[rider]
+    return own.get(bicycle, default)
 
 
 def seated(rider, bicycle):
@@ -53,11 +66,10 @@ def seated(rider, bicycle):
     benchmark = files.load_parameter_text_file(
         str(DATA / 'bicycles' / f'{bicycle}Benchmark.txt'))
     folder = RAW / 'riders' / rider / 'RawData'
-    configuration = RIDERS[rider].get(bicycle, DEFAULT_CONFIGURATION.format(rider=rider))
     with contextlib.redirect_stdout(io.StringIO()):     # BicycleParameters' chatter
         human = riders.rider_on_bike(benchmark, measured,
                                      str(folder / f'{rider}YeadonMeas.txt'),
-                                     str(folder / configuration), False)
+                                     str(folder / configuration(rider, bicycle)), False)
     return human, measured, benchmark
 
 

@@ -3,8 +3,8 @@ Bicycles and riders by name or by file: `load_bicycle(bicycle, rider)`.
 
 The names are BicycleParameters' ten measured bicycles (their `<Name>Benchmark.txt`, in
 bike_lean_ros/data/bicycles/, sources in bike_lean_ros/data/SOURCES.md) and its riders
-(`jason`); a file is the project's layout (config/bicycle.yaml), a `<Name>Benchmark.txt` or
-a BicycleParameters parameter-set YAML (model/bicycle_files.py). Nothing here imports
+(`jason`, `luke`); a file is the project's layout (config/bicycle.yaml), a
+`<Name>Benchmark.txt` or a BicycleParameters parameter-set YAML (model/bicycle_files.py). Nothing here imports
 BicycleParameters: the data the project needs at run time is in the repository.
 
 `load_bicycle()` with no arguments is `BicycleParameters.from_yaml(config/bicycle.yaml)`,
@@ -28,7 +28,7 @@ DATA = pathlib.Path(__file__).resolve().parent.parent / 'data'
 BICYCLES = ('Benchmark', 'Browser', 'Browserins', 'Crescendo', 'Fisher', 'Pista', 'Rigid',
             'Silver', 'Yellow', 'Yellowrev')
 # Each rider: its bodies seated on each bicycle it can ride (codegen/riders.py writes them).
-RIDERS = {'jason': 'riders/jason.yaml'}
+RIDERS = {name: f'riders/{name}.yaml' for name in ('jason', 'luke')}
 # Moore 2012's own leaning Jason on the Browser (MooreRiderLean2012Model's parameters).
 MOORE_BROWSER_JASON = DATA / 'parameter_sets' / 'mooreriderlean2012-browserjason.yml'
 SOURCE = ('BicycleParameters 1.5.2 (Moore, Hubbard, Kooijman, Dembia; BSD), '
