@@ -4,8 +4,9 @@ Bicycles and riders by name or by file: `load_bicycle(bicycle, rider)`.
 The names are BicycleParameters' ten measured bicycles (their `<Name>Benchmark.txt`, in
 bike_lean_ros/data/bicycles/, sources in bike_lean_ros/data/SOURCES.md) and its riders
 (`jason`, `luke`); a file is the project's layout (config/bicycle.yaml), a
-`<Name>Benchmark.txt` or a BicycleParameters parameter-set YAML (model/bicycle_files.py). Nothing here imports
-BicycleParameters: the data the project needs at run time is in the repository.
+`<Name>Benchmark.txt` or a BicycleParameters parameter-set YAML (model/bicycle_files.py).
+Nothing here imports BicycleParameters: the data the project needs at run time is in the
+repository.
 
 `load_bicycle()` with no arguments is `BicycleParameters.from_yaml(config/bicycle.yaml)`,
 the paper's bicycle, unchanged. The Benchmark bicycle's rear frame already holds its rider,
