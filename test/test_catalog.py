@@ -246,3 +246,11 @@ def test_figures_and_sweep_refuse_a_whipple_bicycle_and_write_nothing(tmp_path, 
     lines = result.stderr.splitlines()
     assert len(lines) == 1 and 'fisher is a Whipple bicycle' in lines[0], result.stderr
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_a_whipple_bicycle_builds_only_with_the_rider_locked():
+    """Its upper body has no mass: the free-rider model of it would be singular."""
+    whipple = catalog.load_bicycle('pista')
+    with pytest.raises(ValueError, match='no upper body to lean'):
+        Bicycle(whipple)
+    assert Bicycle(whipple, rigid_rider=True).states[:2] == ('lean', 'steer')

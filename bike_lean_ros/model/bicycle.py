@@ -164,6 +164,10 @@ class Bicycle:
     """
 
     def __init__(self, parameters, rigid_rider=False, compiled=True, terms=None):
+        if not rigid_rider and not getattr(parameters, 'has_rider', True):
+            # A Whipple bicycle of model/catalog.py: its upper body has no mass to lean.
+            raise ValueError(f'{parameters.source}: no upper body to lean (a Whipple '
+                             'bicycle): lock the rider (rigid_rider=True) or give a rider')
         self.parameters = parameters
         # The generated terms of real arithmetic (another implementation's, to time it).
         self.terms = _REAL if terms is None else terms
