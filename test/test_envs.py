@@ -181,6 +181,8 @@ def test_a_bad_action_raises_naming_it_and_steps_nothing(action, words):
     ({'bicycle': 'nope'}, "bicycle: unknown bicycle 'nope' (known: benchmark, browser,"),
     ({'bicycle': 3}, 'bicycle: 3: expected None, a name or a file'),
     ({'rider': 'nobody'}, "rider: unknown rider 'nobody'"),
+    ({'bicycle': 'browser'}, "bicycle: 'browser' has no rider to lean (a Whipple bicycle): "
+                             'give rider= one of jason, luke'),
     ({'rate': math.nan}, 'rate'),
     ({'rate': 0.5}, 'rate: must be in [1, 10000] Hz'),
     ({'torque_limits': [-1.0, 2.0]}, 'torque_limits: must be positive'),

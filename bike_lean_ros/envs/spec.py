@@ -71,13 +71,17 @@ def load_bicycle(bicycle=None, rider=None):
         if value is not None and not isinstance(value, (str, pathlib.Path)):
             raise EnvError(f'{option}: {quote(value)}: expected None, a name or a file')
     try:
-        return catalog.load_bicycle(None if bicycle is None else str(bicycle), rider)
+        parameters = catalog.load_bicycle(None if bicycle is None else str(bicycle), rider)
     except (ParameterError, OSError, UnicodeDecodeError) as error:
         text = str(error)     # the catalogue's words name the command line's options
         for option in ('bicycle', 'rider'):
             if text.startswith(f'--{option}: '):
                 raise EnvError(f'{option}: {text[len(option) + 4:]}') from None
         raise EnvError(f'bicycle: {text}') from None
+    if not parameters.has_rider:      # a measured bicycle alone: no upper body to lean
+        raise EnvError(f'bicycle: {quote(bicycle)} has no rider to lean (a Whipple bicycle): '
+                       f'give rider= one of {", ".join(catalog.RIDERS)}')
+    return parameters
 
 
 def check_inputs(inputs, task):
