@@ -78,7 +78,7 @@ class FakeServer:
 
     grpc_url = url = 'rerun+http://127.0.0.1:1/proxy'
 
-    def __init__(self, *args):
+    def __init__(self, *args, **options):
         pass
 
     def start(self):
