@@ -322,6 +322,18 @@ def training_example():
     return module
 
 
+def trained_residual(tmp_path, monkeypatch):
+    """Train the example's residual for 2048 steps; return (the example, its output dir)."""
+    example = training_example()
+    monkeypatch.setattr(example, 'EVAL_SEEDS', range(1))
+    out = tmp_path / 'residual'
+    monkeypatch.setattr(sys, 'argv', ['train', '--steps', '2048', '--every', '2048',
+                                      '--out', str(out)])
+    example.main()
+    monkeypatch.setenv('BIKE_LEAN_RESIDUAL', str(out / 'model.zip'))
+    return example, out
+
+
 def test_the_training_example_is_short_and_uses_the_package_through_envs():
     lines = (ROOT / 'examples' / 'train_residual_policy.py').read_text().splitlines()
     assert len(lines) <= 100
@@ -331,16 +343,10 @@ def test_the_training_example_is_short_and_uses_the_package_through_envs():
 
 def test_the_training_example_trains_saves_and_serves_a_residual_policy(tmp_path,
                                                                         monkeypatch):
-    example = training_example()
-    monkeypatch.setattr(example, 'EVAL_SEEDS', range(1))
-    out = tmp_path / 'residual'
-    monkeypatch.setattr(sys, 'argv', ['train', '--steps', '2048', '--every', '2048',
-                                      '--out', str(out)])
-    example.main()
+    example, out = trained_residual(tmp_path, monkeypatch)
     curve = np.loadtxt(out / 'curve.csv', delimiter=',', skiprows=1)
     assert curve.shape == (2, 3) and curve[-1, 0] >= 2048 and np.isfinite(curve).all()
     assert (out / 'curve.png').stat().st_size > 10_000
-    monkeypatch.setenv('BIKE_LEAN_RESIDUAL', str(out / 'model.zip'))
     env = make()
     served, lqr = example.Served(env), envs.LQRPolicy(env)
     observation, _ = env.reset(seed=0)

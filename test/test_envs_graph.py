@@ -81,14 +81,8 @@ def test_the_lqr_policy_served_in_the_graph_answers_as_the_environment_within_1e
 
 def test_a_trained_residual_policy_served_in_the_graph_answers_as_the_environment(
         graph, tmp_path, monkeypatch):
-    from test_envs import training_example
-    example = training_example()
-    monkeypatch.setattr(example, 'EVAL_SEEDS', range(1))
-    out = tmp_path / 'residual'
-    monkeypatch.setattr(sys, 'argv', ['train', '--steps', '2048', '--every', '2048',
-                                      '--out', str(out)])
-    example.main()
-    monkeypatch.setenv('BIKE_LEAN_RESIDUAL', str(out / 'model.zip'))
+    from test_envs import trained_residual
+    example, out = trained_residual(tmp_path, monkeypatch)
     duration = 1.5
     expected, rate = env_rollout(duration, example.Served)
     lqr, _ = env_rollout(duration)
