@@ -188,10 +188,33 @@ def test_the_repositorys_benchmark_txt_files_are_the_packages_unrounded(name):
 
 def test_the_riders_file_is_what_its_generator_writes():
     """data/riders/jason.yaml is codegen/riders.py's output from the repository's data."""
+    import yaml
     from bike_lean_ros.codegen import riders
     for rider in riders.RIDERS:
         path = catalog.DATA / 'riders' / f'{rider.lower()}.yaml'
-        assert path.read_text() == riders.generate(rider), rider
+        committed, generated = path.read_text(), riders.generate(rider)
+        # The same header and keys; the same values to the last few bits: yeadon's
+        # rotations run through numpy's BLAS, whose kernel (OPENBLAS_CORETYPE, the CPU)
+        # can change the last bit of an inertia. 1e-12 is a thousand times that.
+        assert [line for line in committed.splitlines() if line.startswith('#')] == \
+            [line for line in generated.splitlines() if line.startswith('#')]
+        ours, theirs = dict(_leaves(yaml.safe_load(committed))), dict(_leaves(
+            yaml.safe_load(generated)))
+        assert ours.keys() == theirs.keys(), rider
+        for key, value in ours.items():
+            if isinstance(value, float):
+                assert value == pytest.approx(theirs[key], rel=1e-12, abs=1e-15), key
+            else:
+                assert value == theirs[key], key
+
+
+def _leaves(tree, where=''):
+    """Yield (path, value) of every leaf of a YAML document's mappings."""
+    if isinstance(tree, dict):
+        for key, value in tree.items():
+            yield from _leaves(value, f'{where}/{key}')
+    else:
+        yield where, tree
 
 
 @pytest.fixture(scope='module')
