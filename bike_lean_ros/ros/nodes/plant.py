@@ -203,8 +203,11 @@ class PlantNode(Node):
             return
         if self.conflict:
             return
+        doubled = self.ticker.counts.doubled
         self.act(self.ticker.on_command(messages.nanoseconds_of(msg.header.stamp), torques))
-        if self.ticker.counts.doubled and self.count_publishers('torque_cmd') > 1:
+        # A doubled answer just now only: the graph query stays off the tick's path.
+        if (self.ticker.counts.doubled > doubled
+                and self.count_publishers('torque_cmd') > 1):
             self.stop_for_conflict('two controllers answer the state of '
                                    f't = {self.ticker.command[0] * 1e-9:.3f} s')
         elif self.ticker.finished:
